@@ -8,7 +8,7 @@ user had before.  Accuracy against the simulator's truth is printed too (offset,
 ATE, odometry drift, true tracking error per cycle).
 
 The camera track is the simulator's true LED at each frame's capture time plus 0.5 mm of noise
-(the tracker's figure); the tracker's own accuracy is benchmarked in bench_tracking.py.
+(the tracker's figure); the tracker's own accuracy is benchmarked in bench_track.py.
 
 Run: ``.venv/bin/python benchmarks/bench_align.py``
 """
