@@ -37,8 +37,8 @@ from pathlib import Path
 import numpy as np
 
 from sim.render.dark_room import render_background
-from sim.render.encoder import open_h264
-from sim.render.footage import RenderOptions, effective_camera
+from sim.render.encoder import open_h264, yuv420p_frame
+from sim.render.footage import RenderOptions, compose_and_encode, effective_camera
 from sim.render.frames import FrameComposer
 from sim.render.led import led_patch
 from sim.render.placement import default_camera
@@ -55,21 +55,22 @@ def circle_path(seconds: float = 30.0) -> LedPath:
 
 
 def encode(buffers, frames: int, path: Path, camera, options) -> float:
+    """Encoding alone: frames made beforehand (``VideoFrame`` objects, pts set as written)."""
     w, h = camera.intrinsics.size
+    ready = [yuv420p_frame(b) for b in buffers]
     start = time.perf_counter()
     with open_h264(path, w, h, options.clock.fps, options.encoder) as writer:
         for n in range(frames):
-            writer.write(buffers[n % len(buffers)])
+            writer.write_frame(ready[n % len(ready)])
     return frames / (time.perf_counter() - start)
 
 
 def render_encode(composer: FrameComposer, frames: int, path: Path, camera, options) -> float:
+    """What ``vass render`` does per frame: :func:`sim.render.footage.compose_and_encode`."""
     w, h = camera.intrinsics.size
-    buffer = np.empty((h * 3 // 2, w), np.uint8)
     start = time.perf_counter()
     with open_h264(path, w, h, options.clock.fps, options.encoder) as writer:
-        for n in range(frames):
-            writer.write(composer.compose(n, out=buffer))
+        compose_and_encode(composer, writer, frames)
     return frames / (time.perf_counter() - start)
 
 

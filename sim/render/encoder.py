@@ -67,6 +67,30 @@ class EncoderSettings:
         return asdict(self)
 
 
+def yuv420p_frame(buffer: np.ndarray) -> av.VideoFrame:
+    """A copy of a ``yuv420p`` buffer (1.5 H, W) uint8 as a BT.709, video-range frame."""
+    frame = av.VideoFrame.from_ndarray(buffer, format="yuv420p")
+    frame.color_range = av.video.reformatter.ColorRange.MPEG
+    frame.colorspace = av.video.reformatter.Colorspace.ITU709
+    return frame
+
+
+def blank_yuv420p_frame(width: int, height: int
+                        ) -> tuple[av.VideoFrame, tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """A new BT.709, video-range ``yuv420p`` frame and writable views of its Y', Cb, Cr planes.
+
+    The views (``(H, W)``, ``(H/2, W/2)``, ``(H/2, W/2)`` uint8) are the frame's own buffers, rows
+    padded to the frame's line size: composing into them saves the copy of
+    :func:`yuv420p_frame`.  Their content is undefined until written.
+    """
+    frame = av.VideoFrame(width, height, "yuv420p")
+    frame.color_range = av.video.reformatter.ColorRange.MPEG
+    frame.colorspace = av.video.reformatter.Colorspace.ITU709
+    planes = tuple(np.frombuffer(plane, np.uint8).reshape(plane.height, plane.line_size)
+                   [:, :plane.width] for plane in frame.planes)
+    return frame, planes
+
+
 class H264Writer:
     """An open MP4 file taking ``yuv420p`` buffers (1.5 H, W) uint8, one per frame.
 
@@ -79,10 +103,12 @@ class H264Writer:
         self.frames = 0
 
     def write(self, buffer: np.ndarray) -> None:
-        frame = av.VideoFrame.from_ndarray(buffer, format="yuv420p")
+        """Encode one ``yuv420p`` buffer (1.5 H, W) uint8 as the next frame."""
+        self.write_frame(yuv420p_frame(buffer))
+
+    def write_frame(self, frame: av.VideoFrame) -> None:
+        """Encode a frame made by :func:`yuv420p_frame` (its pts is set here)."""
         frame.pts = self.frames
-        frame.color_range = av.video.reformatter.ColorRange.MPEG
-        frame.colorspace = av.video.reformatter.Colorspace.ITU709
         for packet in self.stream.encode(frame):
             self.container.mux(packet)
         self.frames += 1

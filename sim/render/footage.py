@@ -31,10 +31,11 @@ from calib.calibration import Calibration
 from calib.camera import Camera
 from calib.errors import InputError
 from sim.render.dark_room import DarkRoom, render_background
-from sim.render.encoder import EncoderSettings, open_h264
+from sim.render.encoder import EncoderSettings, H264Writer, open_h264
 from sim.render.frames import FrameComposer, LedEvents
 from sim.render.grid import FloorMap, GridScene, floor_map, render_grid_image
 from sim.render.led import LedModel
+from sim.render.prefetch import composed_frames
 from sim.render.robot_body import RobotBox
 from sim.render.timing import VideoClock
 from sim.render.truth import LedPath, frame_truth, read_truth
@@ -170,17 +171,27 @@ def render_video(path: LedPath, camera: Camera, video: str | Path, options: Rend
                                    floor_pixels=floor)
     composer = FrameComposer(camera, background, options.room, options.led, path, options.clock,
                              options.events, options.seed)
-    buffer = np.empty((height * 3 // 2, width), np.uint8)
     started = time.perf_counter()
     with open_h264(video, width, height, options.clock.fps, options.encoder) as writer:
-        for n in tqdm(range(frames), disable=not progress, file=sys.stderr, unit="frame",
-                      desc="render", leave=False):
-            writer.write(composer.compose(n, out=buffer))
+        compose_and_encode(composer, writer, frames, progress=progress)
     seconds = time.perf_counter() - started
     size = Path(video).stat().st_size
     bitrate = 8.0 * size / (frames * options.clock.period)
     return RenderResult(video=Path(video), truth_px=None, camera_json=None, grid_png=None,
                         render_json=None, frames=frames, bitrate=bitrate, seconds=seconds)
+
+
+def compose_and_encode(composer: FrameComposer, writer: H264Writer, frames: int,
+                       progress: bool = False) -> None:
+    """Compose frames ``0 .. frames - 1`` and encode them, the composition overlapping the encoder.
+
+    See :mod:`sim.render.prefetch` for why a worker thread pays here.
+    """
+    with composed_frames(composer.compose_planes, frames, composer.width,
+                         composer.height) as composed:
+        for frame in tqdm(composed, total=frames, disable=not progress, file=sys.stderr,
+                          unit="frame", desc="render", leave=False):
+            writer.write_frame(frame)
 
 
 def grid_scene_for_run(path: LedPath, floor: GridScene) -> GridScene:

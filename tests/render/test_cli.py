@@ -98,14 +98,14 @@ def test_bad_input_is_one_line_status_2_and_writes_nothing(case, circle_run, tmp
 
 def test_a_render_that_fails_midway_leaves_no_half_written_video(circle_run, tmp_path,
                                                                  monkeypatch, gopro_camera):
-    original = FrameComposer.compose
+    original = FrameComposer.compose_planes
 
-    def failing(self, frame, out=None):
-        if frame == 3:
+    def failing(self, frame, *planes):
+        if frame == 3:  # on the composing thread: the error must reach the caller
             raise RuntimeError("disk on fire")
-        return original(self, frame, out)
+        original(self, frame, *planes)
 
-    monkeypatch.setattr(FrameComposer, "compose", failing)
+    monkeypatch.setattr(FrameComposer, "compose_planes", failing)
     from sim.render.placement import crop_camera
 
     camera = crop_camera(gopro_camera, 1000, 500, 320, 240)
