@@ -1,0 +1,29 @@
+"""notebooks/walkthrough.ipynb runs as written (its code cells, in order, in a fresh folder)."""
+
+import json
+import os
+from pathlib import Path
+
+import pytest
+
+NOTEBOOK = Path(__file__).resolve().parents[2] / "notebooks" / "walkthrough.ipynb"
+
+
+@pytest.mark.slow
+def test_walkthrough_notebook_runs(tmp_path, monkeypatch, capsys):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    cells = json.loads(NOTEBOOK.read_text())["cells"]
+    code = ["".join(c["source"]) for c in cells if c["cell_type"] == "code"]
+    assert len(code) >= 6
+    monkeypatch.chdir(tmp_path)
+    scope: dict = {}
+    for source in code:
+        exec(compile(source, str(NOTEBOOK), "exec"), scope)  # noqa: S102 - our own notebook
+    out = capsys.readouterr().out
+    assert "pixel error" in out and "clock offset" in out
+    # the numbers the notebook prints are the chain's: hold them to the issue's bounds
+    assert abs(scope["result"].time_offset_s - scope["true_offset"]) < 2e-3
+    assert scope["err_px"].pow(2).mean() ** 0.5 < 0.1
+    assert os.path.isfile(tmp_path / "walkthrough-output" / "calib.json")
