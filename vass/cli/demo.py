@@ -14,8 +14,8 @@ simulator's truth, which the chain never sees."""
 
 EPILOG = """\
 examples:
-  vass demo                 # full runs (75.4 s each), about 12 minutes on 2 cores
-  vass demo --quick -o q/   # the first 8 s of each run, about 2 minutes"""
+  vass demo                 # full runs (75.4 s each), about 9 minutes on 2 cores
+  vass demo --quick -o q/   # the first 8 s of each run, under 2 minutes"""
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
