@@ -10,7 +10,7 @@ import pytest
 from calib import Calibration, Camera, InputError, Intrinsics, LensDistortion, Pose
 from calib.profiles import BUILTIN_CAMERAS, DEFAULT_CAMERA, load_intrinsics
 
-LENS_DIR = Path(__file__).resolve().parents[2] / ".." / "shared" / "reference" / "lens"
+LENS_DIR = Path(__file__).resolve().parents[1] / "data" / "lens"  # copies of shared/reference/lens
 GOPRO = BUILTIN_CAMERAS[DEFAULT_CAMERA]
 
 
