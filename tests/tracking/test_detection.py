@@ -96,7 +96,7 @@ def test_threshold_is_k_sigma_above_the_dark_level_with_a_floor():
     assert frame_levels(_frame(), DetectionConfig(), full_range=False).saturation == 234.0
 
 
-@pytest.mark.parametrize("method", ["weighted", "gaussian"])
+@pytest.mark.parametrize("method", ["weighted", "gaussian", "bandpass"])
 @pytest.mark.parametrize("amplitude", [200.0, 2000.0])  # unsaturated, and clipped at 255
 @pytest.mark.parametrize("plain", [True, False])  # linear weights / the default core in sRGB
 def test_centre_is_unbiased_at_any_subpixel_position(method, amplitude, plain):
@@ -120,16 +120,21 @@ def test_centre_is_unbiased_at_any_subpixel_position(method, amplitude, plain):
     # non-linear function of a sampled profile is no longer band-limited, so its samples
     # alias): an 8x saturated spot of sigma 1.3 px has a flat top with sharp edges (up to
     # 0.024 px for linear weights; the fit leaves the clipped pixels out), and the default's
-    # 10 % core cut reshapes the profile (0.016 px unsaturated, 0.019 px saturated).
+    # 10 % core cut reshapes the profile (0.016 px unsaturated, 0.019 px saturated).  The
+    # band-pass centre on the same spots: 0.009 and 0.007 px unsaturated, 0.015 px saturated
+    # through the sRGB curve (what a camera writes), but 0.040 px on the flat-topped saturated
+    # spot in linear code values: its sharp edges survive the 1 px smoothing and lock.
     bound = 0.01
     if method == "weighted" and amplitude > 255:
         bound = 0.03
+    elif method == "bandpass" and amplitude > 255 and plain:
+        bound = 0.05
     elif not plain:
         bound = 0.02
     assert errors.max() < bound
 
 
-@pytest.mark.parametrize("method", ["weighted", "gaussian"])
+@pytest.mark.parametrize("method", ["weighted", "gaussian", "bandpass"])
 def test_predicted_centre_noise_matches_the_scatter(method):
     config = DetectionConfig(method=method)
     centre = (160.4, 120.7)
@@ -146,7 +151,12 @@ def test_predicted_centre_noise_matches_the_scatter(method):
     # The standard deviation of a standard deviation from 300 samples is 1/sqrt(600) = 4 %;
     # the predicted noise (white pixel noise through the estimator) must agree within 20 %.
     assert np.all(np.abs(scatter / predicted - 1) < 0.2), (scatter, predicted)
-    assert np.all(bias < 4 * scatter / np.sqrt(300))
+    if method == "bandpass":
+        # Clipping the band-passed noise at zero is not linear: a deterministic offset of
+        # 0.004-0.005 px here (a quarter of the noise), within the noise-free bound above.
+        assert np.all(bias < 0.01), bias
+    else:
+        assert np.all(bias < 4 * scatter / np.sqrt(300))
 
 
 def test_full_frame_search_finds_every_spot_brightest_first():
@@ -206,10 +216,28 @@ def test_motion_blurred_streak_centre_is_its_middle():
         image += _pixel_gaussian(image.shape, start + f * (end - start), 1.4, 400.0) / 24
     image = np.clip(np.round(image), 0, 255).astype(np.uint8)
     middle = (start + end) / 2
-    for method in ("weighted", "gaussian"):
+    for method in ("weighted", "gaussian", "bandpass"):
         config = DetectionConfig(method=method)
         spots, _ = find_spots_in_window(image, frame_levels(image, config), config,
                                         (110, 70, 180, 140))
         # Both estimators are symmetric and the streak is point-symmetric about its middle;
         # quantisation noise as in the sub-pixel test (0.01 px).
         assert np.hypot(spots[0].u - middle[0], spots[0].v - middle[1]) < 0.01, method
+
+
+def test_bandpass_keeps_the_core_centre_where_its_window_would_see_another_light_or_the_edge():
+    config = DetectionConfig(method="bandpass")
+    alone = _frame([((150.3, 100.6), 1.5, 200.0)], noise=1.0)
+    spots, _ = find_spots_in_window(alone, frame_levels(alone, config), config,
+                                    (120, 70, 180, 130))
+    assert spots[0].method == "bandpass"
+    # a second light 10 px away: inside the 2 x 7 px the band-pass reaches
+    pair = _frame([((150.3, 100.6), 1.5, 200.0), ((160.3, 100.6), 1.5, 120.0)], noise=1.0)
+    spots, _ = find_spots_in_window(pair, frame_levels(pair, config), config,
+                                    (120, 70, 190, 130))
+    assert [s.method for s in spots] == ["weighted", "weighted"]
+    # 12 px from the image's edge: the 21 px window would leave the frame
+    edge = _frame([((12.4, 100.6), 1.5, 200.0)], noise=1.0)
+    spots, _ = find_spots_in_window(edge, frame_levels(edge, config), config, (0, 70, 40, 130))
+    assert spots[0].method == "weighted"
+    assert np.hypot(spots[0].u - 12.4, spots[0].v - 100.6) < 0.1

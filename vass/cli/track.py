@@ -50,10 +50,13 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                         help="fixed luma threshold; default: from each frame, the larger of "
                              "its median + max(6 noise, 12) and its 95th percentile (the lit "
                              "tape) + 6 noise")
-    detect.add_argument("--centroid", choices=("weighted", "gaussian"), default="weighted",
-                        help="sub-pixel centre: light-weighted centroid of the spot's core in "
-                             "linear light (default; unbiased for blurred and saturated "
-                             "spots) or an elliptical Gaussian fit")
+    detect.add_argument("--centroid", choices=("bandpass", "weighted", "gaussian"),
+                        default="bandpass",
+                        help="sub-pixel centre: Crocker-Grier band-pass centroid in a 15 px "
+                             "disc on the luma codes (default; the most precise on 2.7K "
+                             "footage), the light-weighted centroid of the spot's core in "
+                             "linear light (used where another light is near), or an "
+                             "elliptical Gaussian fit")
     detect.add_argument("--transfer", choices=("srgb", "linear"), default="srgb",
                         help="how luma codes map back to light for the centre (default: the "
                              "sRGB curve, the renderer's and close to a camera's)")

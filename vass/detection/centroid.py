@@ -26,7 +26,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-CENTROID_METHODS = ("weighted", "gaussian")
+CENTROID_METHODS = ("weighted", "gaussian", "bandpass")
 
 
 @dataclass(frozen=True)
@@ -207,8 +207,13 @@ def gaussian_fit(pixels: SpotPixels) -> Spot:
 
 
 def measure(pixels: SpotPixels, method: str = "weighted") -> Spot:
-    """The spot's centre by ``method`` (``"weighted"`` or ``"gaussian"``)."""
-    if method == "weighted":
+    """The spot's centre by ``method`` (``"weighted"`` or ``"gaussian"``).
+
+    ``"bandpass"`` needs the frame around the spot, not only its pixels: here it gives the
+    weighted centroid, which :func:`vass.detection.spots.find_spots_in_window` then refines
+    (:mod:`vass.detection.bandpass`).
+    """
+    if method in ("weighted", "bandpass"):
         return weighted_centroid(pixels)
     if method == "gaussian":
         return gaussian_fit(pixels)

@@ -22,6 +22,7 @@ from dataclasses import dataclass, replace
 import cv2
 import numpy as np
 
+from vass.detection.bandpass import bandpass_centre
 from vass.detection.centroid import CENTROID_METHODS, Spot, SpotPixels, measure
 from vass.detection.threshold import DarkLevel, auto_threshold, dark_level, robust_level
 from vass.detection.transfer import TRANSFERS, light_table
@@ -49,7 +50,10 @@ class DetectionConfig:
         (the wings of a Gaussian spot hold ~threshold/peak of its light; leaving them out on one
         side only, as pixelation does, biases the centre).
     method
-        Centre estimator: ``"weighted"`` (default) or ``"gaussian"``.
+        Centre estimator: ``"bandpass"`` (default: Crocker-Grier on code values, refining the
+        weighted centre, :mod:`vass.detection.bandpass`), ``"weighted"`` or ``"gaussian"``.
+        Measured on the renderer's 2.7K footage of the three demo runs: 0.022-0.025 px RMS
+        against the weighted centroid's 0.030 (``docs/tracking.md``).
     transfer
         How code values map to light for the centre: ``"srgb"`` (default; the renderer's and,
         near enough, a camera's tone curve) or ``"linear"``.
@@ -70,6 +74,10 @@ class DetectionConfig:
         Brightness of the background's upper envelope (its 95th percentile), as a fraction of
         the range from black to white, beyond which the frame is not dark (lights on, or a
         twentieth of the view lit: the LED no longer stands out of the floor).
+    bandpass_radius, bandpass_smoothing
+        ``"bandpass"``: disc radius and background box half-size (px; at least twice the spot's
+        RMS radius is used), smoothing Gaussian (px).  Crocker and Grier's usual values for a
+        feature of 15 px, trackpy's ``diameter=15, noise_size=1``.
     """
 
     threshold: float | None = None
@@ -78,13 +86,15 @@ class DetectionConfig:
     min_area: int = 2
     max_area: int = 20000
     margin: int = 3
-    method: str = "weighted"
+    method: str = "bandpass"
     transfer: str = "srgb"
     core_fraction: float = 0.1
     saturation: float | None = None
     dark_stride: int = 16
     max_bright_fraction: float = 0.05
     max_dark_level: float = 0.25
+    bandpass_radius: int = 7
+    bandpass_smoothing: float = 1.0
 
     def __post_init__(self) -> None:
         if self.method not in CENTROID_METHODS:
@@ -99,6 +109,8 @@ class DetectionConfig:
             raise ValueError("need 1 <= min_area <= max_area")
         if self.margin < 0:
             raise ValueError("margin must be >= 0 px")
+        if self.bandpass_radius < 2 or not self.bandpass_smoothing > 0:
+            raise ValueError("need bandpass_radius >= 2 px and bandpass_smoothing > 0 px")
 
 
 @dataclass(frozen=True)
@@ -216,6 +228,8 @@ def find_spots_in_window(luma: np.ndarray, levels: FrameLevels, config: Detectio
         pixels = _spot_pixels(region, labels, k, (x, y, w, h), area, levels, config, (u0, v0))
         if pixels is not None:
             spot = measure(pixels, config.method)
+            if config.method == "bandpass" and not clipped:
+                spot = _refine_bandpass(spot, luma, levels, config)
             spots.append(replace(spot, clipped=True) if clipped else spot)
     spots.sort(key=lambda s: -s.flux)
     return spots, cut
@@ -276,6 +290,34 @@ def find_spots(luma: np.ndarray, levels: FrameLevels, config: DetectionConfig,
         spots.extend(found)
     spots.sort(key=lambda s: -s.flux)
     return spots, False
+
+
+def _refine_bandpass(spot: Spot, luma: np.ndarray, levels: FrameLevels,
+                     config: DetectionConfig) -> Spot:
+    """The band-pass centre in place of the weighted one; the weighted one where it cannot be
+    had (near the frame's edge)."""
+    # the disc must hold the spot's light (a blur streak is longer than a still spot)
+    radius = max(config.bandpass_radius, int(np.ceil(2.0 * spot.radius)))
+    if _other_light_near(luma, spot, levels, config, 2 * radius):
+        return spot  # its light would enter the box mean or the disc: keep the core's centre
+    refined = bandpass_centre(luma, spot.u, spot.v, levels.dark.noise, levels.saturation,
+                              radius=radius, smoothing=config.bandpass_smoothing)
+    if refined is None:
+        return spot
+    return replace(spot, u=refined.u, v=refined.v, sigma_u=refined.sigma_u,
+                   sigma_v=refined.sigma_v, method="bandpass")
+
+
+def _other_light_near(luma: np.ndarray, spot: Spot, levels: FrameLevels,
+                      config: DetectionConfig, reach: int) -> bool:
+    """True if another bright component lies within ``reach`` px (a square) of the spot."""
+    height, width = luma.shape
+    iu, iv = int(round(spot.u)), int(round(spot.v))
+    window = luma[max(0, iv - reach):min(height, iv + reach + 1),
+                  max(0, iu - reach):min(width, iu + reach + 1)]
+    bright = np.greater(window, levels.threshold).view(np.uint8)
+    count, _, stats, _ = cv2.connectedComponentsWithStats(bright, connectivity=8)
+    return int(np.sum(stats[1:, cv2.CC_STAT_AREA] >= config.min_area)) > 1
 
 
 def _spot_pixels(region: np.ndarray, labels: np.ndarray, k: int, bbox: tuple[int, int, int, int],
