@@ -15,7 +15,8 @@ motion-blurred LED, DESIGN §7):
   Gaussian (a long streak, a glare halo, a defocused disc).
 
 ``benchmarks/bench_track.py`` and ``tests/tracking/test_detection.py`` measure both on blurred,
-saturated and compressed spots; the weighted centroid is the default (see ``docs/tracking.md``).
+saturated and compressed spots.  The default centre is the band-pass one of
+:mod:`vass.detection.bandpass`, which starts from the weighted centroid (``docs/tracking.md``).
 
 Pixel convention: OpenCV's, the centre of the top-left pixel is (0, 0).
 """

@@ -73,8 +73,9 @@ class TrackOptions:
     pixel_sigma_floor
         Standard deviation of a centre (px, per axis) that the white-noise formula does not see,
         added in quadrature: H.264's quantisation and the pixel locking of the clipped core.
-        Measured on the renderer's full HOST footage (2.7K, 60 Mbit/s): 0.030 px RMS error per
-        axis, of which the pixel noise explains 0.011 px, hence 0.028 px.
+        Measured on the renderer's full HOST footage (2.7K, 60 Mbit/s) with the weighted
+        centroid: 0.030 px RMS error per axis, of which the pixel noise explains 0.011 px, hence
+        0.028 px.  Kept for the band-pass centre (0.022 px RMS), for which it is conservative.
     stream
         Video stream index; None picks the video stream.
     max_frames
