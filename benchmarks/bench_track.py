@@ -17,9 +17,10 @@ the video's length means the two tracking figures agree.
 
 Accuracy, when the footage's ``truth_px.csv`` (and the run's ``truth.csv``) are at hand:
 
-- pixel error against ``truth_px.csv`` on the frames with the LED in view, for the weighted
-  centroid, the Gaussian fit, and ``trackpy.locate`` (the field's usual tool) on the same frames
-  (each given a window of the frame around the true position, and its best of a few diameters);
+- pixel error against ``truth_px.csv`` on the frames with the LED in view, for the band-pass
+  centre (the default), the weighted centroid, the Gaussian fit, and ``trackpy.locate`` (the
+  field's usual tool) on the same frames (each given a window of the frame around the true
+  position, and its best of a few diameters);
 - capture-time error against ``truth_px.csv``'s ``t``;
 - position error against ``truth.csv`` interpolated at the track's ``t`` minus the render's clock
   offset, with the renderer's true camera and with ``vass calibrate``'s calibration (whose floor
@@ -349,12 +350,13 @@ def main() -> None:
               f"{int(((m.flag != 'missing') & (err_px > 3)).sum())}")
 
         print("\n== pixel error against truth_px.csv (px), ok rows")
-        print(f"vass weighted centroid : {_stats(err_px[ok])}")
-        _, gauss = track_fps(video, calibration, method="gaussian", max_frames=limit)
-        mg = gauss.merge(truth_px, on="frame", suffixes=("", "_true"))
-        okg = (mg.visible == 1) & (mg.flag == "ok")
-        print(f"vass Gaussian fit      : "
-              f"{_stats(np.hypot(mg.u - mg.u_true, mg.v - mg.v_true)[okg])}")
+        print(f"vass band-pass (default): {_stats(err_px[ok])}")
+        for method, label in (("weighted", "vass weighted centroid "), ("gaussian",
+                                                                        "vass Gaussian fit      ")):
+            _, other = track_fps(video, calibration, method=method, max_frames=limit)
+            mo = other.merge(truth_px, on="frame", suffixes=("", "_true"))
+            oko = (mo.visible == 1) & (mo.flag == "ok")
+            print(f"{label}: {_stats(np.hypot(mo.u - mo.u_true, mo.v - mo.v_true)[oko])}")
         frames = m.frame[ok].tolist()[:: args.trackpy_every]
         for diameter in (7, 11, 15):
             tp = trackpy_errors(video, truth_px, frames, diameter)
