@@ -90,15 +90,18 @@ def test_reported_uncertainty_matches_the_errors_of_units_drawn_from_the_prior()
         est = fit.camera.to_plane(raised_uv, 0.3)[:, :2] + shift * SPACING
         plane_err.append(np.mean(np.sum((est - raised_xy) ** 2, axis=1)))
         plane_sigma.append(fit.stats["predicted_error_mm"]["plane_rms"] / 1000)
-    # For a linear-Gaussian model the normalised errors have unit variance; with 24 draws the
-    # sample RMS is within a factor 1.4 of the true one with 95 % probability (chi-square, 24
-    # degrees of freedom: 0.72-1.28 for the variance ratio's square root, widened to 1.5 for
-    # the model's non-linearity over a 1.5 % focal-length spread).
+    # For a linear-Gaussian model the normalised errors have unit variance, so the RMS of 24 of
+    # them is sqrt(chi-square(24) / 24): inside [0.64, 1.38] with 99 % probability.  (The draws
+    # are seeded: measured 0.81 for the height, 0.91 for the plane.)
+    from scipy.stats import chi2
+
+    low, high = np.sqrt(chi2.ppf([0.005, 0.995], 24) / 24)
     ratio_h = np.sqrt(np.mean((np.array(height_err) / np.array(height_sigma)) ** 2))
-    assert 1 / 1.5 < ratio_h < 1.5
-    # The predicted plane error is already an RMS over points: same comparison.
+    assert low < ratio_h < high
+    # The predicted plane error is already an RMS over points: same comparison (each draw's 15
+    # points share its calibration error, so 24 degrees of freedom, not 360).
     ratio_plane = np.sqrt(np.mean(plane_err)) / np.sqrt(np.mean(np.square(plane_sigma)))
-    assert 1 / 1.5 < ratio_plane < 1.5
+    assert low < ratio_plane < high
 
 
 def test_outliers_are_rejected_and_do_not_move_the_fit():

@@ -43,8 +43,22 @@ def test_background_noise_has_the_sensor_model_sigma_and_is_fresh_each_frame(cro
     expected = np.sqrt(np.mean(bg.sigma_y**2) + 1 / 12)
     assert residual.std() == pytest.approx(expected, rel=0.02)  # 2.6e5 samples: 0.3 % error
     assert abs(residual.mean()) < 0.02
-    # 2 to 4 code values of noise on a floor ~5 above black is what dark GoPro footage shows
-    assert 1.5 < np.sqrt(np.mean(bg.sigma_y**2)) < 4.0
+    # the sigma map is the sensor's shot and read noise carried into Y' code values: derived
+    # here independently, per channel, by finite differences of the encoding chain
+    room = DarkRoom()
+    pixels = bg.linear.reshape(-1, 3)[::997].astype(float)
+    step = 1e-7
+    slopes = []
+    for channel in range(3):
+        up, down = pixels.copy(), pixels.copy()
+        up[:, channel] += step
+        down[:, channel] -= step
+        slopes.append((rgb_to_ycbcr(transfer(up))[0] - rgb_to_ycbcr(transfer(down))[0])
+                      / (2 * step))
+    sigma_linear = np.sqrt(np.maximum(pixels, 0) * room.full_well
+                           + room.read_noise**2) / room.full_well
+    derived = np.sqrt(np.sum((np.array(slopes).T * sigma_linear) ** 2, axis=1))
+    np.testing.assert_allclose(bg.sigma_y.reshape(-1)[::997], derived, rtol=1e-3)
     # consecutive frames are independent draws: correlation within 3 / sqrt(65536) of zero
     for a, b in zip(frames[:-1], frames[1:], strict=True):
         assert abs(np.corrcoef(a.ravel(), b.ravel())[0, 1]) < 0.012

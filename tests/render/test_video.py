@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from calib import Calibration
+from sim.render.dark_room import render_background
 from sim.render.led import LedModel
 from sim.render.truth import read_truth
 
@@ -135,11 +136,21 @@ def test_default_noise_and_compression_keep_the_median_centroid_error_under_0_3_
     assert np.median(radial) < 0.1
 
 
-def test_frames_look_like_a_dark_room(noisy_clip):
+def test_frames_look_like_a_dark_room(noisy_clip, quiet_clip, gopro_camera):
     y = noisy_clip["luma"][10].astype(float)
-    # video-range black is 16: the dim floor sits a few codes above it, with visible noise
+    # video-range black is 16: the dim floor sits a few codes above it
     assert 16 < np.median(y) < 30
-    assert 1.0 < np.std(y[200:300, 200:300]) < 6.0
+    # the noise the decoder gives back is the sensor model's (noisy minus noise-free footage of
+    # the same scene; + 1/12 for rounding), thinned by H.264: an I-frame (0; GOP 15) keeps it
+    # nearly whole, a predicted frame (10) keeps at least 70 % (measured 0.94 and 0.79)
+    options = noisy_clip["options"]
+    sigma = render_background(gopro_camera, options.room, options.floor).sigma_y
+    window = (slice(200, 300), slice(200, 300))
+    expected = np.sqrt(np.mean(sigma[window] ** 2) + 1 / 12)
+    for frame, lowest in ((0, 0.9), (10, 0.7)):
+        noise = (noisy_clip["luma"][frame][window].astype(float)
+                 - quiet_clip["luma"][frame][window])
+        assert lowest < noise.std() / expected < 1.05, frame
     # the LED saturates (235 is video-range white) over a small core only
     assert y.max() >= 234
     assert (y > 200).sum() < 200
