@@ -80,10 +80,8 @@ def bandpass_centre(luma: np.ndarray, u: float, v: float, noise: float,
     filtered = np.maximum(bandpass_filter(raw, radius, smoothing), 0.0)
     axis = np.arange(2 * half + 1, dtype=np.float64)
     xx, yy = np.meshgrid(axis, axis)
-    cu, cv = u - (iu - half), v - (iv - half)
-    start = (cu, cv)
-    mask = np.zeros_like(filtered)
-    for _ in range(iterations):
+    start_u, start_v = cu, cv = u - (iu - half), v - (iv - half)
+    for _ in range(max(1, iterations)):
         mask = np.clip(radius + 0.5 - np.hypot(xx - cu, yy - cv), 0.0, 1.0)
         weights = filtered * mask
         flux = float(weights.sum())
@@ -94,10 +92,10 @@ def bandpass_centre(luma: np.ndarray, u: float, v: float, noise: float,
         cu, cv = nu, nv
         if step < tolerance:
             break
-    if np.hypot(cu - start[0], cv - start[1]) > radius:
+    if np.hypot(cu - start_u, cv - start_v) > radius:
         return None
+    # the last step's mask and flux: the derivative at the fixed point
     active = (mask * (filtered > 0)).astype(np.float32)
-    flux = float((filtered * mask).sum())
     pixel_noise = np.where(raw >= saturation, 0.0, noise)
     sigmas = []
     for offset in (xx - cu, yy - cv):

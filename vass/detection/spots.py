@@ -295,7 +295,7 @@ def find_spots(luma: np.ndarray, levels: FrameLevels, config: DetectionConfig,
 def _refine_bandpass(spot: Spot, luma: np.ndarray, levels: FrameLevels,
                      config: DetectionConfig) -> Spot:
     """The band-pass centre in place of the weighted one; the weighted one where it cannot be
-    had (near the frame's edge)."""
+    had (another light within its reach, the frame's edge)."""
     # the disc must hold the spot's light (a blur streak is longer than a still spot)
     radius = max(config.bandpass_radius, int(np.ceil(2.0 * spot.radius)))
     if _other_light_near(luma, spot, levels, config, 2 * radius):

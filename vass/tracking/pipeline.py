@@ -75,7 +75,8 @@ class TrackOptions:
         added in quadrature: H.264's quantisation and the pixel locking of the clipped core.
         Measured on the renderer's full HOST footage (2.7K, 60 Mbit/s) with the weighted
         centroid: 0.030 px RMS error per axis, of which the pixel noise explains 0.011 px, hence
-        0.028 px.  Kept for the band-pass centre (0.022 px RMS), for which it is conservative.
+        0.028 px.  Kept for the band-pass centre (0.025 px RMS in 2-D on the demo footage, against
+        the weighted centroid's 0.030), for which it is conservative.
     stream
         Video stream index; None picks the video stream.
     max_frames
