@@ -7,10 +7,9 @@ calibration file.  Imports nothing from ``sim`` or ``vass``.
 
 from calib.calibration import Calibration
 from calib.camera import Camera, Intrinsics
-from calib.errors import InputError
 from calib.lens import LensDistortion
 from calib.pose import Pose
 from calib.profiles import DEFAULT_CAMERA, builtin_camera, load_intrinsics
 
-__all__ = ["Calibration", "Camera", "Intrinsics", "InputError", "LensDistortion", "Pose",
+__all__ = ["Calibration", "Camera", "Intrinsics", "LensDistortion", "Pose",
            "DEFAULT_CAMERA", "builtin_camera", "load_intrinsics"]

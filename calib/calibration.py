@@ -31,10 +31,10 @@ from typing import Any
 import cv2
 import numpy as np
 
-from calib.atomic import write_json_atomic
 from calib.camera import Camera, Intrinsics
-from calib.errors import InputError
 from calib.pose import Pose
+from vass_base.atomic import write_json_atomic
+from vass_base.errors import InputError
 
 SCHEMA_VERSION = 1
 KIND = "vass-calibration"

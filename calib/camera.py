@@ -18,9 +18,9 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from calib.errors import InputError
 from calib.lens import LensDistortion
 from calib.pose import Pose
+from vass_base.errors import InputError
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from calib.errors import InputError
+from vass_base.errors import InputError
 
 MODELS = ("fisheye", "radtan", "none")
 _NEWTON_TOL = 1e-14

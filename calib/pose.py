@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from calib.errors import InputError
+from vass_base.errors import InputError
 
 # A camera looking straight down, image x along floor x: camera y = -floor y, camera z = -floor z.
 _NADIR = np.diag([1.0, -1.0, -1.0])

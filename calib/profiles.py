@@ -20,8 +20,8 @@ import json
 from pathlib import Path
 
 from calib.camera import Intrinsics
-from calib.errors import InputError
 from calib.lens import LensDistortion
+from vass_base.errors import InputError
 
 DEFAULT_CAMERA = "gopro-hero5-linear-2.7k"
 GOPRO_READOUT_TIME = 0.015

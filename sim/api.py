@@ -6,7 +6,6 @@ import math
 from dataclasses import replace
 from typing import Any
 
-from calib.errors import InputError
 from sim.control import make_controller
 from sim.differentiator import LevantDifferentiator
 from sim.limits import CommandLimits
@@ -16,6 +15,7 @@ from sim.model.parameters import NOMINAL
 from sim.result import SimulationResult, build_frames
 from sim.scenario import make_scenario, with_duration
 from sim.sensors import SensorModel
+from vass_base.errors import InputError
 
 NOISE_MODES = ("default", "off")
 

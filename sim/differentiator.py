@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from calib.errors import InputError
+from vass_base.errors import InputError
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from calib.atomic import atomic_path
+from vass_base.atomic import atomic_path
 
 COLOURS = {"host": "#1b9e77", "st": "#d95f02", "pid": "#7570b3"}
 LABELS = {"host": "HOST", "st": "ST", "pid": "PID"}

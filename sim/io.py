@@ -7,9 +7,9 @@ from pathlib import Path
 
 import pandas as pd
 
-from calib.atomic import atomic_path, ensure_writable_dir, write_json_atomic
-from calib.errors import InputError
 from sim.result import LOG_COLUMNS, TRUTH_COLUMNS, SimulationResult
+from vass_base.atomic import atomic_path, ensure_writable_dir, write_json_atomic
+from vass_base.errors import InputError
 
 
 def write_csv_atomic(frame: pd.DataFrame, path: str | Path) -> Path:

@@ -12,7 +12,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from calib.errors import InputError
+from vass_base.errors import InputError
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from calib.errors import InputError
 from sim.control.linearisation import Linearisation
 from sim.differentiator import LevantDifferentiator, differentiate
 from sim.limits import CommandLimits, apply_limits, limit_bounds
@@ -30,6 +29,7 @@ from sim.model.parameters import NOMINAL, ModelParameters
 from sim.model.plant import PlantState, PlantStepper, plant_coefficients
 from sim.scenario import Scenario
 from sim.sensors import DeadReckoning, Odometry, SensorModel
+from vass_base.errors import InputError
 
 FEEDBACKS = ("odometry", "truth")
 ERROR_DERIVATIVES = ("measured", "differentiator")

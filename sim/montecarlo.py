@@ -15,7 +15,6 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from calib.errors import InputError
 from sim.api import build_config
 from sim.control import make_controller
 from sim.loop import run_batch
@@ -23,6 +22,7 @@ from sim.meta import build_meta
 from sim.metrics import SETTLE_HOLD_S, SETTLE_TOL_M, settling_time
 from sim.model.parameters import PARAMETER_NAMES, draw_in_box
 from sim.scenario import make_scenario, with_duration
+from vass_base.errors import InputError
 
 
 @dataclass

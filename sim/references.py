@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from calib.errors import InputError
+from vass_base.errors import InputError
 
 
 def _check(name: str, value: float) -> None:

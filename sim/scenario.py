@@ -25,9 +25,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from calib.errors import InputError
 from sim.model.parameters import draw_in_box, worst_case_corner
 from sim.references import Circle, FigureEight, Reference, RoundedSquare
+from vass_base.errors import InputError
 
 SCENARIOS = ("paper", "figure-eight", "rounded-square")
 PERTURBATIONS = ("worst-corner", "random", "none")

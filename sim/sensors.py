@@ -38,8 +38,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from calib.errors import InputError
 from sim.model.frame import heading_axes
+from vass_base.errors import InputError
 
 
 @dataclass(frozen=True)

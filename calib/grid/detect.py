@@ -23,7 +23,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from calib.camera import Intrinsics
-from calib.errors import InputError
 from calib.grid.crossings import crossing_candidates
 from calib.grid.homography import apply_homography
 from calib.grid.image import as_gray, check_exposure, downsample, normalise_contrast
@@ -42,6 +41,7 @@ from calib.grid.ridges import (
 )
 from calib.grid.tape import CENTRE_METHODS
 from calib.grid.undistort import distort_pixels, undistort_pixels
+from vass_base.errors import InputError
 
 # The coarse analysis runs on a copy about this many pixels across.
 COARSE_SIZE = 700

@@ -51,9 +51,9 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from calib.camera import Camera, Intrinsics
-from calib.errors import InputError
 from calib.lens import LensDistortion
 from calib.pose import Pose
+from vass_base.errors import InputError
 
 DISTORTION_NAMES = {"fisheye": ("k1", "k2", "k3", "k4"),
                     "radtan": ("k1", "k2", "p1", "p2", "k3", "k4", "k5", "k6"),

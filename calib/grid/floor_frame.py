@@ -20,7 +20,7 @@ import re
 
 import numpy as np
 
-from calib.errors import InputError
+from vass_base.errors import InputError
 
 CORNERS = ("bottom-left", "bottom-right", "top-left", "top-right")
 DEFAULT_ORIGIN = "bottom-left"

@@ -8,7 +8,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from calib.errors import InputError
+from vass_base.errors import InputError
 
 # A lit frame of a taped floor has tape/floor contrast of tens of grey levels; below this
 # standard deviation (in [0, 1] units, about 1.5 grey levels of 8 bits) the frame is blank.

@@ -21,8 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from calib.errors import InputError
 from calib.grid.homography import apply_homography, fit_homography_robust
+from vass_base.errors import InputError
 
 # Largest distance (fraction of a cell) between a predicted site and the candidate taken.
 MATCH_TOLERANCE = 0.3

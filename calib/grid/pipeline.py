@@ -9,10 +9,10 @@ import numpy as np
 
 from calib.calibration import Calibration
 from calib.camera import Intrinsics
-from calib.errors import InputError
 from calib.grid.detect import DetectionConfig, GridDetection, detect_grid
 from calib.grid.fit import CameraFit, FitConfig, fit_camera
 from calib.grid.floor_frame import DEFAULT_ORIGIN, origin_index
+from vass_base.errors import InputError
 
 DETECTION_METHOD = "tape-line profiles, local line fits intersected"
 

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from calib.errors import InputError
+from vass_base.errors import InputError
 
 # Candidate Gaussian scales (px of the image they are applied to): tapes 2-16 px wide there.
 RIDGE_SCALES = (0.8, 1.1, 1.6, 2.3, 3.2, 4.5, 6.4, 9.0)

@@ -20,7 +20,7 @@ CONTROLLERS = ("host", "st", "pid")
 
 def make_controller(name: str, preset: str = "paper", **gains: float):
     """A controller by name (``host``, ``st``, ``pid``) with its preset and overridden gains."""
-    from calib.errors import InputError
+    from vass_base.errors import InputError
 
     key = str(name).lower()
     if key == "host":

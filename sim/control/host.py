@@ -39,8 +39,8 @@ from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
-from calib.errors import InputError
 from sim.control.base import TrackingController
+from vass_base.errors import InputError
 
 _TINY = np.array(1e-300)
 

@@ -14,8 +14,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from calib.errors import InputError
 from sim.control.base import TrackingController
+from vass_base.errors import InputError
 
 
 @dataclass(frozen=True)

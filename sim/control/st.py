@@ -20,8 +20,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from calib.errors import InputError
 from sim.control.base import TrackingController
+from vass_base.errors import InputError
 
 
 def signed_power(x: np.ndarray, a: float) -> np.ndarray:

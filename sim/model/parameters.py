@@ -13,7 +13,7 @@ from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
-from calib.errors import InputError
+from vass_base.errors import InputError
 
 PARAMETER_NAMES = ("c1", "c2", "c3", "c4", "c5", "c6")
 

@@ -20,10 +20,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from calib.camera import Camera
-from calib.errors import InputError
 from sim.render.grid import FloorMap, GridScene, floor_map
 from sim.render.led import LedModel, led_patch
 from sim.render.yuv import noise_sigmas, rgb_to_ycbcr, subsample, transfer
+from vass_base.errors import InputError
 
 
 @dataclass(frozen=True)

@@ -29,8 +29,8 @@ from pathlib import Path
 import av
 import numpy as np
 
-from calib.atomic import atomic_path
-from calib.errors import InputError
+from vass_base.atomic import atomic_path
+from vass_base.errors import InputError
 
 
 @dataclass(frozen=True)

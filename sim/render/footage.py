@@ -26,10 +26,8 @@ import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
-from calib.atomic import atomic_path, ensure_writable_dir, write_json_atomic
 from calib.calibration import Calibration
 from calib.camera import Camera
-from calib.errors import InputError
 from sim.render.dark_room import DarkRoom, render_background
 from sim.render.encoder import EncoderSettings, H264Writer, open_h264
 from sim.render.frames import FrameComposer, LedEvents
@@ -39,6 +37,8 @@ from sim.render.prefetch import composed_frames
 from sim.render.robot_body import RobotBox
 from sim.render.timing import VideoClock
 from sim.render.truth import LedPath, frame_truth, read_truth
+from vass_base.atomic import atomic_path, ensure_writable_dir, write_json_atomic
+from vass_base.errors import InputError
 
 # The camera was started 2.3174 s before the robot's clock read 0: not a multiple of the frame
 # period, so alignment has a sub-frame offset to find.

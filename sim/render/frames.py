@@ -15,13 +15,13 @@ import cv2
 import numpy as np
 
 from calib.camera import Camera
-from calib.errors import InputError
 from sim.render.dark_room import Background, DarkRoom
 from sim.render.led import LedModel, SpotPatch, led_patch
 from sim.render.noise import SCALE, NoiseBank
 from sim.render.timing import VideoClock
 from sim.render.truth import LedPath
 from sim.render.yuv import rgb_to_ycbcr, subsample, transfer
+from vass_base.errors import InputError
 
 
 @dataclass(frozen=True)

@@ -24,11 +24,11 @@ from matplotlib.path import Path as PolygonPath
 from tqdm import tqdm
 
 from calib.camera import Camera
-from calib.errors import InputError
 from sim.render.footprint import Footprint, interval_coverage, plane_footprint
 from sim.render.robot_body import RobotBox
 from sim.render.sensor import add_sensor_noise, srgb_encode
 from sim.render.texture import make_floor_texture
+from vass_base.errors import InputError
 
 RGB = tuple[float, float, float]
 

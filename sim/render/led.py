@@ -30,7 +30,7 @@ import numpy as np
 from scipy.special import ndtr
 
 from calib.camera import Camera
-from calib.errors import InputError
+from vass_base.errors import InputError
 
 
 @dataclass(frozen=True)

@@ -15,9 +15,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from calib.camera import Camera, Intrinsics
-from calib.errors import InputError
 from calib.pose import Pose
 from calib.profiles import DEFAULT_CAMERA, builtin_camera
+from vass_base.errors import InputError
 
 
 @dataclass(frozen=True)

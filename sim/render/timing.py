@@ -13,7 +13,7 @@ from fractions import Fraction
 
 import numpy as np
 
-from calib.errors import InputError
+from vass_base.errors import InputError
 
 NTSC_RATES = {"29.97": Fraction(30000, 1001), "59.94": Fraction(60000, 1001),
               "23.976": Fraction(24000, 1001), "119.88": Fraction(120000, 1001)}

@@ -21,8 +21,8 @@ import numpy as np
 import pandas as pd
 
 from calib.camera import Camera
-from calib.errors import InputError
 from sim.render.timing import VideoClock
+from vass_base.errors import InputError
 
 TRUTH_COLUMNS = ("t", "x", "y", "theta", "led_x", "led_y", "led_z")
 

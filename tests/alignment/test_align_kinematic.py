@@ -12,8 +12,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from calib.errors import InputError
 from vass.alignment import align
+from vass_base.errors import InputError
 
 OFFSET = 3.217                  # video time = robot time + OFFSET
 LOG_SHIFT = 12.5                # the log's clock starts 12.5 s "late": offset seen = OFFSET - 12.5

@@ -14,9 +14,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from calib.errors import InputError
 from vass.alignment import align
 from vass.logs import read_log
+from vass_base.errors import InputError
 
 from .conftest import CLOCK_OFFSET_S, LED_OFFSET, track_from_truth  # noqa: F401
 

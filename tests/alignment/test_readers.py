@@ -10,8 +10,8 @@ import pandas as pd
 import pytest
 from scipy.io import savemat
 
-from calib.errors import InputError
 from vass.logs import parse_column_map, read_log, read_track
+from vass_base.errors import InputError
 
 EPOCH = 1_700_000_000.0  # a plausible ROS stamp (2023), in seconds
 

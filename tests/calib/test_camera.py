@@ -7,8 +7,9 @@ import cv2
 import numpy as np
 import pytest
 
-from calib import Calibration, Camera, InputError, Intrinsics, LensDistortion, Pose
+from calib import Calibration, Camera, Intrinsics, LensDistortion, Pose
 from calib.profiles import BUILTIN_CAMERAS, DEFAULT_CAMERA, load_intrinsics
+from vass_base import InputError
 
 LENS_DIR = Path(__file__).resolve().parents[1] / "data" / "lens"  # copies of shared/reference/lens
 GOPRO = BUILTIN_CAMERAS[DEFAULT_CAMERA]
@@ -137,7 +138,7 @@ def test_gyroflow_profile_as_it_comes_gives_the_builtin_numbers():
 def test_atomic_outputs_get_ordinary_permissions(tmp_path):
     import os
 
-    from calib.atomic import write_text_atomic
+    from vass_base.atomic import write_text_atomic
 
     path = write_text_atomic(tmp_path / "out.txt", "x")
     mask = os.umask(0)

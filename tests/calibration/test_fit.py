@@ -14,9 +14,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from grid_setups import GOPRO, UNIT_A  # noqa: E402
 
-from calib import Camera, InputError, Pose  # noqa: E402
+from calib import Camera, Pose
 from calib.grid import FitConfig, fit_camera, origin_index  # noqa: E402
 from calib.grid.fit import default_refined  # noqa: E402
+from vass_base import InputError  # noqa: E402
 
 SPACING = 0.2
 

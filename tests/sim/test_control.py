@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from calib.errors import InputError
 from sim.control import make_controller
 from sim.control.host import HostController, formula_betas, host_terms, weights
 from sim.differentiator import LevantDifferentiator, differentiate
+from vass_base.errors import InputError
 
 
 def test_host_with_r_1_is_super_twisting():

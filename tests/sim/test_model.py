@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from calib.errors import InputError
 from sim.control.linearisation import error_acceleration, linearising_inputs
 from sim.limits import CommandLimits, apply_limits
 from sim.model.parameters import NOMINAL, ModelParameters, worst_case_corner
 from sim.model.plant import PlantState, input_matrix, integrate_interval, plant_coefficients
+from vass_base.errors import InputError
 
 
 def test_input_matrix_determinant_is_d_over_c1_c2():

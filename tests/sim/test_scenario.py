@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from calib.errors import InputError
 from sim.scenario import make_scenario, with_duration
+from vass_base.errors import InputError
 
 
 def test_paper_scenario_is_the_papers():

@@ -10,7 +10,6 @@ import pandas as pd
 import pytest
 
 import vass
-from calib.errors import InputError
 from vass.actionshot import (
     Placement,
     TrailRecorder,
@@ -21,6 +20,7 @@ from vass.actionshot import (
     trail_composite,
 )
 from vass.actionshot.compose import _grid_lines
+from vass_base.errors import InputError
 
 
 @pytest.fixture(scope="module")

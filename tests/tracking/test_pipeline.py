@@ -10,9 +10,9 @@ import pytest
 from synthetic import MARKER_HEIGHT, Light, Scene, camera, encode, static
 
 import vass
-from calib.errors import InputError
 from vass.tracking import TRACK_COLUMNS, TrackWarning
 from vass.tracking.metric import plane_jacobian
+from vass_base.errors import InputError
 
 
 @pytest.fixture(scope="module")

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from synthetic import Scene, encode
 
-from calib.errors import InputError
 from vass.video import open_video
+from vass_base.errors import InputError
 
 
 def test_picks_the_video_among_audio_and_data_streams(default_clip):

@@ -22,11 +22,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from calib.atomic import atomic_path
 from calib.calibration import Calibration
 from vass.actionshot.reference import ReferencePath
 from vass.actionshot.trail import StrobeSample
 from vass.tracking.flags import AMBIGUOUS, INTERPOLATED, OK
+from vass_base.atomic import atomic_path
 
 # Paper's Figs. 18-20: the red circle is the reference of periods 1 and 2, the blue one of 3.
 REFERENCE_COLOURS = {1: "#d62728", 2: "#d62728", 3: "#1f77b4"}

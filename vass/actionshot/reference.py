@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from calib.errors import InputError
+from vass_base.errors import InputError
 
 
 @dataclass(frozen=True)

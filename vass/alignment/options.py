@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, fields
 from typing import Any
 
-from calib.errors import InputError
+from vass_base.errors import InputError
 
 
 @dataclass(frozen=True)

@@ -25,7 +25,6 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from calib.errors import InputError
 from vass.alignment.fit import FitOptions, JointFit, fit_joint, linear_fit_at, log_times
 from vass.alignment.geometry import rotate
 from vass.alignment.interpolation import LogTrajectory
@@ -41,6 +40,7 @@ from vass.metrics import (
     rpe_statistics,
     travelled_distance,
 )
+from vass_base.errors import InputError
 
 SCHEMA = "vass-alignment"
 SCHEMA_VERSION = 1
@@ -281,8 +281,8 @@ def align_files(track_csv: str | os.PathLike[str], log_path: Any, out_dir: str |
 
     from tqdm import tqdm
 
-    from calib.atomic import ensure_writable_dir, write_json_atomic
     from vass.export import write_aligned_csv, write_ground_truth_bag, write_tum
+    from vass_base.atomic import ensure_writable_dir, write_json_atomic
 
     out = ensure_writable_dir(out_dir)
     if bag_format not in (None, "ros1", "ros2"):

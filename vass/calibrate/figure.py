@@ -14,9 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
-from calib.atomic import atomic_path
 from calib.grid import GridCalibration
 from calib.grid.fit import covered_fraction
+from vass_base.atomic import atomic_path
 
 
 def _nice_magnification(residual_norms: np.ndarray, cell_px: float) -> float:

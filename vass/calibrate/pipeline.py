@@ -5,12 +5,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from calib.atomic import ensure_writable_dir
 from calib.calibration import Calibration
-from calib.errors import InputError
 from calib.grid import DEFAULT_ORIGIN, DetectionConfig, FitConfig, GridCalibration, calibrate_image
 from calib.profiles import DEFAULT_CAMERA, load_intrinsics
 from vass.calibrate.frames import DEFAULT_MAX_FRAMES, LitImage, load_lit_image
+from vass_base.atomic import ensure_writable_dir
+from vass_base.errors import InputError
 
 
 @dataclass(frozen=True)

@@ -82,10 +82,10 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     import math
 
-    from calib.errors import InputError
     from calib.grid import FitConfig
     from calib.profiles import DEFAULT_CAMERA
     from vass.calibrate import calibrate_file
+    from vass_base.errors import InputError
 
     if not (args.spacing > 0):
         raise InputError(f"--spacing must be a positive length in metres, got {args.spacing}")

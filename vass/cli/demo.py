@@ -35,9 +35,9 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
-    from calib.errors import InputError
     from vass.demo.config import CONTROLLERS, DemoConfig, quick
     from vass.demo.pipeline import print_line, run_demo
+    from vass_base.errors import InputError
 
     controllers = tuple(c.strip().lower() for c in args.controllers.split(",") if c.strip())
     unknown = [c for c in controllers if c not in CONTROLLERS]

@@ -13,7 +13,7 @@ import importlib
 import sys
 from collections.abc import Sequence
 
-from calib.errors import InputError
+from vass_base.errors import InputError
 
 SUBCOMMANDS = ("simulate", "render", "calibrate", "track", "align", "demo")
 EXIT_INPUT_ERROR = 2

@@ -87,7 +87,7 @@ def register(subparsers) -> argparse.ArgumentParser:
 
 
 def _interval(text: str) -> tuple[float, float]:
-    from calib.errors import InputError
+    from vass_base.errors import InputError
 
     start, sep, end = text.partition(":")
     try:
@@ -100,7 +100,7 @@ def _interval(text: str) -> tuple[float, float]:
 
 
 def _flicker(text: str | None) -> tuple[float, float]:
-    from calib.errors import InputError
+    from vass_base.errors import InputError
 
     if not text:
         return 0.0, 0.0
@@ -149,7 +149,6 @@ def run(args: argparse.Namespace) -> int:
     import sys
     from dataclasses import replace
 
-    from calib.errors import InputError
     from sim.render.dark_room import DarkRoom, SecondLight, StaticReflection
     from sim.render.encoder import EncoderSettings
     from sim.render.footage import DEFAULT_CLOCK_OFFSET, RenderOptions, render_run
@@ -157,6 +156,7 @@ def run(args: argparse.Namespace) -> int:
     from sim.render.grid import GridScene
     from sim.render.led import LedModel
     from sim.render.timing import VideoClock, parse_frame_rate
+    from vass_base.errors import InputError
 
     if not Path(args.run).is_dir():
         raise InputError(f"run folder {args.run!r} does not exist; make one with "

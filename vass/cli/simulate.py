@@ -71,7 +71,7 @@ def register(subparsers) -> argparse.ArgumentParser:
 
 
 def _gains(items: list[str]) -> dict[str, float]:
-    from calib.errors import InputError
+    from vass_base.errors import InputError
 
     out = {}
     for item in items:
@@ -100,8 +100,8 @@ def _say(args, text: str) -> None:
 
 
 def run(args) -> int:
-    from calib.atomic import ensure_writable_dir, write_json_atomic, write_text_atomic
-    from calib.errors import InputError
+    from vass_base.atomic import ensure_writable_dir, write_json_atomic, write_text_atomic
+    from vass_base.errors import InputError
 
     if args.duration is not None and not args.duration > 0:
         raise InputError(f"--duration must be a positive number of seconds (got {args.duration})")
@@ -174,10 +174,10 @@ def _compare(args, out: Path, names: list[str]) -> int:
     from tqdm import tqdm
 
     import sim
-    from calib.atomic import write_text_atomic
     from sim.figures import comparison_figure
     from sim.io import write_csv_atomic
     from sim.metrics import run_metrics
+    from vass_base.atomic import write_text_atomic
 
     results = {}
     for name in tqdm(names, desc="controllers", disable=args.quiet, file=sys.stderr):
@@ -204,10 +204,10 @@ def _compare(args, out: Path, names: list[str]) -> int:
 
 def _monte_carlo(args, out: Path, gains: dict) -> int:
     import sim
-    from calib.atomic import write_json_atomic
     from sim.figures import monte_carlo_figure
     from sim.io import write_csv_atomic
     from sim.metrics import run_metrics
+    from vass_base.atomic import write_json_atomic
 
     mc = sim.run_monte_carlo(args.controller, args.monte_carlo, gains=gains,
                              batch_size=args.batch_size, progress=not args.quiet,

@@ -96,7 +96,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 
 def _check_args(args: argparse.Namespace) -> None:
-    from calib.errors import InputError
+    from vass_base.errors import InputError
 
     if args.strobe_every < 1:
         raise InputError("--strobe-every must be at least 1 frame")
@@ -119,7 +119,7 @@ def _read_background(path: str | None, video: Path, size: tuple[int, int]):
     import cv2
     import numpy as np
 
-    from calib.errors import InputError
+    from vass_base.errors import InputError
 
     if path is None:
         beside = video.parent / "grid.png"
@@ -142,10 +142,10 @@ def run(args: argparse.Namespace) -> int:
 
     import numpy as np
 
-    from calib.atomic import ensure_writable_dir
     from calib.calibration import Calibration
     from vass.tracking.io import write_track_csv
     from vass.tracking.pipeline import TrackingInterrupted, TrackWarning, track
+    from vass_base.atomic import ensure_writable_dir
 
     _check_args(args)
     calibration = Calibration.load(args.calib)

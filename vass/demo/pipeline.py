@@ -31,11 +31,11 @@ from typing import Any
 
 import pandas as pd
 
-from calib.atomic import ensure_writable_dir
 from calib.calibration import Calibration
-from calib.errors import InputError
 from vass.demo.accuracy import camera_vs_truth, detection_counts, pixels_vs_truth
 from vass.demo.config import DemoConfig
+from vass_base.atomic import ensure_writable_dir
+from vass_base.errors import InputError
 
 
 @dataclass

@@ -9,7 +9,7 @@ from typing import Any
 
 import pandas as pd
 
-from calib.atomic import atomic_path, write_json_atomic, write_text_atomic
+from vass_base.atomic import atomic_path, write_json_atomic, write_text_atomic
 
 
 def _fmt(value: Any, digits: int = 2) -> str:

@@ -19,8 +19,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from calib.atomic import ensure_writable_dir
-from calib.errors import InputError
+from vass_base.atomic import ensure_writable_dir
+from vass_base.errors import InputError
 
 TOPIC = "/vass/ground_truth"
 FRAME_ID = "vass_floor"

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from calib.atomic import atomic_path
+from vass_base.atomic import atomic_path
 
 
 def write_aligned_csv(path: str | os.PathLike[str], aligned: pd.DataFrame) -> Path:

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from calib.atomic import write_text_atomic
+from vass_base.atomic import write_text_atomic
 
 
 def tum_lines(t: np.ndarray, xy: np.ndarray, yaw: np.ndarray | None = None,

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from calib.atomic import atomic_path, ensure_writable_dir
+from vass_base.atomic import atomic_path, ensure_writable_dir
 
 FIGURE_NAMES = ("xy.png", "errors.png", "offset_search.png", "histograms.png")
 _MM = 1000.0

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from calib.atomic import atomic_path
+from vass_base.atomic import atomic_path
 
 COLOURS = {"true": "black", "camera": "tab:orange", "logged": "tab:blue",
            "reference": "0.55", "odometry": "tab:blue"}

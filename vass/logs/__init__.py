@@ -15,12 +15,12 @@ from typing import Any
 
 import pandas as pd
 
-from calib.errors import InputError
 from vass.logs.model import KNOWN_COLUMNS, REQUIRED_COLUMNS, Phase, RobotLog
 from vass.logs.rosbag import is_bag, read_bag_table, yaw_from_quaternion
 from vass.logs.tables import parse_column_map, read_csv_table, read_mat_table
 from vass.logs.track import read_track
 from vass.logs.validate import validate_log_table
+from vass_base.errors import InputError
 
 __all__ = ["KNOWN_COLUMNS", "REQUIRED_COLUMNS", "Phase", "RobotLog", "UNITS", "as_robot_log",
            "is_bag", "parse_column_map", "phases_from_meta", "read_log", "read_track",

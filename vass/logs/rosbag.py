@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from calib.errors import InputError
+from vass_base.errors import InputError
 
 #: Message types that carry a planar pose, in rosbags' normalised names.
 POSE_TYPES = ("nav_msgs/msg/Odometry", "geometry_msgs/msg/PoseStamped",

@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from calib.errors import InputError
 from vass.logs.model import KNOWN_COLUMNS
+from vass_base.errors import InputError
 
 
 def parse_column_map(text: str | None) -> dict[str, str]:

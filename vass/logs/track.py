@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from calib.errors import InputError
+from vass_base.errors import InputError
 
 TRACK_COLUMNS = ("frame", "t", "u", "v", "x", "y", "flag", "sigma_x", "sigma_y")
 #: Rows with these flags are measurements; ``interpolated`` rows are not, and are not used.

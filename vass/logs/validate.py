@@ -1,6 +1,6 @@
 """Checks that turn a raw table into a log the alignment can trust, or say what is wrong.
 
-Each check raises :class:`calib.errors.InputError` with one line naming the cause and the fix,
+Each check raises :class:`vass_base.errors.InputError` with one line naming the cause and the fix,
 or, for what can be repaired without guessing (a few NaN rows), returns a warning.
 """
 
@@ -9,8 +9,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from calib.errors import InputError
 from vass.logs.model import REQUIRED_COLUMNS
+from vass_base.errors import InputError
 
 #: Fewer rows than this cannot support a time search and a rigid fit.
 MIN_ROWS = 10

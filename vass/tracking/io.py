@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from calib.atomic import atomic_path
+from vass_base.atomic import atomic_path
 
 #: Decimals kept per column: 0.1 us for times, 0.1 um for positions, 1e-4 px for centres.
 DECIMALS = {"t": 7, "frame_time": 7, "u": 4, "v": 4, "x": 7, "y": 7, "sigma_x": 8,

@@ -13,8 +13,8 @@ Then, for all rows at once: rows whose exposure an occlusion cut short
 (:mod:`vass.tracking.exposure`), capture times (rolling shutter, mid-exposure), optional gap
 filling, metres on the marker's plane and their uncertainty.
 
-Bad input raises :class:`calib.errors.InputError`; a video that stops decoding part-way gives the
-rows decoded so far and a :class:`TrackWarning`; an interrupted run raises
+Bad input raises :class:`vass_base.errors.InputError`; a video that stops decoding part-way gives
+the rows decoded so far and a :class:`TrackWarning`; an interrupted run raises
 :class:`TrackingInterrupted` carrying the rows done.
 """
 
@@ -31,7 +31,6 @@ import numpy as np
 import pandas as pd
 
 from calib.calibration import Calibration
-from calib.errors import InputError
 from vass.detection import DetectionConfig, Spot, find_spots, find_spots_in_window, frame_levels
 from vass.tracking.exposure import flag_partial_exposures
 from vass.tracking.flags import AMBIGUOUS, FLAGS, MISSING, OK
@@ -41,6 +40,7 @@ from vass.tracking.timing import capture_times
 from vass.tracking.tracker import LedTracker, TrackerConfig
 from vass.tracking.uncertainty import calibration_sigma, position_sigma
 from vass.video import VideoSource
+from vass_base.errors import InputError
 
 TRACK_COLUMNS = ("frame", "t", "u", "v", "x", "y", "flag", "sigma_x", "sigma_y")
 EXTRA_COLUMNS = ("frame_time", "sigma_u", "sigma_v", "flux", "peak", "area", "saturated",

@@ -22,7 +22,7 @@ from pathlib import Path
 import av
 import numpy as np
 
-from calib.errors import InputError
+from vass_base.errors import InputError
 
 # Planar formats whose first plane is the luma (Y) plane, by bytes per sample.
 _LUMA_8BIT_PREFIXES = ("yuv420p", "yuvj420p", "yuv422p", "yuvj422p", "yuv444p", "yuvj444p",

@@ -1,8 +1,8 @@
 """Atomic file output: write to a temporary file beside the target, then rename.
 
 A reader (or a crash) never sees a half-written file: either the old file is still there or the
-new one is complete.  Lives in ``calib`` because it is the bottom of the package graph
-(``calib`` <- ``sim``, ``calib`` <- ``vass``), so every package can use the one implementation.
+new one is complete.  Lives in ``vass_base``, below ``calib``, ``sim`` and ``vass`` in the package
+graph, so every package uses the one implementation.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from calib.errors import InputError
+from vass_base.errors import InputError
 
 
 def ensure_writable_dir(directory: str | os.PathLike[str]) -> Path:
