@@ -16,7 +16,6 @@ the results are the same to the last bit.
 from __future__ import annotations
 
 import math
-import sys
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -273,10 +272,10 @@ def run_batch(controller, scenario: Scenario, config: LoopConfig, n: int = 1,
 
     bar = None
     if progress:
-        from tqdm import tqdm
+        from vass_base.progress import progress_bar
 
-        bar = tqdm(total=steps, desc=f"simulating {n} robot(s)", unit="step", leave=False,
-                   file=sys.stderr, mininterval=0.5)
+        bar = progress_bar(steps, f"simulating {n} robot(s)", "step", leave=False,
+                           mininterval=0.5)
     for k in range(steps):
         if bar is not None and k % 200 == 0:
             bar.update(min(200, steps - k))

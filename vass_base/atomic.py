@@ -9,9 +9,11 @@ from __future__ import annotations
 
 import contextlib
 import json
+import math
 import os
+import shutil
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -86,8 +88,44 @@ def write_text_atomic(target: str | os.PathLike[str], text: str) -> Path:
 
 
 def write_json_atomic(target: str | os.PathLike[str], data: Any) -> Path:
-    """Write ``data`` as indented JSON to ``target`` atomically."""
-    return write_text_atomic(target, json.dumps(data, indent=2, default=_json_default) + "\n")
+    """Write ``data`` as indented JSON to ``target`` atomically.
+
+    Non-finite numbers (NaN, infinities: a metric that cannot be computed) are written as
+    ``null``: they are not JSON, and strict readers refuse a file that holds them.
+    """
+    text = json.dumps(json_safe(data), indent=2, default=_json_default, allow_nan=False)
+    return write_text_atomic(target, text + "\n")
+
+
+def json_safe(value: Any) -> Any:
+    """``value`` with every non-finite float (also inside numpy arrays) replaced by None."""
+    if isinstance(value, dict):
+        return {k: json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_safe(v) for v in value]
+    if hasattr(value, "tolist") and not isinstance(value, (str, bytes)):
+        return json_safe(value.tolist())
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def partial_path(target: str | os.PathLike[str]) -> Path:
+    """Where an interrupted job keeps what it had done: ``track.csv`` -> ``track.partial.csv``.
+
+    The name cannot pass for the complete result, and :func:`is_partial_path` recognises it.
+    """
+    target = Path(target)
+    return target.with_name(f"{target.stem}{PARTIAL_TAG}{target.suffix}")
+
+
+def is_partial_path(path: str | os.PathLike[str]) -> bool:
+    """Whether ``path`` is named as a partial result (see :func:`partial_path`)."""
+    return PARTIAL_TAG in Path(path).name
+
+
+#: What marks a partial result's name.
+PARTIAL_TAG = ".partial"
 
 
 def _json_default(value: Any) -> Any:
@@ -97,3 +135,49 @@ def _json_default(value: Any) -> Any:
     if isinstance(value, Path):
         return str(value)
     raise TypeError(f"cannot write {type(value).__name__} to JSON")
+
+
+@contextlib.contextmanager
+def staged_folder(target: str | os.PathLike[str], owned: Iterable[str]) -> Iterator[Path]:
+    """Build a report folder beside ``target`` and move it into place only when it is complete.
+
+    Yields an empty staging folder (a hidden name beside ``target``).  When the block finishes,
+    every entry written there replaces the entry of the same name in ``target`` (created if
+    needed), and the entries of ``owned`` that this run did not write are removed from
+    ``target``, so no stale figure of an earlier run sits beside new numbers.  Other files in
+    ``target`` (the user's own) are left alone.  When the block fails, the staging folder is
+    removed and ``target`` is as it was (or, if it did not exist, still does not).
+
+    Parameters
+    ----------
+    target
+        The report folder.
+    owned
+        Names of the entries a complete report may hold (files or folders).
+    """
+    target = Path(target)
+    parent = target.parent if str(target.parent) else Path(".")
+    if target.exists() and not target.is_dir():
+        raise InputError(f"output path {str(target)!r} exists and is not a folder; choose "
+                         "another -o")
+    ensure_writable_dir(parent)
+    stage = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".incomplete", dir=parent))
+    try:
+        yield stage
+        ensure_writable_dir(target)
+        written = {entry.name for entry in stage.iterdir()}
+        for name in set(owned) | written:
+            old = target / name
+            if name in written or old.exists():
+                _remove(old)
+        for name in written:
+            os.replace(stage / name, target / name)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+
+
+def _remove(path: Path) -> None:
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path)
+    elif path.exists() or path.is_symlink():
+        path.unlink()

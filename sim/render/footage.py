@@ -14,7 +14,6 @@ failed render leaves nothing half-written):
 
 from __future__ import annotations
 
-import sys
 import time
 from dataclasses import asdict, dataclass, field, is_dataclass, replace
 from fractions import Fraction
@@ -24,7 +23,6 @@ from typing import Any
 import cv2
 import numpy as np
 import pandas as pd
-from tqdm import tqdm
 
 from calib.calibration import Calibration
 from calib.camera import Camera
@@ -39,6 +37,7 @@ from sim.render.timing import VideoClock
 from sim.render.truth import LedPath, frame_truth, read_truth
 from vass_base.atomic import atomic_path, ensure_writable_dir, write_json_atomic
 from vass_base.errors import InputError
+from vass_base.progress import progress_bar
 
 # The camera was started 2.3174 s before the robot's clock read 0: not a multiple of the frame
 # period, so alignment has a sub-frame offset to find.
@@ -189,9 +188,11 @@ def compose_and_encode(composer: FrameComposer, writer: H264Writer, frames: int,
     """
     with composed_frames(composer.compose_planes, frames, composer.width,
                          composer.height) as composed:
-        for frame in tqdm(composed, total=frames, disable=not progress, file=sys.stderr,
-                          unit="frame", desc="render", leave=False):
+        bar = progress_bar(frames, "render", "frame", enabled=progress, leave=False)
+        for frame in composed:
             writer.write_frame(frame)
+            bar.update(1)
+        bar.close()
 
 
 def grid_scene_for_run(path: LedPath, floor: GridScene) -> GridScene:

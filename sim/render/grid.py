@@ -16,12 +16,10 @@ frame (the simulator's world frame and ``truth.csv``'s) moved by ``offset`` and 
 
 from __future__ import annotations
 
-import sys
 from dataclasses import dataclass, field
 
 import numpy as np
 from matplotlib.path import Path as PolygonPath
-from tqdm import tqdm
 
 from calib.camera import Camera
 from sim.render.footprint import Footprint, interval_coverage, plane_footprint
@@ -29,6 +27,7 @@ from sim.render.robot_body import RobotBox
 from sim.render.sensor import add_sensor_noise, srgb_encode
 from sim.render.texture import make_floor_texture
 from vass_base.errors import InputError
+from vass_base.progress import progress_bar
 
 RGB = tuple[float, float, float]
 
@@ -232,8 +231,10 @@ def floor_map(camera: Camera, scene: GridScene, progress: bool = False) -> Floor
     albedo = np.empty((height, width, 3), np.float32)
     xy = np.empty((height, width, 2), np.float32)
     cos_field = np.empty((height, width), np.float32)
-    for v0 in tqdm(range(0, height, _BAND_ROWS), disable=not progress, file=sys.stderr,
-                   desc="floor", unit="band", leave=False):
+    bands = range(0, height, _BAND_ROWS)
+    bar = progress_bar(len(bands), "floor", "band", enabled=progress, leave=False)
+    for v0 in bands:
+        bar.update(1)
         rows = min(_BAND_ROWS, height - v0)
         fp = plane_footprint(camera, 0, v0, width, rows)
         albedo[v0:v0 + rows] = floor_albedo(fp, scene, texture)

@@ -2,10 +2,15 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields
 from typing import Any
 
 from vass_base.errors import InputError
+
+#: Shortest overlap the offset search may be asked to consider (s): over less than a second the
+#: robot's speed hardly changes (0.2 m/s^2 at most), and any offset matches.
+MIN_OVERLAP_S = 1.0
 
 
 @dataclass(frozen=True)
@@ -100,6 +105,38 @@ class AlignOptions:
     drift_end_window_s: float = 1.0
     curve_halfwidth_s: float = 0.25
 
+    def __post_init__(self) -> None:
+        if self.lever_arm is not None:
+            try:
+                arm = tuple(float(v) for v in self.lever_arm)
+            except (TypeError, ValueError):
+                arm = ()
+            if len(arm) != 2 or not all(math.isfinite(v) for v in arm):
+                raise InputError("the lever arm is two finite numbers, x and y in the robot "
+                                 f"frame (m), not {self.lever_arm!r}")
+            object.__setattr__(self, "lever_arm", arm)
+        for name in ("time_offset_s", "odometry_point_offset_m"):
+            value = getattr(self, name)
+            if value is not None and not math.isfinite(value):
+                raise InputError(f"{name} must be a finite number, not {value}")
+        for name in ("search_step_s", "smoothing_s", "rpe_window_m", "chattering_cutoff_hz",
+                     "drift_end_window_s", "curve_halfwidth_s", "min_heading_span_rad"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise InputError(f"{name} must be a finite number > 0, not {value}")
+        if self.min_overlap_s is not None and not (math.isfinite(self.min_overlap_s)
+                                                   and self.min_overlap_s >= MIN_OVERLAP_S):
+            raise InputError(f"the shortest overlap must be at least {MIN_OVERLAP_S:g} s (a "
+                             "shorter one matches speeds by chance), not "
+                             f"{self.min_overlap_s}")
+        if not 0 < self.min_correlation < 1 or not self.max_relative_residual > 0:
+            raise InputError("min_correlation must be in (0, 1) and max_relative_residual > 0")
+        if self.heading_knot_s < 0 or not self.heading_walk_rad_per_sqrt_s > 0:
+            raise InputError("heading_knot_s must be >= 0 and heading_walk_rad_per_sqrt_s > 0")
+        if self.odometry_model not in ("auto", "skid", "rigid"):
+            raise InputError(f"unknown odometry model {self.odometry_model!r}; use auto, skid "
+                             "or rigid")
+
     @classmethod
     def from_kwargs(cls, options: dict[str, Any]) -> AlignOptions:
         """Build from keyword options, naming any that is unknown."""
@@ -108,13 +145,4 @@ class AlignOptions:
         if unknown:
             raise TypeError(f"unknown alignment option(s) {', '.join(unknown)}; known: "
                             f"{', '.join(sorted(known))}")
-        opts = cls(**options)
-        if opts.lever_arm is not None:
-            arm = tuple(float(v) for v in opts.lever_arm)
-            if len(arm) != 2:
-                raise InputError("the lever arm is two numbers, x and y in the robot frame (m)")
-            object.__setattr__(opts, "lever_arm", arm)
-        for name in ("search_step_s", "smoothing_s", "rpe_window_m"):
-            if not getattr(opts, name) > 0:
-                raise InputError(f"{name} must be positive, not {getattr(opts, name)}")
-        return opts
+        return cls(**options)

@@ -30,8 +30,10 @@ from vass.alignment.geometry import rotate
 from vass.alignment.interpolation import LogTrajectory
 from vass.alignment.odometry_model import ODOMETRY_MODELS, RigidLog, SkidSteerOdometry
 from vass.alignment.options import AlignOptions
+from vass.alignment.reliability import ReliabilityInputs, assess, robust_sigma
 from vass.alignment.time_offset import OffsetSearch, search_offset, speed_profile
 from vass.logs import RobotLog, as_robot_log, read_track
+from vass.logs.heading_units import heading_consistency
 from vass.metrics import (
     chattering,
     compare_tracking,
@@ -55,6 +57,13 @@ SCALE_WARNING = 0.05
 #: Huber weight below which a row counts as an outlier in the report: its residual is more than
 #: twice the threshold, ~3.6 robust sigmas (the Huber fit down-weights any row beyond 1.3).
 OUTLIER_WEIGHT = 0.5
+#: The bag of the camera's ground truth, by format.
+BAG_NAMES = {"ros2": "camera_ground_truth", "ros1": "camera_ground_truth.bag"}
+#: Every entry a report folder may hold; a new report replaces them all (a figure of an earlier
+#: run is not left beside new numbers).
+REPORT_ENTRIES = ("alignment.json", "aligned.csv", "camera.tum", "log_aligned.tum",
+                  *BAG_NAMES.values(), "xy.png", "errors.png", "offset_search.png",
+                  "histograms.png")
 #: Commands and measured speeds whose chattering is reported when the log has them.
 CHATTER_COLUMNS = ("v_r", "omega_r", "v", "omega")
 
@@ -89,6 +98,9 @@ class AlignmentResult:
         RMS residual of the closed-form fit against the log's start time on the video clock.
     warnings
         What the user should know (units, lever arm not observable, dropped rows, ...).
+    reliable, reliability_notes
+        Whether the result can be trusted, and if not, why (see
+        :mod:`vass.alignment.reliability`).
     """
 
     time_offset_s: float
@@ -108,6 +120,8 @@ class AlignmentResult:
     spatial_curve: pd.DataFrame
     log: RobotLog = field(repr=False)
     warnings: tuple[str, ...] = ()
+    reliable: bool = True
+    reliability_notes: tuple[str, ...] = ()
 
     def to_json(self) -> dict[str, Any]:
         """alignment.json as a dict (plain JSON types)."""
@@ -116,8 +130,8 @@ class AlignmentResult:
 
 def align(track: Any, log: Any, *, topic: str | None = None,
           columns: dict[str, str] | str | None = None, units: str = "m",
-          meta: Any = None, progress: Callable[[str], None] | None = None,
-          **options: Any) -> AlignmentResult:
+          angle_units: str = "auto", meta: Any = None,
+          progress: Callable[[str], None] | None = None, **options: Any) -> AlignmentResult:
     """Align a camera track with a robot log (the contract's ``vass.align``).
 
     Parameters
@@ -126,7 +140,7 @@ def align(track: Any, log: Any, *, topic: str | None = None,
         ``track.csv`` path or DataFrame (columns of track.csv; ``t`` on the video clock).
     log
         Log path (csv, mat, bag), DataFrame, simulator result or :class:`RobotLog`.
-    topic, columns, units, meta
+    topic, columns, units, angle_units, meta
         How to read the log (see :func:`vass.logs.read_log`).
     progress
         Called with the name of each step as it starts (for a progress bar).
@@ -142,7 +156,8 @@ def align(track: Any, log: Any, *, topic: str | None = None,
     opts = AlignOptions.from_kwargs(options)
     step("read")
     table = read_track(track)
-    robot_log = as_robot_log(log, topic=topic, columns=columns, units=units, meta=meta)
+    robot_log = as_robot_log(log, topic=topic, columns=columns, units=units, meta=meta,
+                             angle_units=angle_units)
     warnings = list(robot_log.warnings)
     data = robot_log.table
     heading = data["theta"].to_numpy() if robot_log.has_heading else None
@@ -184,8 +199,8 @@ def align(track: Any, log: Any, *, topic: str | None = None,
         search, start = _search(cam_t, cam_xy, trajectory, weights, fit_opts, opts)
         covered = trajectory.covered(log_times(cam_t, start, 0.0), margin=0.05)
 
-    _check_units(cam_t[covered], cam_xy[covered], weights[covered], trajectory, start, fit_opts,
-                 opts, warnings)
+    length_scale = _check_units(cam_t[covered], cam_xy[covered], weights[covered], trajectory,
+                                start, fit_opts, opts, warnings)
     if fit_opts.fit_lever and trajectory.heading is None:
         fit_opts = FitOptions(**{**fit_opts.__dict__, "fit_lever": False})
     if fit_opts.fit_lever:
@@ -228,6 +243,21 @@ def align(track: Any, log: Any, *, topic: str | None = None,
                                warnings, selection)
     report["offset_search"] = _search_summary(search, curve, opts, fit)
     report["uncertainty"] = _uncertainty(fit)
+    reliable, notes = assess(ReliabilityInputs(
+        correlation=search.candidates[0][1] if search is not None else None,
+        residual_sigma_m=robust_sigma(fit.residuals), camera_noise_m=noise_scale,
+        offset_sigma_s=fit.sigma.get("log_start_video_s", 0.0),
+        frame_period_s=float(np.median(np.diff(table["t"].to_numpy(dtype=float)))),
+        scale=length_scale, scale_fitted=fit_opts.fit_scale,
+        heading_consistency=heading_consistency(data["t"].to_numpy(float),
+                                                data[["x", "y"]].to_numpy(float),
+                                                data["theta"].to_numpy(float))
+        if robot_log.has_heading else float("nan"),
+        outlier_share=report["rows"]["outliers"] / max(report["rows"]["used"], 1)))
+    report["reliable"] = reliable
+    report["reliability_notes"] = notes
+    report["fit_residual_sigma_m"] = robust_sigma(fit.residuals)
+    report["camera_noise_m"] = noise_scale
     report["warnings"] = list(dict.fromkeys(warnings))
     report["inputs"] = {"track": str(track) if not isinstance(track, pd.DataFrame)
                         else "DataFrame", "log": robot_log.source,
@@ -248,7 +278,9 @@ def align(track: Any, log: Any, *, topic: str | None = None,
         ate_rmse_m=report["ate_rmse_m"], ate_max_m=report["ate_max_m"],
         rpe_rmse_m=report["rpe_rmse_m"], odometry_drift_end_m=report["odometry_drift_end_m"],
         cycles=report["cycles"], report=report, aligned=aligned, search=search,
-        spatial_curve=curve, log=robot_log, warnings=tuple(report["warnings"]))
+        spatial_curve=curve, log=robot_log, warnings=tuple(report["warnings"]),
+        reliable=bool(report["reliable"]),
+        reliability_notes=tuple(report["reliability_notes"]))
 
 
 def align_files(track_csv: str | os.PathLike[str], log_path: Any, out_dir: str | os.PathLike[str],
@@ -259,8 +291,10 @@ def align_files(track_csv: str | os.PathLike[str], log_path: Any, out_dir: str |
     Writes ``alignment.json``, ``aligned.csv``, ``camera.tum``, ``log_aligned.tum``, the camera
     ground truth as a ROS bag (``camera_ground_truth/`` for ROS 2, ``camera_ground_truth.bag``
     for ROS 1, none when ``bag_format`` is None) and, with ``figures``, the PNGs of
-    :mod:`vass.figures`.  Each file is written atomically; a failure leaves the files already
-    written complete and nothing half-written.
+    :mod:`vass.figures`.  The folder is complete and consistent or not there: it is built
+    aside and moved into place when every file is written, replacing every report entry of an
+    earlier run (see :data:`REPORT_ENTRIES`; the user's other files in it are left alone).  An
+    output that would overwrite an input is refused before any work.
 
     Parameters
     ----------
@@ -277,21 +311,25 @@ def align_files(track_csv: str | os.PathLike[str], log_path: Any, out_dir: str |
     **options
         Options of :func:`align` (log reading and :class:`AlignOptions`).
     """
-    import sys
-
-    from tqdm import tqdm
 
     from vass.export import write_aligned_csv, write_ground_truth_bag, write_tum
-    from vass_base.atomic import ensure_writable_dir, write_json_atomic
+    from vass_base.atomic import staged_folder, write_json_atomic
+    from vass_base.paths import check_outputs, files_inside, same_file
+    from vass_base.progress import progress_bar
 
-    out = ensure_writable_dir(out_dir)
     if bag_format not in (None, "ros1", "ros2"):
         raise InputError(f"unknown bag format {bag_format!r}; use ros2, ros1 or none")
+    inputs = {"the track": None if isinstance(track_csv, pd.DataFrame) else track_csv,
+              "the log": log_path if isinstance(log_path, (str, os.PathLike)) else None,
+              "the meta file": options.get("meta")
+              if isinstance(options.get("meta"), (str, os.PathLike)) else None}
+    check_outputs(inputs, files_inside(out_dir, REPORT_ENTRIES))
+    for role, path in inputs.items():
+        if path is not None and same_file(path, out_dir):
+            raise InputError(f"the report folder {str(out_dir)!r} is {role}; choose another "
+                             "output folder")
     steps = ["read", "search", "fit", "metrics", "export"] + (["figures"] if figures else [])
-    # disable=None: no bar when stderr is not a terminal (a pipe or a log file keeps only the
-    # one-line messages)
-    with tqdm(total=len(steps), desc="align", unit="step", disable=True if quiet else None,
-              file=sys.stderr, leave=False) as bar:
+    with progress_bar(len(steps), "align", "step", enabled=not quiet, leave=False) as bar:
         def progress(name: str) -> None:
             bar.set_postfix_str(name)
             if name != "read":
@@ -300,24 +338,26 @@ def align_files(track_csv: str | os.PathLike[str], log_path: Any, out_dir: str |
         result = align(track_csv, log_path, progress=progress, **options)
         progress("export")
         aligned = result.aligned
-        write_json_atomic(out / "alignment.json", result.report)
-        write_aligned_csv(out / "aligned.csv", aligned)
-        write_tum(out / "camera.tum", aligned["t"].to_numpy(),
-                  aligned[["camera_x", "camera_y"]].to_numpy())
-        write_tum(out / "log_aligned.tum", aligned["t"].to_numpy(),
-                  aligned[["log_led_x", "log_led_y"]].to_numpy(),
-                  yaw=aligned["log_heading"].to_numpy())
-        if bag_format is not None:
-            name = "camera_ground_truth.bag" if bag_format == "ros1" else "camera_ground_truth"
-            write_ground_truth_bag(out / name, aligned, fmt=bag_format,
-                                   time_offset_s=result.time_offset_s,
-                                   clock_drift_ppm=result.clock_drift_ppm,
-                                   log_t0=result.log.table["t"].iloc[0])
-        if figures:
-            progress("figures")
-            from vass.figures import write_alignment_figures
+        # the folder is built aside and moved into place whole: a failure (a full disk, Ctrl-C)
+        # leaves the previous report as it was, or no folder, never a mix of the two
+        with staged_folder(out_dir, REPORT_ENTRIES) as out:
+            write_json_atomic(out / "alignment.json", result.report)
+            write_aligned_csv(out / "aligned.csv", aligned)
+            write_tum(out / "camera.tum", aligned["t"].to_numpy(),
+                      aligned[["camera_x", "camera_y"]].to_numpy())
+            write_tum(out / "log_aligned.tum", aligned["t"].to_numpy(),
+                      aligned[["log_led_x", "log_led_y"]].to_numpy(),
+                      yaw=aligned["log_heading"].to_numpy())
+            if bag_format is not None:
+                write_ground_truth_bag(out / BAG_NAMES[bag_format], aligned, fmt=bag_format,
+                                       time_offset_s=result.time_offset_s,
+                                       clock_drift_ppm=result.clock_drift_ppm,
+                                       log_t0=result.log.table["t"].iloc[0])
+            if figures:
+                progress("figures")
+                from vass.figures import write_alignment_figures
 
-            write_alignment_figures(result, out)
+                write_alignment_figures(result, out)
         bar.update(1)
     return result
 
@@ -391,8 +431,10 @@ def _log_models(trajectory: LogTrajectory, robot_log: RobotLog, opts: AlignOptio
         else:
             offset = opts.odometry_point_offset_m
             if offset is None:
-                nominal = (robot_log.meta.get("model") or {}).get("nominal") or {}
-                offset = float(nominal.get("d", 0.0))
+                model = robot_log.meta.get("model")
+                nominal = model.get("nominal") if isinstance(model, dict) else None
+                d = nominal.get("d") if isinstance(nominal, dict) else None
+                offset = float(d) if isinstance(d, (int, float)) and np.isfinite(d) else 0.0
             models.append(SkidSteerOdometry(trajectory, float(offset), opts.heading_knot_s,
                                             opts.heading_walk_rad_per_sqrt_s))
     return models
@@ -415,8 +457,9 @@ def _bic(fits: list[JointFit]) -> dict[str, float]:
 
 def _check_units(cam_t: np.ndarray, cam_xy: np.ndarray, weights: np.ndarray,
                  trajectory: LogTrajectory, start: float, fit_opts: FitOptions,
-                 opts: AlignOptions, warnings: list[str]) -> None:
-    """Say so when the log's lengths are in the wrong unit (from the Sim(2) scale)."""
+                 opts: AlignOptions, warnings: list[str]) -> float:
+    """Say so when the log's lengths are in the wrong unit (from the Sim(2) scale); returns
+    the scale (camera length / log length)."""
     sim_opts = FitOptions(**{**fit_opts.__dict__, "fit_scale": True})
     transform, _, _ = linear_fit_at(cam_t, cam_xy, weights, trajectory, start, sim_opts)
     scale = transform.scale
@@ -424,10 +467,15 @@ def _check_units(cam_t: np.ndarray, cam_xy: np.ndarray, weights: np.ndarray,
         if 0.5 * value < scale < 2.0 * value:
             raise InputError(f"the log's positions look like {unit}, not metres: its path is "
                              f"{1 / scale:.0f} times longer than the camera's; convert them to "
-                             f"metres or pass --units {unit}")
+                             f"metres or give the log's length unit as {unit}")
+        if 0.5 / value < scale < 2.0 / value:
+            raise InputError(f"the log's path is {scale:.0f} times shorter than the camera's "
+                             f"once read as {unit}: its positions are in metres already; give "
+                             "the log's length unit as m")
     if not opts.fit_scale and abs(scale - 1.0) > SCALE_WARNING:
         warnings.append(f"the log's lengths are {1 / scale:.3f} times the camera's (wheel radius "
                         "or unit?); SE(2) keeps them as they are, --scale would fit the factor")
+    return float(scale)
 
 
 def _spatial_curve(cam_t: np.ndarray, cam_xy: np.ndarray, weights: np.ndarray,

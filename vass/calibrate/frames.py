@@ -13,7 +13,7 @@ times).  Luma is scaled to [0, 1] with the stream's range (limited-range 16-235 
 
 from __future__ import annotations
 
-import sys
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -21,6 +21,7 @@ import cv2
 import numpy as np
 
 from vass_base.errors import InputError
+from vass_base.native_output import native_stderr_captured
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".webp", ".pgm", ".ppm")
 # Mean luma (fraction of full scale) from which a frame counts as lit.  A dark-room frame is a
@@ -85,9 +86,16 @@ def read_image(path: str | Path) -> LitImage:
     path = Path(path)
     if not path.exists():
         raise InputError(f"image {str(path)!r} does not exist")
-    data = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+    with native_stderr_captured():  # libpng's own "Read Error" line on a truncated file
+        data = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
     if data is None:
-        raise InputError(f"cannot read {str(path)!r} as an image (PNG, JPEG, TIFF, ...)")
+        if path.is_dir():
+            raise InputError(f"{str(path)!r} is a folder; give the image or video of the grid")
+        if not os.access(path, os.R_OK):
+            raise InputError(f"{str(path)!r} cannot be read (permission denied); check its "
+                             "permissions")
+        raise InputError(f"cannot read {str(path)!r} as an image (PNG, JPEG, TIFF, ...): it "
+                         "is damaged or of another kind; export the grid frame again")
     if data.ndim == 3 and data.shape[2] == 4:
         data = data[:, :, :3]
     if data.ndim == 3:
@@ -122,9 +130,8 @@ def pick_lit_frames(path: str | Path, frame: int | None = None,
     InputError
         No lit frame in the video, or ``frame`` beyond its end.
     """
-    from tqdm import tqdm
-
     from vass.video import open_video
+    from vass_base.progress import progress_bar
 
     if max_frames < 1:
         raise InputError(f"--max-frames must be at least 1, got {max_frames}")
@@ -136,9 +143,8 @@ def pick_lit_frames(path: str | Path, frame: int | None = None,
         white = float(info.luma_max) if info.full_range else 235.0 * (info.luma_max + 1) / 256
         scale = white - black
         total = info.frame_count if frame is None else frame + 1
-        # no bar when stderr is not a terminal (a log file, a pipe): its redraws are noise there
-        bar = tqdm(total=total, desc="looking for lit frames", unit="frame", file=sys.stderr,
-                   disable=not (progress and sys.stderr.isatty()), leave=False)
+        bar = progress_bar(total, "looking for lit frames", "frame", enabled=progress,
+                           leave=False)
         kept: list[np.ndarray] = []
         levels: list[float] = []
         indices: list[int] = []

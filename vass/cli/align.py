@@ -20,7 +20,13 @@ Writes into DIR: alignment.json (offset, drift, transform, lever arm, ATE, RPE, 
 tracking error camera vs logged per cycle, chattering, uncertainties), aligned.csv (both paths on
 the camera's times), camera.tum and log_aligned.tum (evo_ape on them, with no alignment options,
 gives ate_rmse_m), the camera ground truth as a ROS bag, and the figures xy.png, errors.png,
-offset_search.png and histograms.png."""
+offset_search.png and histograms.png.  The folder is replaced whole when the new report is
+complete; a failed run leaves the previous one (or none).
+
+alignment.json says whether the result can be trusted ("reliable", with "reliability_notes"):
+a weak speed correlation, a fit whose residuals are far above the camera's noise (the log of
+another run of the same path), a time offset uncertain by more than a frame, lengths that
+disagree, a heading that does not follow the motion.  Each note is also printed as a warning."""
 
 EPILOG = """\
 LOG may be the contract's log.csv (or any CSV: map its names with --columns), a MATLAB .mat
@@ -52,8 +58,13 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
                       help="CSV/MAT column names, e.g. t=stamp,x=pos_x,y=pos_y,theta=yaw")
     read.add_argument("--units", choices=("m", "cm", "mm"), default="m",
                       help="length unit of the log's positions (default: m)")
+    read.add_argument("--angle-units", choices=("auto", "rad", "deg"), default="auto",
+                      help="unit of the log's heading theta (default: auto: radians, unless "
+                           "the heading follows the direction of motion only when read as "
+                           "degrees; then it is converted, with a warning)")
     read.add_argument("--meta", metavar="JSON",
-                      help="meta.json with the run's phases (default: the one beside the log)")
+                      help="meta.json with the run's phases (default: the one beside the log, "
+                           "when it is a run's; 'none' for no phases)")
     fit = parser.add_argument_group("alignment")
     fit.add_argument("--time-offset", type=float, metavar="S",
                      help="fix the offset (video time = log time + S) instead of searching")
@@ -86,10 +97,22 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     """Align and write the report; print a summary unless ``--quiet``."""
-    from vass.alignment.pipeline import align_files
+    import math
 
+    from vass.alignment.pipeline import align_files
+    from vass_base.errors import InputError
+
+    for name, value in (("--time-offset", args.time_offset),
+                        ("--odometry-point-offset", args.odometry_point_offset),
+                        ("--min-overlap", args.min_overlap)):
+        if value is not None and not math.isfinite(value):
+            raise InputError(f"{name} must be a finite number, not {value}")
+    if args.lever_arm is not None and not all(math.isfinite(v) for v in args.lever_arm):
+        raise InputError(f"--lever-arm must be two finite numbers (m), not {args.lever_arm}")
+    meta = False if args.meta is not None and args.meta.lower() == "none" else args.meta
     options: dict[str, Any] = {
-        "topic": args.topic, "columns": args.columns, "units": args.units, "meta": args.meta,
+        "topic": args.topic, "columns": args.columns, "units": args.units, "meta": meta,
+        "angle_units": args.angle_units,
         "time_offset_s": args.time_offset, "fit_drift": args.clock_drift,
         "fit_scale": args.scale, "robust": not args.no_robust,
         "odometry_model": args.odometry_model,
@@ -105,16 +128,26 @@ def run(args: argparse.Namespace) -> int:
                          quiet=args.quiet, **options)
     for warning in result.warnings:
         print(f"vass: warning: {warning}", file=sys.stderr)
+    for note in result.reliability_notes:
+        print(f"vass: warning: unreliable: {note}", file=sys.stderr)
     if not args.quiet:
         print(summary(result.report, args.output))
     return 0
+
+
+def _mm(value: Any, digits: int = 2) -> str:
+    """A length in mm, or n/a where the report has none (null: not computable)."""
+    return "n/a" if value is None else f"{1000.0 * value:.{digits}f}"
 
 
 def summary(report: dict[str, Any], out_dir: str) -> str:
     """A few lines a researcher reads first."""
     mm = 1000.0
     unc = report.get("uncertainty", {})
+    verdict = ("reliable" if report.get("reliable", True) else
+               "NOT RELIABLE: " + "; ".join(report.get("reliability_notes", [])))
     lines = [
+        f"verdict        {verdict}",
         f"time offset    {report['time_offset_s']:.4f} s +- "
         f"{1000 * unc.get('time_offset_s', 0.0):.2f} ms"
         + (" (fixed)" if report.get("time_offset_fixed") else "")
@@ -127,19 +160,20 @@ def summary(report: dict[str, Any], out_dir: str) -> str:
         f"{report['lever_arm_m'][1] * mm:.1f}) mm"
         + ("" if report.get("lever_arm_fitted") else " (fixed)"),
         f"odometry model {report['odometry_model']['name']}",
-        f"ATE            RMSE {report['ate_rmse_m'] * mm:.2f} mm, median "
-        f"{report['ate_median_m'] * mm:.2f} mm, max {report['ate_max_m'] * mm:.2f} mm",
-        f"RPE            {report['rpe_rmse_m'] * mm:.2f} mm RMS over "
-        f"{report['rpe_window']['size_m']} m of travel",
-        f"odometry drift {report['odometry_drift_end_m'] * mm:.1f} mm at the end",
+        f"ATE            RMSE {_mm(report['ate_rmse_m'])} mm, median "
+        f"{_mm(report['ate_median_m'])} mm, max {_mm(report['ate_max_m'])} mm",
+        f"RPE            {_mm(report['rpe_rmse_m'])} mm RMS over "
+        f"{report['rpe_window']['size_m']} m of travel"
+        + (" (the run is shorter than that)" if report['rpe_rmse_m'] is None else ""),
+        f"odometry drift {_mm(report['odometry_drift_end_m'], 1)} mm at the end",
     ]
     cycles = [c for c in report.get("cycles", []) if c.get("tracking_error")]
     if cycles:
         lines.append("tracking error |p_r - p| RMS (mm):  true (camera)   logged")
         for c in cycles:
             te = c["tracking_error"]
-            lines.append(f"  {c['name'][:30]:30s} {te['camera']['rmse_m'] * mm:10.1f} "
-                         f"{te['logged']['rmse_m'] * mm:9.1f}")
+            lines.append(f"  {c['name'][:30]:30s} {_mm(te['camera']['rmse_m'], 1):>10s} "
+                         f"{_mm(te['logged']['rmse_m'], 1):>9s}")
     lines.append(f"report         {out_dir}/alignment.json (and aligned.csv, TUM files, "
                  "figures)")
     return "\n".join(lines)

@@ -1,22 +1,46 @@
 """The ``vass`` command line: one subcommand per module of this package.
 
 Each subcommand module defines ``register(subparsers)`` (build its parser, cheap imports only) and
-``run(args) -> int``.  This module owns what they share: ``--quiet`` and ``--debug``, and the rule
+``run(args) -> int``.  This module owns what they share: ``--quiet`` and ``--debug``, the rule
 that bad input is one line on stderr, ``vass: error: <what is wrong and what to do>``, with exit
-status 2 and no traceback (unless ``--debug``).
+status 2 and no traceback (unless ``--debug``), warnings as one line ``vass: warning: ...``, and
+SIGTERM and SIGHUP handled as Ctrl-C (a job scheduler's stop or a closed ssh session keeps what
+an interrupted command had done, as Ctrl-C does).
+
+Exit statuses: 0 done; 2 bad input (nothing written); 3 done with data lost (e.g. a truncated
+video: the output holds what could be read, and says how much was lost); 128 + the signal's
+number when interrupted (130 for Ctrl-C), the partial result kept under a ``.partial`` name.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
+import os
+import signal
 import sys
-from collections.abc import Sequence
+import warnings
+from collections.abc import Iterator, Sequence
 
 from vass_base.errors import InputError
 
 SUBCOMMANDS = ("simulate", "render", "calibrate", "track", "align", "demo")
 EXIT_INPUT_ERROR = 2
+#: Finished, but some of the input could not be used (a truncated video): the output says how
+#: much was lost.  Scripts test for it; ``--strict`` makes it an error instead.
+EXIT_DATA_LOST = 3
+#: Signals that stop a command the way Ctrl-C does.
+STOP_SIGNALS = tuple(getattr(signal, name) for name in ("SIGTERM", "SIGHUP")
+                     if hasattr(signal, name))
+
+
+class Stopped(KeyboardInterrupt):
+    """A stop signal (SIGTERM, SIGHUP) raised as Ctrl-C is, so the same clean-up runs."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(f"stopped by signal {signum}")
+        self.signum = signum
 
 
 class OneLineErrorParser(argparse.ArgumentParser):
@@ -46,12 +70,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=OneLineErrorParser)
     sub.required = True
     for name in SUBCOMMANDS:
-        try:
-            module = importlib.import_module(f"vass.cli.{name}")
-        except ModuleNotFoundError as exc:
-            if exc.name != f"vass.cli.{name}":
-                raise
-            continue  # a command not built yet in this checkout
+        module = importlib.import_module(f"vass.cli.{name}")
         sub_parser = module.register(sub)
         add_common_options(sub_parser)
         sub_parser.set_defaults(_run=module.run)
@@ -59,18 +78,66 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    """Run one ``vass`` command; returns the exit status (see the module's docstring)."""
+    # OpenCV's and FFmpeg's own log lines ([ WARN:0@...]) are not ours to show
+    os.environ.setdefault("OPENCV_LOG_LEVEL", "ERROR")
+    debug = "--debug" in (sys.argv[1:] if argv is None else argv)
     try:
-        return int(args._run(args) or 0)
+        with _stop_signals_as_interrupt(), _one_line_warnings(debug):
+            parser = build_parser()
+            args = parser.parse_args(argv)
+            return int(args._run(args) or 0)
     except InputError as exc:
-        if getattr(args, "debug", False):
+        if debug:
             raise
         print(f"vass: error: {exc}", file=sys.stderr)
         return EXIT_INPUT_ERROR
-    except KeyboardInterrupt:
-        print("vass: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        if debug:
+            raise
+        signum = exc.signum if isinstance(exc, Stopped) else int(signal.SIGINT)
+        print("vass: interrupted" + (f" by signal {signum}" if isinstance(exc, Stopped) else "")
+              + "; nothing complete was written", file=sys.stderr)
+        return 128 + signum
+    except OSError as exc:  # a full disk, a folder that vanished: the user's to fix, not a bug
+        if debug:
+            raise
+        where = f" ({exc.filename})" if exc.filename else ""
+        print(f"vass: error: {exc.strerror or exc}{where}; nothing complete was written: free "
+              "space or choose another output location", file=sys.stderr)
+        return EXIT_INPUT_ERROR
+
+
+@contextlib.contextmanager
+def _stop_signals_as_interrupt() -> Iterator[None]:
+    """SIGTERM and SIGHUP raise :class:`Stopped` (a KeyboardInterrupt) while the block runs."""
+    def stop(signum: int, frame: object) -> None:
+        raise Stopped(signum)
+
+    previous = {}
+    for signum in STOP_SIGNALS:
+        with contextlib.suppress(ValueError, OSError):  # not the main thread: leave them be
+            previous[signum] = signal.signal(signum, stop)
+    try:
+        yield
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+
+
+@contextlib.contextmanager
+def _one_line_warnings(debug: bool) -> Iterator[None]:
+    """Python warnings as ``vass: warning: <message>``, one line each; numerical
+    RuntimeWarnings (an empty mean on a short phase, say) only with ``--debug``."""
+    def show(message, category, filename, lineno, file=None, line=None) -> None:
+        text = " ".join(str(message).split())
+        print(f"vass: warning: {text}", file=file or sys.stderr)
+
+    with warnings.catch_warnings():
+        warnings.showwarning = show
+        if not debug:
+            warnings.simplefilter("ignore", RuntimeWarning)
+        yield
 
 
 def _version() -> str:

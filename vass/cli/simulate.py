@@ -9,7 +9,6 @@ robots as one batch and writes per-run metrics and a summary figure.
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 CONTROLLER_CHOICES = ("host", "st", "pid")
@@ -171,16 +170,18 @@ def _table(metrics: dict[str, dict]) -> str:
 
 def _compare(args, out: Path, names: list[str]) -> int:
     import pandas as pd
-    from tqdm import tqdm
 
     import sim
     from sim.figures import comparison_figure
     from sim.io import write_csv_atomic
     from sim.metrics import run_metrics
     from vass_base.atomic import write_text_atomic
+    from vass_base.progress import progress_bar
 
     results = {}
-    for name in tqdm(names, desc="controllers", disable=args.quiet, file=sys.stderr):
+    bar = progress_bar(len(names), "vass simulate", "controller", enabled=not args.quiet)
+    for name in names:
+        bar.update(1)
         results[name] = sim.simulate(name, perturbation=args.perturbation,
                                      led_offset=tuple(args.led_offset),
                                      led_height=args.led_height, **_options(args))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
 
@@ -15,9 +16,13 @@ the marker's height, a flag (ok, missing, ambiguous, interpolated) and sigma_x, 
 The threshold is set from each frame's dark level and lit tape; the LED is the light that moves
 (a static reflection or lamp never becomes the track); a motion model gates the candidates and
 limits the search to a small window around the prediction, so tracking runs at the decoder's
-speed.  Exit status 2 with one line 'vass: error: ...' when nothing useful came out (not a
-video, a calibration of another size, no LED anywhere); a truncated video is tracked up to
-where it stops, with a warning."""
+speed.  Beside the track, TRACK.json says how it was made and whether it is complete.
+
+Exit status: 0 done; 2 with one line 'vass: error: ...' when nothing useful came out (not a
+video, a calibration of another size, no LED anywhere) and nothing is written; 3 when the video
+is damaged or truncated: the frames that decode are tracked, and TRACK.json counts the frames
+lost; 130 (Ctrl-C), 143 (SIGTERM) or 129 (SIGHUP) when interrupted: the rows tracked so far go
+to TRACK.partial.csv, and an earlier complete TRACK.csv is left as it was."""
 
 EPILOG = """\
 examples:
@@ -104,8 +109,16 @@ def _check_args(args: argparse.Namespace) -> None:
         raise InputError("--interpolate-gaps must be >= 0")
     if args.max_frames is not None and args.max_frames < 1:
         raise InputError("--max-frames must be at least 1")
-    if not args.max_speed > 0:
-        raise InputError("--max-speed must be > 0 m/s")
+    if not (math.isfinite(args.max_speed) and args.max_speed > 0):
+        raise InputError(f"--max-speed must be a finite speed > 0 m/s, not {args.max_speed}")
+    if not math.isfinite(args.marker_height) or args.marker_height < 0:
+        raise InputError(f"--marker-height must be a height >= 0 m, not {args.marker_height}")
+    if args.threshold is not None and not (math.isfinite(args.threshold)
+                                           and args.threshold > 0):
+        raise InputError(f"--threshold must be a luma code > 0 (or left out to set it from "
+                         f"each frame), not {args.threshold}")
+    if args.clock_offset is not None and not math.isfinite(args.clock_offset):
+        raise InputError("--clock-offset must be a finite number of seconds")
     for option in ("output", "action_shot", "strobe", "tum"):
         value = getattr(args, option)
         if value is not None and Path(value).is_dir():
@@ -113,20 +126,64 @@ def _check_args(args: argparse.Namespace) -> None:
                              "file name")
     if args.log is None and (args.alignment or args.meta):
         raise InputError("--alignment and --meta place a log's reference path; give --log too")
+    for option in ("video", "calib", "background", "log", "meta", "alignment"):
+        value = getattr(args, option)
+        if value is not None and Path(value).is_dir():
+            raise InputError(f"{_role(option)} {value!r} is a folder; give the file")
 
 
-def _read_background(path: str | None, video: Path, size: tuple[int, int]):
+def _role(option: str) -> str:
+    return {"video": "the video", "calib": "--calib"}.get(option,
+                                                          f"--{option.replace('_', '-')}")
+
+
+def _check_paths(args: argparse.Namespace, background: str | None) -> None:
+    """No output over an input, no two outputs on one path (refused before any work)."""
+    from vass.tracking.io import sidecar_path
+    from vass_base.atomic import ensure_writable_dir, partial_path
+    from vass_base.paths import check_outputs
+
+    inputs = {_role(o): getattr(args, o) for o in ("video", "calib", "log", "meta",
+                                                    "alignment")}
+    inputs["the background image"] = background
+    outputs = {"-o": args.output, "the track's description": sidecar_path(args.output),
+               "the partial track of an interrupted run": partial_path(args.output),
+               "--action-shot": args.action_shot, "--strobe": args.strobe, "--tum": args.tum}
+    check_outputs(inputs, outputs)
+    for value in outputs.values():
+        if value is not None:
+            ensure_writable_dir(Path(value).parent if str(Path(value).parent) else Path("."))
+
+
+def _background_path(args: argparse.Namespace) -> str | None:
+    """--background, or grid.png beside the video (said on stderr) when action shots are
+    drawn; None otherwise."""
+    if not (args.action_shot or args.strobe):
+        return None
+    if args.background is not None:
+        return args.background
+    beside = Path(args.video).parent / "grid.png"
+    if beside.is_file():
+        if not args.quiet:
+            print(f"vass: note: the action shots are drawn on {str(beside)!r}, found beside "
+                  "the video (--background chooses another image)", file=sys.stderr)
+        return str(beside)
+    return None
+
+
+def _read_background(path: str | None, size: tuple[int, int]):
     import cv2
     import numpy as np
 
     from vass_base.errors import InputError
+    from vass_base.native_output import native_stderr_captured
 
     if path is None:
-        beside = video.parent / "grid.png"
-        if not beside.is_file():
-            return None
-        path = str(beside)
-    image = cv2.imread(path, cv2.IMREAD_UNCHANGED)
+        return None
+    if not Path(path).is_file():
+        raise InputError(f"background image {path!r} does not exist")
+    with native_stderr_captured():  # libpng's own "Read Error" line on a truncated file
+        image = cv2.imread(path, cv2.IMREAD_UNCHANGED)
     if image is None:
         raise InputError(f"background image {path!r} cannot be read; give a PNG or JPEG")
     if image.shape[1] != size[0] or image.shape[0] != size[1]:
@@ -140,25 +197,25 @@ def _read_background(path: str | None, video: Path, size: tuple[int, int]):
 def run(args: argparse.Namespace) -> int:
     import warnings
 
-    import numpy as np
-
     from calib.calibration import Calibration
-    from vass.tracking.io import write_track_csv
+    from vass.tracking.io import write_track_csv, write_track_sidecar
     from vass.tracking.pipeline import TrackingInterrupted, TrackWarning, track
-    from vass_base.atomic import ensure_writable_dir
+    from vass_base.atomic import partial_path
 
     _check_args(args)
+    background_path = _background_path(args)
+    _check_paths(args, background_path)
     calibration = Calibration.load(args.calib)
-    for option in ("output", "action_shot", "strobe", "tum"):
-        value = getattr(args, option)
-        if value is not None:
-            ensure_writable_dir(Path(value).parent if str(Path(value).parent) else Path("."))
+    shots = None
     recorder = None
     if args.action_shot or args.strobe:
         from vass.actionshot import TrailRecorder
 
+        # every input of the action shots is read now, not after minutes of tracking
+        shots = _ShotInputs(background=_read_background(background_path,
+                                                        calibration.image_size),
+                            **_reference(args))
         recorder = TrailRecorder(strobe_every=args.strobe_every if args.strobe else 0)
-    interrupted = None
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", TrackWarning)
         try:
@@ -169,33 +226,95 @@ def run(args: argparse.Namespace) -> int:
                           interpolate_gaps=args.interpolate_gaps, stream=args.stream,
                           max_frames=args.max_frames)
         except TrackingInterrupted as exc:
-            table, interrupted = exc.partial, exc
+            return _keep_partial(args, exc)
     for warning in caught:
-        if issubclass(warning.category, TrackWarning):
-            print(f"vass: warning: {warning.message}", file=sys.stderr)
+        print(f"vass: warning: {warning.message}", file=sys.stderr)
+    summary = table.attrs.get("summary", {})
     write_track_csv(table, args.output)
-    if interrupted is not None:
-        print(f"vass: interrupted: the {len(table)} frames tracked so far are in {args.output}",
-              file=sys.stderr)
-        return 130
+    write_track_sidecar(summary, args.output)
+    partial = partial_path(args.output)
+    if partial.exists():  # an earlier interrupted run's rows: this run's are complete
+        partial.unlink()
+        partial.with_suffix(".json").unlink(missing_ok=True)
     if args.tum:
         from vass.export import write_tum
 
         ok = table[table["flag"] == "ok"]
         write_tum(args.tum, ok["t"].to_numpy(), ok[["x", "y"]].to_numpy())
-    if recorder is not None and recorder.trail is not None:
-        _write_action_shots(args, table, calibration, recorder)
+    if shots is not None and recorder.trail is not None:
+        _write_action_shots(args, table, calibration, recorder, shots)
     if not args.quiet:
-        summary = table.attrs.get("summary", {})
-        flags = summary.get("flags", {})
-        ok = table["flag"] == "ok"
-        noise = float(np.nanmedian(np.hypot(table.loc[ok, "sigma_x"], table.loc[ok, "sigma_y"]))
-                      ) * 1000 if ok.any() else float("nan")
-        print(f"vass track: {len(table)} frames -> {args.output}: "
-              + ", ".join(f"{flags.get(k, 0)} {k}" for k in ("ok", "missing", "ambiguous",
-                                                              "interpolated") if flags.get(k))
-              + f"; median position sigma {noise:.2f} mm", file=sys.stderr)
+        print(_summary_line(table, args.output))
+    lost = int(summary.get("frames_lost") or 0)
+    if lost:
+        from vass.cli.main import EXIT_DATA_LOST
+
+        print(f"vass: warning: {lost} frames of the video could not be decoded; the track "
+              f"holds the {len(table)} that could (exit status {EXIT_DATA_LOST})",
+              file=sys.stderr)
+        return EXIT_DATA_LOST
     return 0
+
+
+def _keep_partial(args: argparse.Namespace, exc) -> int:
+    """Write an interrupted run's rows under the partial name; the complete name (an earlier
+    whole track, say) is left as it was."""
+    import signal
+
+    from vass.tracking.io import write_track_csv, write_track_sidecar
+    from vass_base.atomic import partial_path
+
+    table = exc.partial
+    target = partial_path(args.output)
+    cause = exc.__cause__
+    signum = getattr(cause, "signum", int(signal.SIGINT))
+    if len(table):
+        write_track_csv(table, target)
+        write_track_sidecar(table.attrs.get("summary", {}), target, partial=True)
+        print(f"vass: interrupted: the {len(table)} frames tracked so far are in "
+              f"{str(target)!r} (marked partial; {args.output!r} was not written)",
+              file=sys.stderr)
+    else:
+        print("vass: interrupted before the first frame; nothing was written", file=sys.stderr)
+    return 128 + signum
+
+
+def _summary_line(table, output: str) -> str:
+    import numpy as np
+
+    flags = table.attrs.get("summary", {}).get("flags", {})
+    ok = table["flag"] == "ok"
+    noise = float(np.nanmedian(np.hypot(table.loc[ok, "sigma_x"], table.loc[ok, "sigma_y"]))
+                  ) * 1000 if ok.any() else float("nan")
+    return (f"vass track: {len(table)} frames -> {output}: "
+            + ", ".join(f"{flags.get(k, 0)} {k}" for k in ("ok", "missing", "ambiguous",
+                                                            "interpolated") if flags.get(k))
+            + f"; median position sigma {noise:.2f} mm")
+
+
+class _ShotInputs:
+    """What the action shots draw besides the track, read before tracking starts."""
+
+    def __init__(self, background, reference=None, name: str | None = None) -> None:
+        self.background = background
+        self.reference = reference
+        self.name = name
+
+
+def _reference(args: argparse.Namespace) -> dict:
+    """The log's reference path and the run's name for the titles (empty without --log)."""
+    from vass.actionshot import read_placement, reference_from_log
+
+    if not args.log:
+        return {}
+    meta = args.meta
+    if meta is None and (Path(args.log).parent / "meta.json").is_file():
+        meta = str(Path(args.log).parent / "meta.json")
+    placement = read_placement(args.alignment, meta, args.clock_offset)
+    reference = reference_from_log(args.log, placement)
+    controller = _controller(meta)
+    name = f"{controller.upper()} run ({Path(args.video).name})" if controller else None
+    return {"reference": reference, "name": name}
 
 
 def _controller(meta: str | None) -> str | None:
@@ -211,29 +330,18 @@ def _controller(meta: str | None) -> str | None:
     return value if isinstance(value, str) else None
 
 
-def _write_action_shots(args: argparse.Namespace, table, calibration, recorder) -> None:
-    from vass.actionshot import draw_light_trail, draw_strobe, read_placement, reference_from_log
+def _write_action_shots(args: argparse.Namespace, table, calibration, recorder,
+                        shots: _ShotInputs) -> None:
+    from vass.actionshot import draw_light_trail, draw_strobe
 
-    video = Path(args.video)
-    background = _read_background(args.background, video, calibration.image_size)
-    reference = None
-    name = video.name
-    if args.log:
-        meta = args.meta
-        if meta is None and (Path(args.log).parent / "meta.json").is_file():
-            meta = str(Path(args.log).parent / "meta.json")
-        placement = read_placement(args.alignment, meta, args.clock_offset)
-        reference = reference_from_log(args.log, placement)
-        controller = _controller(meta)
-        if controller:
-            name = f"{controller.upper()} run ({video.name})"
+    name = shots.name or Path(args.video).name
     summary = table.attrs.get("summary", {})
     white = 255.0 if summary.get("full_range") else 235.0
     if args.action_shot:
         draw_light_trail(args.action_shot, recorder.trail, calibration, args.marker_height,
-                         table, background, reference, title=f"light trail of {name}",
-                         white=white)
+                         table, shots.background, shots.reference,
+                         title=f"light trail of {name}", white=white)
     if args.strobe:
         draw_strobe(args.strobe, recorder.samples, recorder.trail, calibration,
-                    args.marker_height, table, background, reference,
+                    args.marker_height, table, shots.background, shots.reference,
                     title=f"{name}: the LED every {args.strobe_every} frames", white=white)

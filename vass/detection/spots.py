@@ -17,6 +17,7 @@ the local background (median of a ring around it), give the sub-pixel centre.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 
 import cv2
@@ -29,6 +30,9 @@ from vass.detection.transfer import TRANSFERS, light_table
 
 _CELL = 64  # px, grouping cell of the full-frame search
 
+
+#: Largest luma code of any video the tracker reads (16-bit); a threshold must lie below.
+MAX_LUMA_CODE = 65535.0
 
 @dataclass(frozen=True)
 class DetectionConfig:
@@ -97,6 +101,11 @@ class DetectionConfig:
     bandpass_smoothing: float = 1.0
 
     def __post_init__(self) -> None:
+        if self.threshold is not None and not (math.isfinite(self.threshold)
+                                               and 0 < self.threshold < MAX_LUMA_CODE):
+            raise ValueError(f"threshold {self.threshold} is not a luma code: give a number "
+                             f"between 0 and the video's white (255 for 8-bit video), or none "
+                             "to set it from each frame")
         if self.method not in CENTROID_METHODS:
             raise ValueError(f"unknown centroid method {self.method!r}; use one of "
                              f"{', '.join(CENTROID_METHODS)}")

@@ -12,7 +12,7 @@ from __future__ import annotations
 import contextlib
 import os
 import shutil
-import uuid
+import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -30,25 +30,21 @@ UNKNOWN_VARIANCE = 1e6
 
 @contextlib.contextmanager
 def _fresh_path(target: Path) -> Iterator[Path]:
-    """A path beside ``target`` that does not exist yet (rosbags creates its outputs itself);
-    moved onto ``target`` on success, removed on failure."""
+    """A path that does not exist yet (rosbags creates its outputs itself) with ``target``'s
+    own name, inside a hidden staging folder beside it: a ROS 2 bag names its data file after
+    its folder, so the bag must be written under its final name.  Moved onto ``target`` on
+    success; the staging folder is removed either way."""
     folder = ensure_writable_dir(target.parent if str(target.parent) else Path("."))
-    tmp = folder / f".{target.name}.{uuid.uuid4().hex[:8]}{target.suffix}"
+    stage = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".incomplete", dir=folder))
+    tmp = stage / target.name
     try:
         yield tmp
-        old = None
         if target.exists():
-            old = folder / f".{target.name}.old.{uuid.uuid4().hex[:8]}"
+            old = stage / f"{target.name}.old"
             os.replace(target, old)
         os.replace(tmp, target)
-        if old is not None:
-            shutil.rmtree(old) if old.is_dir() else old.unlink()
-    except BaseException:
-        if tmp.is_dir():
-            shutil.rmtree(tmp, ignore_errors=True)
-        elif tmp.exists():
-            tmp.unlink()
-        raise
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
 
 
 def write_ground_truth_bag(path: str | os.PathLike[str], aligned: pd.DataFrame, *,

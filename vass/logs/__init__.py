@@ -13,6 +13,7 @@ import os
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
 from vass.logs.model import KNOWN_COLUMNS, REQUIRED_COLUMNS, Phase, RobotLog
@@ -33,7 +34,8 @@ _LENGTH_COLUMNS = ("x", "y", "x_r", "y_r", "v", "v_r")
 
 def read_log(path: str | os.PathLike[str], *, topic: str | None = None,
              columns: dict[str, str] | str | None = None, units: str = "m",
-             meta: str | os.PathLike[str] | dict[str, Any] | None = None) -> RobotLog:
+             meta: str | os.PathLike[str] | dict[str, Any] | bool | None = None,
+             angle_units: str = "auto") -> RobotLog:
     """Read a robot log of any supported kind.
 
     Parameters
@@ -48,8 +50,13 @@ def read_log(path: str | os.PathLike[str], *, topic: str | None = None,
     units
         Length unit of the log's positions and speeds: ``m`` (default), ``cm`` or ``mm``.
     meta
-        The simulator's meta.json (path or dict) for the run's phases; by default the
-        ``meta.json`` beside the log is read when there is one.
+        The simulator's meta.json (path or dict) for the run's phases; None (default): the
+        ``meta.json`` beside the log when there is one -- said in the log's notes, and ignored
+        with a warning when it is not one of ours; False: none.
+    angle_units
+        Unit of the log's heading ``theta``: ``rad`` (the contract), ``deg``, or ``auto``
+        (default): radians, unless the heading agrees with the direction of motion only when
+        read as degrees (then converted, with a warning).
 
     Raises
     ------
@@ -82,22 +89,30 @@ def read_log(path: str | os.PathLike[str], *, topic: str | None = None,
     table, more = validate_log_table(table, source, sort=sort)
     warnings += more
     table = _scale_lengths(table, UNITS[units])
-    if meta is None and (path.parent / "meta.json").is_file() and not path.is_dir():
-        meta = path.parent / "meta.json"
-    meta_dict = _load_meta(meta)
-    return RobotLog(table=table, source=source, phases=phases_from_meta(meta_dict),
-                    meta=meta_dict, warnings=tuple(warnings))
+    table = _heading_in_radians(table, angle_units, source, warnings)
+    beside = path.parent / "meta.json"
+    if meta is None and not path.is_dir() and beside.is_file():
+        meta_dict, phases, note = _meta_beside(beside)
+        if note:
+            warnings.append(note)
+    else:
+        meta_dict = _load_meta(meta or None)
+        phases = phases_from_meta(meta_dict)
+    return RobotLog(table=table, source=source, phases=phases, meta=meta_dict,
+                    warnings=tuple(warnings))
 
 
 def as_robot_log(log: Any, *, topic: str | None = None,
                  columns: dict[str, str] | str | None = None, units: str = "m",
-                 meta: str | os.PathLike[str] | dict[str, Any] | None = None) -> RobotLog:
+                 meta: str | os.PathLike[str] | dict[str, Any] | bool | None = None,
+                 angle_units: str = "auto") -> RobotLog:
     """A :class:`RobotLog` from a path, a DataFrame, a simulator result (``.log``, ``.meta``)
-    or a RobotLog (returned as is)."""
+    or a RobotLog (returned as is).  Options as for :func:`read_log`."""
     if isinstance(log, RobotLog):
         return log
     if isinstance(log, (str, os.PathLike)):
-        return read_log(log, topic=topic, columns=columns, units=units, meta=meta)
+        return read_log(log, topic=topic, columns=columns, units=units, meta=meta,
+                        angle_units=angle_units)
     if hasattr(log, "log") and isinstance(log.log, pd.DataFrame):  # sim.simulate's result
         if meta is None:
             meta = getattr(log, "meta", None)
@@ -114,21 +129,74 @@ def as_robot_log(log: Any, *, topic: str | None = None,
     if units not in UNITS:
         raise InputError(f"unknown length unit {units!r}; use one of {', '.join(UNITS)}")
     table = _scale_lengths(table, UNITS[units])
-    meta_dict = _load_meta(meta)
+    table = _heading_in_radians(table, angle_units, "DataFrame", warnings)
+    meta_dict = _load_meta(meta or None)
     return RobotLog(table=table, source="DataFrame", phases=phases_from_meta(meta_dict),
                     meta=meta_dict, warnings=tuple(warnings))
+
+
+#: Units the heading may be given in.
+ANGLE_UNITS = ("auto", "rad", "deg")
+
+
+def _heading_in_radians(table: pd.DataFrame, angle_units: str, source: str,
+                        warnings: list[str]) -> pd.DataFrame:
+    """``theta`` in radians: converted when given (or found) in degrees."""
+    from vass.logs.heading_units import detect_angle_unit
+
+    if angle_units not in ANGLE_UNITS:
+        raise InputError(f"unknown angle unit {angle_units!r}; use one of "
+                         f"{', '.join(ANGLE_UNITS)}")
+    if "theta" not in table.columns or angle_units == "rad":
+        return table
+    if angle_units == "auto":
+        found = detect_angle_unit(table["t"].to_numpy(float), table[["x", "y"]].to_numpy(float),
+                                  table["theta"].to_numpy(float))
+        if found != "deg":
+            return table
+        warnings.append(f"log {source}: the heading theta is in degrees (it follows the "
+                        "direction of motion only when read so); converted to radians "
+                        "(angle units 'rad' keep it as it is)")
+    table = table.copy()
+    table["theta"] = np.radians(table["theta"].to_numpy(float))
+    if "omega" in table.columns:
+        table["omega"] = np.radians(table["omega"].to_numpy(float))
+    if "omega_r" in table.columns:
+        table["omega_r"] = np.radians(table["omega_r"].to_numpy(float))
+    return table
+
+
+def _meta_beside(path: Path) -> tuple[dict[str, Any], tuple[Phase, ...], str | None]:
+    """The run's meta.json found beside the log (the user did not name it): used when it is
+    one of ours, else ignored with a note saying why."""
+    try:
+        meta = _load_meta(path)
+        phases = phases_from_meta(meta)
+    except InputError as exc:
+        return {}, (), (f"ignored {str(path)!r} beside the log ({exc}); name a run's "
+                        "meta.json explicitly to use its phases")
+    return meta, phases, None
 
 
 def phases_from_meta(meta: dict[str, Any]) -> tuple[Phase, ...]:
     """The run's phases from a meta.json dict (``"phases": [{"name", "start_s", "end_s"}]``)."""
     phases = []
-    for i, item in enumerate(meta.get("phases") or []):
+    items = meta.get("phases") or []
+    if not isinstance(items, list):
+        raise InputError("meta.json: 'phases' is not a list of {name, start_s, end_s}; fix or "
+                         "remove it")
+    for i, item in enumerate(items):
         try:
-            phases.append(Phase(str(item.get("name", f"phase {i + 1}")), float(item["start_s"]),
-                                float(item["end_s"])))
-        except (KeyError, TypeError, ValueError):
+            phase = Phase(str(item.get("name", f"phase {i + 1}")), float(item["start_s"]),
+                          float(item["end_s"]))
+        except (KeyError, TypeError, ValueError, AttributeError):
             raise InputError(f"meta.json: phase {i + 1} lacks start_s or end_s; fix or remove "
                              "the phases list") from None
+        if not (np.isfinite(phase.start_s) and np.isfinite(phase.end_s)
+                and phase.end_s > phase.start_s):
+            raise InputError(f"meta.json: phase {i + 1} ({phase.name}) does not end after it "
+                             "starts; fix or remove the phases list")
+        phases.append(phase)
     return tuple(phases)
 
 
@@ -142,6 +210,10 @@ def _load_meta(meta: str | os.PathLike[str] | dict[str, Any] | None) -> dict[str
         data = json.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise InputError(f"meta file {str(path)!r} does not exist") from None
+    except IsADirectoryError:
+        raise InputError(f"meta file {str(path)!r} is a folder; give the meta.json") from None
+    except PermissionError:
+        raise InputError(f"meta file {str(path)!r} cannot be read (permission denied)") from None
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise InputError(f"meta file {str(path)!r} is not valid JSON ({exc}); fix or remove "
                          "it") from None

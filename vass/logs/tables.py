@@ -65,9 +65,14 @@ def read_csv_table(path: str | os.PathLike[str], columns: dict[str, str] | None 
     """
     path = Path(path)
     try:
-        table = pd.read_csv(path, skipinitialspace=True, comment="#")
+        separator = _separator(path)
+        table = pd.read_csv(path, skipinitialspace=True, comment="#", sep=separator,
+                            decimal="," if separator == ";" and _decimal_comma(path) else ".")
     except FileNotFoundError:
         raise InputError(f"log {str(path)!r} does not exist; check the path") from None
+    except PermissionError:
+        raise InputError(f"log {str(path)!r} cannot be read (permission denied); check its "
+                         "permissions") from None
     except pd.errors.EmptyDataError:
         return pd.DataFrame()
     except (pd.errors.ParserError, UnicodeDecodeError) as exc:
@@ -75,6 +80,30 @@ def read_csv_table(path: str | os.PathLike[str], columns: dict[str, str] | None 
                          f"{str(exc).splitlines()[0]}); give a CSV with a header row") from None
     table.columns = [str(c).strip() for c in table.columns]
     return rename_columns(table, columns or {}, repr(str(path)))
+
+
+def _first_line(path: Path) -> str:
+    with open(path, encoding="utf-8", errors="replace") as handle:
+        for line in handle:
+            if line.strip() and not line.lstrip().startswith("#"):
+                return line
+    return ""
+
+
+def _separator(path: Path) -> str:
+    """``;`` for a table written with semicolons (spreadsheets in locales whose decimal mark is
+    a comma), tab for a tab-separated one, else ``,``."""
+    header = _first_line(path)
+    counts = {sep: header.count(sep) for sep in (",", ";", "\t")}
+    best = max(counts, key=counts.get)
+    return best if counts[best] > counts[","] else ","
+
+
+def _decimal_comma(path: Path) -> bool:
+    """Whether a semicolon table writes its numbers with a decimal comma (``0,25``)."""
+    with open(path, encoding="utf-8", errors="replace") as handle:
+        lines = [line for _, line in zip(range(5), handle, strict=False)][1:]
+    return any("," in line for line in lines)
 
 
 def read_mat_table(path: str | os.PathLike[str], columns: dict[str, str] | None = None
@@ -101,9 +130,14 @@ def read_mat_table(path: str | os.PathLike[str], columns: dict[str, str] | None 
     except NotImplementedError:
         raise InputError(f"log {str(path)!r} is a MATLAB v7.3 (HDF5) file; save it with "
                          "save(..., '-v7') or export a CSV") from None
-    except (MatReadError, ValueError, OSError) as exc:
-        raise InputError(f"log {str(path)!r} is not a readable MAT file ({exc}); save it with "
-                         "save(..., '-v7') or export a CSV") from None
+    except PermissionError:
+        raise InputError(f"log {str(path)!r} cannot be read (permission denied); check its "
+                         "permissions") from None
+    except (MatReadError, ValueError, OSError, TypeError, IndexError, UnicodeDecodeError,
+            KeyError) as exc:  # SciPy's reader fails in many ways on a file that is not MAT
+        reason = " ".join(str(exc).split())[:120] or exc.__class__.__name__
+        raise InputError(f"log {str(path)!r} is not a readable MAT file ({reason}); save it "
+                         "with save(..., '-v7') or export a CSV") from None
     variables = {k: v for k, v in data.items() if not k.startswith("__")}
     wanted = set(KNOWN_COLUMNS) | set((columns or {}).values())
     vectors = _mat_vectors(variables)
@@ -117,6 +151,10 @@ def read_mat_table(path: str | os.PathLike[str], columns: dict[str, str] | None 
     if not vectors:
         raise InputError(f"log {str(path)!r} holds no numeric vectors; store t, x, y, theta "
                          "as vectors of equal length")
+    if not (wanted & set(vectors)):
+        names = ", ".join(sorted(vectors)[:12])
+        raise InputError(f"log {str(path)!r} holds the vectors {names} but none of t, x, y, "
+                         "theta; name yours with --columns t=NAME,x=NAME,y=NAME,theta=NAME")
     lengths = {len(v) for k, v in vectors.items() if k in wanted}
     if len(lengths) > 1:
         sizes = ", ".join(f"{k}: {len(v)}" for k, v in vectors.items() if k in wanted)

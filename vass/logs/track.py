@@ -39,17 +39,11 @@ def read_track(track: str | os.PathLike[str] | pd.DataFrame) -> pd.DataFrame:
     if not isinstance(track, pd.DataFrame):
         path = Path(track)
         source = f"track {str(path)!r}"
-        try:
-            track = pd.read_csv(path, skipinitialspace=True)
-        except FileNotFoundError:
-            raise InputError(f"{source} does not exist; make it with 'vass track'") from None
-        except pd.errors.EmptyDataError:
-            raise InputError(f"{source} is empty; make it with 'vass track'") from None
-        except (pd.errors.ParserError, UnicodeDecodeError) as exc:
-            raise InputError(f"{source} is not a readable CSV ({exc.__class__.__name__}); make "
-                             "it with 'vass track'") from None
+        _check_not_partial(path, source)
+        track = _read_csv(path, source)
     table = track.copy()
     table.columns = [str(c).strip() for c in table.columns]
+    _check_not_a_log(table, source)
     missing = [c for c in ("t", "x", "y") if c not in table.columns]
     if missing:
         raise InputError(f"{source} has no column {', '.join(missing)}; expected the columns "
@@ -62,7 +56,7 @@ def read_track(track: str | os.PathLike[str] | pd.DataFrame) -> pd.DataFrame:
         if name not in table.columns:
             table[name] = np.nan
     for name in ("t", "x", "y", "sigma_x", "sigma_y"):
-        table[name] = pd.to_numeric(table[name], errors="coerce")
+        table[name] = _numeric(table[name], name, source)
     table["flag"] = table["flag"].astype(str).str.strip()
     t = table["t"].to_numpy(dtype=float)
     if len(t) == 0:
@@ -70,9 +64,14 @@ def read_track(track: str | os.PathLike[str] | pd.DataFrame) -> pd.DataFrame:
     if not np.isfinite(t).all():
         raise InputError(f"{source} has rows without a time t; make it with 'vass track'")
     step = np.diff(t)
-    if (step <= 0).any():
-        i = int(np.flatnonzero(step <= 0)[0])
-        raise InputError(f"{source}: times are not strictly increasing (row {i + 2}: t = "
+    if (step == 0).any():
+        i = int(np.flatnonzero(step == 0)[0])
+        raise InputError(f"{source}: rows {i + 2} and {i + 3} have the same time t = "
+                         f"{t[i]:.6f} s; each row is one frame at its own time (remove the "
+                         "repeated rows)")
+    if (step < 0).any():
+        i = int(np.flatnonzero(step < 0)[0])
+        raise InputError(f"{source}: times are not increasing (row {i + 3}: t = "
                          f"{t[i + 1]:.6f} s after {t[i]:.6f} s); sort it by time")
     xy = table[["x", "y"]].to_numpy(dtype=float)
     table["usable"] = table["flag"].isin(MEASURED_FLAGS).to_numpy() & np.isfinite(xy).all(axis=1)
@@ -81,3 +80,61 @@ def read_track(track: str | os.PathLike[str] | pd.DataFrame) -> pd.DataFrame:
         raise InputError(f"{source} has only {n_usable} rows with flag ok and a position; at "
                          f"least {MIN_TRACK_ROWS} are needed (is the LED visible in the video?)")
     return table
+
+
+#: Columns of a robot log that a track never has: a file holding them was given as the track.
+_LOG_ONLY_COLUMNS = ("theta", "v_r", "omega_r", "x_r", "y_r", "omega")
+
+
+def _read_csv(path: Path, source: str) -> pd.DataFrame:
+    if path.is_dir():
+        raise InputError(f"{source} is a folder; give the track.csv that 'vass track' wrote")
+    try:
+        return pd.read_csv(path, skipinitialspace=True)
+    except FileNotFoundError:
+        raise InputError(f"{source} does not exist; make it with 'vass track'") from None
+    except PermissionError:
+        raise InputError(f"{source} cannot be read (permission denied); check its "
+                         "permissions") from None
+    except pd.errors.EmptyDataError:
+        raise InputError(f"{source} is empty; make it with 'vass track'") from None
+    except (pd.errors.ParserError, UnicodeDecodeError) as exc:
+        raise InputError(f"{source} is not a readable CSV ({exc.__class__.__name__}); make "
+                         "it with 'vass track'") from None
+
+
+def _check_not_partial(path: Path, source: str) -> None:
+    """Refuse the rows of an interrupted run: by name (``track.partial.csv``) or by the
+    description beside the file."""
+    import json
+
+    from vass_base.atomic import is_partial_path
+
+    status = None
+    sidecar = path.with_suffix(".json")
+    if sidecar.is_file():
+        try:
+            status = json.loads(sidecar.read_text(encoding="utf-8")).get("status")
+        except (OSError, ValueError, AttributeError):
+            status = None
+    if is_partial_path(path) or status == "partial":
+        raise InputError(f"{source} is the partial result of an interrupted 'vass track'; "
+                         "track the whole video again")
+
+
+def _check_not_a_log(table: pd.DataFrame, source: str) -> None:
+    own = [c for c in _LOG_ONLY_COLUMNS if c in table.columns]
+    if own and "flag" not in table.columns:
+        raise InputError(f"{source} looks like a robot log (it has {', '.join(own)}), not a "
+                         "track.csv of 'vass track'; the order is 'vass align TRACK LOG'")
+
+
+def _numeric(column: pd.Series, name: str, source: str) -> pd.Series:
+    """The column as numbers; a text value (not an empty field) is an error naming it."""
+    values = pd.to_numeric(column, errors="coerce")
+    bad = values.isna() & column.notna() & (column.astype(str).str.strip() != "")
+    if bad.any():
+        i = int(np.flatnonzero(bad.to_numpy())[0])
+        raise InputError(f"{source}: column {name} holds text ({str(column.iloc[i])!r} in row "
+                         f"{i + 2}), not numbers; give the track.csv that 'vass track' wrote")
+    return values

@@ -18,6 +18,11 @@ MIN_ROWS = 10
 MAX_NAN_SHARE = 0.5
 #: A median time step above this (s) means the times are not in seconds.
 MAX_MEDIAN_STEP_S = 1.0
+#: A median time step below this (s), a pose logged at more than 10 kHz, means the same: robot
+#: controllers and odometry run at 10 Hz to 1 kHz.
+MIN_MEDIAN_STEP_S = 1e-4
+#: Columns only a camera track has: a "log" holding them is a track.csv given as the log.
+_TRACK_ONLY_COLUMNS = ("flag", "sigma_x", "sigma_y", "u", "v")
 
 
 def validate_log_table(table: pd.DataFrame, source: str, *, sort: bool = False
@@ -42,6 +47,11 @@ def validate_log_table(table: pd.DataFrame, source: str, *, sort: bool = False
         duplicate times (when ``sort`` is false), or times that are not in seconds.
     """
     warnings: list[str] = []
+    track_like = [c for c in _TRACK_ONLY_COLUMNS if c in table.columns]
+    if len(track_like) >= 2 and "theta" not in table.columns:
+        raise InputError(f"log {source} looks like a camera track (it has "
+                         f"{', '.join(track_like)}), not a robot log; the order is "
+                         "'vass align TRACK LOG'")
     if len(table.columns) == 0 or len(table) == 0:
         what = "has a header but no rows" if len(table.columns) else "is empty"
         raise InputError(f"log {source} {what}; give a log with at least {MIN_ROWS} rows")
@@ -115,4 +125,9 @@ def validate_log_table(table: pd.DataFrame, source: str, *, sort: bool = False
     if median_step > MAX_MEDIAN_STEP_S:
         raise InputError(f"log {source}: the median time step is {median_step:g}, which is not a "
                          "robot log in seconds (milliseconds or nanoseconds?); convert t to s")
+    if median_step < MIN_MEDIAN_STEP_S:
+        raise InputError(f"log {source}: the median time step is {median_step:.3g} s, a pose "
+                         f"{1 / median_step:.3g} times a second, and the log spans only "
+                         f"{t[-1] - t[0]:.3g} s: its times are not in seconds (divided by 1000 "
+                         "once too often?); convert t to s")
     return table, warnings

@@ -30,3 +30,22 @@ def write_track_csv(table: pd.DataFrame, path: str | os.PathLike[str]) -> Path:
     with atomic_path(path) as tmp:
         out.to_csv(tmp, index=False, na_rep="")
     return Path(path)
+
+
+def sidecar_path(track_path: str | os.PathLike[str]) -> Path:
+    """Where a track's description goes: ``track.csv`` -> ``track.json``."""
+    return Path(track_path).with_suffix(".json")
+
+
+def write_track_sidecar(summary: dict, track_path: str | os.PathLike[str], *,
+                        partial: bool = False) -> Path:
+    """Write ``track.json`` beside ``track.csv``: what was tracked and how, and whether the
+    track is whole (``"complete"``), was interrupted (``"partial"``) or lost frames of a damaged
+    video (``"frames_lost"``, also counted).  Written atomically, after the CSV."""
+    from vass_base.atomic import write_json_atomic
+
+    lost = summary.get("frames_lost") or 0
+    status = "partial" if partial else ("frames_lost" if lost else "complete")
+    data = {"schema": "vass-track", "schema_version": 1, "status": status,
+            "track": Path(track_path).name, **summary}
+    return write_json_atomic(sidecar_path(track_path), data)

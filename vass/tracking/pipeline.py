@@ -21,7 +21,6 @@ the rows decoded so far and a :class:`TrackWarning`; an interrupted run raises
 from __future__ import annotations
 
 import dataclasses
-import sys
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -196,24 +195,25 @@ def track(video_path: str | Path, calibration: Calibration | str | Path, *,
     with VideoSource(video_path, stream=opts.stream, threads=opts.threads) as source:
         info = source.info
         calib.intrinsics.check_image_size(info.width, info.height, f"the video {source.path!r}")
+        _check_against_video(opts, calib, info)
         px_per_m = scale_px_per_m(calib, opts.marker_height)
         tracker = LedTracker(opts.tracker, px_per_m, (info.width, info.height))
         rows = _Rows()
         counts = {"lit_frames": 0, "full_frame_searches": 0}
-        interrupted = False
+        interrupted: KeyboardInterrupt | None = None
         try:
             _track_frames(source, calib, opts, tracker, rows, counts, recorder, progress)
-        except KeyboardInterrupt:
-            interrupted = True
+        except KeyboardInterrupt as exc:  # Ctrl-C, or a stop signal raised as one
+            interrupted = exc
         for index, spot, flag in tracker.finish():
             rows.set(index, spot, flag)
         stop = source.stop
         table = _table(rows, calib, opts)
         summary = _summary(table, source, counts, opts, px_per_m, tracker.acquisition,
-                           interrupted)
+                           interrupted is not None)
         table.attrs["summary"] = summary
-    if interrupted:
-        raise TrackingInterrupted(table)
+    if interrupted is not None:
+        raise TrackingInterrupted(table) from interrupted
     n_frames = len(table)
     if n_frames == 0:
         reason = f": {stop.reason}" if stop else ""
@@ -253,7 +253,7 @@ def _track_frames(source: VideoSource, calib: Calibration, opts: TrackOptions,
                   tracker: LedTracker, rows: _Rows, counts: dict[str, int], recorder: Any,
                   progress: bool) -> None:
     """The per-frame loop (see module docs)."""
-    from tqdm import tqdm
+    from vass_base.progress import progress_bar
 
     info = source.info
     intrinsics = calib.intrinsics
@@ -263,8 +263,8 @@ def _track_frames(source: VideoSource, calib: Calibration, opts: TrackOptions,
     if opts.max_frames is not None:
         total = min(total or opts.max_frames, opts.max_frames)
     last_v = info.height / 2.0
-    bar = tqdm(total=total, unit="frame", desc="tracking", disable=not progress,
-               file=sys.stderr, dynamic_ncols=True, leave=False)
+    bar = progress_bar(total, "tracking", "frame", enabled=progress, dynamic_ncols=True,
+                       leave=False)
     try:
         for frame in source.frames():
             if opts.max_frames is not None and frame.index >= opts.max_frames:
@@ -346,6 +346,33 @@ def _table(rows: _Rows, calib: Calibration, opts: TrackOptions) -> pd.DataFrame:
     return table
 
 
+def _check_against_video(opts: TrackOptions, calib: Calibration, info: Any) -> None:
+    """Options that only the camera and the video can refute: a marker above the camera (a
+    height in cm typed for m), a threshold beyond the video's white."""
+    camera_height = float(calib.camera.pose.height)
+    if opts.marker_height >= camera_height:
+        raise InputError(f"marker height {opts.marker_height:g} m is at or above the camera "
+                         f"({camera_height:.2f} m above the floor); heights are in metres "
+                         "(30 cm is 0.30)")
+    threshold = opts.detection.threshold
+    if threshold is not None and threshold >= info.luma_max:
+        raise InputError(f"threshold {threshold:g} is at or above the video's white "
+                         f"({info.luma_max}); give a luma code below it, or none to set it "
+                         "from each frame")
+
+
+def _frames_lost(decoded: int, in_index: int | None, source: VideoSource,
+                 interrupted: bool) -> int:
+    """Frames the container promised that could not be decoded (0 when none were lost, or
+    when an interrupted run stopped on purpose)."""
+    if interrupted:
+        return 0
+    lost = int(source.skipped_packets or 0)
+    if source.stop is not None and in_index:
+        lost = max(lost, int(in_index) - decoded)
+    return lost
+
+
 def _summary(table: pd.DataFrame, source: VideoSource, counts: dict[str, int],
              opts: TrackOptions, px_per_m: float, acquisition: str,
              interrupted: bool) -> dict[str, Any]:
@@ -360,6 +387,7 @@ def _summary(table: pd.DataFrame, source: VideoSource, counts: dict[str, int],
         "lit_frames": counts["lit_frames"],
         "full_frame_searches": counts["full_frame_searches"],
         "decode_stop": source.stop.reason if source.stop else None,
+        "frames_lost": _frames_lost(len(table), info.frame_count, source, interrupted),
         "skipped_packets": source.skipped_packets, "interrupted": interrupted,
         "acquisition": acquisition,
         "marker_height_m": opts.marker_height, "px_per_m": px_per_m,

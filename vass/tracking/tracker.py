@@ -30,6 +30,7 @@ image does not matter for gates.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -45,6 +46,8 @@ from vass.tracking.motion import (
     update,
 )
 
+#: Fastest a tracked robot may be set to move (m/s): ten times a fast lab robot (2 m/s).
+MAX_PLAUSIBLE_SPEED = 20.0
 
 @dataclass(frozen=True)
 class TrackerConfig:
@@ -99,8 +102,14 @@ class TrackerConfig:
     def __post_init__(self) -> None:
         for name in ("max_speed", "accel_sigma", "gate_sigma", "min_gate", "measurement_sigma",
                      "static_radius", "min_travel"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"tracker setting {name} must be > 0")
+            value = getattr(self, name)
+            if not (value > 0 and math.isfinite(value)):
+                raise ValueError(f"tracker setting {name} must be a finite number > 0, not "
+                                 f"{value}")
+        if self.max_speed > MAX_PLAUSIBLE_SPEED:
+            raise ValueError(f"max_speed {self.max_speed:g} m/s is beyond any planar robot "
+                             f"(at most {MAX_PLAUSIBLE_SPEED:g} m/s): the gate would take any "
+                             "light for the LED; speeds are in m/s")
         if self.survey_interval < 1 or self.coast_frames < 0 or self.confirm_frames < 1:
             raise ValueError("survey_interval and confirm_frames must be >= 1, coast_frames "
                              ">= 0")

@@ -1,0 +1,119 @@
+"""Whether an alignment can be trusted, and if not, why.
+
+Every ``alignment.json`` carries ``reliable`` and ``reliability_notes``.  The checks look for what
+a plausible but wrong input leaves behind even when the fit converges: the log of another run of
+the same path, a heading in the wrong unit, lengths in the wrong unit, too little overlap.  Each
+threshold sits far from what a right log gives and is explained where it is defined.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+#: Speed correlation below which the motions match only roughly.  With the right log the two
+#: speed profiles differ by the camera's ~1 mm/s of smoothed speed noise against speed changes of
+#: ~100 mm/s, and an odometry scale error leaves the correlation unchanged: r > 0.99 on the
+#: simulator's runs.  Below 0.9 a tenth of the speed variance is unexplained.
+MIN_RELIABLE_CORRELATION = 0.9
+#: Robust residual of the joint fit, in units of the camera's stated noise, above which the log
+#: does not describe the motion the camera saw.  The right log leaves the camera's noise (ratio
+#: ~1; the tracker's stated sigma is conservative, so usually below 1); the log of another run of
+#: the same path leaves the difference between two runs, centimetres, ~20x.
+MAX_RESIDUAL_RATIO = 5.0
+#: Residual (m) below which the ratio test is not applied: a camera claiming 0.05 mm of noise is
+#: not failed for a 0.3 mm residual that is still far below any physical disagreement.
+RESIDUAL_FLOOR_M = 1e-3
+#: Time-offset uncertainty, in frame periods, above which the offset is not pinned down.  The
+#: right log gives ~0.05 frame periods (1.5 ms at 29.97 fps).
+MAX_OFFSET_SIGMA_FRAMES = 1.0
+#: Relative length disagreement beyond which the log's scale is suspect (SE(2) only).
+MAX_SCALE_ERROR = 0.05
+#: Agreement of heading and direction of motion (see vass.logs.heading_units) below which the
+#: heading does not describe the robot.
+MIN_HEADING_CONSISTENCY = 0.5
+#: Share of rows the robust fit down-weights as outliers beyond which the fit is dominated by
+#: them (reflections and swaps are rare: a few rows in a thousand).
+MAX_OUTLIER_SHARE = 0.1
+
+
+@dataclass(frozen=True)
+class ReliabilityInputs:
+    """What the checks look at (each may be NaN or None when it does not apply).
+
+    Parameters
+    ----------
+    correlation
+        Peak speed correlation of the offset search (None when the offset was given).
+    residual_sigma_m
+        Robust standard deviation of the joint fit's residuals per axis (m).
+    camera_noise_m
+        The camera track's stated noise per axis (median of sigma_x, sigma_y; m).
+    offset_sigma_s
+        One-sigma uncertainty of the time offset (s; 0 when fixed).
+    frame_period_s
+        The track's median time step (s).
+    scale
+        Log length / camera length factor (the Sim(2) check's).
+    scale_fitted
+        Whether the scale is part of the transform (then a scale far from 1 is not a note).
+    heading_consistency
+        Agreement of the log's heading with its direction of motion (NaN: not measurable).
+    outlier_share
+        Share of rows down-weighted as outliers.
+    """
+
+    correlation: float | None
+    residual_sigma_m: float
+    camera_noise_m: float
+    offset_sigma_s: float
+    frame_period_s: float
+    scale: float
+    scale_fitted: bool
+    heading_consistency: float
+    outlier_share: float
+
+
+def assess(inputs: ReliabilityInputs) -> tuple[bool, list[str]]:
+    """``(reliable, notes)``: reliable when no check raised a note."""
+    notes: list[str] = []
+    r = inputs.correlation
+    if r is not None and np.isfinite(r) and r < MIN_RELIABLE_CORRELATION:
+        notes.append(f"weak speed correlation between log and video (r = {r:.3f}, below "
+                     f"{MIN_RELIABLE_CORRELATION}): the motions match only roughly")
+    noise = inputs.camera_noise_m
+    resid = inputs.residual_sigma_m
+    if (np.isfinite(resid) and np.isfinite(noise) and noise > 0
+            and resid > max(MAX_RESIDUAL_RATIO * noise, RESIDUAL_FLOOR_M)):
+        notes.append(f"the joint fit leaves {resid * 1000:.1f} mm of residual, {resid / noise:.0f} "
+                     f"times the camera's noise ({noise * 1000:.2f} mm): the log does not "
+                     "describe the motion the camera saw (the log of another run?)")
+    period = inputs.frame_period_s
+    if (np.isfinite(inputs.offset_sigma_s) and np.isfinite(period) and period > 0
+            and inputs.offset_sigma_s > MAX_OFFSET_SIGMA_FRAMES * period):
+        notes.append(f"the time offset is uncertain by {inputs.offset_sigma_s * 1000:.1f} ms, "
+                     f"more than a frame period ({period * 1000:.1f} ms)")
+    if not inputs.scale_fitted and np.isfinite(inputs.scale) \
+            and abs(inputs.scale - 1.0) > MAX_SCALE_ERROR:
+        notes.append(f"the log's lengths are {1 / inputs.scale:.3f} times the camera's (unit, "
+                     "wheel radius?)")
+    h = inputs.heading_consistency
+    if np.isfinite(h) and h < MIN_HEADING_CONSISTENCY:
+        notes.append(f"the log's heading does not follow its direction of motion (agreement "
+                     f"{h:.2f} of 1): wrong unit, wrong column, or another robot's")
+    if np.isfinite(inputs.outlier_share) and inputs.outlier_share > MAX_OUTLIER_SHARE:
+        notes.append(f"{100 * inputs.outlier_share:.0f} % of the camera rows are outliers to the "
+                     "fit")
+    return not notes, notes
+
+
+def robust_sigma(residuals: np.ndarray) -> float:
+    """Per-axis standard deviation from the median absolute deviation of (N, 2) residuals (m),
+    pooled over both axes (1.4826 MAD is sigma for Gaussian noise, and ignores outliers)."""
+    r = np.asarray(residuals, dtype=float)
+    r = r[np.all(np.isfinite(r), axis=1)]
+    if len(r) == 0:
+        return float("nan")
+    centred = r - np.median(r, axis=0)
+    return float(1.4826 * np.median(np.abs(centred)))
