@@ -125,7 +125,8 @@ class Intrinsics:
     def from_dict(cls, data: dict) -> Intrinsics:
         k = np.asarray(data["intrinsic_matrix"], dtype=float)
         distortion = data.get("distortion", {"model": "none", "coefficients": []})
-        return cls(width=int(data["image_size"][0]), height=int(data["image_size"][1]),
+        width, height = image_size_of(data["image_size"])
+        return cls(width=width, height=height,
                    fx=float(k[0, 0]), fy=float(k[1, 1]), cx=float(k[0, 2]), cy=float(k[1, 2]),
                    skew=float(k[0, 1]),
                    distortion=LensDistortion(distortion["model"],
@@ -134,6 +135,27 @@ class Intrinsics:
                    exposure_time=float(data.get("exposure_s", 0.0)),
                    name=str(data.get("name", "custom")))
 
+
+
+def image_size_of(value: object) -> tuple[int, int]:
+    """``[width, height]`` of a calibration file as two positive integers (px).
+
+    A ``"2704x1520"`` string, which other tools write, is read as such; anything else that is
+    not two whole positive numbers is refused (a string is not indexed character by character).
+    """
+    if isinstance(value, str):
+        parts = value.lower().replace("×", "x").split("x")
+    elif isinstance(value, (list, tuple)):
+        parts = list(value)
+    else:
+        parts = []
+    try:
+        numbers = [float(p) for p in parts]
+    except (TypeError, ValueError):
+        numbers = []
+    if len(numbers) != 2 or not all(n > 0 and float(n).is_integer() for n in numbers):
+        raise InputError(f"image_size {value!r} is not [width, height] in whole pixels")
+    return int(numbers[0]), int(numbers[1])
 
 @dataclass(frozen=True)
 class Camera:

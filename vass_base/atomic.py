@@ -181,3 +181,19 @@ def _remove(path: Path) -> None:
         shutil.rmtree(path)
     elif path.exists() or path.is_symlink():
         path.unlink()
+
+
+@contextlib.contextmanager
+def removed_if_left_empty(directory: str | os.PathLike[str]) -> Iterator[Path]:
+    """Create ``directory`` for the block's outputs; if the block fails and leaves it empty,
+    remove it again (a failed command leaves no empty folder behind)."""
+    path = Path(directory)
+    existed = path.exists()
+    folder = ensure_writable_dir(path)
+    try:
+        yield folder
+    except BaseException:
+        if not existed:
+            with contextlib.suppress(OSError):
+                folder.rmdir()  # only succeeds when empty
+        raise

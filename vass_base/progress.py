@@ -3,7 +3,7 @@
 A tqdm bar redraws itself many times a second; sent to a file or a job scheduler's log it leaves
 kilobytes of carriage returns.  :func:`progress_bar` gives the bar only when stderr is a
 terminal, and otherwise a line such as ``vass track: 40% (932/2330 frame)`` at every tenth of
-the work or every 30 s, whichever comes first.
+the work or every 30 s, whichever comes first, and nothing for work that ends within 5 s.
 """
 
 from __future__ import annotations
@@ -16,6 +16,9 @@ from typing import Any, TextIO
 LINE_INTERVAL_S = 30.0
 #: Fraction of the work between two plain progress lines at most.
 LINE_FRACTION = 0.1
+#: Work shorter than this (s) prints no plain line at all: the contract shows progress on work
+#: longer than a few seconds, and a short command's stderr keeps only its one-line messages.
+LINE_DELAY_S = 5.0
 
 
 class LineProgress:
@@ -39,13 +42,15 @@ class LineProgress:
         self.unit = unit
         self.file = file
         self.n = 0
-        self._last_time = time.monotonic()
+        self._start = self._last_time = time.monotonic()
         self._last_n = 0
 
     def update(self, n: int = 1) -> None:
         self.n += n
         now = time.monotonic()
         step = (self.total or 0) * LINE_FRACTION
+        if now - self._start < LINE_DELAY_S:
+            return
         if (step and self.n - self._last_n >= step) or now - self._last_time >= LINE_INTERVAL_S:
             self._emit()
             self._last_time, self._last_n = now, self.n

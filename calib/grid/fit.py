@@ -44,6 +44,7 @@ LED's), and a warning says when that exceeds the project's 1 mm target.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 
 import cv2
@@ -99,6 +100,9 @@ class FitConfig:
         (<= 8 px), so that the grid, not the profile, fixes the distortion's shape.
     check_height
         Height (m) of the plane on which the predicted position error is reported (the LED's).
+    error_bound_mm
+        Predicted RMS error on that plane (mm) above which the fit warns (default: the project's
+        1 mm target); below it no warning is given, however nadir the view.
     """
 
     refine: tuple[str, ...] | None = None
@@ -108,6 +112,23 @@ class FitConfig:
     centre_prior: float = 15.0
     distortion_prior_px: float = 10.0
     check_height: float = 0.3
+    error_bound_mm: float = TARGET_ERROR_MM
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.check_height) and 0.0 <= self.check_height < 10.0):
+            raise InputError(f"the check height is the height (m, >= 0, below the camera) of "
+                             f"the plane the predicted error is reported on, not "
+                             f"{self.check_height}")
+        if self.camera_height is not None and not (math.isfinite(self.camera_height)
+                                                   and self.camera_height > 0):
+            raise InputError(f"the camera height must be a positive number of metres, not "
+                             f"{self.camera_height}")
+        if not (math.isfinite(self.camera_height_sigma) and self.camera_height_sigma > 0):
+            raise InputError("the camera height's uncertainty must be a positive number of "
+                             "metres")
+        if not (math.isfinite(self.error_bound_mm) and self.error_bound_mm > 0):
+            raise InputError(f"the error bound must be a positive number of mm, not "
+                             f"{self.error_bound_mm}")
 
 
 @dataclass(frozen=True)
@@ -486,7 +507,7 @@ def _add_statistics(fit: CameraFit, model: _Model, p: np.ndarray, base: Intrinsi
     if coverage < WARN_COVERAGE:
         warnings.append(f"the grid covers only {100 * coverage:.0f} % of the image; positions "
                         "outside it rely on the lens profile")
-    if 1000 * err_plane > TARGET_ERROR_MM:
+    if 1000 * err_plane > config.error_bound_mm:
         hint = ("measure the camera height to 1 cm and pass --camera-height"
                 if config.camera_height is None else "measure the camera height more precisely")
         coupled = (f" (focal length and height correlated at {corr:+.2f})"
@@ -494,7 +515,8 @@ def _add_statistics(fit: CameraFit, model: _Model, p: np.ndarray, base: Intrinsi
         warnings.append(f"this view cannot separate the focal length from the camera height"
                         f"{coupled}: height {height:.3f} +- {100 * pose_sig[0]:.1f} cm, so "
                         f"positions {config.check_height:g} m above the floor are uncertain by "
-                        f"{1000 * err_plane:.1f} mm RMS; {hint}")
+                        f"{1000 * err_plane:.1f} mm RMS (bound {config.error_bound_mm:g} mm); "
+                        f"{hint}")
     fit.stats.update({
         "rms_px": rms_px,
         "max_px": float(norm.max()),

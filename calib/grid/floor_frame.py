@@ -60,7 +60,13 @@ def origin_index(spec: str, indices: np.ndarray, uv: np.ndarray,
     match = re.fullmatch(r"([-+]?\d+)\s*,\s*([-+]?\d+)", text)
     if match:
         base = _corner(indices, DEFAULT_ORIGIN)
-        return (base[0] + int(match.group(1)), base[1] + int(match.group(2)))
+        chosen = (base[0] + int(match.group(1)), base[1] + int(match.group(2)))
+        lo, hi = indices.min(axis=0), indices.max(axis=0)
+        if not (lo[0] <= chosen[0] <= hi[0] and lo[1] <= chosen[1] <= hi[1]):
+            raise InputError(f"--origin {spec!r} is outside the detected grid, which spans "
+                             f"{hi[0] - lo[0]} x {hi[1] - lo[1]} cells from its bottom-left "
+                             "corner; give I,J within it")
+        return chosen
     raise InputError(f"cannot read --origin {spec!r}; use one of {', '.join(CORNERS)}, centre, "
                      "I,J (cells from the bottom-left corner) or px:U,V (the intersection "
                      "nearest that pixel)")

@@ -18,11 +18,29 @@ from sim.control.st import SuperTwistingController, signed_power
 CONTROLLERS = ("host", "st", "pid")
 
 
+def gain_names(controller_class: type) -> tuple[str, ...]:
+    """The gains a controller class takes (its dataclass fields, less bookkeeping ones)."""
+    from dataclasses import fields
+
+    return tuple(f.name for f in fields(controller_class) if f.init
+                 and not f.name.endswith("_name") and f.name != "preset_name")
+
+
 def make_controller(name: str, preset: str = "paper", **gains: float):
     """A controller by name (``host``, ``st``, ``pid``) with its preset and overridden gains."""
     from vass_base.errors import InputError
 
     key = str(name).lower()
+    classes = {"host": HostController, "st": SuperTwistingController, "pid": PidController}
+    if key in classes:
+        known = gain_names(classes[key])
+        unknown = sorted(set(gains) - set(known))
+        if unknown:
+            owners = [other for other, cls in classes.items()
+                      if other != key and set(unknown) <= set(gain_names(cls))]
+            hint = f" ({'/'.join(owners).upper()}'s)" if owners else ""
+            raise InputError(f"{key.upper()} has no gain {', '.join(unknown)}{hint}; its gains "
+                             f"are {', '.join(known)}")
     if key == "host":
         return HostController.preset(preset, **gains)
     if key == "st":

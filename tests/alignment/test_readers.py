@@ -261,8 +261,13 @@ def test_track_flags_and_sorting(tmp_path):
     track.loc[25, ["x", "y"]] = np.nan
     read = read_track(track)
     assert int(read["usable"].sum()) == 27
-    track.loc[5, "t"] = track.loc[4, "t"]
-    with pytest.raises(InputError, match="strictly increasing"):
-        read_track(track)
+    repeated = track.copy()
+    repeated.loc[5, "t"] = repeated.loc[4, "t"]
+    with pytest.raises(InputError, match="have the same time"):
+        read_track(repeated)
+    backwards = track.copy()
+    backwards.loc[5, "t"] = repeated.loc[3, "t"]
+    with pytest.raises(InputError, match="sort it by time"):
+        read_track(backwards)
     with pytest.raises(InputError, match="make it with 'vass track'"):
         read_track(tmp_path / "none.csv")

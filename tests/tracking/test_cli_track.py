@@ -49,7 +49,7 @@ def test_track_writes_the_csv_action_shots_and_tum(default_clip, calib_file, tmp
     assert np.allclose(tum[:, 1:3], table.loc[table.flag == "ok", ["x", "y"]], atol=1e-6)
     for name in ("shot.png", "strobe.png"):
         assert cv2.imread(str(tmp_path / name)) is not None
-    summary = capsys.readouterr().err
+    summary = capsys.readouterr().out  # summaries go to stdout, messages to stderr
     assert "84 ok, 6 missing" in summary
 
 
@@ -99,15 +99,21 @@ def test_missing_calibration_is_status_2(default_clip, tmp_path, capsys):
 
 def test_truncated_video_warns_and_keeps_what_was_tracked(default_clip, calib_file, tmp_path,
                                                           capsys):
+    import json
+
     data = default_clip.path.read_bytes()
     cut = tmp_path / "cut.mp4"
     cut.write_bytes(data[: len(data) // 2])
     out = tmp_path / "track.csv"
-    assert main(["track", str(cut), "--calib", str(calib_file), "-o", str(out), "--quiet"]) == 0
+    # exit status 3: finished, with frames lost (a script can tell it from a complete run)
+    assert main(["track", str(cut), "--calib", str(calib_file), "-o", str(out), "--quiet"]) == 3
     err = capsys.readouterr().err
     assert err.startswith("vass: warning: ") and "decoding stopped after" in err
     table = pd.read_csv(out)
     assert 0 < len(table) < 90
+    described = json.loads((tmp_path / "track.json").read_text())
+    assert described["status"] == "frames_lost"
+    assert described["frames_lost"] == 90 - len(table)
 
 
 def test_bad_option_values_are_one_line_errors(default_clip, calib_file, tmp_path, capsys):
@@ -140,5 +146,7 @@ def test_ctrl_c_writes_the_rows_done_and_exits_130(default_clip, calib_file, tmp
                    "--action-shot", str(tmp_path / "shot.png"), "--quiet"])
     assert status == 130
     assert "interrupted" in capsys.readouterr().err
-    assert len(pd.read_csv(out)) == 26
+    # the rows done go to a name that cannot pass for the complete track
+    assert not out.exists()
+    assert len(pd.read_csv(tmp_path / "track.partial.csv")) == 26
     assert not (tmp_path / "shot.png").exists()

@@ -467,11 +467,11 @@ def _check_units(cam_t: np.ndarray, cam_xy: np.ndarray, weights: np.ndarray,
         if 0.5 * value < scale < 2.0 * value:
             raise InputError(f"the log's positions look like {unit}, not metres: its path is "
                              f"{1 / scale:.0f} times longer than the camera's; convert them to "
-                             f"metres or give the log's length unit as {unit}")
+                             f"metres or give their unit: units='{unit}' (--units {unit})")
         if 0.5 / value < scale < 2.0 / value:
             raise InputError(f"the log's path is {scale:.0f} times shorter than the camera's "
-                             f"once read as {unit}: its positions are in metres already; give "
-                             "the log's length unit as m")
+                             f"once read as {unit}: its positions are in metres already; leave "
+                             "the unit at m (no --units)")
     if not opts.fit_scale and abs(scale - 1.0) > SCALE_WARNING:
         warnings.append(f"the log's lengths are {1 / scale:.3f} times the camera's (wheel radius "
                         "or unit?); SE(2) keeps them as they are, --scale would fit the factor")

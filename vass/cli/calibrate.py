@@ -72,6 +72,9 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     fit.add_argument("--check-height", type=float, default=0.30, metavar="H",
                      help="height of the plane on which the predicted error is reported "
                           "(m, default: 0.30, the LED's)")
+    fit.add_argument("--error-bound", type=float, default=1.0, metavar="MM",
+                     help="warn when the predicted RMS error on the --check-height plane "
+                          "exceeds this (mm, default: 1.0, the project's target)")
     out = parser.add_argument_group("figure")
     out.add_argument("--plot", default=None, metavar="PNG",
                      help="diagnostic figure (default: the output's name with .png)")
@@ -87,21 +90,25 @@ def run(args: argparse.Namespace) -> int:
     from vass.calibrate import calibrate_file
     from vass_base.errors import InputError
 
-    if not (args.spacing > 0):
+    if not (math.isfinite(args.spacing) and args.spacing > 0):
         raise InputError(f"--spacing must be a positive length in metres, got {args.spacing}")
     refine = None
     if args.refine is not None:
         text = args.refine.strip().lower()
         refine = () if text in ("", "none", "pose") else tuple(
             name.strip() for name in text.split(",") if name.strip())
-    if args.camera_height is not None and not args.camera_height > 0:
+    if args.camera_height is not None and not (math.isfinite(args.camera_height)
+                                               and args.camera_height > 0):
         raise InputError(f"--camera-height must be positive (m), got {args.camera_height}")
-    if not args.camera_height_sigma > 0:
+    if not (math.isfinite(args.camera_height_sigma) and args.camera_height_sigma > 0):
         raise InputError("--camera-height-sigma must be positive (m)")
+    if not (math.isfinite(args.check_height) and args.check_height >= 0):
+        raise InputError(f"--check-height must be a height >= 0 m, not {args.check_height}")
     config = FitConfig(refine=refine, camera_height=args.camera_height,
                        camera_height_sigma=args.camera_height_sigma,
-                       check_height=args.check_height)
+                       check_height=args.check_height, error_bound_mm=args.error_bound)
     figure = None if args.no_plot else (args.plot or "auto")
+    _check_paths(args, figure)
     outcome = calibrate_file(args.source, args.output, spacing=args.spacing,
                              camera=args.camera, figure=figure,
                              frame=args.frame, max_frames=args.max_frames, origin=args.origin,
@@ -128,3 +135,19 @@ def run(args: argparse.Namespace) -> int:
         if outcome.figure is not None:
             print(f"figure: {outcome.figure}")
     return 0
+
+
+def _check_paths(args: argparse.Namespace, figure: str | None) -> None:
+    """The calibration and its figure overwrite neither the grid image nor each other."""
+    from pathlib import Path
+
+    from vass.calibrate.pipeline import default_figure_path
+    from vass_base.paths import check_outputs
+
+    camera = args.camera if args.camera and Path(args.camera).is_file() else None
+    figure_path = default_figure_path(Path(args.output)) if figure == "auto" else figure
+    check_outputs({"the grid image or video": args.source, "--camera": camera},
+                  {"-o": args.output,
+                   "the diagnostic figure" + (" (-o with .png; choose it with --plot)"
+                                              if figure == "auto" else " (--plot)"):
+                   figure_path})

@@ -103,8 +103,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         if debug:
             raise
         where = f" ({exc.filename})" if exc.filename else ""
-        print(f"vass: error: {exc.strerror or exc}{where}; nothing complete was written: free "
-              "space or choose another output location", file=sys.stderr)
+        print(f"vass: error: {exc.strerror or exc}{where}: free space, fix the permissions or "
+              "choose another output location", file=sys.stderr)
         return EXIT_INPUT_ERROR
 
 

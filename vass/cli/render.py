@@ -163,6 +163,7 @@ def run(args: argparse.Namespace) -> int:
                          "vass simulate -o DIR")
     if args.scale < 1:
         raise InputError("--scale must be a whole number >= 1")
+    _check_paths(args)
     bitrate = 60.0 / args.scale**2 if args.bitrate is None else args.bitrate
     if not bitrate > 0:
         raise InputError("--bitrate must be positive (Mbit/s)")
@@ -199,3 +200,18 @@ def run(args: argparse.Namespace) -> int:
               f"{result.bitrate / 1e6:.1f} Mbit/s, {result.frames / result.seconds:.1f} frames/s"
               f" -> {result.video}", file=sys.stderr)
     return 0
+
+
+def _check_paths(args: argparse.Namespace) -> None:
+    """The video and the files beside it overwrite neither the run nor the camera given."""
+    from vass_base.paths import check_outputs
+
+    run = Path(args.run)
+    video = Path(args.output)
+    camera = args.camera if args.camera and Path(args.camera).is_file() else None
+    inputs = {f"the run's {name}": run / name for name in ("log.csv", "truth.csv", "meta.json")}
+    inputs["--camera"] = camera
+    outputs = {"-o": video}
+    outputs.update({f"the {name} written beside the video": video.parent / name
+                    for name in ("grid.png", "truth_px.csv", "camera.json", "render.json")})
+    check_outputs(inputs, outputs)

@@ -9,6 +9,7 @@ robots as one batch and writes per-run metrics and a summary figure.
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 
 CONTROLLER_CHOICES = ("host", "st", "pid")
@@ -78,7 +79,10 @@ def _gains(items: list[str]) -> dict[str, float]:
         try:
             if not sep:
                 raise ValueError
-            out[name.strip()] = float(value)
+            number = float(value)
+            if not math.isfinite(number):
+                raise ValueError
+            out[name.strip()] = number
         except ValueError:
             raise InputError(f"--gain {item!r} is not NAME=NUMBER, e.g. --gain ki=0.5") from None
     return out
@@ -99,7 +103,7 @@ def _say(args, text: str) -> None:
 
 
 def run(args) -> int:
-    from vass_base.atomic import ensure_writable_dir, write_json_atomic, write_text_atomic
+    from vass_base.atomic import removed_if_left_empty
     from vass_base.errors import InputError
 
     if args.duration is not None and not args.duration > 0:
@@ -107,10 +111,15 @@ def run(args) -> int:
     if args.compare and args.monte_carlo:
         raise InputError("choose one of --compare and --monte-carlo")
     gains = _gains(args.gain)
-    out = ensure_writable_dir(args.output)
+    with removed_if_left_empty(args.output) as out:
+        return _run(args, out, gains)
 
+
+def _run(args, out: Path, gains: dict) -> int:
     import sim
     from sim.metrics import run_metrics
+    from vass_base.atomic import write_json_atomic, write_text_atomic
+    from vass_base.errors import InputError
 
     if args.monte_carlo is not None:
         return _monte_carlo(args, out, gains)

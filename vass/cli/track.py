@@ -236,13 +236,20 @@ def run(args: argparse.Namespace) -> int:
     if partial.exists():  # an earlier interrupted run's rows: this run's are complete
         partial.unlink()
         partial.with_suffix(".json").unlink(missing_ok=True)
-    if args.tum:
-        from vass.export import write_tum
+    try:
+        if args.tum:
+            from vass.export import write_tum
 
-        ok = table[table["flag"] == "ok"]
-        write_tum(args.tum, ok["t"].to_numpy(), ok[["x", "y"]].to_numpy())
-    if shots is not None and recorder.trail is not None:
-        _write_action_shots(args, table, calibration, recorder, shots)
+            ok = table[table["flag"] == "ok"]
+            write_tum(args.tum, ok["t"].to_numpy(), ok[["x", "y"]].to_numpy())
+        if shots is not None and recorder.trail is not None:
+            _write_action_shots(args, table, calibration, recorder, shots)
+    except OSError as exc:  # a full disk after the track was written: say that it was
+        from vass_base.errors import InputError
+
+        raise InputError(f"{args.output!r} is complete, but the TUM file or an action shot "
+                         f"could not be written ({exc.strerror or exc}); free space and run "
+                         "again for them") from None
     if not args.quiet:
         print(_summary_line(table, args.output))
     lost = int(summary.get("frames_lost") or 0)

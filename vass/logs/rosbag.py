@@ -71,11 +71,15 @@ def read_bag_table(path: str | os.PathLike[str], topic: str | None = None
             topics = {name: info.msgtype for name, info in reader.topics.items()}
             usable = {name: typ for name, typ in topics.items() if typ in POSE_TYPES}
             if topic is None:
-                if len(usable) != 1:
-                    listing = ", ".join(f"{n} ({t})" for n, t in sorted(usable.items())) or "none"
-                    what = "several pose topics" if usable else "no pose topic"
-                    raise InputError(f"bag {str(path)!r} has {what} (pose topics: {listing}); "
+                if len(usable) > 1:
+                    listing = ", ".join(f"{n} ({t})" for n, t in sorted(usable.items()))
+                    raise InputError(f"bag {str(path)!r} has several pose topics ({listing}); "
                                      "choose one with --topic")
+                if not usable:
+                    listing = ", ".join(f"{n} ({t})" for n, t in sorted(topics.items()))
+                    raise InputError(f"bag {str(path)!r} has no pose topic ({', '.join(POSE_TYPES)}"
+                                     f"); its topics: {listing or 'none'}; record the robot's "
+                                     "odometry or pose, or export the log as CSV")
                 topic = next(iter(usable))
             if topic not in topics:
                 listing = ", ".join(sorted(usable)) or "none"

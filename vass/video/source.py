@@ -14,6 +14,7 @@ rates and streams whose first timestamp is not zero).  A file that stops decodin
 from __future__ import annotations
 
 import contextlib
+import os
 from collections.abc import Iterator
 from dataclasses import dataclass
 from fractions import Fraction
@@ -220,6 +221,9 @@ class VideoSource:
             raise InputError(f"video {self.path!r} does not exist")
         if file.is_dir():
             raise InputError(f"{self.path!r} is a folder, not a video file")
+        if not os.access(file, os.R_OK):
+            raise InputError(f"video {self.path!r} cannot be read (permission denied); check "
+                             "its permissions")
         try:
             self._container = av.open(self.path, mode="r")
         except av.error.FFmpegError as exc:
