@@ -41,6 +41,26 @@ def ensure_writable_dir(directory: str | os.PathLike[str]) -> Path:
     return path
 
 
+def check_writable_location(target: str | os.PathLike[str]) -> None:
+    """Check, creating nothing, that ``target`` could be written: its nearest existing ancestor
+    is a writable folder (the folders in between are made when the file is written).
+
+    Raises
+    ------
+    InputError
+        If an ancestor is a file or the folder is not writable.
+    """
+    folder = Path(target).parent if str(Path(target).parent) else Path(".")
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent
+    if not folder.is_dir():
+        raise InputError(f"cannot write {str(target)!r}: {str(folder)!r} is a file, not a "
+                         "folder; choose another output path")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise InputError(f"cannot write {str(target)!r}: folder {str(folder)!r} is not "
+                         "writable; choose another output path")
+
+
 @contextlib.contextmanager
 def atomic_path(target: str | os.PathLike[str], suffix: str | None = None) -> Iterator[Path]:
     """Yield a temporary path beside ``target``; on success rename it onto ``target``.

@@ -140,7 +140,7 @@ def _role(option: str) -> str:
 def _check_paths(args: argparse.Namespace, background: str | None) -> None:
     """No output over an input, no two outputs on one path (refused before any work)."""
     from vass.tracking.io import sidecar_path
-    from vass_base.atomic import ensure_writable_dir, partial_path
+    from vass_base.atomic import check_writable_location, partial_path
     from vass_base.paths import check_outputs
 
     inputs = {_role(o): getattr(args, o) for o in ("video", "calib", "log", "meta",
@@ -152,7 +152,7 @@ def _check_paths(args: argparse.Namespace, background: str | None) -> None:
     check_outputs(inputs, outputs)
     for value in outputs.values():
         if value is not None:
-            ensure_writable_dir(Path(value).parent if str(Path(value).parent) else Path("."))
+            check_writable_location(value)
 
 
 def _background_path(args: argparse.Namespace) -> str | None:

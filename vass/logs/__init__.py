@@ -142,7 +142,7 @@ ANGLE_UNITS = ("auto", "rad", "deg")
 def _heading_in_radians(table: pd.DataFrame, angle_units: str, source: str,
                         warnings: list[str]) -> pd.DataFrame:
     """``theta`` in radians: converted when given (or found) in degrees."""
-    from vass.logs.heading_units import detect_angle_unit
+    from vass.logs.heading_units import detect_angle_unit, rate_in_degrees
 
     if angle_units not in ANGLE_UNITS:
         raise InputError(f"unknown angle unit {angle_units!r}; use one of "
@@ -159,10 +159,12 @@ def _heading_in_radians(table: pd.DataFrame, angle_units: str, source: str,
                         "(angle units 'rad' keep it as it is)")
     table = table.copy()
     table["theta"] = np.radians(table["theta"].to_numpy(float))
-    if "omega" in table.columns:
-        table["omega"] = np.radians(table["omega"].to_numpy(float))
-    if "omega_r" in table.columns:
-        table["omega_r"] = np.radians(table["omega_r"].to_numpy(float))
+    for rate in ("omega", "omega_r"):  # converted only where they too are in degrees
+        if rate in table.columns and rate_in_degrees(table["t"].to_numpy(float),
+                                                     table["theta"].to_numpy(float),
+                                                     table[rate].to_numpy(float)):
+            table[rate] = np.radians(table[rate].to_numpy(float))
+            warnings.append(f"log {source}: {rate} is in deg/s as well; converted to rad/s")
     return table
 
 

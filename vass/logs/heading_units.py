@@ -68,3 +68,19 @@ def detect_angle_unit(t: np.ndarray, xy: np.ndarray, theta: np.ndarray) -> str |
     if as_rad < INCONSISTENT and as_deg >= CONSISTENT:
         return "deg"
     return None
+
+
+def rate_in_degrees(t: np.ndarray, theta_rad: np.ndarray, rate: np.ndarray) -> bool:
+    """Whether a yaw-rate column (``omega``, ``omega_r``) is in deg/s: its least-squares ratio
+    to the heading's own rate of change is near 180/pi rather than near 1.  False when the
+    robot hardly turns (nothing to tell)."""
+    t = np.asarray(t, dtype=float)
+    heading_rate = np.gradient(np.unwrap(np.asarray(theta_rad, dtype=float)), t)
+    rate = np.asarray(rate, dtype=float)
+    turning = np.isfinite(rate) & np.isfinite(heading_rate) & (np.abs(heading_rate) > 0.05)
+    if turning.sum() < 10:
+        return False
+    ratio = float(np.sum(rate[turning] * heading_rate[turning])
+                  / np.sum(heading_rate[turning] ** 2))
+    degrees = 180.0 / np.pi
+    return 0.5 * degrees < ratio < 2.0 * degrees
