@@ -73,11 +73,15 @@ def world(tmp_path_factory) -> Path:
 
 
 def snapshot(folder: Path) -> dict[str, str]:
-    """Relative path -> SHA-256 of every file under ``folder``."""
+    """Relative path -> SHA-256 of every file under ``folder`` ("folder" for a folder, so
+    that an empty folder a failed command leaves behind shows)."""
     out = {}
     for path in sorted(folder.rglob("*")):
+        key = str(path.relative_to(folder))
         if path.is_file():
-            out[str(path.relative_to(folder))] = hashlib.sha256(path.read_bytes()).hexdigest()
+            out[key] = hashlib.sha256(path.read_bytes()).hexdigest()
+        elif path.is_dir():
+            out[key + "/"] = "folder"
     return out
 
 
@@ -153,9 +157,14 @@ def check_rules(case, result: Result) -> None:
                if result.after.get(p) != h and p not in case.replaces]
     assert not changed, f"inputs changed or removed: {changed}"
     new = sorted(set(result.after) - set(result.before))
-    assert new == sorted(case.creates), f"new files {new}, expected {sorted(case.creates)}"
+    expected = set(case.creates)
+    for path in case.creates:  # and the folders that hold them
+        parts = Path(path).parts[:-1]
+        expected |= {"/".join(parts[:i]) + "/" for i in range(1, len(parts) + 1)}
+    expected -= set(result.before)
+    assert new == sorted(expected), f"new files {new}, expected {sorted(expected)}"
     for path in new:
-        if path.endswith(".json"):
+        if path.endswith(".json"):  # strict JSON: no NaN or Infinity
             _strict_json((Path.cwd() / path).read_text())
     _record(case, result, errors, lines, new)
 

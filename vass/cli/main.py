@@ -81,6 +81,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run one ``vass`` command; returns the exit status (see the module's docstring)."""
     # OpenCV's and FFmpeg's own log lines ([ WARN:0@...]) are not ours to show
     os.environ.setdefault("OPENCV_LOG_LEVEL", "ERROR")
+    _quiet_libraries()
     debug = "--debug" in (sys.argv[1:] if argv is None else argv)
     try:
         with _stop_signals_as_interrupt(), _one_line_warnings(debug):
@@ -106,6 +107,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"vass: error: {exc.strerror or exc}{where}: free space, fix the permissions or "
               "choose another output location", file=sys.stderr)
         return EXIT_INPUT_ERROR
+
+
+def _quiet_libraries() -> None:
+    """Silence the log lines OpenCV and FFmpeg write straight to stderr (an OpenCV already
+    imported has read OPENCV_LOG_LEVEL; set its level directly)."""
+    cv2 = sys.modules.get("cv2")
+    if cv2 is not None:
+        with contextlib.suppress(AttributeError):
+            cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_ERROR)
+    av = sys.modules.get("av")
+    if av is not None:
+        with contextlib.suppress(AttributeError):
+            av.logging.set_level(av.logging.ERROR)
 
 
 @contextlib.contextmanager

@@ -264,6 +264,8 @@ def _align(result: ControllerOutcome, config: DemoConfig, say) -> None:
         "odometry_drift_end_sigma_m": report.get("odometry_drift_end_sigma_m"),
         "odometry_model": report.get("odometry_model", {}).get("name"),
         "warnings": list(report.get("warnings", [])),
+        "reliable": report.get("reliable"),
+        "reliability_notes": list(report.get("reliability_notes", [])),
     }
     result.numbers["against_truth"] = checked
 

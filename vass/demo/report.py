@@ -20,6 +20,13 @@ def _fmt(value: Any, digits: int = 2) -> str:
     return str(value)
 
 
+def _verdict(row: dict[str, Any]) -> str:
+    """``yes``, or ``no:`` and the alignment's reasons."""
+    if row.get("reliable") is None:
+        return "-"
+    return "yes" if row["reliable"] else f"no: {row.get('reliability_notes', '')}"
+
+
 def accuracy_rows(outcome) -> list[dict[str, Any]]:
     """One flat row of headline figures per controller (the ``accuracy.csv`` content)."""
     rows = []
@@ -47,6 +54,8 @@ def accuracy_rows(outcome) -> list[dict[str, Any]]:
             "drift_error_mm": drift.get("error"),
             "drift_sigma_mm": None if al.get("odometry_drift_end_sigma_m") is None
             else 1e3 * al["odometry_drift_end_sigma_m"],
+            "reliable": al.get("reliable"),
+            "reliability_notes": "; ".join(al.get("reliability_notes", [])),
             "render_fps": n.get("render_fps"), "track_fps": n.get("track_fps"),
             "failed": c.failed or "",
         })
@@ -118,15 +127,16 @@ def _markdown(outcome, rows: list[dict[str, Any]], figure: Path | None) -> str:
         "## Alignment with the robot's log",
         "",
         "| controller | true offset (s) | recovered (s) | error (ms) | sigma (ms) | "
-        "lever arm error (mm) | ATE log vs camera (mm) |",
-        "| --- | ---: | ---: | ---: | ---: | ---: | ---: |",
+        "lever arm error (mm) | ATE log vs camera (mm) | reliable |",
+        "| --- | ---: | ---: | ---: | ---: | ---: | ---: | --- |",
     ]
     for r in rows:
         lines.append(f"| {r['controller'].upper()} | {_fmt(r['true_clock_offset_s'], 4)} | "
                      f"{_fmt(r['recovered_clock_offset_s'], 4)} | "
                      f"{_fmt(r['clock_offset_error_ms'], 2)} | "
                      f"{_fmt(r['clock_offset_sigma_ms'], 2)} | "
-                     f"{_fmt(r['lever_arm_error_mm'], 2)} | {_fmt(r['ate_log_vs_camera_mm'], 1)} |")
+                     f"{_fmt(r['lever_arm_error_mm'], 2)} | {_fmt(r['ate_log_vs_camera_mm'], 1)} | "
+                     f"{_verdict(r)} |")
     lines += [
         "",
         "The ATE of the log against the camera is mostly the odometry's own drift: the log is "
