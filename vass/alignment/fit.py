@@ -97,6 +97,10 @@ class JointFit:
         Residual evaluations of both passes.
     odometry_parameters
         The log model's parameters (empty for the rigid model).
+    model
+        The :class:`JointModel` fitted (for propagating the covariance to derived quantities).
+    x
+        Its parameter vector at the solution, in the order of ``parameter_names``.
     """
 
     log_start_video_s: float
@@ -112,6 +116,8 @@ class JointFit:
     huber_threshold_m: float
     n_function_evaluations: int = 0
     odometry_parameters: dict[str, float] = field(default_factory=dict)
+    model: JointModel | None = field(default=None, repr=False, compare=False)
+    x: np.ndarray | None = field(default=None, repr=False, compare=False)
 
 
 def log_times(video_t: np.ndarray, log_start_video_s: float, drift_ppm: float) -> np.ndarray:
@@ -144,6 +150,355 @@ def linear_fit_at(video_t: np.ndarray, camera_xy: np.ndarray, weights: np.ndarra
     return transform, lever, residuals
 
 
+@dataclass(frozen=True)
+class JointParameters:
+    """The joint fit's parameters, by meaning rather than by position in the vector.
+
+    Parameters
+    ----------
+    log_start_video_s
+        Video time of the log's first row (s).
+    drift_ppm
+        Clock drift (ppm).
+    rotation_rad
+        Rotation of the log's frame in the camera's (rad).
+    translation_m
+        (2,) translation of the log's frame in the camera's (m).
+    scale
+        Log units to metres (1 for SE(2)).
+    lever_arm_m
+        (2,) LED offset from the log's reference point, robot frame (m).
+    odometry
+        (K,) the log model's parameters (see its ``names``).
+    """
+
+    log_start_video_s: float
+    drift_ppm: float
+    rotation_rad: float
+    translation_m: np.ndarray
+    scale: float
+    lever_arm_m: np.ndarray
+    odometry: np.ndarray
+
+
+@dataclass(frozen=True)
+class _Evaluation:
+    """What the model computed at one parameter vector (shared by residual and Jacobian)."""
+
+    params: JointParameters
+    tau: np.ndarray
+    state: LogState
+    body: np.ndarray           # s p + R(theta) l, log frame (N, 2)
+    arm_world: np.ndarray | None  # R(theta) l (N, 2), None without headings
+    prediction: np.ndarray     # T + R(phi) body (N, 2)
+
+
+def _perp(xy: np.ndarray) -> np.ndarray:
+    """``J xy`` with ``J = [[0, -1], [1, 0]]``: the derivative of ``R(a) xy`` in ``a``."""
+    return np.stack([-xy[:, 1], xy[:, 0]], axis=1)
+
+
+class JointModel:
+    """The joint fit's model: parameter vector, weighted residuals, analytic Jacobian, prior.
+
+    The parameter vector holds, in this order and only when fitted: ``log_start_video_s``,
+    ``clock_drift_ppm`` (both with ``fit_time``, the drift with ``fit_drift``), ``rotation_rad``,
+    ``tx_m``, ``ty_m``, ``log_scale`` (the scale's natural log, with ``fit_scale``), ``lever_x_m``,
+    ``lever_y_m`` (with ``fit_lever`` and a log with headings), then the log model's parameters.
+    Terms not fitted keep the values given here.
+
+    Parameters
+    ----------
+    video_t
+        (N,) camera row times (s, video clock).
+    camera_xy
+        (N, 2) camera positions (m).
+    weights
+        (N,) relative weights of the rows.
+    log_model
+        The log and how it may be wrong (:mod:`vass.alignment.odometry_model`).
+    options
+        What to estimate.
+    log_start_video_s
+        Fixed value of the log's first row's video time when the time is not fitted (s).
+    drift_ppm
+        Fixed clock drift when it is not fitted (ppm).
+    noise_scale_m
+        The camera's noise per axis (m), which puts the log model's prior in the data's units.
+    """
+
+    def __init__(self, video_t: np.ndarray, camera_xy: np.ndarray, weights: np.ndarray,
+                 log_model: RigidLog | SkidSteerOdometry, options: FitOptions, *,
+                 log_start_video_s: float, drift_ppm: float = 0.0,
+                 noise_scale_m: float = 5e-4) -> None:
+        self.video_t = np.asarray(video_t, dtype=float)
+        self.camera_xy = np.asarray(camera_xy, dtype=float)
+        self.weights = np.asarray(weights, dtype=float)
+        self.sqrt_weights = np.sqrt(self.weights)
+        self.log_model = log_model
+        self.options = options
+        self.noise_scale_m = noise_scale_m
+        self.log_start_video_s = log_start_video_s
+        self.drift_ppm = drift_ppm
+        has_heading = log_model.trajectory.heading is not None
+        self.fit_lever = options.fit_lever and has_heading
+        self.fit_drift = options.fit_time and options.fit_drift
+        self.fixed_arm = np.zeros(2) if self.fit_lever or not has_heading else \
+            np.asarray(options.lever_arm, dtype=float)
+        self.names = self._names()
+        self.index = {name: i for i, name in enumerate(self.names)}
+        n_k = len(log_model.names)
+        self.odometry_slice = slice(len(self.names) - n_k, len(self.names))
+        prior = getattr(log_model, "prior", None)
+        self._prior = prior
+        self.n_prior = 0 if prior is None else len(prior(np.zeros(n_k))[0])
+        self._cache: dict[bytes, _Evaluation] = {}
+
+    def _names(self) -> tuple[str, ...]:
+        names: list[str] = []
+        if self.options.fit_time:
+            names.append("log_start_video_s")
+            if self.fit_drift:
+                names.append("clock_drift_ppm")
+        names += ["rotation_rad", "tx_m", "ty_m"]
+        if self.options.fit_scale:
+            names.append("log_scale")
+        if self.fit_lever:
+            names += ["lever_x_m", "lever_y_m"]
+        return tuple(names) + tuple(self.log_model.names)
+
+    @property
+    def n_rows(self) -> int:
+        """Number of camera rows (each gives two residuals, x then y blocks)."""
+        return len(self.camera_xy)
+
+    @property
+    def x_scale(self) -> np.ndarray:
+        """Typical size of each parameter, for the solver's scaling."""
+        return np.array([_typical_scale(name) for name in self.names])
+
+    def pack(self, params: JointParameters) -> np.ndarray:
+        """The parameter vector of ``params`` (terms not fitted are left out)."""
+        x: list[float] = []
+        if self.options.fit_time:
+            x.append(params.log_start_video_s)
+            if self.fit_drift:
+                x.append(params.drift_ppm)
+        x += [params.rotation_rad, *params.translation_m]
+        if self.options.fit_scale:
+            x.append(np.log(params.scale))
+        if self.fit_lever:
+            x += list(params.lever_arm_m)
+        x += list(params.odometry)
+        return np.asarray(x, dtype=float)
+
+    def unpack(self, x: np.ndarray) -> JointParameters:
+        """The parameters of vector ``x``, with the fixed values for the terms not fitted."""
+        index = self.index
+        start = x[index["log_start_video_s"]] if self.options.fit_time \
+            else self.log_start_video_s
+        kappa = x[index["clock_drift_ppm"]] if self.fit_drift else self.drift_ppm
+        translation = np.array([x[index["tx_m"]], x[index["ty_m"]]])
+        scale = float(np.exp(x[index["log_scale"]])) if self.options.fit_scale else 1.0
+        arm = np.array([x[index["lever_x_m"]], x[index["lever_y_m"]]]) if self.fit_lever \
+            else self.fixed_arm
+        return JointParameters(start, kappa, x[index["rotation_rad"]], translation, scale, arm,
+                               x[self.odometry_slice])
+
+    def initial(self, log_start_video_s: float, drift_ppm: float = 0.0) -> np.ndarray:
+        """Starting vector: the closed-form transform and lever arm at the given time mapping
+        (see :func:`linear_fit_at`) and a log model without correction."""
+        transform, lever, _ = linear_fit_at(self.video_t, self.camera_xy, self.weights,
+                                            self.log_model.trajectory, log_start_video_s,
+                                            self.options, drift_ppm)
+        params = JointParameters(log_start_video_s, drift_ppm, transform.rotation,
+                                 transform.translation, transform.scale, lever,
+                                 np.zeros(len(self.log_model.names)))
+        return self.pack(params)
+
+    def evaluate(self, x: np.ndarray) -> _Evaluation:
+        """The model at ``x`` (the last evaluation is cached: the solver asks for the residual
+        and the Jacobian at the same point)."""
+        key = np.asarray(x).tobytes()
+        if key in self._cache:
+            return self._cache[key]
+        params = self.unpack(x)
+        tau = log_times(self.video_t, params.log_start_video_s, params.drift_ppm)
+        state = self.log_model.evaluate(tau, params.odometry)
+        body = params.scale * state.p
+        arm_world = None
+        if state.theta is not None:
+            arm_world = rotate(state.theta, np.broadcast_to(params.lever_arm_m, body.shape))
+            body = body + arm_world
+        prediction = params.translation_m + rotate(params.rotation_rad, body)
+        evaluation = _Evaluation(params, tau, state, body, arm_world, prediction)
+        self._cache.clear()
+        self._cache[key] = evaluation
+        return evaluation
+
+    def residual(self, x: np.ndarray) -> np.ndarray:
+        """(2N,) weighted camera minus model (m x sqrt(weight)): all x components, then all y."""
+        pred = self.evaluate(x).prediction
+        return ((self.camera_xy - pred) * self.sqrt_weights[:, None]).ravel(order="F")
+
+    def jacobian(self, x: np.ndarray) -> np.ndarray:
+        """(2N, P) derivative of :meth:`residual` with respect to ``x``."""
+        ev = self.evaluate(x)
+        phi, scale, state, aw = ev.params.rotation_rad, ev.params.scale, ev.state, ev.arm_world
+        n = self.n_rows
+        cols: list[np.ndarray] = []
+        if self.options.fit_time:
+            dm_dtau = rotate(phi, self._body_rate(scale, state.dp, state.dtheta, aw))
+            one_k = 1.0 + 1e-6 * ev.params.drift_ppm
+            cols.append(dm_dtau * (-1.0 / one_k))
+            if self.fit_drift:
+                dtau_dk = -1e-6 * (self.video_t - ev.params.log_start_video_s) / one_k ** 2
+                cols.append(dm_dtau * dtau_dk[:, None])
+        cols.append(rotate(phi, _perp(ev.body)))
+        cols.append(np.tile([1.0, 0.0], (n, 1)))
+        cols.append(np.tile([0.0, 1.0], (n, 1)))
+        if self.options.fit_scale:
+            cols.append(rotate(phi, scale * state.p))
+        if self.fit_lever:
+            cols.append(rotate(phi + state.theta, np.tile([1.0, 0.0], (n, 1))))
+            cols.append(rotate(phi + state.theta, np.tile([0.0, 1.0], (n, 1))))
+        for j in range(len(self.log_model.names)):
+            dtheta = None if aw is None else state.dtheta_dk[:, j]
+            cols.append(rotate(phi, self._body_rate(scale, state.dp_dk[:, :, j], dtheta, aw)))
+        sw = self.sqrt_weights[:, None]
+        return np.stack([-(col * sw).ravel(order="F") for col in cols], axis=1)
+
+    @staticmethod
+    def _body_rate(scale: float, dp: np.ndarray, dtheta: np.ndarray | None,
+                   arm_world: np.ndarray | None) -> np.ndarray:
+        """Derivative of ``s p + R(theta) l`` given those of ``p`` and ``theta``:
+        ``s dp + dtheta J R(theta) l``."""
+        rate = scale * dp
+        if arm_world is not None:
+            rate = rate + dtheta[:, None] * _perp(arm_world)
+        return rate
+
+    def prior(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The log model's prior rows in the data's units (each a standard deviation times the
+        camera's noise, as each data row is) and their (n_prior, P) Jacobian."""
+        jac = np.zeros((self.n_prior, len(x)))
+        if not self.n_prior:
+            return np.zeros(0), jac
+        r, j_k = self._prior(x[self.odometry_slice])
+        jac[:, self.odometry_slice] = self.noise_scale_m * j_k
+        return self.noise_scale_m * r, jac
+
+    def stacked_residual(self, x: np.ndarray, row_weights: np.ndarray) -> np.ndarray:
+        """Data residuals times ``sqrt(row_weights)`` (the IRLS weights), then the prior rows."""
+        r = self.residual(x) * np.sqrt(row_weights)
+        if self.n_prior:
+            r = np.concatenate([r, self.prior(x)[0]])
+        return r
+
+    def stacked_jacobian(self, x: np.ndarray, row_weights: np.ndarray) -> np.ndarray:
+        """Jacobian of :meth:`stacked_residual`."""
+        jac = self.jacobian(x) * np.sqrt(row_weights)[:, None]
+        if self.n_prior:
+            jac = np.concatenate([jac, self.prior(x)[1]])
+        return jac
+
+
+@dataclass(frozen=True)
+class RobustSolution:
+    """Result of :func:`solve_robust`.
+
+    Parameters
+    ----------
+    x
+        The parameter vector.
+    row_weights
+        (2N,) Huber weight of each residual (ones without the robust pass).
+    huber_threshold_m
+        Threshold of the Huber pass (m; NaN without it).
+    n_function_evaluations
+        Residual evaluations of all passes.
+    """
+
+    x: np.ndarray
+    row_weights: np.ndarray
+    huber_threshold_m: float
+    n_function_evaluations: int
+
+
+def solve_robust(model: JointModel, x0: np.ndarray, *, robust: bool = True,
+                 max_evaluations: int = 300) -> RobustSolution:
+    """Levenberg-Marquardt from ``x0``, then (with ``robust``) a Huber M-estimate by iteratively
+    reweighted least squares whose threshold is fixed from the first pass's residuals' median
+    absolute deviation.
+
+    Parameters
+    ----------
+    model
+        The model to fit.
+    x0
+        Starting vector.
+    robust
+        Run the Huber passes.
+    max_evaluations
+        Cap on the residual evaluations of each pass.
+    """
+    def solve(x_start: np.ndarray, rw: np.ndarray) -> object:
+        return least_squares(model.stacked_residual, x_start, jac=model.stacked_jacobian,
+                             method="lm", x_scale=model.x_scale, xtol=1e-10, ftol=1e-12,
+                             gtol=1e-12, max_nfev=max_evaluations, args=(rw,))
+
+    rw = np.ones(2 * model.n_rows)
+    solution = solve(np.asarray(x0, dtype=float), rw)
+    evaluations = solution.nfev
+    threshold = float("nan")
+    if robust:
+        r = model.residual(solution.x)
+        sigma_r = MAD_TO_SIGMA * float(np.median(np.abs(r - np.median(r))))
+        threshold = max(HUBER_K * sigma_r, 1e-6)
+        for _ in range(ROBUST_ITERATIONS):
+            new_rw = huber_weights(model.residual(solution.x), threshold)
+            if np.max(np.abs(new_rw - rw)) < 1e-3:
+                break
+            rw = new_rw
+            solution = solve(solution.x, rw)
+            evaluations += solution.nfev
+    return RobustSolution(solution.x, rw, threshold, int(evaluations))
+
+
+def huber_weights(residuals: np.ndarray, threshold: float) -> np.ndarray:
+    """Huber's IRLS weights ``min(1, threshold / |r|)`` (same units for both)."""
+    return np.minimum(1.0, threshold / np.maximum(np.abs(residuals), 1e-300))
+
+
+def parameter_covariance(model: JointModel, x: np.ndarray, row_weights: np.ndarray
+                         ) -> tuple[np.ndarray, float]:
+    """Gauss-Newton covariance of the parameters at ``x`` and the residuals' integrated
+    autocorrelation time (rows) that inflates it.
+
+    The noise variance is the weighted residual sum of squares per degree of freedom; correlated
+    residuals carry fewer independent rows than they have, by the autocorrelation time.  A
+    singular normal matrix gives a covariance of NaN.
+    """
+    r = model.residual(x)
+    jac = model.stacked_jacobian(x, row_weights)
+    dof = max(2 * model.n_rows - len(x), 1)
+    noise_var = float(np.sum(row_weights * r * r) / dof)
+    resid = model_residuals_xy(model, x)
+    tau_int = 0.5 * (autocorrelation_time(resid[:, 0]) + autocorrelation_time(resid[:, 1]))
+    try:
+        cov = noise_var * np.linalg.inv(jac.T @ jac) * tau_int
+    except np.linalg.LinAlgError:
+        cov = np.full((len(x), len(x)), np.nan)
+    return cov, tau_int
+
+
+def model_residuals_xy(model: JointModel, x: np.ndarray) -> np.ndarray:
+    """(N, 2) camera minus model at ``x`` (m, unweighted)."""
+    r = model.residual(x)
+    n = model.n_rows
+    return np.stack([r[:n], r[n:]], axis=1) / model.sqrt_weights[:, None]
+
+
 def fit_joint(video_t: np.ndarray, camera_xy: np.ndarray, weights: np.ndarray,
               log_model: RigidLog | SkidSteerOdometry, log_start_video_s: float,
               options: FitOptions, *, drift_ppm: float = 0.0,
@@ -172,183 +527,32 @@ def fit_joint(video_t: np.ndarray, camera_xy: np.ndarray, weights: np.ndarray,
     noise_scale_m
         The camera's noise per axis (m), which puts the log model's prior in the data's units.
     """
-    video_t = np.asarray(video_t, dtype=float)
-    c = np.asarray(camera_xy, dtype=float)
-    sw = np.sqrt(np.asarray(weights, dtype=float))
-    trajectory = log_model.trajectory
-    has_heading = trajectory.heading is not None
-    fit_lever = options.fit_lever and has_heading
-    fixed_arm = np.zeros(2) if fit_lever or not has_heading else np.asarray(options.lever_arm,
-                                                                            dtype=float)
-    transform0, lever0, _ = linear_fit_at(video_t, c, weights, trajectory, log_start_video_s,
-                                          options, drift_ppm)
-    n_k = len(log_model.names)
-
-    names: list[str] = []
-    x0: list[float] = []
-    if options.fit_time:
-        names.append("log_start_video_s")
-        x0.append(log_start_video_s)
-        if options.fit_drift:
-            names.append("clock_drift_ppm")
-            x0.append(drift_ppm)
-    names += ["rotation_rad", "tx_m", "ty_m"]
-    x0 += [transform0.rotation, *transform0.translation]
-    if options.fit_scale:
-        names.append("log_scale")
-        x0.append(np.log(transform0.scale))
-    if fit_lever:
-        names += ["lever_x_m", "lever_y_m"]
-        x0 += list(lever0)
-    names += list(log_model.names)
-    x0 += [0.0] * n_k
-    index = {name: i for i, name in enumerate(names)}
-    k_slice = slice(len(names) - n_k, len(names))
-
-    def unpack(x: np.ndarray) -> tuple[float, float, float, np.ndarray, float, np.ndarray,
-                                       np.ndarray]:
-        start = x[index["log_start_video_s"]] if options.fit_time else log_start_video_s
-        kappa = x[index["clock_drift_ppm"]] if "clock_drift_ppm" in index else drift_ppm
-        phi = x[index["rotation_rad"]]
-        t = np.array([x[index["tx_m"]], x[index["ty_m"]]])
-        scale = float(np.exp(x[index["log_scale"]])) if options.fit_scale else 1.0
-        arm = np.array([x[index["lever_x_m"]], x[index["lever_y_m"]]]) if fit_lever \
-            else fixed_arm
-        return start, kappa, phi, t, scale, arm, x[k_slice]
-
-    cache: dict[bytes, tuple[np.ndarray, dict[str, object]]] = {}
-
-    def model(x: np.ndarray) -> tuple[np.ndarray, dict[str, object]]:
-        key = np.asarray(x).tobytes()
-        if key in cache:
-            return cache[key]
-        start, kappa, phi, t, scale, arm, k = unpack(x)
-        tau = log_times(video_t, start, kappa)
-        state = log_model.evaluate(tau, k)
-        g = scale * state.p
-        arm_world = None
-        if state.theta is not None:
-            arm_world = rotate(state.theta, np.broadcast_to(arm, g.shape))  # R(theta) l
-            g = g + arm_world
-        pred = t + rotate(phi, g)
-        parts = {"tau": tau, "state": state, "g": g, "arm_world": arm_world, "phi": phi,
-                 "scale": scale, "start": start, "kappa": kappa}
-        cache.clear()
-        cache[key] = (pred, parts)
-        return pred, parts
-
-    def residual(x: np.ndarray) -> np.ndarray:
-        pred, _ = model(x)
-        return ((c - pred) * sw[:, None]).ravel(order="F")
-
-    def jacobian(x: np.ndarray) -> np.ndarray:
-        _, parts = model(x)
-        phi, scale = parts["phi"], parts["scale"]
-        state: LogState = parts["state"]
-        aw = parts["arm_world"]
-        n = len(c)
-        cols: list[np.ndarray] = []
-        if options.fit_time:
-            dg = scale * state.dp
-            if aw is not None:
-                # d/dtau R(theta) l = theta' J R(theta) l,  J = [[0, -1], [1, 0]]
-                dg = dg + state.dtheta[:, None] * np.stack([-aw[:, 1], aw[:, 0]], axis=1)
-            dm_dtau = rotate(phi, dg)
-            one_k = 1.0 + 1e-6 * parts["kappa"]
-            cols.append(dm_dtau * (-1.0 / one_k))
-            if "clock_drift_ppm" in index:
-                dtau_dk = -1e-6 * (video_t - parts["start"]) / one_k ** 2
-                cols.append(dm_dtau * dtau_dk[:, None])
-        g = parts["g"]
-        cols.append(rotate(phi, np.stack([-g[:, 1], g[:, 0]], axis=1)))
-        cols.append(np.tile([1.0, 0.0], (n, 1)))
-        cols.append(np.tile([0.0, 1.0], (n, 1)))
-        if options.fit_scale:
-            cols.append(rotate(phi, scale * state.p))
-        if fit_lever:
-            theta = state.theta
-            cols.append(rotate(phi + theta, np.tile([1.0, 0.0], (n, 1))))
-            cols.append(rotate(phi + theta, np.tile([0.0, 1.0], (n, 1))))
-        for j in range(n_k):
-            dg = scale * state.dp_dk[:, :, j]
-            if aw is not None:
-                dg = dg + state.dtheta_dk[:, j][:, None] * np.stack([-aw[:, 1], aw[:, 0]],
-                                                                    axis=1)
-            cols.append(rotate(phi, dg))
-        return np.stack([-(col * sw[:, None]).ravel(order="F") for col in cols], axis=1)
-
-    # the log model's prior (the skid model's heading random walk), in the data's units: each
-    # prior row is a standard deviation times the camera's noise, as each data row is
-    prior = getattr(log_model, "prior", None)
-    n_data = 2 * len(c)
-    n_prior = 0 if prior is None else len(prior(np.zeros(n_k))[0])
-
-    def full_residual(x: np.ndarray, rw: np.ndarray) -> np.ndarray:
-        r = residual(x) * np.sqrt(rw)
-        if n_prior:
-            r = np.concatenate([r, noise_scale_m * prior(x[k_slice])[0]])
-        return r
-
-    def full_jacobian(x: np.ndarray, rw: np.ndarray) -> np.ndarray:
-        jac = jacobian(x) * np.sqrt(rw)[:, None]
-        if n_prior:
-            rows = np.zeros((n_prior, len(x)))
-            rows[:, k_slice] = noise_scale_m * prior(x[k_slice])[1]
-            jac = np.concatenate([jac, rows])
-        return jac
-
-    x_scale = np.array([_typical_scale(name) for name in names])
-
-    def solve(x_start: np.ndarray, rw: np.ndarray) -> object:
-        return least_squares(full_residual, x_start, jac=full_jacobian, method="lm",
-                             x_scale=x_scale, xtol=1e-10, ftol=1e-12, gtol=1e-12,
-                             max_nfev=max_evaluations, args=(rw,))
-
-    rw = np.ones(n_data)
-    solution = solve(np.asarray(x0, dtype=float), rw)
-    evaluations = solution.nfev
-    threshold = float("nan")
-    if options.robust:
-        # Huber M-estimate by iteratively reweighted least squares from the L2 solution; the
-        # threshold is fixed from the L2 residuals' median absolute deviation
-        r = residual(solution.x)
-        sigma_r = MAD_TO_SIGMA * float(np.median(np.abs(r - np.median(r))))
-        threshold = max(HUBER_K * sigma_r, 1e-6)
-        for _ in range(ROBUST_ITERATIONS):
-            new_rw = np.minimum(1.0, threshold / np.maximum(np.abs(residual(solution.x)),
-                                                            1e-300))
-            if np.max(np.abs(new_rw - rw)) < 1e-3:
-                break
-            rw = new_rw
-            solution = solve(solution.x, rw)
-            evaluations += solution.nfev
-
-    x = solution.x
-    start, kappa, phi, t, scale, arm, k = unpack(x)
-    r = residual(x)
-    w_comp = rw
-    jac = full_jacobian(x, rw)
-    dof = max(n_data - len(x), 1)
-    noise_var = float(np.sum(w_comp * r * r) / dof)
-    n = len(c)
-    resid = np.stack([r[:n], r[n:]], axis=1) / sw[:, None]
-    tau_int = 0.5 * (autocorrelation_time(resid[:, 0]) + autocorrelation_time(resid[:, 1]))
-    try:
-        cov = noise_var * np.linalg.inv(jac.T @ jac) * tau_int
-    except np.linalg.LinAlgError:
-        cov = np.full((len(x), len(x)), np.nan)
+    model = JointModel(video_t, camera_xy, weights, log_model, options,
+                       log_start_video_s=log_start_video_s, drift_ppm=drift_ppm,
+                       noise_scale_m=noise_scale_m)
+    solution = solve_robust(model, model.initial(log_start_video_s, drift_ppm),
+                            robust=options.robust, max_evaluations=max_evaluations)
+    x, rw = solution.x, solution.row_weights
+    params = model.unpack(x)
+    cov, tau_int = parameter_covariance(model, x, rw)
+    names = model.names
     sigma = {name: float(np.sqrt(max(cov[i, i], 0.0))) for i, name in enumerate(names)}
     if options.fit_scale:  # report the scale's sigma, not its log's
-        sigma["scale"] = sigma.pop("log_scale") * scale
-    weights_row = np.minimum(w_comp[:n], w_comp[n:])
-    return JointFit(log_start_video_s=float(start), drift_ppm=float(kappa),
-                    transform=Similarity2D(float(phi), t, float(scale)),
-                    lever_arm=np.asarray(arm, dtype=float), residuals=resid,
-                    robust_weights=weights_row, sigma=sigma, parameter_names=tuple(names),
-                    covariance=cov, autocorrelation_time=float(tau_int),
-                    huber_threshold_m=threshold, n_function_evaluations=int(evaluations),
+        sigma["scale"] = sigma.pop("log_scale") * params.scale
+    n = model.n_rows
+    return JointFit(log_start_video_s=float(params.log_start_video_s),
+                    drift_ppm=float(params.drift_ppm),
+                    transform=Similarity2D(float(params.rotation_rad), params.translation_m,
+                                           float(params.scale)),
+                    lever_arm=np.asarray(params.lever_arm_m, dtype=float),
+                    residuals=model_residuals_xy(model, x),
+                    robust_weights=np.minimum(rw[:n], rw[n:]), sigma=sigma,
+                    parameter_names=names, covariance=cov, autocorrelation_time=float(tau_int),
+                    huber_threshold_m=solution.huber_threshold_m,
+                    n_function_evaluations=solution.n_function_evaluations,
                     odometry_parameters={name: float(v) for name, v in
-                                         zip(log_model.names, k, strict=True)})
+                                         zip(log_model.names, params.odometry, strict=True)},
+                    model=model, x=x)
 
 
 def autocorrelation_time(series: np.ndarray, max_lag: int | None = None) -> float:

@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from vass.alignment.drift import drift_jacobian
 from vass.alignment.fit import FitOptions, JointFit, fit_joint, linear_fit_at, log_times
 from vass.alignment.geometry import rotate
 from vass.alignment.interpolation import LogTrajectory
@@ -489,8 +490,7 @@ def _measure(table: pd.DataFrame, rows: np.ndarray, t: np.ndarray, c: np.ndarray
     drift_log = rotate(-odo.rotation, drift_cam)  # in the log's frame, metres
     log_clock = trajectory.t0 + tau
     drift_end = end_value(log_clock, drift_log, opts.drift_end_window_s)
-    drift_sigma = _drift_end_sigma(fit, state, p, drift_cam, arm, tr.scale, log_clock,
-                                   opts.drift_end_window_s,
+    drift_sigma = _drift_end_sigma(fit, t[-1], c[-1], log_clock, opts.drift_end_window_s,
                                    float(np.nanmedian(table["sigma_x"])) if
                                    np.isfinite(table["sigma_x"]).any() else DEFAULT_NOISE_M)
 
@@ -613,38 +613,13 @@ def _measure(table: pd.DataFrame, rows: np.ndarray, t: np.ndarray, c: np.ndarray
     return report, aligned
 
 
-def _drift_end_sigma(fit: JointFit, state: Any, p: np.ndarray, drift_cam: np.ndarray,
-                     arm: np.ndarray, scale: float, log_clock: np.ndarray, window_s: float,
-                     noise_m: float) -> np.ndarray:
+def _drift_end_sigma(fit: JointFit, video_t_end: float, camera_end: np.ndarray,
+                     log_clock: np.ndarray, window_s: float, noise_m: float) -> np.ndarray:
     """Covariance (2, 2) of the drift at the end, in the log's frame (m^2): the fit's
-    covariance of the odometry frame, lever arm, time offset and heading correction propagated
-    to the last row, plus the camera noise left by the straight-line fit over the last window.
+    covariance propagated to the last row (:func:`vass.alignment.drift.drift_jacobian`), plus
+    the camera noise left by the straight-line fit over the last window.
     """
-    names = fit.parameter_names
-    phi = fit.transform.rotation
-    heading = (state.theta[-1] if state.theta is not None else 0.0) + phi
-    r_head = np.array([[np.cos(heading), -np.sin(heading)], [np.sin(heading), np.cos(heading)]])
-    jmat = np.array([[0.0, -1.0], [1.0, 0.0]])
-    p_end, d_end = p[-1], drift_cam[-1]
-    # drift_log = R(-phi) (T + R(phi) s p - c + R(theta' + phi) l)
-    rot_back = np.array([[np.cos(-phi), -np.sin(-phi)], [np.sin(-phi), np.cos(-phi)]])
-    grads = {
-        "rotation_rad": rot_back @ (jmat @ rotate(phi, scale * p_end) + jmat @ r_head @ arm)
-        - jmat @ rot_back @ d_end,
-        "tx_m": rot_back @ np.array([1.0, 0.0]),
-        "ty_m": rot_back @ np.array([0.0, 1.0]),
-        "lever_x_m": rot_back @ r_head @ np.array([1.0, 0.0]),
-        "lever_y_m": rot_back @ r_head @ np.array([0.0, 1.0]),
-        "log_start_video_s": -rot_back @ rotate(phi, scale * state.dp[-1]),
-    }
-    # the drift maps the log as recorded, so the model's parameters reach it only through the
-    # corrected heading that places the camera's reference point
-    for j, name in enumerate(n for n in names if n in fit.odometry_parameters):
-        grads[name] = rot_back @ (jmat @ r_head @ arm) * state.dtheta_dk[-1, j]
-    g = np.zeros((2, len(names)))
-    for i, name in enumerate(names):
-        if name in grads:
-            g[:, i] = grads[name]
+    g = drift_jacobian(fit.model, fit.x, video_t_end, camera_end)
     cov = g @ np.nan_to_num(fit.covariance) @ g.T
     rows = int(np.sum(log_clock >= log_clock[-1] - window_s))
     # intercept of a straight line at the window's end: variance 4 sigma^2 / n
