@@ -29,9 +29,9 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "tests" / "calibration"))
+sys.path.insert(0, str(ROOT / "tests"))
 
-from grid_setups import (  # noqa: E402
+from helpers.grid_setups import (  # noqa: E402
     GOPRO,
     LED_HEIGHT,
     lattice_floor_points,

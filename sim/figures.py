@@ -1,4 +1,5 @@
-"""Paper-style figures (matplotlib, Agg, PNG): errors, positions, x-y plane, commands.
+"""Paper-style figures (PNG; matplotlib Figure objects, no pyplot state): errors, positions,
+x-y plane, commands.
 
 Figs. 3-16 of the paper compare two controllers at a time (ST vs PID, HOST vs ST) on e1, e2, x, y,
 the x-y plane, v_r and omega_r, with the three cycles visible.  :func:`comparison_figure` draws all
@@ -16,15 +17,6 @@ from vass_base.atomic import atomic_path
 
 COLOURS = {"host": "#1b9e77", "st": "#d95f02", "pid": "#7570b3"}
 LABELS = {"host": "HOST", "st": "ST", "pid": "PID"}
-
-
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 def _mark_phases(ax, phases: list[dict]) -> None:
@@ -48,8 +40,9 @@ def comparison_figure(results: dict, path: str | Path, title: str | None = None,
         If set, the error panels' y range is +-zoom_error m (the start's 0.8 m error is clipped,
         with an inset of the whole range), so the steady-state behaviour is readable.
     """
-    plt = _pyplot()
-    fig = plt.figure(figsize=(14, 13), dpi=110)
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(14, 13), dpi=110)
     grid = fig.add_gridspec(4, 2, height_ratios=[1, 1, 1, 1.25], hspace=0.38, wspace=0.18,
                             top=0.95)
     axes = {
@@ -111,7 +104,6 @@ def comparison_figure(results: dict, path: str | Path, title: str | None = None,
                  "shifted)", fontsize=11)
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png", bbox_inches="tight")
-    plt.close(fig)
     return Path(path)
 
 
@@ -148,14 +140,16 @@ def _caption(results: dict) -> str:
 
 def monte_carlo_figure(table, path: str | Path, controller: str) -> Path:
     """Histograms of a Monte Carlo batch's per-run metrics (``runs.csv`` columns)."""
-    plt = _pyplot()
+    from matplotlib.figure import Figure
+
     panels = [("rms_cycle2_log_m", 1e3, "RMS error, cycle 2 after 5 s (mm)"),
               ("settle_log_s_1", 1.0, "settling time, cycle 1 (s)"),
               ("settle_log_s_3", 1.0, "settling after the centre shift (s)"),
               ("tv_v_1", 1e3, "TV of v_r, cycle 1 (mm/s per s)"),
               ("odometry_drift_end_m", 1e3, "odometry drift at the end (mm)"),
               ("rms_cycle2_true_m", 1e3, "true RMS error, cycle 2 (mm)")]
-    fig, axes = plt.subplots(2, 3, figsize=(14, 7.5), dpi=110)
+    fig = Figure(figsize=(14, 7.5), dpi=110)
+    axes = fig.subplots(2, 3)
     col = COLOURS.get(controller, "C0")
     for ax, (key, scale, label) in zip(axes.ravel(), panels, strict=True):
         if key not in table:
@@ -175,5 +169,4 @@ def monte_carlo_figure(table, path: str | Path, controller: str) -> Path:
     fig.tight_layout()
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png")
-    plt.close(fig)
     return Path(path)

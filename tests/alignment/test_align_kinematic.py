@@ -1,4 +1,4 @@
-"""The alignment end to end on a kinematic run of our own (tests/alignment/kinematic.py): a log
+"""The alignment end to end on a kinematic run of our own (tests/helpers/kinematic.py): a log
 shifted in time by seconds and moved by an arbitrary SE(2), a camera track with 0.5 mm noise.
 
 Tolerances: the issue's targets (offset 2 ms, lever arm and ATE 2 mm), and where the estimate

@@ -13,12 +13,11 @@ import sys
 import numpy as np
 import pandas as pd
 import pytest
+from helpers.sim_tracks import CLOCK_OFFSET_S, LED_OFFSET, track_from_truth
 
 from vass.alignment import align
 from vass.logs import read_log
 from vass_base.errors import InputError
-
-from .conftest import CLOCK_OFFSET_S, LED_OFFSET, track_from_truth  # noqa: F401
 
 SHIFT_S = 7.5            # the log's clock is re-stamped 7.5 s later
 MOVE = (2.1, (3.4, -1.2))  # and its frame rotated by 2.1 rad and moved by (3.4, -1.2) m
@@ -210,12 +209,26 @@ def test_cli_bad_input_is_one_line_status_2_and_nothing_written(tmp_path, odomet
         extra = ["--topic", "/wheel_odom"]
     else:
         log = odometry_folder / "log.csv"
-        extra = ["--time-offset", "500"]
+        extra = ["--time-offset", "500", "--meta", odometry_folder / "meta.json"]
     done = vass("align", track, log, "-o", out, *extra)
     assert done.returncode == 2
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("vass: error: "), done.stderr
     assert not out.exists() or not any(out.iterdir())
+
+
+@pytest.mark.parametrize("flag", [None, "--no-meta"])
+def test_cli_says_in_one_line_when_it_reads_the_meta_json_beside_the_log(tmp_path, odometry_folder,
+                                                                        flag):
+    # an offset that overlaps nothing: the command stops right after reading its inputs
+    extra = ["--time-offset", "500"] + ([flag] if flag else [])
+    done = vass("align", odometry_folder / "track.csv", odometry_folder / "log.csv", "-o",
+                tmp_path / "report", *extra)
+    lines = done.stderr.strip().splitlines()
+    assert done.returncode == 2 and lines[-1].startswith("vass: error: ")
+    expected = [] if flag else [f"vass: warning: {str(odometry_folder / 'meta.json')!r} beside "
+                                "the log is read for the run's phases and model"]
+    assert lines[:-1] == expected
 
 
 def test_no_overlap_with_the_python_api(sim_truth_run):

@@ -4,6 +4,7 @@ inputs the issue lists, each a one-line InputError naming the cause."""
 from __future__ import annotations
 
 import json
+import warnings
 
 import numpy as np
 import pandas as pd
@@ -11,7 +12,7 @@ import pytest
 from scipy.io import savemat
 
 from vass.logs import parse_column_map, read_log, read_track
-from vass_base.errors import InputError
+from vass_base.errors import InputError, SidecarFileWarning
 
 EPOCH = 1_700_000_000.0  # a plausible ROS stamp (2023), in seconds
 
@@ -36,10 +37,22 @@ def test_csv_with_contract_columns_and_meta_phases(tmp_path):
     (tmp_path / "meta.json").write_text(json.dumps(
         {"phases": [{"name": "cycle 1", "start_s": 0.0, "end_s": 1.0},
                     {"name": "cycle 2", "start_s": 1.0, "end_s": 2.0}]}))
-    log = read_log(tmp_path / "log.csv")
+    with pytest.warns(SidecarFileWarning, match="meta.json' beside the log is read"):
+        log = read_log(tmp_path / "log.csv")
     assert list(log.table.columns[:4]) == ["t", "x", "y", "theta"]
     assert len(log.table) == 200 and log.has_heading
     assert [p.name for p in log.phases] == ["cycle 1", "cycle 2"]
+
+
+def test_the_meta_json_beside_the_log_can_be_refused_or_named(tmp_path):
+    small_log().to_csv(tmp_path / "log.csv", index=False)
+    (tmp_path / "meta.json").write_text(json.dumps(
+        {"phases": [{"name": "cycle 1", "start_s": 0.0, "end_s": 1.0}]}))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", SidecarFileWarning)
+        assert read_log(tmp_path / "log.csv", meta=False).phases == ()
+        named = read_log(tmp_path / "log.csv", meta=tmp_path / "meta.json")
+    assert [p.name for p in named.phases] == ["cycle 1"]
 
 
 def test_columns_map_other_names_and_units_scale_lengths(tmp_path):

@@ -3,20 +3,16 @@ cameras, and their calibrations (each made once, reused by every test that needs
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import cv2
 import numpy as np
 import pytest
+from helpers.grid_setups import GOPRO, setups, small_camera
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from grid_setups import GOPRO, setups, small_camera  # noqa: E402
-
-from calib import Calibration  # noqa: E402
-from calib.grid import FitConfig, calibrate_image  # noqa: E402
-from sim.render import GridScene, render_grid_image  # noqa: E402
+from calib import Calibration
+from calib.grid import FitConfig, calibrate_image
+from sim.render import GridScene, render_grid_image
 
 
 class _Rendered:

@@ -14,16 +14,10 @@ focal length: the height is given as measured to 1 cm (the truth +- 1 cm, both s
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import cv2
 import numpy as np
 import pytest
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from grid_setups import (  # noqa: E402
+from helpers.grid_setups import (
     LED_HEIGHT,
     lattice_floor_points,
     lattice_map_is_rotation,
@@ -31,8 +25,8 @@ from grid_setups import (  # noqa: E402
     setups,
 )
 
-from calib.grid.accuracy import accuracy_against_camera  # noqa: E402
-from calib.grid.undistort import undistort_pixels  # noqa: E402
+from calib.grid.accuracy import accuracy_against_camera
+from calib.grid.undistort import undistort_pixels
 
 pytestmark = pytest.mark.slow
 NAMES = list(setups())

@@ -12,17 +12,14 @@ import av
 import cv2
 import numpy as np
 import pytest
+from helpers.grid_setups import LED_HEIGHT, lattice_floor_points
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from grid_setups import LED_HEIGHT, lattice_floor_points  # noqa: E402
-
-from calib import Calibration  # noqa: E402
-from calib.grid.accuracy import accuracy_against_camera  # noqa: E402
-from sim.render import render_grid_linear  # noqa: E402
-from sim.render.sensor import add_sensor_noise, srgb_encode  # noqa: E402
-from vass.calibrate import pick_lit_frames  # noqa: E402
-from vass.cli.main import main  # noqa: E402
+from calib import Calibration
+from calib.grid.accuracy import accuracy_against_camera
+from sim.render import render_grid_linear
+from sim.render.sensor import add_sensor_noise, srgb_encode
+from vass.calibrate import pick_lit_frames
+from vass.cli.main import main
 
 FULL_SIZE = (1520, 2704)
 LIT_FRAMES = [3, 4, 5, 6, 7]

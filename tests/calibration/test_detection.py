@@ -2,20 +2,14 @@
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
+from helpers.grid_setups import lattice_map_is_rotation, match_to_truth, small_camera
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from grid_setups import lattice_map_is_rotation, match_to_truth, small_camera  # noqa: E402
-
-from calib.grid import detect_grid  # noqa: E402
-from calib.grid.intersections import crossing_peaks  # noqa: E402
-from calib.grid.tape import SplineImage, sample_profiles, tape_centres  # noqa: E402
-from sim.render import GridScene, grid_intersections, render_grid_image  # noqa: E402
+from calib.grid import detect_grid
+from calib.grid.intersections import crossing_peaks
+from calib.grid.tape import SplineImage, sample_profiles, tape_centres
+from sim.render import GridScene, grid_intersections, render_grid_image
 
 
 def _tape_image(angle: float, width: float = 9.4, size: int = 160, supersample: int = 24):

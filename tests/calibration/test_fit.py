@@ -3,21 +3,16 @@ outliers, priors, the camera-height constraint, the floor frame's origin, and it
 
 from __future__ import annotations
 
-import sys
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pytest
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from grid_setups import GOPRO, UNIT_A  # noqa: E402
+from helpers.grid_setups import GOPRO, UNIT_A
 
 from calib import Camera, Pose
-from calib.grid import FitConfig, fit_camera, origin_index  # noqa: E402
-from calib.grid.fit import default_refined  # noqa: E402
-from vass_base import InputError  # noqa: E402
+from calib.grid import FitConfig, fit_camera, origin_index
+from calib.grid.fit import default_refined
+from vass_base import InputError
 
 SPACING = 0.2
 

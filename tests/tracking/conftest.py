@@ -2,17 +2,13 @@
 
 from __future__ import annotations
 
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from synthetic import Light, Scene, encode, render, static  # noqa: E402
+from helpers.synthetic import Light, Scene, encode, render, static
 
 FIRST_PTS = 30030  # 1.001 s in 1/30000 s: a stream that does not start at zero
 

@@ -9,7 +9,7 @@ import cv2
 import numpy as np
 import pandas as pd
 import pytest
-from synthetic import camera, encode
+from helpers.synthetic import camera, encode
 
 from vass.cli.main import main
 from vass.tracking import TRACK_COLUMNS

@@ -7,7 +7,7 @@ import warnings
 import numpy as np
 import pandas as pd
 import pytest
-from synthetic import MARKER_HEIGHT, Light, Scene, camera, encode, static
+from helpers.synthetic import MARKER_HEIGHT, Light, Scene, camera, encode, static
 
 import vass
 from vass.tracking import TRACK_COLUMNS, TrackWarning

@@ -7,7 +7,7 @@ from fractions import Fraction
 import av
 import numpy as np
 import pytest
-from synthetic import Scene, encode
+from helpers.synthetic import Scene, encode
 
 from vass.video import open_video
 from vass_base.errors import InputError

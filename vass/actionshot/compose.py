@@ -173,11 +173,8 @@ def _crop(calibration: Calibration, points: np.ndarray, margin_m: float | None,
 def _draw(path: str | Path, image: np.ndarray, calibration: Calibration, marker_height: float,
           track: pd.DataFrame | None, reference: ReferencePath | None, title: str,
           style: ActionShotStyle, annotate: pd.DataFrame | None = None) -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     from matplotlib.collections import LineCollection
+    from matplotlib.figure import Figure
     from matplotlib.lines import Line2D
 
     from vass.tracking.metric import scale_px_per_m
@@ -196,7 +193,8 @@ def _draw(path: str | Path, image: np.ndarray, calibration: Calibration, marker_
         points.append(ref_uv)
     extent = _crop(calibration, np.concatenate(points), style.crop_margin, px_per_m)
     aspect = (extent[2] - extent[3]) / max(extent[1] - extent[0], 1.0)
-    fig, ax = plt.subplots(figsize=(style.width, style.width * aspect + 0.9), dpi=style.dpi)
+    fig = Figure(figsize=(style.width, style.width * aspect + 0.9), dpi=style.dpi)
+    ax = fig.subplots()
     ax.imshow(image, interpolation="antialiased")
     handles = []
     if style.grid_spacing > 0:
@@ -266,7 +264,6 @@ def _draw(path: str | Path, image: np.ndarray, calibration: Calibration, marker_
     fig.tight_layout()
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png", facecolor="white")
-    plt.close(fig)
     return Path(path)
 
 

@@ -50,10 +50,7 @@ def plot_calibration(result: GridCalibration, image: np.ndarray, path: str | Pat
     title
         Shown above the image (e.g. the source file's name).
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
     from matplotlib.patches import Polygon
 
     fit = result.fit
@@ -67,7 +64,7 @@ def plot_calibration(result: GridCalibration, image: np.ndarray, path: str | Pat
     if shown.ndim == 3:
         shown = shown[:, :, :3]
 
-    fig = plt.figure(figsize=(16, 12.5), dpi=100)
+    fig = Figure(figsize=(16, 12.5), dpi=100)
     grid = fig.add_gridspec(2, 3, height_ratios=[2.6, 1.0], hspace=0.22, wspace=0.28,
                             left=0.05, right=0.98, top=0.95, bottom=0.05)
     ax = fig.add_subplot(grid[0, :])
@@ -140,7 +137,6 @@ def plot_calibration(result: GridCalibration, image: np.ndarray, path: str | Pat
     path = Path(path)
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png")
-    plt.close(fig)
     return path
 
 

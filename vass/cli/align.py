@@ -54,6 +54,8 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
                       help="length unit of the log's positions (default: m)")
     read.add_argument("--meta", metavar="JSON",
                       help="meta.json with the run's phases (default: the one beside the log)")
+    read.add_argument("--no-meta", action="store_true",
+                      help="read no meta.json, not even the one beside the log")
     fit = parser.add_argument_group("alignment")
     fit.add_argument("--time-offset", type=float, metavar="S",
                      help="fix the offset (video time = log time + S) instead of searching")
@@ -89,7 +91,8 @@ def run(args: argparse.Namespace) -> int:
     from vass.alignment.pipeline import align_files
 
     options: dict[str, Any] = {
-        "topic": args.topic, "columns": args.columns, "units": args.units, "meta": args.meta,
+        "topic": args.topic, "columns": args.columns, "units": args.units,
+        "meta": False if args.no_meta else args.meta,
         "time_offset_s": args.time_offset, "fit_drift": args.clock_drift,
         "fit_scale": args.scale, "robust": not args.no_robust,
         "odometry_model": args.odometry_model,

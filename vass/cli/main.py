@@ -11,9 +11,10 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+import warnings
 from collections.abc import Sequence
 
-from vass_base.errors import InputError
+from vass_base.errors import InputError, VassWarning
 
 SUBCOMMANDS = ("simulate", "render", "calibrate", "track", "align", "demo")
 EXIT_INPUT_ERROR = 2
@@ -46,12 +47,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=OneLineErrorParser)
     sub.required = True
     for name in SUBCOMMANDS:
-        try:
-            module = importlib.import_module(f"vass.cli.{name}")
-        except ModuleNotFoundError as exc:
-            if exc.name != f"vass.cli.{name}":
-                raise
-            continue  # a command not built yet in this checkout
+        module = importlib.import_module(f"vass.cli.{name}")
         sub_parser = module.register(sub)
         add_common_options(sub_parser)
         sub_parser.set_defaults(_run=module.run)
@@ -62,7 +58,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return int(args._run(args) or 0)
+        with warnings.catch_warnings():
+            warnings.showwarning = _one_line_warning(warnings.showwarning)
+            return int(args._run(args) or 0)
     except InputError as exc:
         if getattr(args, "debug", False):
             raise
@@ -71,6 +69,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("vass: interrupted", file=sys.stderr)
         return 130
+
+
+def _one_line_warning(fallback):
+    """``warnings.showwarning`` that prints the library's :class:`VassWarning` as the
+    contract's one line, ``vass: warning: <message>``, and leaves other warnings to
+    ``fallback``."""
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, VassWarning):
+            print(f"vass: warning: {message}", file=sys.stderr)
+        else:
+            fallback(message, category, filename, lineno, file, line)
+
+    return show
 
 
 def _version() -> str:

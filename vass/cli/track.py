@@ -80,6 +80,9 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     shots.add_argument("--background", metavar="IMAGE", default=None,
                        help="lit grid image under the action shots (default: grid.png beside "
                             "the video if there is one, else the dark frame)")
+    shots.add_argument("--no-background", action="store_true",
+                       help="no lit image under the action shots, not even grid.png beside "
+                            "the video")
     shots.add_argument("--log", metavar="LOG.csv", default=None,
                        help="a run's log.csv: draw its reference path, colour the track by "
                             "phase")
@@ -115,17 +118,22 @@ def _check_args(args: argparse.Namespace) -> None:
         raise InputError("--alignment and --meta place a log's reference path; give --log too")
 
 
-def _read_background(path: str | None, video: Path, size: tuple[int, int]):
+def _read_background(path: str | None, video: Path, size: tuple[int, int],
+                     beside_ok: bool = True):
+    import warnings
+
     import cv2
     import numpy as np
 
-    from vass_base.errors import InputError
+    from vass_base.errors import InputError, SidecarFileWarning
 
     if path is None:
         beside = video.parent / "grid.png"
-        if not beside.is_file():
+        if not beside_ok or not beside.is_file():
             return None
         path = str(beside)
+        warnings.warn(f"{path!r} beside the video is drawn under the action shots (--background "
+                      "chooses another, --no-background none)", SidecarFileWarning, stacklevel=2)
     image = cv2.imread(path, cv2.IMREAD_UNCHANGED)
     if image is None:
         raise InputError(f"background image {path!r} cannot be read; give a PNG or JPEG")
@@ -215,7 +223,8 @@ def _write_action_shots(args: argparse.Namespace, table, calibration, recorder) 
     from vass.actionshot import draw_light_trail, draw_strobe, read_placement, reference_from_log
 
     video = Path(args.video)
-    background = _read_background(args.background, video, calibration.image_size)
+    background = _read_background(args.background, video, calibration.image_size,
+                                  beside_ok=not args.no_background)
     reference = None
     name = video.name
     if args.log:

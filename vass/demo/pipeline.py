@@ -245,7 +245,7 @@ def _align(result: ControllerOutcome, config: DemoConfig, say) -> None:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             return align_files(result.folder / "track.csv", result.folder / "run" / "log.csv",
-                               report_dir)
+                               report_dir, meta=result.folder / "run" / "meta.json")
 
     aligned = _timed(result, "align", say, f"{report_dir}", work)
     truth = pd.read_csv(result.folder / "run" / "truth.csv")

@@ -1,4 +1,4 @@
-"""Figures of the alignment report (matplotlib, Agg, PNG).
+"""Figures of the alignment report (matplotlib figures of their own, no pyplot state, PNG).
 
 - ``xy.png``: the camera's ground truth, the odometry and the reference in the x-y plane;
 - ``errors.png``: ATE, odometry drift and tracking error (camera vs logged) against time, with
@@ -24,19 +24,16 @@ _COLOURS = {"camera": "#1b1b1b", "odometry": "#d95f02", "reference": "#1f78b4",
             "logged": "#d95f02", "fit": "#7570b3"}
 
 
-def _pyplot() -> Any:
-    import matplotlib
+def _figure(**kwargs: Any) -> Any:
+    """A figure of its own (no pyplot: no backend switched, nothing registered globally)."""
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+    return Figure(**kwargs)
 
 
 def _save(fig: Any, path: Path) -> Path:
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=130)
-    _pyplot().close(fig)
     return path
 
 
@@ -65,9 +62,9 @@ def _phase_labels(ax: Any, result: Any, t_zero: float) -> None:
 
 def plot_xy(result: Any, path: str | os.PathLike[str]) -> Path:
     """Camera ground truth vs odometry vs reference in the camera's floor frame."""
-    plt = _pyplot()
     a = result.aligned
-    fig, ax = plt.subplots(figsize=(7.0, 6.2), layout="constrained")
+    fig = _figure(figsize=(7.0, 6.2), layout="constrained")
+    ax = fig.subplots()
     if np.isfinite(a["reference_x"]).any():
         ax.plot(a["reference_x"], a["reference_y"], color=_COLOURS["reference"], lw=1.2,
                 ls="--", label="reference (log, odometry frame)")
@@ -92,14 +89,13 @@ def plot_xy(result: Any, path: str | os.PathLike[str]) -> Path:
 
 def plot_errors(result: Any, path: str | os.PathLike[str]) -> Path:
     """ATE, odometry drift and tracking errors against time, phases marked."""
-    plt = _pyplot()
     a = result.aligned
     t_zero = float(result.log.table["t"].iloc[0])
     t = a["t_log"].to_numpy() - t_zero
     has_ref = np.isfinite(a["tracking_error_logged"]).any()
     n = 3 if has_ref else 2
-    fig, axes = plt.subplots(n, 1, figsize=(9.0, 2.4 * n + 0.6), sharex=True,
-                             layout="constrained")
+    fig = _figure(figsize=(9.0, 2.4 * n + 0.6), layout="constrained")
+    axes = fig.subplots(n, 1, sharex=True)
     ax = axes[0]
     _phase_marks(ax, result, t_zero)
     ax.plot(t, a["error"] * _MM, color=_COLOURS["fit"], lw=0.8)
@@ -136,12 +132,11 @@ def plot_errors(result: Any, path: str | os.PathLike[str]) -> Path:
 
 def plot_offset_search(result: Any, path: str | os.PathLike[str]) -> Path:
     """The coarse correlation over every overlap and the spatial residual near the optimum."""
-    plt = _pyplot()
     t0 = float(result.log.table["t"].iloc[0])
     offset = result.time_offset_s
     sigma = result.report.get("time_offset_sigma_s", 0.0)
     search = result.search
-    fig = plt.figure(figsize=(9.0, 6.4 if search is not None else 3.4), layout="constrained")
+    fig = _figure(figsize=(9.0, 6.4 if search is not None else 3.4), layout="constrained")
     grid = fig.add_gridspec(2 if search is not None else 1, 2)
     if search is not None:
         ax = fig.add_subplot(grid[0, :])
@@ -185,13 +180,12 @@ def plot_offset_search(result: Any, path: str | os.PathLike[str]) -> Path:
 
 def plot_histograms(result: Any, path: str | os.PathLike[str]) -> Path:
     """Histograms of the ATE error and of the camera-minus-logged tracking error."""
-    plt = _pyplot()
     a = result.aligned
     diff = np.hypot(a["tracking_error_camera_x"] - a["tracking_error_logged_x"],
                     a["tracking_error_camera_y"] - a["tracking_error_logged_y"]).to_numpy()
     has_ref = np.isfinite(diff).any()
-    fig, axes = plt.subplots(1, 3 if has_ref else 2, figsize=(11.0 if has_ref else 8.0, 3.4),
-                             layout="constrained")
+    fig = _figure(figsize=(11.0 if has_ref else 8.0, 3.4), layout="constrained")
+    axes = fig.subplots(1, 3 if has_ref else 2)
     ax = axes[0]
     ax.hist(a["error"] * _MM, bins=50, color=_COLOURS["fit"], alpha=0.85)
     ax.axvline(result.ate_rmse_m * _MM, color="k", ls="--", lw=1.0,

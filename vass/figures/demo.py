@@ -49,14 +49,11 @@ def plot_demo_summary(runs: list[dict[str, Any]], path: str | os.PathLike[str]) 
     path
         Output PNG (written atomically).
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     n = len(runs)
-    fig, axes = plt.subplots(2, n, figsize=(5.2 * n, 9.0), squeeze=False,
-                             gridspec_kw={"height_ratios": [1.15, 1.0]})
+    fig = Figure(figsize=(5.2 * n, 9.0))
+    axes = fig.subplots(2, n, squeeze=False, gridspec_kw={"height_ratios": [1.15, 1.0]})
     for col, run in enumerate(runs):
         aligned, errors = run["aligned"], run["errors"]
         ax = axes[0, col]
@@ -91,5 +88,4 @@ def plot_demo_summary(runs: list[dict[str, Any]], path: str | os.PathLike[str]) 
     target = Path(path)
     with atomic_path(target) as tmp:
         fig.savefig(tmp, dpi=110)
-    plt.close(fig)
     return target

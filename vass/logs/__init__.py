@@ -10,8 +10,9 @@ from __future__ import annotations
 
 import json
 import os
+import warnings as warnings_
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import pandas as pd
 
@@ -20,12 +21,14 @@ from vass.logs.rosbag import is_bag, read_bag_table, yaw_from_quaternion
 from vass.logs.tables import parse_column_map, read_csv_table, read_mat_table
 from vass.logs.track import read_track
 from vass.logs.validate import validate_log_table
-from vass_base.errors import InputError
+from vass_base.errors import InputError, SidecarFileWarning
 
 __all__ = ["KNOWN_COLUMNS", "REQUIRED_COLUMNS", "Phase", "RobotLog", "UNITS", "as_robot_log",
            "is_bag", "parse_column_map", "phases_from_meta", "read_log", "read_track",
            "validate_log_table", "yaw_from_quaternion"]
 
+#: A run's metadata: a meta.json path, its dict, None (the one beside the log, if any) or False.
+MetaSource = str | os.PathLike[str] | dict[str, Any] | Literal[False] | None
 #: Length units a log's positions may be given in, as metres per unit.
 UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}
 _LENGTH_COLUMNS = ("x", "y", "x_r", "y_r", "v", "v_r")
@@ -33,7 +36,7 @@ _LENGTH_COLUMNS = ("x", "y", "x_r", "y_r", "v", "v_r")
 
 def read_log(path: str | os.PathLike[str], *, topic: str | None = None,
              columns: dict[str, str] | str | None = None, units: str = "m",
-             meta: str | os.PathLike[str] | dict[str, Any] | None = None) -> RobotLog:
+             meta: MetaSource = None) -> RobotLog:
     """Read a robot log of any supported kind.
 
     Parameters
@@ -48,8 +51,9 @@ def read_log(path: str | os.PathLike[str], *, topic: str | None = None,
     units
         Length unit of the log's positions and speeds: ``m`` (default), ``cm`` or ``mm``.
     meta
-        The simulator's meta.json (path or dict) for the run's phases; by default the
-        ``meta.json`` beside the log is read when there is one.
+        The simulator's meta.json (path or dict) for the run's phases; ``None`` (default) reads
+        the ``meta.json`` beside the log when there is one, and says so with a
+        :class:`~vass_base.errors.SidecarFileWarning`; ``False`` reads none.
 
     Raises
     ------
@@ -84,6 +88,8 @@ def read_log(path: str | os.PathLike[str], *, topic: str | None = None,
     table = _scale_lengths(table, UNITS[units])
     if meta is None and (path.parent / "meta.json").is_file() and not path.is_dir():
         meta = path.parent / "meta.json"
+        warnings_.warn(f"{str(meta)!r} beside the log is read for the run's phases and model",
+                       SidecarFileWarning, stacklevel=2)
     meta_dict = _load_meta(meta)
     return RobotLog(table=table, source=source, phases=phases_from_meta(meta_dict),
                     meta=meta_dict, warnings=tuple(warnings))
@@ -91,9 +97,9 @@ def read_log(path: str | os.PathLike[str], *, topic: str | None = None,
 
 def as_robot_log(log: Any, *, topic: str | None = None,
                  columns: dict[str, str] | str | None = None, units: str = "m",
-                 meta: str | os.PathLike[str] | dict[str, Any] | None = None) -> RobotLog:
+                 meta: MetaSource = None) -> RobotLog:
     """A :class:`RobotLog` from a path, a DataFrame, a simulator result (``.log``, ``.meta``)
-    or a RobotLog (returned as is)."""
+    or a RobotLog (returned as is); the parameters are those of :func:`read_log`."""
     if isinstance(log, RobotLog):
         return log
     if isinstance(log, (str, os.PathLike)):
@@ -132,8 +138,8 @@ def phases_from_meta(meta: dict[str, Any]) -> tuple[Phase, ...]:
     return tuple(phases)
 
 
-def _load_meta(meta: str | os.PathLike[str] | dict[str, Any] | None) -> dict[str, Any]:
-    if meta is None:
+def _load_meta(meta: MetaSource) -> dict[str, Any]:
+    if meta is None or meta is False:
         return {}
     if isinstance(meta, dict):
         return meta

@@ -40,14 +40,14 @@ from vass.tracking.timing import capture_times
 from vass.tracking.tracker import LedTracker, TrackerConfig
 from vass.tracking.uncertainty import calibration_sigma, position_sigma
 from vass.video import VideoSource
-from vass_base.errors import InputError
+from vass_base.errors import InputError, VassWarning
 
 TRACK_COLUMNS = ("frame", "t", "u", "v", "x", "y", "flag", "sigma_x", "sigma_y")
 EXTRA_COLUMNS = ("frame_time", "sigma_u", "sigma_v", "flux", "peak", "area", "saturated",
                  "radius", "background", "threshold")
 
 
-class TrackWarning(UserWarning):
+class TrackWarning(VassWarning):
     """Something the user should know about a track that was nevertheless produced."""
 
 
