@@ -65,13 +65,25 @@ class Calibration:
     def to_floor(self, uv: np.ndarray, height: float | np.ndarray = 0.0) -> np.ndarray:
         """Floor-frame (x, y) in metres, shape (N, 2), of distorted pixels ``uv`` (N, 2).
 
-        ``height`` is the height (m) of the plane the points lie on, e.g. the LED's above the
-        floor; the pixel's ray is intersected with that plane, so parallax is accounted for.
+        Parameters
+        ----------
+        uv
+            (N, 2) distorted pixel coordinates (px).
+        height
+            Height (m) of the plane the points lie on, e.g. the LED's above the floor (scalar or
+            one per point); the pixel's ray is intersected with that plane, so parallax is
+            accounted for.
         """
         return self.camera.to_plane(uv, height)[:, :2]
 
     def to_pixel(self, xyz: np.ndarray) -> np.ndarray:
-        """Distorted pixels (N, 2) of floor-frame points; ``xyz`` may be (N, 2) (on the floor)."""
+        """Distorted pixels (N, 2) of floor-frame points.
+
+        Parameters
+        ----------
+        xyz
+            (N, 3) floor-frame points (m), or (N, 2) points on the floor.
+        """
         xyz = np.asarray(xyz, dtype=float)
         xyz = xyz.reshape(-1, xyz.shape[-1]) if xyz.ndim else xyz.reshape(1, -1)
         if xyz.shape[1] == 2:
@@ -147,7 +159,13 @@ class Calibration:
 
     @classmethod
     def load(cls, path: str | Path) -> Calibration:
-        """Read a ``calib.json`` (or a renderer's ``camera.json``, the same schema)."""
+        """Read a ``calib.json`` (or a renderer's ``camera.json``, the same schema).
+
+        Parameters
+        ----------
+        path
+            The file.
+        """
         path = Path(path)
         try:
             text = path.read_text(encoding="utf-8")

@@ -14,7 +14,7 @@ first row (v = 0) starts exposing; row v starts ``readout_time * v / height`` la
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -183,14 +183,3 @@ class Camera:
         scale = np.where(scale > 0, scale, np.nan)
         return origin + directions * scale[:, None]
 
-    def with_pose(self, pose: Pose) -> Camera:
-        return replace(self, pose=pose)
-
-    def to_dict(self) -> dict:
-        return {**self.intrinsics.to_dict(), "pose": self.pose.to_dict()}
-
-    @classmethod
-    def from_dict(cls, data: dict) -> Camera:
-        pose = data["pose"]
-        return cls(Intrinsics.from_dict(data),
-                   Pose(np.asarray(pose["rotation"]), np.asarray(pose["translation_m"])))

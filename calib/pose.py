@@ -104,6 +104,3 @@ class Pose:
     def floor_to_camera(self, xyz: np.ndarray) -> np.ndarray:
         """Floor-frame points (N, 3) in the camera frame (N, 3)."""
         return np.asarray(xyz, dtype=float).reshape(-1, 3) @ self.rotation.T + self.translation
-
-    def to_dict(self) -> dict:
-        return {"rotation": self.rotation.tolist(), "translation_m": self.translation.tolist()}

@@ -6,6 +6,7 @@ import math
 from dataclasses import replace
 from typing import Any
 
+from calib.marker import LED_HEIGHT_M
 from sim.control import make_controller
 from sim.differentiator import LevantDifferentiator
 from sim.limits import CommandLimits
@@ -47,7 +48,7 @@ def simulate(controller: str = "host", scenario: str = "paper", *, duration: flo
              seed: int = 0, noise: str = "default", feedback: str = "odometry",
              preset: str = "paper", gains: dict[str, Any] | None = None,
              perturbation: str = "worst-corner", led_offset: tuple[float, float] = (0.0, 0.0),
-             led_height: float = 0.30, **options: Any) -> SimulationResult:
+             led_height: float = LED_HEIGHT_M, **options: Any) -> SimulationResult:
     """Simulate one run of ``controller`` on ``scenario``.
 
     Parameters

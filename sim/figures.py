@@ -36,6 +36,8 @@ def comparison_figure(results: dict, path: str | Path, title: str | None = None,
     results : dict name -> SimulationResult
         Runs on the same scenario (drawn in insertion order; the first is on top).
     path : output PNG.
+    title : str, optional
+        Figure title (default: the controllers and the scenario).
     zoom_error : float or None
         If set, the error panels' y range is +-zoom_error m (the start's 0.8 m error is clipped,
         with an inset of the whole range), so the steady-state behaviour is readable.
@@ -139,7 +141,16 @@ def _caption(results: dict) -> str:
 
 
 def monte_carlo_figure(table, path: str | Path, controller: str) -> Path:
-    """Histograms of a Monte Carlo batch's per-run metrics (``runs.csv`` columns)."""
+    """Histograms of a Monte Carlo batch's per-run metrics.
+
+    Parameters
+    ----------
+    table : DataFrame
+        One row per run, the columns of ``runs.csv`` (a missing column leaves its panel empty).
+    path : output PNG.
+    controller : str
+        The controller's name (colour and title).
+    """
     from matplotlib.figure import Figure
 
     panels = [("rms_cycle2_log_m", 1e3, "RMS error, cycle 2 after 5 s (mm)"),

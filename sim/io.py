@@ -24,6 +24,13 @@ def write_run(result: SimulationResult, directory: str | Path) -> Path:
 
     Each file is written to a temporary name and renamed, so a reader never sees half a file;
     ``meta.json`` is written last, so its presence means the run folder is complete.
+
+    Parameters
+    ----------
+    result
+        What :func:`sim.simulate` returned.
+    directory
+        The run folder.
     """
     folder = ensure_writable_dir(directory)
     write_csv_atomic(result.log, folder / "log.csv")
@@ -33,7 +40,13 @@ def write_run(result: SimulationResult, directory: str | Path) -> Path:
 
 
 def read_run(directory: str | Path) -> SimulationResult:
-    """Read a run folder written by :func:`write_run`."""
+    """Read a run folder written by :func:`write_run`.
+
+    Parameters
+    ----------
+    directory
+        The run folder (``log.csv``, ``truth.csv``, ``meta.json``).
+    """
     folder = Path(directory)
     try:
         log = pd.read_csv(folder / "log.csv")

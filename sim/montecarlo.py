@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
+from calib.marker import LED_HEIGHT_M
 from sim.api import build_config
 from sim.control import make_controller
 from sim.loop import run_batch
@@ -108,14 +109,19 @@ def run_monte_carlo(controller: str, n: int, *, seed: int = 0, scenario: str = "
         Number of runs (robots).
     seed : int
         Seeds the parameter draw and the sensor noise.
+    scenario, duration, noise, feedback, preset, gains
+        As for :func:`sim.simulate`.
+    bound : float
+        Half-width of the box of cycle-2 parameter factors (0.2: +-20 %).
     batch_size : int
         Robots stepped together (memory bound); the whole batch when n <= batch_size.
     progress : bool
         Progress bar on stderr.
-    Other parameters are those of :func:`sim.simulate`.
+    **options
+        As for :func:`sim.simulate` (passed to :func:`sim.api.build_config`).
     """
     if int(n) != n or n < 1:
-        raise InputError(f"--monte-carlo needs a positive number of runs (got {n})")
+        raise InputError(f"a Monte Carlo batch needs a positive number of runs (got {n})")
     if int(batch_size) != batch_size or batch_size < 1:
         raise InputError(f"batch size must be a positive integer (got {batch_size})")
     n = int(n)
@@ -142,7 +148,7 @@ def run_monte_carlo(controller: str, n: int, *, seed: int = 0, scenario: str = "
         table.insert(i, f"f_{name}", factors[:, i])
     table.insert(0, "run", np.arange(n))
     meta = build_meta(ctrl, scen, config, seed=seed, noise=noise, led_offset=(0.0, 0.0),
-                      led_height=0.3)
+                      led_height=LED_HEIGHT_M)
     meta["monte_carlo"] = {"runs": n, "bound": bound, "batch_size": int(batch_size),
                            "draw": "each c_i uniform in [1 - bound, 1 + bound] c_0i in cycle 2; "
                                    "independent sensor noise per run"}

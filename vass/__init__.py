@@ -1,26 +1,41 @@
 """VASS: video to trajectory to comparison.
 
 Frame source, LED detection, tracking, action shots, log readers, alignment, metrics, figures,
-reports and the command line.  The contract's entry points are :func:`vass.track` and
-:func:`vass.align`.
+reports and the command line.  The contract's entry points (DESIGN section 5):
+
+- :func:`vass.calibrate` -- the lit floor grid (image or video) to a :class:`calib.Calibration`;
+- :func:`vass.track` -- a video and a calibration to the ``track.csv`` DataFrame;
+- :func:`vass.align` -- a track and a robot log to an alignment result;
+- :func:`vass.simulate` -- the simulator's :func:`sim.simulate`, for synthetic runs.
+
+They are the real functions (their signatures and docstrings), imported when first used
+(PEP 562), so ``import vass`` loads no video, OpenCV or simulator code.
 """
 
 from __future__ import annotations
 
+from importlib import import_module
 from typing import Any
 
-__all__ = ["track", "align"]
+__all__ = ["align", "calibrate", "simulate", "track"]
+
+#: Where each entry point lives: module and attribute.
+_ENTRY_POINTS = {
+    "align": ("vass.alignment.pipeline", "align"),
+    "calibrate": ("vass.grid_calibration.pipeline", "calibrate"),
+    "simulate": ("sim.api", "simulate"),
+    "track": ("vass.tracking.pipeline", "track"),
+}
 
 
-def track(video_path: Any, calibration: Any, **options: Any) -> Any:
-    """The LED's path in a video, as the ``track.csv`` DataFrame (see :mod:`vass.tracking`)."""
-    from vass.tracking.pipeline import track as _track
+def __getattr__(name: str) -> Any:
+    if name in _ENTRY_POINTS:
+        module, attribute = _ENTRY_POINTS[name]
+        value = getattr(import_module(module), attribute)
+        globals()[name] = value  # later look-ups are plain attributes
+        return value
+    raise AttributeError(f"module 'vass' has no attribute {name!r}")
 
-    return _track(video_path, calibration, **options)
 
-
-def align(track: Any, log: Any, **options: Any) -> Any:
-    """Align a camera track with a robot log (see :mod:`vass.alignment`)."""
-    from vass.alignment.pipeline import align as _align
-
-    return _align(track, log, **options)
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

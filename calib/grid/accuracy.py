@@ -14,6 +14,7 @@ import numpy as np
 
 from calib.calibration import Calibration
 from calib.camera import Camera
+from calib.marker import LED_HEIGHT_M
 
 
 def rigid_alignment_2d(source: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -55,7 +56,7 @@ class Accuracy:
 
 
 def accuracy_against_camera(calibration: Calibration, true_camera: Camera, floor_xy: np.ndarray,
-                            plane_height: float = 0.3) -> Accuracy:
+                            plane_height: float = LED_HEIGHT_M) -> Accuracy:
     """Errors of ``calibration`` on floor points seen through the true camera.
 
     Parameters

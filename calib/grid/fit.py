@@ -52,6 +52,7 @@ from scipy.optimize import least_squares
 
 from calib.camera import Camera, Intrinsics
 from calib.lens import LensDistortion
+from calib.marker import LED_HEIGHT_M
 from calib.pose import Pose
 from vass_base.errors import InputError
 
@@ -107,7 +108,23 @@ class FitConfig:
     focal_prior: float = 0.015
     centre_prior: float = 15.0
     distortion_prior_px: float = 10.0
-    check_height: float = 0.3
+    check_height: float = LED_HEIGHT_M
+
+    def __post_init__(self) -> None:
+        if self.refine is not None:
+            object.__setattr__(self, "refine", tuple(self.refine))
+        if self.camera_height is not None and not (np.isfinite(self.camera_height)
+                                                   and self.camera_height > 0):
+            raise InputError(f"the camera height must be a positive distance above the floor "
+                             f"(m), got {self.camera_height}")
+        for name in ("camera_height_sigma", "focal_prior", "centre_prior",
+                     "distortion_prior_px"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise InputError(f"{name} must be positive, got {value}")
+        if not (np.isfinite(self.check_height) and self.check_height >= 0):
+            raise InputError(f"check_height must be a height >= 0 m above the floor, got "
+                             f"{self.check_height}")
 
 
 @dataclass(frozen=True)
@@ -352,9 +369,7 @@ def fit_camera(indices: np.ndarray, uv: np.ndarray, spacing: float, intrinsics: 
     p0 = model.vector(Camera(intrinsics, pose0))
     priors = _priors(model, intrinsics, config)
     height = None
-    if config.camera_height is not None:
-        if not (config.camera_height > 0 and config.camera_height_sigma > 0):
-            raise InputError("--camera-height and its uncertainty must be positive (m)")
+    if config.camera_height is not None:  # both positive: FitConfig checks them
         height = (float(config.camera_height), float(config.camera_height_sigma))
 
     # Pass 1: robust, residuals in pixels.
@@ -372,7 +387,7 @@ def fit_camera(indices: np.ndarray, uv: np.ndarray, spacing: float, intrinsics: 
     for _ in range(2):
         if inliers.sum() < 8:
             raise InputError("the grid intersections do not fit one camera (fewer than 8 "
-                             "agree); check --camera and --spacing")
+                             "agree); check the starting camera and the grid spacing")
         n_free = len(p)
         dof = max(2 * int(inliers.sum()) - n_free, 1)
         fun = _residual_function(model, floor[inliers], uv[inliers], scatter, priors, height)
@@ -400,8 +415,10 @@ def fit_camera(indices: np.ndarray, uv: np.ndarray, spacing: float, intrinsics: 
 
 # -- statistics -----------------------------------------------------------------------------
 
-def _derived_sigma(model: _Model, p: np.ndarray, covariance: np.ndarray, func) -> np.ndarray:
-    """Standard deviations of the quantities ``func(camera)`` (vector) by linear propagation."""
+def _derived_jacobian(model: _Model, p: np.ndarray, func) -> tuple[np.ndarray, np.ndarray]:
+    """Jacobian (M, P) of the quantities ``func(camera)`` (M-vector) with respect to the fit's
+    parameters ``p``, by forward differences, and their values (M,); a covariance ``C`` of
+    ``p`` propagates to ``grad @ C @ grad.T``."""
     base = np.atleast_1d(np.asarray(func(model.camera(p)), dtype=float))
     grad = np.zeros((len(base), len(p)))
     for k in range(len(p)):
@@ -415,8 +432,7 @@ def _derived_sigma(model: _Model, p: np.ndarray, covariance: np.ndarray, func) -
 def predicted_position_error(model: _Model, p: np.ndarray, covariance: np.ndarray,
                              uv: np.ndarray, height: float) -> float:
     """RMS (m) over the pixels ``uv`` of the predicted error of ``to_plane(uv, height)``."""
-    grad, _ = _derived_sigma(model, p, covariance,
-                             lambda cam: cam.to_plane(uv, height)[:, :2].ravel())
+    grad, _ = _derived_jacobian(model, p, lambda cam: cam.to_plane(uv, height)[:, :2].ravel())
     per_coordinate = np.einsum("ij,jk,ik->i", grad, covariance, grad)
     return float(np.sqrt(np.mean(per_coordinate.reshape(-1, 2).sum(axis=1))))
 
@@ -445,7 +461,7 @@ def _add_statistics(fit: CameraFit, model: _Model, p: np.ndarray, base: Intrinsi
         return np.array([cam.pose.height, cam.pose.position[0], cam.pose.position[1],
                          cam.pose.tilt, cam.pose.yaw])
 
-    grad, _ = _derived_sigma(model, p, cov, pose_quantities)
+    grad, _ = _derived_jacobian(model, p, pose_quantities)
     pose_cov = grad @ cov @ grad.T
     pose_sig = np.sqrt(np.clip(np.diag(pose_cov), 0, None))
     uncertainties = {f"{name}_px" if name in ("fx", "fy", "cx", "cy") else name: float(sig[k])
@@ -473,7 +489,7 @@ def _add_statistics(fit: CameraFit, model: _Model, p: np.ndarray, base: Intrinsi
     if not HEIGHT_RANGE_M[0] <= height <= HEIGHT_RANGE_M[1]:
         raise InputError(f"with a grid spacing of {fit.spacing:.3g} m the camera would be "
                          f"{height:.3g} m above the floor; the spacing does not match the grid "
-                         "(give it in metres, e.g. --spacing 0.20)")
+                         "(give it in metres, e.g. 0.20)")
     if config.camera_height is not None:
         _check_height_agreement(fit, config, base, height, float(pose_sig[0]))
     if n < WARN_FEW_POINTS:
@@ -535,7 +551,7 @@ def _check_height_agreement(fit: CameraFit, config: FitConfig, base: Intrinsics,
         implied = fit.spacing * ratio * measured / height
         raise InputError(f"the grid spacing {fit.spacing:.3g} m does not match the camera height "
                          f"{measured:.3g} m: with the camera profile's focal length the grid's "
-                         f"cells are {implied:.3g} m; check --spacing and --camera-height")
+                         f"cells are {implied:.3g} m; check the spacing and the camera height")
     if abs(offset) > 3 * combined:
         fit.warnings.append(f"the fitted camera height {height:.3f} m differs from the measured "
                             f"{measured:.3f} m by {100 * offset:+.1f} cm (more than 3 sigma)")

@@ -54,14 +54,14 @@ def origin_index(spec: str, indices: np.ndarray, uv: np.ndarray,
         target = np.array([float(match.group(1)), float(match.group(2))])
         w, h = image_size
         if not (0 <= target[0] <= w - 1 and 0 <= target[1] <= h - 1):
-            raise InputError(f"--origin pixel ({target[0]:g}, {target[1]:g}) is outside the "
+            raise InputError(f"the origin pixel ({target[0]:g}, {target[1]:g}) is outside the "
                              f"{w}x{h} image")
         return _nearest(indices, uv, target)
     match = re.fullmatch(r"([-+]?\d+)\s*,\s*([-+]?\d+)", text)
     if match:
         base = _corner(indices, DEFAULT_ORIGIN)
         return (base[0] + int(match.group(1)), base[1] + int(match.group(2)))
-    raise InputError(f"cannot read --origin {spec!r}; use one of {', '.join(CORNERS)}, centre, "
+    raise InputError(f"cannot read the origin {spec!r}; use one of {', '.join(CORNERS)}, centre, "
                      "I,J (cells from the bottom-left corner) or px:U,V (the intersection "
                      "nearest that pixel)")
 

@@ -113,7 +113,7 @@ def frame_count(path: LedPath, camera: Camera, options: RenderOptions) -> int:
     frames = int(np.floor(end / clock.period + 1e-9)) + 1
     if frames < 1:
         raise InputError("the run ends before the first frame is exposed; use a smaller "
-                         "--clock-offset or a longer run")
+                         "clock offset or a longer run")
     return frames
 
 

@@ -15,6 +15,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from calib.camera import Camera, Intrinsics
+from calib.marker import LED_HEIGHT_M
 from calib.pose import Pose
 from calib.profiles import DEFAULT_CAMERA, builtin_camera
 from vass_base.errors import InputError
@@ -46,7 +47,7 @@ class CameraPlacement:
     tilt_azimuth: float = float(np.radians(-120.0))
     yaw: float = float(np.radians(4.0))
     aim: tuple[float, float] = (-0.1, -0.1)
-    aim_height: float = 0.3
+    aim_height: float = LED_HEIGHT_M
 
     def pose(self) -> Pose:
         """The :class:`calib.pose.Pose` of this placement."""

@@ -100,7 +100,7 @@ def test_millimetres_are_detected_and_units_fix_them(run):
     log = run.log.copy()
     for col in ("x", "y", "x_r", "y_r"):
         log[col] *= 1000.0
-    with pytest.raises(InputError, match="look like mm.*--units mm"):
+    with pytest.raises(InputError, match="look like mm.*their unit \\(mm\\)"):
         align(run.track, log)
     fixed = align(run.track, log, units="mm")
     assert fixed.ate_rmse_m < 1e-3

@@ -121,7 +121,7 @@ def test_mostly_nan_log_is_refused(tmp_path):
 
 def test_missing_column_names_the_fix(tmp_path):
     small_log().drop(columns="y").to_csv(tmp_path / "log.csv", index=False)
-    with pytest.raises(InputError, match="no column y.*--columns"):
+    with pytest.raises(InputError, match="no column y.*column map"):
         read_log(tmp_path / "log.csv")
 
 
@@ -246,7 +246,7 @@ def test_topic_not_in_bag_lists_the_pose_topics(tmp_path):
     write_bag(tmp_path / "bag", small_log(), fmt="ros2", extra_topic="/odom_filtered")
     with pytest.raises(InputError, match=r"'/wheel_odom' is not in bag.*/odom, /odom_filtered"):
         read_log(tmp_path / "bag", topic="/wheel_odom")
-    with pytest.raises(InputError, match="several pose topics.*--topic"):
+    with pytest.raises(InputError, match="several pose topics.*choose the topic"):
         read_log(tmp_path / "bag")
 
 
@@ -260,7 +260,7 @@ def test_zero_header_stamps_fall_back_to_bag_time(tmp_path):
 
 def test_topic_given_for_a_csv_is_refused(tmp_path):
     small_log().to_csv(tmp_path / "log.csv", index=False)
-    with pytest.raises(InputError, match="--topic applies to ROS bags"):
+    with pytest.raises(InputError, match="a topic applies to ROS bags"):
         read_log(tmp_path / "log.csv", topic="/odom")
 
 

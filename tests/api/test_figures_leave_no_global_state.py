@@ -16,9 +16,9 @@ from sim.figures import comparison_figure, monte_carlo_figure
 from sim.render import GridScene, render_grid_image
 from vass.actionshot import draw_light_trail, draw_strobe
 from vass.alignment import align
-from vass.calibrate.figure import plot_calibration
 from vass.figures.alignment import write_alignment_figures
 from vass.figures.demo import plot_demo_summary, tracking_error_series
+from vass.grid_calibration.figure import plot_calibration
 
 #: A backend none of the library's functions would choose: a switch away from it shows.
 NOTEBOOK_BACKEND = "svg"

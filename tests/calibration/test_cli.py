@@ -18,8 +18,8 @@ from calib import Calibration
 from calib.grid.accuracy import accuracy_against_camera
 from sim.render import render_grid_linear
 from sim.render.sensor import add_sensor_noise, srgb_encode
-from vass.calibrate import pick_lit_frames
 from vass.cli.main import main
+from vass.grid_calibration import pick_lit_frames
 
 FULL_SIZE = (1520, 2704)
 LIT_FRAMES = [3, 4, 5, 6, 7]

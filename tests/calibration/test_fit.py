@@ -194,7 +194,7 @@ def test_origin_choices(spec, expected):
 
 def test_bad_origin_is_an_input_error():
     ij = np.array([(0, 0), (1, 0)])
-    with pytest.raises(InputError, match="cannot read --origin"):
+    with pytest.raises(InputError, match="cannot read the origin"):
         origin_index("middle", ij, ij * 1.0, (10, 10))
     with pytest.raises(InputError, match="outside"):
         origin_index("px:50,3", ij, ij * 1.0, (10, 10))

@@ -322,8 +322,18 @@ def draw_strobe(path: str | Path, samples: Sequence[StrobeSample], trail: np.nda
                 label_every: int = 10) -> Path:
     """Write the stroboscopic action shot as a PNG (atomically).
 
-    Parameters are those of :func:`draw_light_trail`, plus ``samples`` (the LED every N frames)
-    and ``label_every`` (write the time of every this-many-th sample).
+    Parameters
+    ----------
+    path
+        Output PNG.
+    samples
+        The LED's patches every N frames (:class:`~vass.actionshot.trail.TrailRecorder`).
+    trail
+        (H, W) maximum luma over the frames (its median is the dark level).
+    calibration, marker_height, track, background, reference, title, style, white
+        As for :func:`draw_light_trail`.
+    label_every
+        Write the time of every this-many-th sample (0: none).
     """
     style = style or ActionShotStyle()
     dark = float(np.median(trail[::8, ::8]))

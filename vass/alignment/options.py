@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields
 from typing import Any
 
+from vass.alignment.odometry_model import ODOMETRY_MODELS
 from vass_base.errors import InputError
 
 
@@ -100,21 +102,58 @@ class AlignOptions:
     drift_end_window_s: float = 1.0
     curve_halfwidth_s: float = 0.25
 
+    def __post_init__(self) -> None:
+        if self.lever_arm is not None:
+            try:
+                arm = tuple(float(v) for v in self.lever_arm)
+            except (TypeError, ValueError):
+                arm = ()
+            if len(arm) != 2:
+                raise InputError("the lever arm is two numbers, x and y in the robot frame (m)")
+            object.__setattr__(self, "lever_arm", arm)
+        for name in ("search_step_s", "smoothing_s", "rpe_window_m", "chattering_cutoff_hz",
+                     "drift_end_window_s", "curve_halfwidth_s", "heading_walk_rad_per_sqrt_s",
+                     "max_relative_residual"):
+            _check_positive(name, getattr(self, name))
+        for name in ("heading_knot_s", "min_heading_span_rad"):
+            _check_positive(name, getattr(self, name), allow_zero=True)
+        if self.min_overlap_s is not None:
+            _check_positive("min_overlap_s", self.min_overlap_s)
+        if self.odometry_point_offset_m is not None and not math.isfinite(
+                self.odometry_point_offset_m):
+            raise InputError(f"odometry_point_offset_m must be a finite distance (m), not "
+                             f"{self.odometry_point_offset_m}")
+        if self.time_offset_s is not None and not math.isfinite(self.time_offset_s):
+            raise InputError(f"time_offset_s must be a finite number of seconds, not "
+                             f"{self.time_offset_s}")
+        if not -1.0 <= self.min_correlation <= 1.0:
+            raise InputError(f"min_correlation is a correlation coefficient in [-1, 1], not "
+                             f"{self.min_correlation}")
+        if self.odometry_model not in ODOMETRY_MODELS:
+            raise InputError(f"unknown odometry model {self.odometry_model!r}; use one of "
+                             f"{', '.join(ODOMETRY_MODELS)}")
+        for name in ("rpe_distances_m", "rpe_times_s"):
+            values = tuple(float(v) for v in getattr(self, name))
+            for value in values:
+                _check_positive(name, value)
+            object.__setattr__(self, name, values)
+
     @classmethod
     def from_kwargs(cls, options: dict[str, Any]) -> AlignOptions:
-        """Build from keyword options, naming any that is unknown."""
+        """Build from keyword options, naming any that is unknown (``TypeError``, as Python
+        does for an unknown keyword)."""
         known = {f.name for f in fields(cls)}
         unknown = sorted(set(options) - known)
         if unknown:
             raise TypeError(f"unknown alignment option(s) {', '.join(unknown)}; known: "
                             f"{', '.join(sorted(known))}")
-        opts = cls(**options)
-        if opts.lever_arm is not None:
-            arm = tuple(float(v) for v in opts.lever_arm)
-            if len(arm) != 2:
-                raise InputError("the lever arm is two numbers, x and y in the robot frame (m)")
-            object.__setattr__(opts, "lever_arm", arm)
-        for name in ("search_step_s", "smoothing_s", "rpe_window_m"):
-            if not getattr(opts, name) > 0:
-                raise InputError(f"{name} must be positive, not {getattr(opts, name)}")
-        return opts
+        return cls(**options)
+
+
+def _check_positive(name: str, value: float, allow_zero: bool = False) -> None:
+    """InputError unless ``value`` is a finite number > 0 (>= 0 with ``allow_zero``)."""
+    ok = isinstance(value, (int, float)) and math.isfinite(value) and (
+        value >= 0 if allow_zero else value > 0)
+    if not ok:
+        bound = ">= 0" if allow_zero else "positive"
+        raise InputError(f"alignment option {name} must be {bound}, not {value!r}")

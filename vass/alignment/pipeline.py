@@ -29,7 +29,7 @@ from vass.alignment.drift import drift_jacobian
 from vass.alignment.fit import FitOptions, JointFit, fit_joint, linear_fit_at, log_times
 from vass.alignment.geometry import rotate
 from vass.alignment.interpolation import LogTrajectory
-from vass.alignment.odometry_model import ODOMETRY_MODELS, RigidLog, SkidSteerOdometry
+from vass.alignment.odometry_model import RigidLog, SkidSteerOdometry
 from vass.alignment.options import AlignOptions
 from vass.alignment.time_offset import OffsetSearch, search_offset, speed_profile
 from vass.logs import RobotLog, as_robot_log, read_track
@@ -176,7 +176,7 @@ def align(track: Any, log: Any, *, topic: str | None = None,
         covered = trajectory.covered(log_times(cam_t, start, 0.0))
         if covered.sum() < MIN_ROWS:
             raise InputError(
-                f"with --time-offset {opts.time_offset_s:g} s the log (its clock "
+                f"with the time offset fixed at {opts.time_offset_s:g} s the log (its clock "
                 f"{trajectory.t0:.3f}..{trajectory.t0 + trajectory.duration:.3f} s, video "
                 f"{start:.3f}..{start + trajectory.duration:.3f} s) does not overlap the track "
                 f"(video {cam_t[0]:.3f}..{cam_t[-1]:.3f} s); check the offset and that both "
@@ -241,7 +241,7 @@ def align(track: Any, log: Any, *, topic: str | None = None,
         raise InputError(f"the log does not match the video: after the best alignment the LED "
                          f"paths differ by {ate * 1000:.0f} mm RMS over a path of "
                          f"{spread * 1000:.0f} mm RMS spread; check that both record the same "
-                         "run and that they overlap in time (or give --time-offset)")
+                         "run and that they overlap in time (or give the time offset)")
     return AlignmentResult(
         time_offset_s=report["time_offset_s"], clock_drift_ppm=report["clock_drift_ppm"],
         rotation_rad=report["rotation_rad"], translation_m=tuple(report["translation_m"]),
@@ -344,19 +344,19 @@ def _search(cam_t: np.ndarray, cam_xy: np.ndarray, trajectory: LogTrajectory,
     if np.nanstd(camera.speed) < 1e-4 or np.nanstd(logp.speed) < 1e-4 * 1e-3:
         who = "camera track" if np.nanstd(camera.speed) < 1e-4 else "log"
         raise InputError(f"the {who} shows no change of speed to match; the time offset cannot "
-                         "be found from the motion: give it with --time-offset")
+                         "be found from the motion: give it (time_offset_s)")
     search = search_offset(camera, logp, min_overlap_s=min_overlap)
     if not search.candidates:
         raise InputError(f"the log ({trajectory.duration:.1f} s) and the video track "
                          f"({cam_span:.1f} s) cannot overlap by the {min_overlap:.1f} s the search "
-                         "needs; check that they record the same run (or lower "
-                         "--min-overlap, or give --time-offset)")
+                         "needs; check that they record the same run (or lower the minimum "
+                         "overlap, or give the time offset)")
     best_r = search.candidates[0][1]
     if best_r < opts.min_correlation:
         raise InputError(f"the log's motion matches the video's nowhere: the best speed "
                          f"correlation is r = {best_r:.2f} (at least {opts.min_correlation} "
                          "expected); check that the log and the video record the same run and "
-                         "overlap in time, or give --time-offset")
+                         "overlap in time, or give the time offset")
     scored = []
     for start, r in search.candidates:
         if r < opts.min_correlation:
@@ -376,10 +376,7 @@ def _search(cam_t: np.ndarray, cam_xy: np.ndarray, trajectory: LogTrajectory,
 def _log_models(trajectory: LogTrajectory, robot_log: RobotLog, opts: AlignOptions,
                 warnings: list[str]) -> list[RigidLog | SkidSteerOdometry]:
     """The log models to fit: the one asked for, or for ``auto`` both (``skid`` needs
-    headings)."""
-    if opts.odometry_model not in ODOMETRY_MODELS:
-        raise InputError(f"unknown odometry model {opts.odometry_model!r}; use one of "
-                         f"{', '.join(ODOMETRY_MODELS)}")
+    headings; :class:`AlignOptions` has checked the name)."""
     models: list[RigidLog | SkidSteerOdometry] = []
     if opts.odometry_model in ("auto", "rigid"):
         models.append(RigidLog(trajectory))
@@ -425,7 +422,7 @@ def _check_units(cam_t: np.ndarray, cam_xy: np.ndarray, weights: np.ndarray,
         if 0.5 * value < scale < 2.0 * value:
             raise InputError(f"the log's positions look like {unit}, not metres: its path is "
                              f"{1 / scale:.0f} times longer than the camera's; convert them to "
-                             f"metres or pass --units {unit}")
+                             f"metres or give their unit ({unit})")
     if not opts.fit_scale and abs(scale - 1.0) > SCALE_WARNING:
         warnings.append(f"the log's lengths are {1 / scale:.3f} times the camera's (wheel radius "
                         "or unit?); SE(2) keeps them as they are, --scale would fit the factor")

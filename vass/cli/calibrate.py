@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from calib.marker import LED_HEIGHT_M
+
 DESCRIPTION = """\
 Calibrate the overhead camera from the taped floor grid filmed with the lights on: find the
 tape lines and their intersections (sub-pixel, each with its lattice index), fit the camera's
@@ -69,9 +71,9 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                      help="comma-separated intrinsics to refine (default: all, i.e. "
                           "fx,fy,cx,cy and the lens model's distortion coefficients, e.g. "
                           "k1,k2,k3,k4; 'none' for the pose only)")
-    fit.add_argument("--check-height", type=float, default=0.30, metavar="H",
+    fit.add_argument("--check-height", type=float, default=LED_HEIGHT_M, metavar="H",
                      help="height of the plane on which the predicted error is reported "
-                          "(m, default: 0.30, the LED's)")
+                          f"(m, default: {LED_HEIGHT_M:.2f}, the LED's)")
     out = parser.add_argument_group("figure")
     out.add_argument("--plot", default=None, metavar="PNG",
                      help="diagnostic figure (default: the output's name with .png)")
@@ -84,20 +86,13 @@ def run(args: argparse.Namespace) -> int:
 
     from calib.grid import FitConfig
     from calib.profiles import DEFAULT_CAMERA
-    from vass.calibrate import calibrate_file
-    from vass_base.errors import InputError
+    from vass.grid_calibration import calibrate_file
 
-    if not (args.spacing > 0):
-        raise InputError(f"--spacing must be a positive length in metres, got {args.spacing}")
     refine = None
     if args.refine is not None:
         text = args.refine.strip().lower()
         refine = () if text in ("", "none", "pose") else tuple(
             name.strip() for name in text.split(",") if name.strip())
-    if args.camera_height is not None and not args.camera_height > 0:
-        raise InputError(f"--camera-height must be positive (m), got {args.camera_height}")
-    if not args.camera_height_sigma > 0:
-        raise InputError("--camera-height-sigma must be positive (m)")
     config = FitConfig(refine=refine, camera_height=args.camera_height,
                        camera_height_sigma=args.camera_height_sigma,
                        check_height=args.check_height)

@@ -12,6 +12,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from calib.marker import LED_HEIGHT_M
+
 CONTROLLER_CHOICES = ("host", "st", "pid")
 SCENARIO_CHOICES = ("paper", "figure-eight", "rounded-square")
 
@@ -58,8 +60,8 @@ def register(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--led-offset", type=float, nargs=2, default=(0.0, 0.0),
                    metavar=("DX", "DY"), help="LED position on the robot relative to the "
                                               "controlled point, m (default 0 0)")
-    p.add_argument("--led-height", type=float, default=0.30, metavar="H",
-                   help="LED height above the floor, m (default 0.30)")
+    p.add_argument("--led-height", type=float, default=LED_HEIGHT_M, metavar="H",
+                   help=f"LED height above the floor, m (default {LED_HEIGHT_M:.2f})")
     p.add_argument("--plot", action="store_true", help="also write paper-style figures")
     p.add_argument("--compare", metavar="LIST",
                    help="comma-separated controllers to run side by side, e.g. host,st,pid")

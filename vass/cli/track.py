@@ -6,6 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from calib.marker import LED_HEIGHT_M
+
 DESCRIPTION = """\
 Track the LED through a dark-room video: one row per frame with the LED's centre in pixels
 (u, v), its capture time t (frame timestamp + the rolling-shutter delay of its row + half the
@@ -43,8 +45,9 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                              "camera.json; its image size must be the video's")
     parser.add_argument("-o", "--output", required=True, metavar="TRACK.csv",
                         help="the track, one row per frame (written atomically)")
-    parser.add_argument("--marker-height", type=float, default=0.30, metavar="H",
-                        help="height of the LED above the floor in metres (default: 0.30)")
+    parser.add_argument("--marker-height", type=float, default=LED_HEIGHT_M, metavar="H",
+                        help="height of the LED above the floor in metres (default: "
+                             f"{LED_HEIGHT_M:.2f})")
     detect = parser.add_argument_group("detection")
     detect.add_argument("--threshold", type=float, default=None, metavar="DN",
                         help="fixed luma threshold; default: from each frame, the larger of "

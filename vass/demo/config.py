@@ -15,6 +15,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 
+from calib.marker import LED_HEIGHT_M
+
 CONTROLLERS = ("host", "st", "pid")
 
 
@@ -44,7 +46,7 @@ class DemoConfig:
     duration: float | None = None
     seed: int = 0
     led_offset: tuple[float, float] = (-0.10, 0.04)
-    led_height: float = 0.30
+    led_height: float = LED_HEIGHT_M
     clock_offsets: dict[str, float] = field(
         default_factory=lambda: {"host": 2.3174, "st": 1.4826, "pid": 3.0519})
     camera_height_error: float = 0.004

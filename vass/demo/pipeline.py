@@ -177,7 +177,7 @@ def _render(result: ControllerOutcome, config: DemoConfig, camera, floor, progre
 def _calibrate(outcome: DemoOutcome, result: ControllerOutcome, camera, config: DemoConfig,
                say) -> Calibration:
     from calib.grid import FitConfig
-    from vass.calibrate.pipeline import calibrate_file
+    from vass.grid_calibration.pipeline import calibrate_file
 
     measured_height = round(camera.pose.height + config.camera_height_error, 3)
     target = outcome.folder / "calib" / "calib.json"

@@ -26,6 +26,7 @@ from vass.detection.bandpass import bandpass_centre
 from vass.detection.centroid import CENTROID_METHODS, Spot, SpotPixels, measure
 from vass.detection.threshold import DarkLevel, auto_threshold, dark_level, robust_level
 from vass.detection.transfer import TRANSFERS, light_table
+from vass_base.errors import InputError
 
 _CELL = 64  # px, grouping cell of the full-frame search
 
@@ -98,19 +99,19 @@ class DetectionConfig:
 
     def __post_init__(self) -> None:
         if self.method not in CENTROID_METHODS:
-            raise ValueError(f"unknown centroid method {self.method!r}; use one of "
+            raise InputError(f"unknown centroid method {self.method!r}; use one of "
                              f"{', '.join(CENTROID_METHODS)}")
         if self.transfer not in TRANSFERS:
-            raise ValueError(f"unknown transfer {self.transfer!r}; use one of "
+            raise InputError(f"unknown transfer {self.transfer!r}; use one of "
                              f"{', '.join(TRANSFERS)}")
         if not 0.0 <= self.core_fraction < 1.0:
-            raise ValueError("core_fraction must be in [0, 1)")
+            raise InputError("core_fraction must be in [0, 1)")
         if self.min_area < 1 or self.max_area < self.min_area:
-            raise ValueError("need 1 <= min_area <= max_area")
+            raise InputError("need 1 <= min_area <= max_area")
         if self.margin < 0:
-            raise ValueError("margin must be >= 0 px")
+            raise InputError("margin must be >= 0 px")
         if self.bandpass_radius < 2 or not self.bandpass_smoothing > 0:
-            raise ValueError("need bandpass_radius >= 2 px and bandpass_smoothing > 0 px")
+            raise InputError("need bandpass_radius >= 2 px and bandpass_smoothing > 0 px")
 
 
 @dataclass(frozen=True)

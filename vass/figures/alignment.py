@@ -211,7 +211,15 @@ def plot_histograms(result: Any, path: str | os.PathLike[str]) -> Path:
 
 
 def write_alignment_figures(result: Any, out_dir: str | os.PathLike[str]) -> list[Path]:
-    """Write the four figures of :data:`FIGURE_NAMES` into ``out_dir``."""
+    """Write the four figures of :data:`FIGURE_NAMES` into ``out_dir``.
+
+    Parameters
+    ----------
+    result
+        What :func:`vass.align` returned.
+    out_dir
+        Folder to write into (made if missing).
+    """
     out = ensure_writable_dir(out_dir)
     return [plot_xy(result, out / "xy.png"), plot_errors(result, out / "errors.png"),
             plot_offset_search(result, out / "offset_search.png"),

@@ -68,13 +68,13 @@ def read_log(path: str | os.PathLike[str], *, topic: str | None = None,
     warnings: list[str] = []
     if is_bag(path):
         if columns:
-            raise InputError("--columns applies to CSV and MAT logs; for a bag choose --topic")
+            raise InputError("a column map applies to CSV and MAT logs; for a bag choose the topic")
         table, topic, warnings = read_bag_table(path, topic)
         source = f"{str(path)!r} topic {topic}"
         sort = True
     else:
         if topic:
-            raise InputError(f"--topic applies to ROS bags, and {str(path)!r} is not one "
+            raise InputError(f"a topic applies to ROS bags, and {str(path)!r} is not one "
                              f"(bags end in {', '.join(('.bag', '.db3', '.mcap'))})")
         if path.is_dir():
             raise InputError(f"{str(path)!r} is a folder without metadata.yaml, not a ROS 2 bag; "
@@ -99,7 +99,15 @@ def as_robot_log(log: Any, *, topic: str | None = None,
                  columns: dict[str, str] | str | None = None, units: str = "m",
                  meta: MetaSource = None) -> RobotLog:
     """A :class:`RobotLog` from a path, a DataFrame, a simulator result (``.log``, ``.meta``)
-    or a RobotLog (returned as is); the parameters are those of :func:`read_log`."""
+    or a RobotLog (returned as is).
+
+    Parameters
+    ----------
+    log
+        The log, in any of those forms.
+    topic, columns, units, meta
+        As for :func:`read_log` (a simulator result brings its own ``meta``).
+    """
     if isinstance(log, RobotLog):
         return log
     if isinstance(log, (str, os.PathLike)):

@@ -75,15 +75,15 @@ def read_bag_table(path: str | os.PathLike[str], topic: str | None = None
                     listing = ", ".join(f"{n} ({t})" for n, t in sorted(usable.items())) or "none"
                     what = "several pose topics" if usable else "no pose topic"
                     raise InputError(f"bag {str(path)!r} has {what} (pose topics: {listing}); "
-                                     "choose one with --topic")
+                                     "choose the topic to read")
                 topic = next(iter(usable))
             if topic not in topics:
                 listing = ", ".join(sorted(usable)) or "none"
                 raise InputError(f"topic {topic!r} is not in bag {str(path)!r} (its pose topics: "
-                                 f"{listing}); choose one with --topic")
+                                 f"{listing}); choose one of those")
             if topic not in usable:
                 raise InputError(f"topic {topic!r} in bag {str(path)!r} is {topics[topic]}, not "
-                                 f"one of {', '.join(POSE_TYPES)}; choose another --topic")
+                                 f"one of {', '.join(POSE_TYPES)}; choose another topic")
             connections = [c for c in reader.connections if c.topic == topic]
             rows = []
             for connection, bag_ns, raw in reader.messages(connections=connections):

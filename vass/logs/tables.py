@@ -33,10 +33,10 @@ def parse_column_map(text: str | None) -> dict[str, str]:
         key, sep, value = pair.partition("=")
         key, value = key.strip(), value.strip()
         if not sep or not key or not value:
-            raise InputError(f"--columns: {pair!r} is not NAME=COLUMN; write e.g. "
-                             "--columns t=stamp,x=pos_x,y=pos_y,theta=yaw")
+            raise InputError(f"column map: {pair!r} is not NAME=COLUMN; write e.g. "
+                             "t=stamp,x=pos_x,y=pos_y,theta=yaw")
         if key not in KNOWN_COLUMNS:
-            raise InputError(f"--columns: {key!r} is not one of {', '.join(KNOWN_COLUMNS)}")
+            raise InputError(f"column map: {key!r} is not one of {', '.join(KNOWN_COLUMNS)}")
         mapping[key] = value
     return mapping
 
@@ -47,7 +47,7 @@ def rename_columns(table: pd.DataFrame, columns: dict[str, str], source: str) ->
     if missing:
         have = ", ".join(map(str, table.columns[:12]))
         raise InputError(f"log {source} has no column {', '.join(map(repr, missing))} named in "
-                         f"--columns (it has: {have})")
+                         f"the column map (it has: {have})")
     inverse = {v: k for k, v in columns.items()}
     # a file column that clashes with a contract name we map onto is dropped, not duplicated
     clash = [c for c in table.columns if c in columns and c not in inverse]

@@ -49,7 +49,7 @@ def validate_log_table(table: pd.DataFrame, source: str, *, sort: bool = False
     if missing:
         have = ", ".join(map(str, table.columns[:12]))
         raise InputError(f"log {source} has no column {', '.join(missing)} (it has: {have}); "
-                         "map your names with --columns t=NAME,x=NAME,y=NAME,theta=NAME")
+                         "map your names with a column map, t=NAME,x=NAME,y=NAME,theta=NAME")
     table = table.copy()
     for name in table.columns:
         if table[name].dtype.kind in "biuf":

@@ -31,6 +31,7 @@ import numpy as np
 import pandas as pd
 
 from calib.calibration import Calibration
+from calib.marker import LED_HEIGHT_M
 from vass.detection import DetectionConfig, Spot, find_spots, find_spots_in_window, frame_levels
 from vass.tracking.exposure import flag_partial_exposures
 from vass.tracking.flags import AMBIGUOUS, FLAGS, MISSING, OK
@@ -89,7 +90,7 @@ class TrackOptions:
         Association settings.
     """
 
-    marker_height: float = 0.30
+    marker_height: float = LED_HEIGHT_M
     interpolate_gaps: int = 0
     pixel_sigma_floor: float = 0.028
     stream: int | None = None
@@ -97,6 +98,17 @@ class TrackOptions:
     threads: bool = True
     detection: DetectionConfig = field(default_factory=DetectionConfig)
     tracker: TrackerConfig = field(default_factory=TrackerConfig)
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.marker_height) and 0.0 <= self.marker_height < 100.0):
+            raise InputError(f"marker height must be >= 0 m (above the floor), got "
+                             f"{self.marker_height}")
+        if self.interpolate_gaps < 0:
+            raise InputError("interpolate_gaps must be >= 0 frames")
+        if not self.pixel_sigma_floor >= 0:
+            raise InputError(f"pixel_sigma_floor must be >= 0 px, got {self.pixel_sigma_floor}")
+        if self.max_frames is not None and self.max_frames < 1:
+            raise InputError(f"max_frames must be at least 1, got {self.max_frames}")
 
     @classmethod
     def from_keywords(cls, **options: Any) -> TrackOptions:
@@ -115,18 +127,9 @@ class TrackOptions:
                 trk[key] = value
             else:
                 raise TypeError(f"track() got an unknown option {key!r}")
-        try:
-            detection = dataclasses.replace(mine.pop("detection", DetectionConfig()), **det)
-            tracker = dataclasses.replace(mine.pop("tracker", TrackerConfig()), **trk)
-        except ValueError as exc:
-            raise InputError(str(exc)) from None
-        result = cls(detection=detection, tracker=tracker, **mine)
-        if not (0.0 <= result.marker_height < 100.0):
-            raise InputError(f"marker height must be >= 0 m (above the floor), got "
-                             f"{result.marker_height}")
-        if result.interpolate_gaps < 0:
-            raise InputError("interpolate_gaps must be >= 0 frames")
-        return result
+        detection = dataclasses.replace(mine.pop("detection", DetectionConfig()), **det)
+        tracker = dataclasses.replace(mine.pop("tracker", TrackerConfig()), **trk)
+        return cls(detection=detection, tracker=tracker, **mine)
 
 
 @dataclass
@@ -228,7 +231,7 @@ def track(video_path: str | Path, calibration: Calibration | str | Path, *,
         raise InputError(
             f"no LED found in any of the {n_frames} frames of {source.path!r} (threshold "
             f"{np.nanmedian(table['threshold']):.1f} of {info.luma_max}{lit}): nothing bright "
-            "moved; check that the LED is on and in view, or set --threshold")
+            "moved; check that the LED is on and in view, or set the detection threshold")
     if stop is not None:
         warnings.warn(stop.message(source.path) + f"; the {n_frames} frames decoded are tracked",
                       TrackWarning, stacklevel=2)

@@ -44,6 +44,7 @@ from vass.tracking.motion import (
     start_state,
     update,
 )
+from vass_base.errors import InputError
 
 
 @dataclass(frozen=True)
@@ -100,9 +101,9 @@ class TrackerConfig:
         for name in ("max_speed", "accel_sigma", "gate_sigma", "min_gate", "measurement_sigma",
                      "static_radius", "min_travel"):
             if not getattr(self, name) > 0:
-                raise ValueError(f"tracker setting {name} must be > 0")
+                raise InputError(f"tracker setting {name} must be > 0")
         if self.survey_interval < 1 or self.coast_frames < 0 or self.confirm_frames < 1:
-            raise ValueError("survey_interval and confirm_frames must be >= 1, coast_frames "
+            raise InputError("survey_interval and confirm_frames must be >= 1, coast_frames "
                              ">= 0")
 
 

@@ -162,7 +162,7 @@ def _pick_video_stream(container: av.container.InputContainer, path: str,
         matches = [s for s in container.streams if s.index == index]
         if not matches or matches[0].type != "video":
             raise InputError(f"{path} has no video stream #{index} (streams: {described}); "
-                             "pick one of its video streams with --stream")
+                             "pick one of its video streams")
         return matches[0]
     candidates = []
     for stream in container.streams.video:

@@ -127,9 +127,9 @@ def pick_lit_frames(path: str | Path, frame: int | None = None,
     from vass.video import open_video
 
     if max_frames < 1:
-        raise InputError(f"--max-frames must be at least 1, got {max_frames}")
+        raise InputError(f"the number of frames to average must be at least 1, got {max_frames}")
     if frame is not None and frame < 0:
-        raise InputError(f"--frame must be 0 or more, got {frame}")
+        raise InputError(f"the frame number must be 0 or more, got {frame}")
     with open_video(path) as video:
         info = video.info
         black = 0.0 if info.full_range else 16.0 * (info.luma_max + 1) / 256
@@ -175,7 +175,7 @@ def pick_lit_frames(path: str | Path, frame: int | None = None,
     if video.stop is not None and not kept:
         raise InputError(video.stop.message(str(path)))
     if frame is not None and not kept:
-        raise InputError(f"{path} has only {scanned} frames; --frame {frame} is beyond its end")
+        raise InputError(f"{path} has only {scanned} frames; frame {frame} is beyond its end")
     if not kept:
         raise InputError(f"no lit frame in {path} ({scanned} frames, brightest mean level "
                          f"{100 * brightest:.0f} % of full scale): film the floor grid with the "
@@ -196,6 +196,6 @@ def load_lit_image(path: str | Path, frame: int | None = None,
     """The lit grid from an image file or a video (see :func:`pick_lit_frames`)."""
     if is_image_file(path):
         if frame is not None:
-            raise InputError("--frame applies to videos; the input is an image")
+            raise InputError("a frame number applies to videos; the input is an image")
         return read_image(path)
     return pick_lit_frames(path, frame=frame, max_frames=max_frames, progress=progress)

@@ -16,6 +16,7 @@ import numpy as np
 
 from calib.grid import GridCalibration
 from calib.grid.fit import covered_fraction
+from calib.marker import LED_HEIGHT_M
 from vass_base.atomic import atomic_path
 
 
@@ -175,7 +176,7 @@ def _summary(result: GridCalibration) -> str:
         f"(+- {unc.get('cx_px', 0):.1f}, {unc.get('cy_px', 0):.1f})",
         f"refined        {', '.join(stats.get('refined', []))}",
         f"predicted err  {pred.get('floor_rms', 0):.3f} mm floor, "
-        f"{pred.get('plane_rms', 0):.3f} mm at {pred.get('plane_height_m', 0.3):g} m",
+        f"{pred.get('plane_rms', 0):.3f} mm at {pred.get('plane_height_m', LED_HEIGHT_M):g} m",
     ]
     if stats.get("camera_height_measured_m") is not None:
         lines.append(f"measured h     {stats['camera_height_measured_m']:.3f} m "

@@ -1,0 +1,130 @@
+"""The public API, checked as python-control checks its own: every public function and options
+class documents exactly the parameters its signature has (numpydoc ``Parameters``), refuses
+keywords it does not know, and validates its options when they are made, not later."""
+
+from __future__ import annotations
+
+import inspect
+
+import numpy as np
+import pandas as pd
+import pytest
+from helpers.docstrings import documented_parameters, signature_parameters
+
+import calib
+import sim
+import vass
+from calib.grid import DetectionConfig as GridDetectionConfig
+from calib.grid import FitConfig
+from sim.figures import comparison_figure, monte_carlo_figure
+from sim.render import RenderOptions
+from vass.actionshot import draw_light_trail, draw_strobe
+from vass.alignment import AlignOptions, align_files
+from vass.detection import DetectionConfig
+from vass.figures.alignment import write_alignment_figures
+from vass.figures.demo import plot_demo_summary
+from vass.grid_calibration import calibrate_file
+from vass.grid_calibration.figure import plot_calibration
+from vass.logs import as_robot_log, read_log
+from vass.tracking.pipeline import TrackOptions
+from vass.tracking.tracker import TrackerConfig
+from vass_base.errors import InputError
+
+PUBLIC_FUNCTIONS = {
+    "vass.track": vass.track, "vass.align": vass.align, "vass.calibrate": vass.calibrate,
+    "vass.simulate": vass.simulate, "sim.simulate": sim.simulate,
+    "sim.run_monte_carlo": sim.run_monte_carlo,
+    "calib.Calibration.load": calib.Calibration.load,
+    "calib.Calibration.to_floor": calib.Calibration.to_floor,
+    "calib.Calibration.to_pixel": calib.Calibration.to_pixel,
+    "vass.grid_calibration.calibrate_file": calibrate_file,
+    "vass.alignment.align_files": align_files,
+    "vass.logs.read_log": read_log,
+    "vass.figures.alignment.write_alignment_figures": write_alignment_figures,
+    "vass.figures.demo.plot_demo_summary": plot_demo_summary,
+    "vass.grid_calibration.figure.plot_calibration": plot_calibration,
+    "vass.actionshot.draw_light_trail": draw_light_trail,
+    "sim.figures.comparison_figure": comparison_figure,
+    "sim.figures.monte_carlo_figure": monte_carlo_figure,
+    "vass.actionshot.draw_strobe": draw_strobe,
+    "vass.logs.as_robot_log": as_robot_log,
+    "sim.write_run": sim.write_run, "sim.read_run": sim.read_run,
+}
+OPTION_CLASSES = {
+    "AlignOptions": AlignOptions, "TrackOptions": TrackOptions, "TrackerConfig": TrackerConfig,
+    "vass.detection.DetectionConfig": DetectionConfig, "calib.grid.FitConfig": FitConfig,
+    "calib.grid.DetectionConfig": GridDetectionConfig, "RenderOptions": RenderOptions,
+}
+
+
+@pytest.mark.parametrize("name", list(PUBLIC_FUNCTIONS) + list(OPTION_CLASSES))
+def test_the_docstring_documents_exactly_the_signature(name):
+    obj = PUBLIC_FUNCTIONS.get(name) or OPTION_CLASSES[name]
+    assert documented_parameters(obj) == signature_parameters(obj)
+
+
+@pytest.mark.parametrize("name", ["vass.track", "vass.align", "vass.calibrate", "vass.simulate"])
+def test_the_entry_points_are_the_real_functions(name):
+    function = PUBLIC_FUNCTIONS[name]
+    # not a wrapper: its module is where the work is, and more than **options is visible
+    assert not function.__module__.startswith(("vass.__init__", "sim.__init__"))
+    assert function.__module__ not in ("vass", "sim")
+    parameters = inspect.signature(function).parameters
+    assert len([p for p in parameters.values() if p.kind != p.VAR_KEYWORD]) >= 2
+
+
+def test_the_lazy_entry_points_load_nothing_heavy():
+    import subprocess
+    import sys
+
+    code = ("import sys, vass, sim, calib; "
+            "print(sorted(m for m in ('cv2', 'av', 'matplotlib', 'scipy') if m in sys.modules))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          check=True)
+    assert done.stdout.strip() == "[]"
+
+
+@pytest.mark.parametrize("call", [
+    lambda: vass.track("video.mp4", "calib.json", bogus=1),
+    lambda: vass.align("track.csv", "log.csv", bogus=1),
+    lambda: vass.calibrate("grid.png", bogus=1),
+    lambda: sim.simulate("host", bogus=1),
+    lambda: AlignOptions(bogus=1),
+    lambda: TrackOptions.from_keywords(bogus=1),
+], ids=["track", "align", "calibrate", "simulate", "AlignOptions", "TrackOptions"])
+def test_unknown_keywords_are_refused_before_any_work(call):
+    with pytest.raises(TypeError, match="bogus"):
+        call()
+
+
+@pytest.mark.parametrize("make", [
+    lambda: AlignOptions(search_step_s=-1),
+    lambda: AlignOptions(smoothing_s=0),
+    lambda: AlignOptions(odometry_model="kalman"),
+    lambda: AlignOptions(lever_arm=(0.1,)),
+    lambda: AlignOptions(rpe_distances_m=(1.0, -2.0)),
+    lambda: AlignOptions(min_correlation=2.0),
+    lambda: TrackOptions(marker_height=-0.3),
+    lambda: TrackOptions(interpolate_gaps=-1),
+    lambda: TrackerConfig(max_speed=0.0),
+    lambda: DetectionConfig(method="nearest"),
+    lambda: FitConfig(camera_height=-3.0),
+    lambda: FitConfig(camera_height_sigma=0.0),
+], ids=["search_step_s", "smoothing_s", "odometry_model", "lever_arm", "rpe_distances_m",
+        "min_correlation", "marker_height", "interpolate_gaps", "max_speed", "method",
+        "camera_height", "camera_height_sigma"])
+def test_options_are_validated_when_made(make):
+    with pytest.raises(InputError):
+        make()
+
+
+def test_library_errors_name_no_command_line_flag(tmp_path):
+    """A Python caller is told about the parameter, not about ``--time-offset``."""
+    t = np.arange(0.0, 5.0, 0.01)
+    log = pd.DataFrame({"t": t, "x": 0.0, "y": 0.0, "theta": 0.0})
+    track = pd.DataFrame({"frame": np.arange(len(t)), "t": t, "u": np.nan, "v": np.nan,
+                          "x": 0.0, "y": 0.0, "flag": "ok", "sigma_x": 5e-4, "sigma_y": 5e-4})
+    with pytest.raises(InputError) as caught:
+        vass.align(track, log)  # a robot that never moves: the offset cannot be found
+    assert "--" not in str(caught.value)
+    assert "time_offset_s" in str(caught.value)

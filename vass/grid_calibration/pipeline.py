@@ -1,0 +1,195 @@
+"""Calibration from the lit floor grid: :func:`calibrate` (``vass.calibrate``, writes nothing) and
+:func:`calibrate_file` (``vass calibrate``: the same, then ``calib.json`` and the figure)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from calib.calibration import Calibration
+from calib.camera import Intrinsics
+from calib.grid import DEFAULT_ORIGIN, DetectionConfig, FitConfig, GridCalibration, calibrate_image
+from calib.marker import LED_HEIGHT_M
+from calib.profiles import DEFAULT_CAMERA, load_intrinsics
+from vass.grid_calibration.frames import DEFAULT_MAX_FRAMES, LitImage, load_lit_image
+from vass_base.atomic import ensure_writable_dir
+from vass_base.errors import InputError
+
+
+@dataclass(frozen=True)
+class CalibrateOutcome:
+    """What :func:`calibrate_file` made.
+
+    Attributes
+    ----------
+    result
+        The calibration with its detection and fit.
+    lit
+        The image it came from.
+    output
+        The ``calib.json`` written.
+    figure
+        The diagnostic PNG written, or None.
+    """
+
+    result: GridCalibration
+    lit: LitImage
+    output: Path
+    figure: Path | None
+
+    @property
+    def calibration(self) -> Calibration:
+        return self.result.calibration
+
+
+def default_figure_path(output: str | Path) -> Path:
+    """``calib.json`` -> ``calib.png`` beside it."""
+    output = Path(output)
+    return output.with_suffix(".png") if output.suffix else output.with_name(output.name + ".png")
+
+
+def calibrate(image_or_video: str | Path | np.ndarray, spacing: float = 0.20,
+              camera: str | Path | Intrinsics | None = None, camera_height: float | None = None,
+              *, camera_height_sigma: float = 0.01, refine: Sequence[str] | None = None,
+              check_height: float = LED_HEIGHT_M, origin: str = DEFAULT_ORIGIN,
+              frame: int | None = None, max_frames: int = DEFAULT_MAX_FRAMES,
+              detection: DetectionConfig | None = None, progress: bool = False) -> Calibration:
+    """Calibrate the camera from the lit floor grid, writing nothing (the contract's
+    ``vass.calibrate``).
+
+    Parameters
+    ----------
+    image_or_video
+        An image file of the lit grid, a video whose lit frames show it, or the image itself
+        ((H, W) or (H, W, 3) array, RGB).
+    spacing
+        Grid spacing (m).
+    camera
+        Starting camera: a built-in name, a Gyroflow lens profile, a calib.json or an
+        :class:`~calib.camera.Intrinsics`; None for the default profile (recorded in the
+        calibration's statistics as assumed, not given).
+    camera_height
+        Measured height of the lens above the floor (m), which pins the focal length where a
+        view from straight above cannot; None to leave it to the grid.
+    camera_height_sigma
+        Uncertainty of ``camera_height`` (m).
+    refine
+        Intrinsics to refine (``fx, fy, cx, cy`` and the lens model's coefficients); None for
+        all, ``()`` for the pose only.
+    check_height
+        Height of the plane on which the predicted position error is reported (m).
+    origin
+        Floor-frame origin (see :mod:`calib.grid.floor_frame`).
+    frame
+        Video only: use this frame (0-based) instead of searching for the lit ones.
+    max_frames
+        Video only: average at most this many lit frames.
+    detection
+        Options of the grid detection.
+    progress
+        Progress bar while scanning a video.
+
+    Returns
+    -------
+    Calibration
+        The camera (``fit`` holds the statistics and warnings; ``save`` writes ``calib.json``).
+
+    Raises
+    ------
+    InputError
+        An unreadable input, a grid that cannot be found or fitted, an option out of range.
+    """
+    fit = FitConfig(refine=None if refine is None else tuple(refine),
+                    camera_height=camera_height, camera_height_sigma=camera_height_sigma,
+                    check_height=check_height)
+    result, _, _ = calibrate_source(image_or_video, spacing, camera, fit=fit, origin=origin,
+                                    frame=frame, max_frames=max_frames, detection=detection,
+                                    progress=progress)
+    return result.calibration
+
+
+def calibrate_source(source: str | Path | np.ndarray, spacing: float = 0.20,
+                     camera: str | Path | Intrinsics | None = None, *,
+                     fit: FitConfig | None = None, origin: str = DEFAULT_ORIGIN,
+                     frame: int | None = None, max_frames: int = DEFAULT_MAX_FRAMES,
+                     detection: DetectionConfig | None = None, progress: bool = False
+                     ) -> tuple[GridCalibration, LitImage, Intrinsics]:
+    """The work of :func:`calibrate` with the fit's options as a :class:`FitConfig`; returns the
+    calibration with its detection and fit, the lit image and the starting intrinsics."""
+    camera_given = camera is not None
+    if isinstance(camera, Intrinsics):
+        intrinsics, camera_name = camera, camera.name
+    else:
+        camera_name = str(DEFAULT_CAMERA if camera is None else camera)
+        intrinsics = load_intrinsics(camera_name)
+    if isinstance(source, np.ndarray):
+        if frame is not None:
+            raise InputError("a frame number applies to videos; the input is an image")
+        lit = LitImage(image=source, source="array", kind="array")
+        name = "the image"
+    else:
+        lit = load_lit_image(source, frame=frame, max_frames=max_frames, progress=progress)
+        name = Path(source).name
+    result = calibrate_image(lit.image, intrinsics, spacing, detection=detection, fit=fit,
+                             origin=origin, what=name)
+    stats = result.calibration.fit
+    stats["source"] = lit.describe()
+    stats["camera_profile"] = camera_name
+    stats["camera_profile_given"] = camera_given
+    return result, lit, intrinsics
+
+
+def calibrate_file(source: str | Path, output: str | Path, spacing: float = 0.20,
+                   camera: str | Path | None = None, figure: str | Path | None = "auto",
+                   frame: int | None = None, max_frames: int = DEFAULT_MAX_FRAMES,
+                   origin: str = DEFAULT_ORIGIN, fit: FitConfig | None = None,
+                   detection: DetectionConfig | None = None,
+                   progress: bool = False) -> CalibrateOutcome:
+    """Calibrate from an image or a video of the lit grid and write the results
+    (:func:`calibrate_source`, then ``calib.json`` and the figure).
+
+    Parameters
+    ----------
+    source
+        Image file or video.
+    output
+        ``calib.json`` to write (atomically; nothing is written if the calibration fails).
+    spacing
+        Grid spacing (m).
+    camera
+        Starting camera: a built-in name, a Gyroflow lens profile or a calib.json; None for
+        the default profile (recorded in ``calib.json`` as assumed, not given).
+    figure
+        Diagnostic PNG: ``"auto"`` for ``output`` with a ``.png`` suffix, a path, or None.
+    frame
+        Video only: use this frame (0-based) instead of searching for the lit ones.
+    max_frames
+        Video only: average at most this many lit frames.
+    origin
+        Floor-frame origin (see :mod:`calib.grid.floor_frame`).
+    fit
+        Options of the fit.
+    detection
+        Options of the detection.
+    progress
+        Progress bar while scanning a video.
+    """
+    output = Path(output)
+    if output.exists() and output.is_dir():
+        raise InputError(f"output {str(output)!r} is a folder; give the calib.json file to write")
+    ensure_writable_dir(output.parent if str(output.parent) else Path("."))
+    result, lit, intrinsics = calibrate_source(source, spacing, camera, fit=fit, origin=origin,
+                                               frame=frame, max_frames=max_frames,
+                                               detection=detection, progress=progress)
+    figure_path = None
+    if figure is not None:
+        from vass.grid_calibration.figure import plot_calibration
+
+        figure_path = default_figure_path(output) if figure == "auto" else Path(figure)
+        title = f"{Path(source).name}: grid calibration ({intrinsics.name}, spacing {spacing:g} m)"
+        plot_calibration(result, lit.image, figure_path, title=title)
+    result.calibration.save(output)
+    return CalibrateOutcome(result=result, lit=lit, output=output, figure=figure_path)
