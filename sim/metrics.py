@@ -10,11 +10,11 @@ settling time
     (1 cm) for ``hold`` (2 s); NaN if it never does within the phase.
 settled window
     The second half of a phase (12.6 s of the paper's 25.1 s cycles), used for chattering.
-total variation per second
-    sum |u[k+1] - u[k]| / window length: how much the command moves, whatever its frequency.
-high-frequency share
-    The share of the (linearly detrended, Hann-windowed) command's power above 5 Hz: motion at
-    the circle's 0.04 Hz has none; sampling, delay and switching put it there.
+total variation per second, high-frequency share
+    Over the settled window, by the one definition of both in :mod:`vass.metrics.chattering`
+    (the alignment report's too): sum |u[k+1] - u[k]| per second, and the share of the linearly
+    detrended, Hann-windowed command's power above 5 Hz (motion at the circle's 0.04 Hz has none;
+    sampling, delay and switching put it there).
 """
 
 from __future__ import annotations
@@ -23,9 +23,15 @@ import math
 
 import numpy as np
 
+from vass.metrics.chattering import (
+    CHATTERING_CUTOFF_HZ,
+    high_frequency_share,
+    total_variation_rate,
+)
+
 SETTLE_TOL_M = 0.01
 SETTLE_HOLD_S = 2.0
-HF_CUTOFF_HZ = 5.0
+HF_CUTOFF_HZ = CHATTERING_CUTOFF_HZ
 
 
 def settling_time(t: np.ndarray, err: np.ndarray, start: float, end: float,
@@ -54,29 +60,11 @@ def rms(t: np.ndarray, err: np.ndarray, start: float, end: float) -> float:
     return float(np.sqrt(np.mean(err[sel] ** 2))) if sel.any() else math.nan
 
 
-def total_variation_rate(t: np.ndarray, u: np.ndarray, start: float, end: float) -> float:
-    """sum |du| over [start, end) divided by its length (units of u per second)."""
+def _window(t: np.ndarray, u: np.ndarray, start: float, end: float
+            ) -> tuple[np.ndarray, np.ndarray]:
+    """The samples of ``u`` over [start, end) (s)."""
     sel = (t >= start - 1e-9) & (t < end - 1e-9)
-    us = u[sel]
-    if len(us) < 2:
-        return math.nan
-    return float(np.sum(np.abs(np.diff(us))) / (t[sel][-1] - t[sel][0]))
-
-
-def high_frequency_share(t: np.ndarray, u: np.ndarray, start: float, end: float,
-                         cutoff_hz: float = HF_CUTOFF_HZ) -> float:
-    """Share of the detrended signal's power above ``cutoff_hz`` over [start, end)."""
-    sel = (t >= start - 1e-9) & (t < end - 1e-9)
-    us, ts = u[sel], t[sel]
-    if len(us) < 16:
-        return math.nan
-    dt = float(np.median(np.diff(ts)))
-    trend = np.polyval(np.polyfit(ts - ts[0], us, 1), ts - ts[0])
-    x = (us - trend) * np.hanning(len(us))
-    power = np.abs(np.fft.rfft(x)) ** 2
-    freq = np.fft.rfftfreq(len(us), dt)
-    total = power[1:].sum()
-    return float(power[freq > cutoff_hz].sum() / total) if total > 0 else 0.0
+    return t[sel], u[sel]
 
 
 def phase_windows(phases: list[dict]) -> list[tuple[float, float]]:
@@ -114,8 +102,9 @@ def run_metrics(result) -> dict:
             if i <= len(windows):
                 a, b = windows[i - 1]
                 mid = 0.5 * (a + b)
-                out[f"tv_{key}_{i}"] = total_variation_rate(t, u, mid, b)
-                out[f"hf_{key}_{i}"] = high_frequency_share(t, u, mid, b)
+                out[f"tv_{key}_{i}"] = total_variation_rate(*_window(t, u, mid, b))
+                out[f"hf_{key}_{i}"] = high_frequency_share(*_window(t, u, mid, b),
+                                                            HF_CUTOFF_HZ)
     dt = np.diff(t)
     out["max_abs_v_r"] = float(np.max(np.abs(log["v_r"])))
     out["max_abs_omega_r"] = float(np.max(np.abs(log["omega_r"])))

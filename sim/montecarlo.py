@@ -23,6 +23,7 @@ from sim.meta import build_meta
 from sim.metrics import SETTLE_HOLD_S, SETTLE_TOL_M, settling_time
 from sim.model.parameters import PARAMETER_NAMES, draw_in_box
 from sim.scenario import make_scenario, with_duration
+from vass.metrics.chattering import total_variation_rate
 from vass_base.errors import InputError
 
 
@@ -87,9 +88,8 @@ def batch_metrics(raw, scenario) -> pd.DataFrame:
             if sel.sum() < 2:  # a run shorter than the phase: no settled half to measure
                 cols[f"tv_v_{i}"] = cols[f"tv_w_{i}"] = np.full(n, math.nan)
                 continue
-            span = t[sel][-1] - t[sel][0]
-            cols[f"tv_v_{i}"] = np.abs(np.diff(u[sel, 0], axis=0)).sum(axis=0) / span
-            cols[f"tv_w_{i}"] = np.abs(np.diff(u[sel, 1], axis=0)).sum(axis=0) / span
+            cols[f"tv_v_{i}"] = total_variation_rate(t[sel], u[sel, 0])
+            cols[f"tv_w_{i}"] = total_variation_rate(t[sel], u[sel, 1])
     cols["odometry_drift_end_m"] = drift[-1]
     cols["odometry_drift_max_m"] = drift.max(axis=0)
     return pd.DataFrame(cols)

@@ -28,6 +28,7 @@ from tqdm import tqdm
 
 from calib.calibration import Calibration
 from calib.camera import Camera
+from sim.defaults import DEFAULT_CLOCK_OFFSET_S
 from sim.render.dark_room import DarkRoom, render_background
 from sim.render.encoder import EncoderSettings, H264Writer, open_h264
 from sim.render.frames import FrameComposer, LedEvents
@@ -40,9 +41,8 @@ from sim.render.truth import LedPath, frame_truth, read_truth
 from vass_base.atomic import atomic_path, ensure_writable_dir, write_json_atomic
 from vass_base.errors import InputError
 
-# The camera was started 2.3174 s before the robot's clock read 0: not a multiple of the frame
-# period, so alignment has a sub-frame offset to find.
-DEFAULT_CLOCK_OFFSET = 2.3174
+#: The renderer's default clock offset (s; see :data:`sim.defaults.DEFAULT_CLOCK_OFFSET_S`).
+DEFAULT_CLOCK_OFFSET = DEFAULT_CLOCK_OFFSET_S
 
 
 @dataclass(frozen=True)

@@ -53,8 +53,9 @@ def test_total_variation_of_a_sine():
 
 
 def test_high_frequency_share_of_two_sines():
-    # powers A^2/2: 1.0^2/2 at 0.5 Hz and 0.5^2/2 at 12 Hz -> share 0.25 / 1.25 = 0.2;
-    # Welch leakage across 5 Hz is far below 1 % for 4 s segments of lines 11.5 Hz apart
+    # powers A^2/2: 1.0^2/2 at 0.5 Hz and 0.5^2/2 at 12 Hz -> share 0.25 / 1.25 = 0.2; over a
+    # 60 s Hann window the lines are 270 and 420 bins from 5 Hz, where the Hann window's
+    # sidelobes (falling as 1/f^3) leak far below 1 %
     t = np.arange(0, 60, 0.01)
     u = 0.3 + np.sin(2 * np.pi * 0.5 * t) + 0.5 * np.sin(2 * np.pi * 12.0 * t)
     assert high_frequency_share(t, u, 5.0) == pytest.approx(0.2, abs=0.01)
@@ -79,3 +80,33 @@ def test_compare_tracking():
     assert out["camera"]["rmse_m"] == pytest.approx(np.sqrt((1e-4 + 4e-4) / 2))
     assert out["logged"]["rmse_m"] == 0.0 and np.isnan(out["rms_ratio"])
     assert out["difference"]["max_m"] == pytest.approx(0.02)
+
+
+def test_high_frequency_share_ignores_a_ramp_and_irregular_stamps():
+    # a speed change within the window (a ramp) is motion, not chattering: detrended away
+    t = np.arange(0, 12.6, 0.01)
+    ramp = 0.1 + 0.02 * t
+    assert high_frequency_share(t, ramp) == 0.0
+    u = ramp + 0.01 * np.sin(2 * np.pi * 20.0 * t)
+    share = high_frequency_share(t, u)
+    # irregular stamps (a real log's) are resampled onto the median step: the same share to the
+    # interpolation error of a 20 Hz line sampled at 100 Hz (a few per cent of its power)
+    jitter = t + np.random.default_rng(0).uniform(-1e-3, 1e-3, len(t))
+    jitter[0], jitter[-1] = t[0], t[-1]
+    assert high_frequency_share(np.sort(jitter), np.interp(np.sort(jitter), t, u)) == \
+        pytest.approx(share, rel=0.05)
+
+
+def test_the_simulator_measures_chattering_with_the_same_definition():
+    import sim.metrics
+    import sim.montecarlo
+
+    assert sim.metrics.high_frequency_share is high_frequency_share
+    assert sim.metrics.total_variation_rate is total_variation_rate
+    assert sim.montecarlo.total_variation_rate is total_variation_rate
+    # the Monte Carlo table's columns (one per robot) are the one-robot number, column by column
+    t = np.arange(0, 5, 0.01)
+    u = np.stack([np.sin(t), np.cos(3 * t), 0.1 * t], axis=1)
+    # (summed in another order: equal to rounding)
+    np.testing.assert_allclose(total_variation_rate(t, u),
+                               [total_variation_rate(t, column) for column in u.T], rtol=1e-14)

@@ -11,6 +11,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from sim.defaults import DEFAULT_CLOCK_OFFSET_S
+
 
 def register(subparsers) -> argparse.ArgumentParser:
     p = subparsers.add_parser(
@@ -48,7 +50,7 @@ def register(subparsers) -> argparse.ArgumentParser:
                      help="render at 1/N resolution (binned sensor) for quick previews")
     clk = p.add_argument_group("clock")
     clk.add_argument("--clock-offset", type=float, metavar="S",
-                     help="video time at robot time 0 (default 2.3174 s)")
+                     help=f"video time at robot time 0 (default {DEFAULT_CLOCK_OFFSET_S} s)")
     clk.add_argument("--clock-drift-ppm", type=float, default=0.0, metavar="PPM",
                      help="robot clock rate error against the camera's (default 0)")
     clk.add_argument("--duration", type=float, metavar="S",

@@ -106,12 +106,7 @@ def _check_args(args: argparse.Namespace) -> None:
 
     if args.strobe_every < 1:
         raise InputError("--strobe-every must be at least 1 frame")
-    if args.interpolate_gaps < 0:
-        raise InputError("--interpolate-gaps must be >= 0")
-    if args.max_frames is not None and args.max_frames < 1:
-        raise InputError("--max-frames must be at least 1")
-    if not args.max_speed > 0:
-        raise InputError("--max-speed must be > 0 m/s")
+    # the tracking options (gaps, frames, speed, height) are checked once, by the library
     for option in ("output", "action_shot", "strobe", "tum"):
         value = getattr(args, option)
         if value is not None and Path(value).is_dir():

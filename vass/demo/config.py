@@ -16,6 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 
 from calib.marker import LED_HEIGHT_M
+from sim.defaults import DEFAULT_CLOCK_OFFSET_S
 
 CONTROLLERS = ("host", "st", "pid")
 
@@ -48,11 +49,11 @@ class DemoConfig:
     led_offset: tuple[float, float] = (-0.10, 0.04)
     led_height: float = LED_HEIGHT_M
     clock_offsets: dict[str, float] = field(
-        default_factory=lambda: {"host": 2.3174, "st": 1.4826, "pid": 3.0519})
+        default_factory=lambda: {"host": DEFAULT_CLOCK_OFFSET_S, "st": 1.4826, "pid": 3.0519})
     camera_height_error: float = 0.004
 
     def clock_offset(self, controller: str) -> float:
-        return self.clock_offsets.get(controller, 2.3174)
+        return self.clock_offsets.get(controller, DEFAULT_CLOCK_OFFSET_S)
 
 
 #: ``vass demo --quick``: the same chain on the first 8 s of each run (the start's convergence).
