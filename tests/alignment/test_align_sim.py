@@ -101,7 +101,7 @@ def test_true_tracking_error_per_cycle_matches_the_simulator(sim_odometry_run, o
 
 
 def test_evo_ape_on_the_tum_files_equals_ate_rmse(odometry_report):
-    evo = pytest.importorskip("evo")  # a test dependency (pyproject [test])
+    # evo is a test dependency (pyproject [test]): its absence is a failure, not a skip
     from evo.core import metrics, sync
     from evo.tools import file_interface
 
@@ -113,7 +113,6 @@ def test_evo_ape_on_the_tum_files_equals_ate_rmse(odometry_report):
     ape.process_data((ref, est))
     assert ape.get_statistic(metrics.StatisticsType.rmse) == pytest.approx(res.ate_rmse_m,
                                                                             abs=1e-6)
-    assert evo.__version__
 
 
 def write_odometry_bag(path, log: pd.DataFrame, epoch: float) -> None:

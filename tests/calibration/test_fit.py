@@ -49,7 +49,11 @@ def test_exact_points_give_back_the_camera():
     assert fit.stats["refined"] == ["pose", *default_refined(GOPRO)]
     # the floor frame's origin is the lattice point the indices call (0, 0)
     assert np.allclose(cam.to_plane(uv[:1], 0.0)[0, :2], ij[0] * SPACING, atol=1e-6)
-    assert shift is not None
+    # and every lattice point lands where its index says, to the solver's tolerance: the
+    # true camera's floor point shifted by the indices' offset from the detector's corner
+    floor = np.column_stack([(ij + shift) * SPACING, np.zeros(len(ij))])
+    np.testing.assert_allclose(cam.to_plane(uv, 0.0)[:, :2] + shift * SPACING,
+                               floor[:, :2], atol=1e-6)
 
 
 def _unit_from_the_prior(rng: np.random.Generator, config: FitConfig):

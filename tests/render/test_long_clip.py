@@ -35,8 +35,8 @@ def test_simulated_host_run_renders_with_a_trackable_led(tmp_path, gopro_camera)
             errors.append(np.hypot(cu - truth.u[n], cv - truth.v[n]))
     errors = np.array(errors)
     assert len(errors) == result.frames and np.isfinite(errors).all()
-    # the issue's bound for default noise and compression, and what the default scene gives
-    assert np.median(errors) < 0.3
+    # what the default scene gives: a third of the issue's 0.3 px bound for default noise and
+    # compression in the median, and that bound for the 99th percentile
     assert np.median(errors) < 0.1 and np.percentile(errors, 99) < 0.3
     # x264's VBV starts 90 % full, so a clip may spend the 60 Mbit/s rate plus 0.9 of the
     # 60 Mbit buffer over its duration; noise keeps it near the rate

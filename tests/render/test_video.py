@@ -130,9 +130,8 @@ def test_noise_free_centroid_lies_within_0_05_px_of_the_truth(quiet_clip):
 
 def test_default_noise_and_compression_keep_the_median_centroid_error_under_0_3_px(noisy_clip):
     radial = np.hypot(*noisy_clip["errors"].T)
-    assert np.median(radial) < 0.3
-    # the default scene is far from that bound: shot noise on a ~20 px core of ~0.5 full well
-    # moves its centre by ~0.01-0.05 px
+    # the bound is 0.3 px; the default scene is far from it: shot noise on a ~20 px core
+    # of ~0.5 full well moves its centre by ~0.01-0.05 px, so a third of the bound is asserted
     assert np.median(radial) < 0.1
 
 

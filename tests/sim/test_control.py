@@ -82,9 +82,8 @@ def test_differentiator_accuracy_on_a_sine():
     diff = LevantDifferentiator(0.1)
     z1 = differentiate(f, T, diff)
     err = np.abs(z1 - 0.1 * np.cos(0.5 * t))[t > 20]
+    # (3.3 mm/s: a real differentiator, 30 times better than its initial error of 0.1 m/s)
     assert err.max() <= 3 * 1.1 * 0.1 * T
-    # and it is a real differentiator: far better than its initial error of 0.1 m/s
-    assert err.max() < 0.1 / 20
 
 
 def test_differentiate_is_the_array_step_to_the_bit():

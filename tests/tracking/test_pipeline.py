@@ -168,7 +168,15 @@ def test_lit_frames_are_missing_with_a_warning(clip_factory):
 def test_track_reads_a_calibration_file(default_clip, tmp_path):
     path = default_clip.scene.calibration.save(tmp_path / "calib.json")
     table = vass.track(default_clip.path, path, max_frames=10)
-    assert isinstance(table, pd.DataFrame) and len(table) == 10
+    in_memory = vass.track(default_clip.path, default_clip.scene.calibration, max_frames=10)
+    assert len(table) == 10
+    # the detections do not depend on the calibration: identical; the metres are the file's
+    # calibration, which JSON keeps to a double's 17 digits but which is re-derived on loading
+    # (rotation matrix, pose): equal to rounding, 1e-16 m, asserted to 1e-12 m
+    for column in ("frame", "t", "u", "v", "flag"):
+        pd.testing.assert_series_equal(table[column], in_memory[column], check_exact=True)
+    for column in ("x", "y", "sigma_x", "sigma_y"):
+        np.testing.assert_allclose(table[column], in_memory[column], rtol=0, atol=1e-12)
 
 
 def test_led_passing_over_a_static_light_is_flagged_never_lost_to_it(clip_factory):
