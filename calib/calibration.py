@@ -128,7 +128,7 @@ class Calibration:
 
     def save(self, path: str | Path) -> Path:
         """Write ``calib.json`` atomically."""
-        return write_json_atomic(path, self.to_dict())
+        return write_json_atomic(self.to_dict(), path)
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], source: str = "calibration") -> Calibration:

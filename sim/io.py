@@ -35,7 +35,7 @@ def write_run(result: SimulationResult, directory: str | Path) -> Path:
     folder = ensure_writable_dir(directory)
     write_csv_atomic(result.log, folder / "log.csv")
     write_csv_atomic(result.truth, folder / "truth.csv")
-    write_json_atomic(folder / "meta.json", result.meta)
+    write_json_atomic(result.meta, folder / "meta.json")
     return folder
 
 

@@ -78,16 +78,31 @@ def _current_umask() -> int:
     return mask
 
 
-def write_text_atomic(target: str | os.PathLike[str], text: str) -> Path:
-    """Write ``text`` to ``target`` atomically (UTF-8)."""
+def write_text_atomic(text: str, target: str | os.PathLike[str]) -> Path:
+    """Write ``text`` to ``target`` atomically (UTF-8).
+
+    Every writer of the three packages takes what to write first and where second.
+    """
+    check_target(target, "write_text_atomic")
+    if isinstance(text, os.PathLike):
+        raise TypeError("write_text_atomic(text, target): the text comes first, the file second")
     with atomic_path(target) as tmp:
         tmp.write_text(text, encoding="utf-8")
     return Path(target)
 
 
-def write_json_atomic(target: str | os.PathLike[str], data: Any) -> Path:
+def write_json_atomic(data: Any, target: str | os.PathLike[str]) -> Path:
     """Write ``data`` as indented JSON to ``target`` atomically."""
-    return write_text_atomic(target, json.dumps(data, indent=2, default=_json_default) + "\n")
+    check_target(target, "write_json_atomic")
+    return write_text_atomic(json.dumps(data, indent=2, default=_json_default) + "\n", target)
+
+
+def check_target(target: Any, function: str) -> None:
+    """TypeError unless ``target`` is a path: the writers take the data first and the file
+    second, and a call in the other order is refused rather than writing to a wrong name."""
+    if not isinstance(target, (str, os.PathLike)):
+        raise TypeError(f"{function}: the file to write comes after the data (got a "
+                        f"{type(target).__name__} where the path goes)")
 
 
 def _json_default(value: Any) -> Any:

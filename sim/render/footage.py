@@ -249,7 +249,7 @@ def render_run(run: str | Path, video: str | Path, camera: Camera,
         if not cv2.imwrite(str(tmp), cv2.cvtColor(grid, cv2.COLOR_RGB2BGR)):
             raise InputError(f"cannot write {str(grid_png)!r}")
     record = render_record(camera, options, result, path, run, video, extra)
-    render_json = write_json_atomic(out_dir / "render.json", record)
+    render_json = write_json_atomic(record, out_dir / "render.json")
     return replace(result, truth_px=truth_px, camera_json=camera_json, grid_png=grid_png,
                    render_json=render_json)
 

@@ -155,7 +155,7 @@ def test_ground_truth_bag_reads_back(tmp_path, result, fmt, name):
     from vass.export import write_ground_truth_bag
     from vass.logs import read_log
 
-    path = write_ground_truth_bag(tmp_path / name, result.aligned, fmt=fmt,
+    path = write_ground_truth_bag(result.aligned, tmp_path / name, fmt=fmt,
                                   time_offset_s=result.time_offset_s,
                                   log_t0=float(result.log.table["t"].iloc[0]))
     back = read_log(path)
@@ -163,5 +163,5 @@ def test_ground_truth_bag_reads_back(tmp_path, result, fmt, name):
                                result.aligned[["camera_x", "camera_y"]], atol=1e-12)
     np.testing.assert_allclose(back.table["t"], result.aligned["t_log"], atol=1e-6)
     # writing again replaces the bag whole (rosbags itself refuses existing paths)
-    write_ground_truth_bag(tmp_path / name, result.aligned.iloc[:100], fmt=fmt)
+    write_ground_truth_bag(result.aligned.iloc[:100], tmp_path / name, fmt=fmt)
     assert len(read_log(path).table) == 100

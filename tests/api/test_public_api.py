@@ -128,3 +128,19 @@ def test_library_errors_name_no_command_line_flag(tmp_path):
         vass.align(track, log)  # a robot that never moves: the offset cannot be found
     assert "--" not in str(caught.value)
     assert "time_offset_s" in str(caught.value)
+
+
+def test_writers_take_the_data_first_and_refuse_the_other_order(tmp_path):
+    from vass.export import write_tum
+    from vass_base.atomic import write_json_atomic, write_text_atomic
+
+    target = tmp_path / "out.json"
+    with pytest.raises(TypeError, match="after the data"):
+        write_json_atomic(target, {"a": 1})
+    with pytest.raises(TypeError, match="text comes first"):
+        write_text_atomic(target, "x")
+    with pytest.raises(TypeError, match="after the data"):
+        write_tum(target, np.zeros(3), np.zeros((3, 2)))
+    assert not target.exists()
+    write_json_atomic({"a": 1}, target)
+    assert target.read_text() == '{\n  "a": 1\n}\n'

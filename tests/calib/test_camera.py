@@ -140,7 +140,7 @@ def test_atomic_outputs_get_ordinary_permissions(tmp_path):
 
     from vass_base.atomic import write_text_atomic
 
-    path = write_text_atomic(tmp_path / "out.txt", "x")
+    path = write_text_atomic("x", tmp_path / "out.txt")
     mask = os.umask(0)
     os.umask(mask)
     assert (path.stat().st_mode & 0o777) == (0o666 & ~mask)

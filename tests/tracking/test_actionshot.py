@@ -118,9 +118,9 @@ def test_pictures_are_written_with_the_frame_aspect(recorded, default_clip, tmp_
     reference = reference_from_log(pd.DataFrame({"t": t, "x_r": xy[:, 0], "y_r": xy[:, 1],
                                                  "phase": np.where(t < 1.5, 1, 3)}),
                                    Placement(time_offset=default_clip.time_shift))
-    shot = draw_light_trail(tmp_path / "trail.png", recorder.trail, calib, 0.3, table,
+    shot = draw_light_trail(recorder.trail, calib, 0.3, tmp_path / "trail.png", table,
                             reference=reference)
-    strobe = draw_strobe(tmp_path / "strobe.png", recorder.samples, recorder.trail, calib, 0.3,
+    strobe = draw_strobe(recorder.samples, recorder.trail, calib, 0.3, tmp_path / "strobe.png",
                          table, reference=reference)
     for path in (shot, strobe):
         image = cv2.imread(str(path))

@@ -26,7 +26,7 @@ from calib.calibration import Calibration
 from vass.actionshot.reference import ReferencePath
 from vass.actionshot.trail import StrobeSample
 from vass.tracking.flags import AMBIGUOUS, INTERPOLATED, OK
-from vass_base.atomic import atomic_path
+from vass_base.atomic import atomic_path, check_target
 
 # Paper's Figs. 18-20: the red circle is the reference of periods 1 and 2, the blue one of 3.
 REFERENCE_COLOURS = {1: "#d62728", 2: "#d62728", 3: "#1f77b4"}
@@ -279,8 +279,8 @@ def _scale_bar(ax, extent, length_m: float, px_per_m: float, height: float) -> N
             va="bottom", fontsize=8)
 
 
-def draw_light_trail(path: str | Path, trail: np.ndarray, calibration: Calibration,
-                     marker_height: float, track: pd.DataFrame | None = None,
+def draw_light_trail(trail: np.ndarray, calibration: Calibration, marker_height: float,
+                     path: str | Path, track: pd.DataFrame | None = None,
                      background: np.ndarray | None = None,
                      reference: ReferencePath | None = None, title: str = "light trail",
                      style: ActionShotStyle | None = None, white: float = 235.0) -> Path:
@@ -288,14 +288,14 @@ def draw_light_trail(path: str | Path, trail: np.ndarray, calibration: Calibrati
 
     Parameters
     ----------
-    path
-        Output PNG.
     trail
         (H, W) maximum luma over the frames (:class:`~vass.actionshot.trail.TrailRecorder`).
     calibration
         The camera (for the grid, the scale bar and the reference's pixels).
     marker_height
         The LED's height (m): the plane of the reference and the scale bar.
+    path
+        Output PNG.
     track
         The track table (``track.csv``), drawn coloured by phase.
     background
@@ -309,13 +309,14 @@ def draw_light_trail(path: str | Path, trail: np.ndarray, calibration: Calibrati
     white
         Luma of full light (235 for limited-range video, 255 for full range).
     """
+    check_target(path, "draw_light_trail")
     style = style or ActionShotStyle()
     image = trail_composite(trail, background, style.dim, white)
     return _draw(path, image, calibration, marker_height, track, reference, title, style)
 
 
-def draw_strobe(path: str | Path, samples: Sequence[StrobeSample], trail: np.ndarray,
-                calibration: Calibration, marker_height: float,
+def draw_strobe(samples: Sequence[StrobeSample], trail: np.ndarray, calibration: Calibration,
+                marker_height: float, path: str | Path,
                 track: pd.DataFrame | None = None, background: np.ndarray | None = None,
                 reference: ReferencePath | None = None, title: str = "stroboscopic",
                 style: ActionShotStyle | None = None, white: float = 235.0,
@@ -324,17 +325,16 @@ def draw_strobe(path: str | Path, samples: Sequence[StrobeSample], trail: np.nda
 
     Parameters
     ----------
-    path
-        Output PNG.
     samples
         The LED's patches every N frames (:class:`~vass.actionshot.trail.TrailRecorder`).
     trail
         (H, W) maximum luma over the frames (its median is the dark level).
-    calibration, marker_height, track, background, reference, title, style, white
+    calibration, marker_height, path, track, background, reference, title, style, white
         As for :func:`draw_light_trail`.
     label_every
         Write the time of every this-many-th sample (0: none).
     """
+    check_target(path, "draw_strobe")
     style = style or ActionShotStyle()
     dark = float(np.median(trail[::8, ::8]))
     image = strobe_composite(samples, trail.shape, background, style.dim, dark, white)

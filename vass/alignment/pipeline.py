@@ -301,16 +301,15 @@ def align_files(track_csv: str | os.PathLike[str], log_path: Any, out_dir: str |
         result = align(track_csv, log_path, progress=progress, **options)
         progress("export")
         aligned = result.aligned
-        write_json_atomic(out / "alignment.json", result.report)
-        write_aligned_csv(out / "aligned.csv", aligned)
-        write_tum(out / "camera.tum", aligned["t"].to_numpy(),
-                  aligned[["camera_x", "camera_y"]].to_numpy())
-        write_tum(out / "log_aligned.tum", aligned["t"].to_numpy(),
-                  aligned[["log_led_x", "log_led_y"]].to_numpy(),
-                  yaw=aligned["log_heading"].to_numpy())
+        write_json_atomic(result.report, out / "alignment.json")
+        write_aligned_csv(aligned, out / "aligned.csv")
+        write_tum(aligned["t"].to_numpy(), aligned[["camera_x", "camera_y"]].to_numpy(),
+                  out / "camera.tum")
+        write_tum(aligned["t"].to_numpy(), aligned[["log_led_x", "log_led_y"]].to_numpy(),
+                  out / "log_aligned.tum", yaw=aligned["log_heading"].to_numpy())
         if bag_format is not None:
             name = "camera_ground_truth.bag" if bag_format == "ros1" else "camera_ground_truth"
-            write_ground_truth_bag(out / name, aligned, fmt=bag_format,
+            write_ground_truth_bag(aligned, out / name, fmt=bag_format,
                                    time_offset_s=result.time_offset_s,
                                    clock_drift_ppm=result.clock_drift_ppm,
                                    log_t0=result.log.table["t"].iloc[0])

@@ -136,8 +136,8 @@ def run(args) -> int:
         from sim.figures import comparison_figure
 
         comparison_figure({args.controller: result}, out / "figure.png")
-        write_json_atomic(out / "metrics.json", metrics)
-    write_text_atomic(out / "metrics.md", _table({args.controller: metrics}))
+        write_json_atomic(metrics, out / "metrics.json")
+    write_text_atomic(_table({args.controller: metrics}), out / "metrics.md")
     _say(args, f"wrote {out}/log.csv, truth.csv, meta.json" + (", figure.png" if args.plot
                                                                else ""))
     _say(args, _table({args.controller: metrics}))
@@ -189,7 +189,7 @@ def _compare(args, out: Path, names: list[str]) -> int:
         sim.write_run(results[name], out / name)
     metrics = {n: run_metrics(r) for n, r in results.items()}
     write_csv_atomic(pd.DataFrame(list(metrics.values())), out / "metrics.csv")
-    write_text_atomic(out / "metrics.md", _table(metrics))
+    write_text_atomic(_table(metrics), out / "metrics.md")
     figures = []
     for a, b in (("st", "pid"), ("host", "st")):
         if a in results and b in results:
@@ -220,7 +220,7 @@ def _monte_carlo(args, out: Path, gains: dict) -> int:
     summary = {"controller": args.controller, "runs": args.monte_carlo,
                "distribution": mc.summary(),
                "worst_corner_run": run_metrics(fixed), "meta": mc.meta}
-    write_json_atomic(out / "summary.json", summary)
+    write_json_atomic(summary, out / "summary.json")
     monte_carlo_figure(mc.table, out / "monte_carlo.png", args.controller)
     dist = summary["distribution"]
     _say(args, f"wrote {out}/runs.csv, summary.json, monte_carlo.png")

@@ -188,7 +188,7 @@ def run(args: argparse.Namespace) -> int:
         from vass.export import write_tum
 
         ok = table[table["flag"] == "ok"]
-        write_tum(args.tum, ok["t"].to_numpy(), ok[["x", "y"]].to_numpy())
+        write_tum(ok["t"].to_numpy(), ok[["x", "y"]].to_numpy(), args.tum)
     if recorder is not None and recorder.trail is not None:
         _write_action_shots(args, table, calibration, recorder)
     if not args.quiet:
@@ -237,10 +237,10 @@ def _write_action_shots(args: argparse.Namespace, table, calibration, recorder) 
     summary = table.attrs.get("summary", {})
     white = 255.0 if summary.get("full_range") else 235.0
     if args.action_shot:
-        draw_light_trail(args.action_shot, recorder.trail, calibration, args.marker_height,
+        draw_light_trail(recorder.trail, calibration, args.marker_height, args.action_shot,
                          table, background, reference, title=f"light trail of {name}",
                          white=white)
     if args.strobe:
-        draw_strobe(args.strobe, recorder.samples, recorder.trail, calibration,
-                    args.marker_height, table, background, reference,
+        draw_strobe(recorder.samples, recorder.trail, calibration, args.marker_height,
+                    args.strobe, table, background, reference,
                     title=f"{name}: the LED every {args.strobe_every} frames", white=white)

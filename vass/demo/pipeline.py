@@ -282,8 +282,8 @@ def _action_shot(result: ControllerOutcome, calibration: Calibration, config: De
     placement = read_placement(result.folder / "align" / "alignment.json",
                                result.folder / "run" / "meta.json")
     reference = reference_from_log(result.folder / "run" / "log.csv", placement)
-    draw_light_trail(result.folder / "action_shot.png", recorder.trail, calibration,
-                     config.led_height, table, background, reference,
+    draw_light_trail(recorder.trail, calibration, config.led_height,
+                     result.folder / "action_shot.png", table, background, reference,
                      title=f"{result.controller.upper()}: light trail of the camera's video, "
                            "reference placed by vass align")
 

@@ -189,7 +189,7 @@ def write_report(outcome) -> Path:
     rows = accuracy_rows(outcome)
     with atomic_path(folder / "accuracy.csv") as tmp:
         pd.DataFrame(rows).to_csv(tmp, index=False, float_format="%.6g")
-    write_json_atomic(folder / "demo.json", {
+    summary = {
         "config": {"controllers": list(outcome.config.controllers),
                    "duration_s": outcome.config.duration, "seed": outcome.config.seed,
                    "led_offset_m": list(outcome.config.led_offset),
@@ -201,7 +201,8 @@ def write_report(outcome) -> Path:
                          "seconds": c.seconds, "failed": c.failed, **c.numbers}
                         for c in outcome.controllers],
         "seconds": outcome.seconds,
-    })
+    }
+    write_json_atomic(summary, folder / "demo.json")
     runs = []
     for c in outcome.controllers:
         aligned_csv = c.folder / "align" / "aligned.csv"
@@ -214,4 +215,4 @@ def write_report(outcome) -> Path:
                      "errors": tracking_error_series(aligned, log, truth),
                      "phases": c.numbers.get("phases", [])})
     figure = plot_demo_summary(runs, folder / "summary.png") if runs else None
-    return write_text_atomic(folder / "report.md", _markdown(outcome, rows, figure))
+    return write_text_atomic(_markdown(outcome, rows, figure), folder / "report.md")

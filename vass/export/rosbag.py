@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from vass_base.atomic import ensure_writable_dir
+from vass_base.atomic import check_target, ensure_writable_dir
 from vass_base.errors import InputError
 
 TOPIC = "/vass/ground_truth"
@@ -51,7 +51,7 @@ def _fresh_path(target: Path) -> Iterator[Path]:
         raise
 
 
-def write_ground_truth_bag(path: str | os.PathLike[str], aligned: pd.DataFrame, *,
+def write_ground_truth_bag(aligned: pd.DataFrame, path: str | os.PathLike[str], *,
                            fmt: str = "ros2", time_offset_s: float = 0.0,
                            clock_drift_ppm: float = 0.0, log_t0: float = 0.0,
                            sigma: np.ndarray | None = None) -> Path:
@@ -71,6 +71,7 @@ def write_ground_truth_bag(path: str | os.PathLike[str], aligned: pd.DataFrame, 
     sigma
         (N, 2) position sigmas (m) overriding the table's.
     """
+    check_target(path, "write_ground_truth_bag")
     from rosbags.typesys import Stores, get_typestore
 
     path = Path(path)

@@ -7,11 +7,12 @@ from pathlib import Path
 
 import pandas as pd
 
-from vass_base.atomic import atomic_path
+from vass_base.atomic import atomic_path, check_target
 
 
-def write_aligned_csv(path: str | os.PathLike[str], aligned: pd.DataFrame) -> Path:
+def write_aligned_csv(aligned: pd.DataFrame, path: str | os.PathLike[str]) -> Path:
     """Write the aligned table atomically (metres, radians, seconds; 9 significant decimals)."""
+    check_target(path, "write_aligned_csv")
     with atomic_path(path) as tmp:
         aligned.to_csv(tmp, index=False, float_format="%.9g")
     return Path(path)

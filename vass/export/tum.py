@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from vass_base.atomic import write_text_atomic
+from vass_base.atomic import check_target, write_text_atomic
 
 
 def tum_lines(t: np.ndarray, xy: np.ndarray, yaw: np.ndarray | None = None,
@@ -39,7 +39,8 @@ def tum_lines(t: np.ndarray, xy: np.ndarray, yaw: np.ndarray | None = None,
     return "# timestamp x y z q_x q_y q_z q_w\n" + body + "\n"
 
 
-def write_tum(path: str | os.PathLike[str], t: np.ndarray, xy: np.ndarray,
+def write_tum(t: np.ndarray, xy: np.ndarray, path: str | os.PathLike[str],
               yaw: np.ndarray | None = None, z: float = 0.0) -> Path:
     """Write a TUM trajectory file atomically (see :func:`tum_lines`)."""
-    return write_text_atomic(path, tum_lines(t, xy, yaw, z))
+    check_target(path, "write_tum")
+    return write_text_atomic(tum_lines(t, xy, yaw, z), path)

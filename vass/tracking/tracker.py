@@ -20,7 +20,7 @@ frame) and decides which one is the LED and how far that can be trusted (:mod:`f
   again; a candidate must be reachable at ``max_speed`` from where the LED was last seen and
   inside the coasting filter's gate.
 - **Static lights.**  Every ``survey_interval`` frames the whole frame is searched even while
-  tracking; lights that stay within ``static_radius`` px for ``static_time`` seconds are static
+  tracking; lights that stay within ``static_radius_px`` px for ``static_time`` seconds are static
   (reflections, lamps, standby LEDs) and can never become the LED.
 
 Lengths in the configuration are metres on the marker's plane, converted to pixels with the
@@ -65,16 +65,16 @@ class TrackerConfig:
         Gate radius in standard deviations of the predicted position.
     min_gate
         Smallest gate radius (m): a spot this close to the prediction always qualifies.
-    measurement_sigma
+    measurement_sigma_px
         Standard deviation of a measured centre used by the filter (px).
     coast_frames
         Frames without the LED after which the whole frame is searched.
-    window_margin
-        Pixels searched beyond the gate (room for the spot's own extent).
+    window_margin_px
+        Margin searched beyond the gate (px; room for the spot's own extent).
     survey_interval
         Frames between whole-frame searches while tracking (to learn the static lights).
-    static_radius
-        A light that stays within this many pixels of where it was first seen is still (px).
+    static_radius_px
+        A light that stays within this distance of where it was first seen is still (px).
     static_time
         Time a still light must be seen before it is taken as static (s).
     min_travel
@@ -88,18 +88,18 @@ class TrackerConfig:
     accel_sigma: float = 1.0
     gate_sigma: float = 5.0
     min_gate: float = 0.01
-    measurement_sigma: float = 0.2
+    measurement_sigma_px: float = 0.2
     coast_frames: int = 5
-    window_margin: int = 12
+    window_margin_px: int = 12
     survey_interval: int = 30
-    static_radius: float = 2.0
+    static_radius_px: float = 2.0
     static_time: float = 2.0
     min_travel: float = 0.03
     confirm_frames: int = 5
 
     def __post_init__(self) -> None:
-        for name in ("max_speed", "accel_sigma", "gate_sigma", "min_gate", "measurement_sigma",
-                     "static_radius", "min_travel"):
+        for name in ("max_speed", "accel_sigma", "gate_sigma", "min_gate", "measurement_sigma_px",
+                     "static_radius_px", "min_travel"):
             if not getattr(self, name) > 0:
                 raise InputError(f"tracker setting {name} must be > 0")
         if self.survey_interval < 1 or self.coast_frames < 0 or self.confirm_frames < 1:
@@ -193,7 +193,7 @@ class LedTracker:
         if self.state is None or self.misses > self.config.coast_frames:
             return None
         state = predict(self.state, time, self.accel_px)
-        radius = self._gate_radius(state) + self.config.window_margin
+        radius = self._gate_radius(state) + self.config.window_margin_px
         u, v = state.position
         width, height = self.frame_size
         if radius > max(width, height):
@@ -202,7 +202,7 @@ class LedTracker:
                 int(np.ceil(u + radius)) + 1, int(np.ceil(v + radius)) + 1)
 
     def _gate_radius(self, state: MotionState) -> float:
-        _, s = innovation(state, state.position[None, :], self.config.measurement_sigma)
+        _, s = innovation(state, state.position[None, :], self.config.measurement_sigma_px)
         return max(self.config.gate_sigma * float(np.sqrt(np.linalg.eigvalsh(s).max())),
                    self.min_gate_px)
 
@@ -240,8 +240,8 @@ class LedTracker:
         if others or chosen.clipped or self._near_light(chosen):
             flag = AMBIGUOUS
         # A doubtful centre may be off by up to the spot's size: it must not steer the filter.
-        sigma = self.config.measurement_sigma if flag == OK else max(
-            self.config.measurement_sigma, chosen.radius)
+        sigma = self.config.measurement_sigma_px if flag == OK else max(
+            self.config.measurement_sigma_px, chosen.radius)
         self.state = update(state, np.array([chosen.u, chosen.v]), sigma)
         self.last_seen = (time, np.array([chosen.u, chosen.v]))
         self.misses = 0
@@ -253,7 +253,7 @@ class LedTracker:
         if not spots:
             return None, []
         uv = np.array([[s.u, s.v] for s in spots])
-        residuals, s = innovation(state, uv, self.config.measurement_sigma)
+        residuals, s = innovation(state, uv, self.config.measurement_sigma_px)
         d2 = mahalanobis2(residuals, s)
         distance = np.hypot(residuals[:, 0], residuals[:, 1])
         inside = (d2 <= self.config.gate_sigma ** 2) | (distance <= self.min_gate_px)
@@ -317,9 +317,9 @@ class LedTracker:
         for li, light in enumerate(lights):
             residuals, s = innovation(light.state, np.array([[x.u, x.v] for x in free])
                                       if free else np.zeros((0, 2)),
-                                      self.config.measurement_sigma)
+                                      self.config.measurement_sigma_px)
             d2 = mahalanobis2(residuals, s) if free else np.zeros(0)
-            radius = max(self._gate_radius(light.state), 2 * self.config.static_radius)
+            radius = max(self._gate_radius(light.state), 2 * self.config.static_radius_px)
             for si in range(len(free)):
                 if np.hypot(*residuals[si]) <= radius:
                     pairs.append((d2[si], li, si))
@@ -332,7 +332,7 @@ class LedTracker:
             used_spots.add(si)
             light, spot = lights[li], free[si]
             uv = np.array([spot.u, spot.v])
-            light.state = update(light.state, uv, self.config.measurement_sigma)
+            light.state = update(light.state, uv, self.config.measurement_sigma_px)
             light.travel = max(light.travel, float(np.hypot(*(uv - light.origin))))
             light.last_time = time
             light.streak = light.streak + 1 if light.misses == 0 else 1
@@ -342,7 +342,7 @@ class LedTracker:
         for li, light in enumerate(lights):
             # A light under the LED's spot is hidden, not gone.
             hidden = exclude is not None and np.hypot(*(light.position - exclude.position)) \
-                <= gate + 2 * self.config.static_radius
+                <= gate + 2 * self.config.static_radius_px
             if li not in used_lights and not hidden:
                 light.misses += 1
         for si, spot in enumerate(free):
@@ -360,16 +360,16 @@ class LedTracker:
 
     def _static_lights(self) -> list[_Light]:
         return [light for light in self.lights
-                if light.travel <= self.config.static_radius
+                if light.travel <= self.config.static_radius_px
                 and light.last_time - light.first_time >= self.config.static_time]
 
     def _is_static(self, spot: Spot) -> bool:
         return any(np.hypot(spot.u - light.origin[0], spot.v - light.origin[1])
-                   <= self.config.static_radius for light in self._static_lights())
+                   <= self.config.static_radius_px for light in self._static_lights())
 
     def _near_light(self, spot: Spot) -> bool:
         """True if another known light is close enough to mix its light into ``spot``'s."""
-        reach = 2.5 * spot.radius + self.config.static_radius
+        reach = 2.5 * spot.radius + self.config.static_radius_px
         return any(np.hypot(spot.u - light.position[0], spot.v - light.position[1]) <= reach
                    for light in self.lights)
 
