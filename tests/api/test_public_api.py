@@ -20,6 +20,7 @@ from sim.figures import comparison_figure, monte_carlo_figure
 from sim.render import RenderOptions
 from vass.actionshot import draw_light_trail, draw_strobe
 from vass.alignment import AlignOptions, align_files
+from vass.alignment.pipeline import align_steps
 from vass.detection import DetectionConfig
 from vass.figures.alignment import write_alignment_figures
 from vass.figures.demo import plot_demo_summary
@@ -39,6 +40,7 @@ PUBLIC_FUNCTIONS = {
     "calib.Calibration.to_pixel": calib.Calibration.to_pixel,
     "vass.grid_calibration.calibrate_file": calibrate_file,
     "vass.alignment.align_files": align_files,
+    "vass.alignment.pipeline.align_steps": align_steps,
     "vass.logs.read_log": read_log,
     "vass.figures.alignment.write_alignment_figures": write_alignment_figures,
     "vass.figures.demo.plot_demo_summary": plot_demo_summary,
@@ -144,3 +146,11 @@ def test_writers_take_the_data_first_and_refuse_the_other_order(tmp_path):
     assert not target.exists()
     write_json_atomic({"a": 1}, target)
     assert target.read_text() == '{\n  "a": 1\n}\n'
+
+
+@pytest.mark.parametrize("name", ["vass.track", "vass.align", "vass.calibrate",
+                                  "vass.grid_calibration.calibrate_file",
+                                  "vass.alignment.align_files", "sim.run_monte_carlo"])
+def test_progress_is_a_bool_everywhere(name):
+    parameter = inspect.signature(PUBLIC_FUNCTIONS[name]).parameters["progress"]
+    assert parameter.default is False and parameter.annotation in (bool, "bool")

@@ -18,7 +18,9 @@ pose the two agree.
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+import sys
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -115,10 +117,13 @@ class AlignmentResult:
         return self.report
 
 
+#: The steps of :func:`align`, in order (the progress bar's).
+ALIGN_STEPS = ("read", "search", "fit", "metrics")
+
+
 def align(track: Any, log: Any, *, topic: str | None = None,
           columns: dict[str, str] | str | None = None, units: str = "m",
-          meta: Any = None, progress: Callable[[str], None] | None = None,
-          **options: Any) -> AlignmentResult:
+          meta: Any = None, progress: bool = False, **options: Any) -> AlignmentResult:
     """Align a camera track with a robot log (the contract's ``vass.align``).
 
     Parameters
@@ -130,7 +135,7 @@ def align(track: Any, log: Any, *, topic: str | None = None,
     topic, columns, units, meta
         How to read the log (see :func:`vass.logs.read_log`).
     progress
-        Called with the name of each step as it starts (for a progress bar).
+        Show a progress bar of the steps on stderr (when it is a terminal).
     **options
         Fields of :class:`vass.alignment.options.AlignOptions`.
 
@@ -139,7 +144,46 @@ def align(track: Any, log: Any, *, topic: str | None = None,
     InputError
         Unreadable inputs, no overlap, no match between the motions, a unit mistake.
     """
-    step = progress or (lambda name: None)
+    with _step_bar(ALIGN_STEPS, progress) as step:
+        return align_steps(track, log, step, topic=topic, columns=columns, units=units,
+                           meta=meta, **options)
+
+
+@contextmanager
+def _step_bar(steps: tuple[str, ...], progress: bool) -> Iterator[Callable[[str], None]]:
+    """A progress bar over named steps; yields the function to call as each step starts."""
+    from tqdm import tqdm
+
+    # disable=None: no bar when stderr is not a terminal (a pipe or a log file keeps only the
+    # one-line messages)
+    with tqdm(total=len(steps), desc="align", unit="step", disable=None if progress else True,
+              file=sys.stderr, leave=False) as bar:
+        def step(name: str) -> None:
+            bar.set_postfix_str(name)
+            if name != steps[0]:
+                bar.update(1)
+
+        yield step
+        bar.update(1)
+
+
+def align_steps(track: Any, log: Any, step: Callable[[str], None], *, topic: str | None = None,
+                columns: dict[str, str] | str | None = None, units: str = "m",
+                meta: Any = None, **options: Any) -> AlignmentResult:
+    """:func:`align`, calling ``step(name)`` as each of :data:`ALIGN_STEPS` starts (for a
+    caller's own progress display).
+
+    Parameters
+    ----------
+    track, log
+        As for :func:`align`.
+    step
+        Called with the name of each step as it starts.
+    topic, columns, units, meta
+        How to read the log (see :func:`vass.logs.read_log`).
+    **options
+        Fields of :class:`vass.alignment.options.AlignOptions`.
+    """
     opts = AlignOptions.from_kwargs(options)
     step("read")
     table = read_track(track)
@@ -253,7 +297,7 @@ def align(track: Any, log: Any, *, topic: str | None = None,
 
 
 def align_files(track_csv: str | os.PathLike[str], log_path: Any, out_dir: str | os.PathLike[str],
-                *, figures: bool = True, bag_format: str | None = "ros2", quiet: bool = True,
+                *, figures: bool = True, bag_format: str | None = "ros2", progress: bool = False,
                 **options: Any) -> AlignmentResult:
     """Align ``track_csv`` with the log and write the report folder.
 
@@ -273,33 +317,21 @@ def align_files(track_csv: str | os.PathLike[str], log_path: Any, out_dir: str |
         Draw the figures.
     bag_format
         ``"ros2"``, ``"ros1"`` or None.
-    quiet
-        Hide the progress bar (shown on stderr otherwise).
+    progress
+        Show a progress bar of the steps on stderr (when it is a terminal).
     **options
         Options of :func:`align` (log reading and :class:`AlignOptions`).
     """
-    import sys
-
-    from tqdm import tqdm
-
     from vass.export import write_aligned_csv, write_ground_truth_bag, write_tum
     from vass_base.atomic import ensure_writable_dir, write_json_atomic
 
     out = ensure_writable_dir(out_dir)
     if bag_format not in (None, "ros1", "ros2"):
         raise InputError(f"unknown bag format {bag_format!r}; use ros2, ros1 or none")
-    steps = ["read", "search", "fit", "metrics", "export"] + (["figures"] if figures else [])
-    # disable=None: no bar when stderr is not a terminal (a pipe or a log file keeps only the
-    # one-line messages)
-    with tqdm(total=len(steps), desc="align", unit="step", disable=True if quiet else None,
-              file=sys.stderr, leave=False) as bar:
-        def progress(name: str) -> None:
-            bar.set_postfix_str(name)
-            if name != "read":
-                bar.update(1)
-
-        result = align(track_csv, log_path, progress=progress, **options)
-        progress("export")
+    steps = ALIGN_STEPS + ("export",) + (("figures",) if figures else ())
+    with _step_bar(steps, progress) as step:
+        result = align_steps(track_csv, log_path, step, **options)
+        step("export")
         aligned = result.aligned
         write_json_atomic(result.report, out / "alignment.json")
         write_aligned_csv(aligned, out / "aligned.csv")
@@ -314,11 +346,10 @@ def align_files(track_csv: str | os.PathLike[str], log_path: Any, out_dir: str |
                                    clock_drift_ppm=result.clock_drift_ppm,
                                    log_t0=result.log.table["t"].iloc[0])
         if figures:
-            progress("figures")
+            step("figures")
             from vass.figures import write_alignment_figures
 
             write_alignment_figures(result, out)
-        bar.update(1)
     return result
 
 
@@ -703,4 +734,4 @@ def _jsonable(value: Any) -> Any:
     return value
 
 
-__all__ = ["AlignmentResult", "align", "align_files"]
+__all__ = ["ALIGN_STEPS", "AlignmentResult", "align", "align_files", "align_steps"]

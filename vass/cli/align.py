@@ -105,7 +105,7 @@ def run(args: argparse.Namespace) -> int:
         options["lever_arm"] = (0.0, 0.0)
     result = align_files(args.track, args.log, args.output, figures=not args.no_figures,
                          bag_format=None if args.bag == "none" else args.bag,
-                         quiet=args.quiet, **options)
+                         progress=not args.quiet, **options)
     for warning in result.warnings:
         print(f"vass: warning: {warning}", file=sys.stderr)
     if not args.quiet:
