@@ -26,6 +26,7 @@ import pandas as pd
 
 from calib.calibration import Calibration
 from calib.camera import Camera
+from sim.defaults import DEFAULT_CLOCK_OFFSET_S
 from sim.render.dark_room import DarkRoom, render_background
 from sim.render.encoder import EncoderSettings, H264Writer, open_h264
 from sim.render.frames import FrameComposer, LedEvents
@@ -39,9 +40,8 @@ from vass_base.atomic import atomic_path, ensure_writable_dir, write_json_atomic
 from vass_base.errors import InputError
 from vass_base.progress import progress_bar
 
-# The camera was started 2.3174 s before the robot's clock read 0: not a multiple of the frame
-# period, so alignment has a sub-frame offset to find.
-DEFAULT_CLOCK_OFFSET = 2.3174
+#: The renderer's default clock offset (s; see :data:`sim.defaults.DEFAULT_CLOCK_OFFSET_S`).
+DEFAULT_CLOCK_OFFSET = DEFAULT_CLOCK_OFFSET_S
 
 
 @dataclass(frozen=True)
@@ -112,7 +112,7 @@ def frame_count(path: LedPath, camera: Camera, options: RenderOptions) -> int:
     frames = int(np.floor(end / clock.period + 1e-9)) + 1
     if frames < 1:
         raise InputError("the run ends before the first frame is exposed; use a smaller "
-                         "--clock-offset or a longer run")
+                         "clock offset or a longer run")
     return frames
 
 
@@ -250,7 +250,7 @@ def render_run(run: str | Path, video: str | Path, camera: Camera,
         if not cv2.imwrite(str(tmp), cv2.cvtColor(grid, cv2.COLOR_RGB2BGR)):
             raise InputError(f"cannot write {str(grid_png)!r}")
     record = render_record(camera, options, result, path, run, video, extra)
-    render_json = write_json_atomic(out_dir / "render.json", record)
+    render_json = write_json_atomic(record, out_dir / "render.json")
     return replace(result, truth_px=truth_px, camera_json=camera_json, grid_png=grid_png,
                    render_json=render_json)
 

@@ -1,4 +1,4 @@
-"""The alignment end to end on a kinematic run of our own (tests/alignment/kinematic.py): a log
+"""The alignment end to end on a kinematic run of our own (tests/helpers/kinematic.py): a log
 shifted in time by seconds and moved by an arbitrary SE(2), a camera track with 0.5 mm noise.
 
 Tolerances: the issue's targets (offset 2 ms, lever arm and ATE 2 mm), and where the estimate
@@ -100,7 +100,7 @@ def test_millimetres_are_detected_and_units_fix_them(run):
     log = run.log.copy()
     for col in ("x", "y", "x_r", "y_r"):
         log[col] *= 1000.0
-    with pytest.raises(InputError, match="look like mm.*--units mm"):
+    with pytest.raises(InputError, match="look like mm.*their unit \\(mm\\)"):
         align(run.track, log)
     fixed = align(run.track, log, units="mm")
     assert fixed.ate_rmse_m < 1e-3
@@ -155,7 +155,7 @@ def test_ground_truth_bag_reads_back(tmp_path, result, fmt, name):
     from vass.export import write_ground_truth_bag
     from vass.logs import read_log
 
-    path = write_ground_truth_bag(tmp_path / name, result.aligned, fmt=fmt,
+    path = write_ground_truth_bag(result.aligned, tmp_path / name, fmt=fmt,
                                   time_offset_s=result.time_offset_s,
                                   log_t0=float(result.log.table["t"].iloc[0]))
     back = read_log(path)
@@ -163,5 +163,5 @@ def test_ground_truth_bag_reads_back(tmp_path, result, fmt, name):
                                result.aligned[["camera_x", "camera_y"]], atol=1e-12)
     np.testing.assert_allclose(back.table["t"], result.aligned["t_log"], atol=1e-6)
     # writing again replaces the bag whole (rosbags itself refuses existing paths)
-    write_ground_truth_bag(tmp_path / name, result.aligned.iloc[:100], fmt=fmt)
+    write_ground_truth_bag(result.aligned.iloc[:100], tmp_path / name, fmt=fmt)
     assert len(read_log(path).table) == 100

@@ -4,6 +4,7 @@ inputs the issue lists, each a one-line InputError naming the cause."""
 from __future__ import annotations
 
 import json
+import warnings
 
 import numpy as np
 import pandas as pd
@@ -11,7 +12,7 @@ import pytest
 from scipy.io import savemat
 
 from vass.logs import parse_column_map, read_log, read_track
-from vass_base.errors import InputError
+from vass_base.errors import InputError, SidecarFileWarning
 
 EPOCH = 1_700_000_000.0  # a plausible ROS stamp (2023), in seconds
 
@@ -36,10 +37,22 @@ def test_csv_with_contract_columns_and_meta_phases(tmp_path):
     (tmp_path / "meta.json").write_text(json.dumps(
         {"phases": [{"name": "cycle 1", "start_s": 0.0, "end_s": 1.0},
                     {"name": "cycle 2", "start_s": 1.0, "end_s": 2.0}]}))
-    log = read_log(tmp_path / "log.csv")
+    with pytest.warns(SidecarFileWarning, match="meta.json' beside the log is read"):
+        log = read_log(tmp_path / "log.csv")
     assert list(log.table.columns[:4]) == ["t", "x", "y", "theta"]
     assert len(log.table) == 200 and log.has_heading
     assert [p.name for p in log.phases] == ["cycle 1", "cycle 2"]
+
+
+def test_the_meta_json_beside_the_log_can_be_refused_or_named(tmp_path):
+    small_log().to_csv(tmp_path / "log.csv", index=False)
+    (tmp_path / "meta.json").write_text(json.dumps(
+        {"phases": [{"name": "cycle 1", "start_s": 0.0, "end_s": 1.0}]}))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", SidecarFileWarning)
+        assert read_log(tmp_path / "log.csv", meta=False).phases == ()
+        named = read_log(tmp_path / "log.csv", meta=tmp_path / "meta.json")
+    assert [p.name for p in named.phases] == ["cycle 1"]
 
 
 def test_columns_map_other_names_and_units_scale_lengths(tmp_path):
@@ -108,7 +121,7 @@ def test_mostly_nan_log_is_refused(tmp_path):
 
 def test_missing_column_names_the_fix(tmp_path):
     small_log().drop(columns="y").to_csv(tmp_path / "log.csv", index=False)
-    with pytest.raises(InputError, match="no column y.*--columns"):
+    with pytest.raises(InputError, match="no column y.*column map"):
         read_log(tmp_path / "log.csv")
 
 
@@ -233,7 +246,7 @@ def test_topic_not_in_bag_lists_the_pose_topics(tmp_path):
     write_bag(tmp_path / "bag", small_log(), fmt="ros2", extra_topic="/odom_filtered")
     with pytest.raises(InputError, match=r"'/wheel_odom' is not in bag.*/odom, /odom_filtered"):
         read_log(tmp_path / "bag", topic="/wheel_odom")
-    with pytest.raises(InputError, match="several pose topics.*--topic"):
+    with pytest.raises(InputError, match="several pose topics.*choose the topic"):
         read_log(tmp_path / "bag")
 
 
@@ -247,7 +260,7 @@ def test_zero_header_stamps_fall_back_to_bag_time(tmp_path):
 
 def test_topic_given_for_a_csv_is_refused(tmp_path):
     small_log().to_csv(tmp_path / "log.csv", index=False)
-    with pytest.raises(InputError, match="--topic applies to ROS bags"):
+    with pytest.raises(InputError, match="a topic applies to ROS bags"):
         read_log(tmp_path / "log.csv", topic="/odom")
 
 

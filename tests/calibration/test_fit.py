@@ -3,21 +3,16 @@ outliers, priors, the camera-height constraint, the floor frame's origin, and it
 
 from __future__ import annotations
 
-import sys
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pytest
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from grid_setups import GOPRO, UNIT_A  # noqa: E402
+from helpers.grid_setups import GOPRO, UNIT_A
 
 from calib import Camera, Pose
-from calib.grid import FitConfig, fit_camera, origin_index  # noqa: E402
-from calib.grid.fit import default_refined  # noqa: E402
-from vass_base import InputError  # noqa: E402
+from calib.grid import FitConfig, fit_camera, origin_index
+from calib.grid.fit import default_refined
+from vass_base import InputError
 
 SPACING = 0.2
 
@@ -54,7 +49,11 @@ def test_exact_points_give_back_the_camera():
     assert fit.stats["refined"] == ["pose", *default_refined(GOPRO)]
     # the floor frame's origin is the lattice point the indices call (0, 0)
     assert np.allclose(cam.to_plane(uv[:1], 0.0)[0, :2], ij[0] * SPACING, atol=1e-6)
-    assert shift is not None
+    # and every lattice point lands where its index says, to the solver's tolerance: the
+    # true camera's floor point shifted by the indices' offset from the detector's corner
+    floor = np.column_stack([(ij + shift) * SPACING, np.zeros(len(ij))])
+    np.testing.assert_allclose(cam.to_plane(uv, 0.0)[:, :2] + shift * SPACING,
+                               floor[:, :2], atol=1e-6)
 
 
 def _unit_from_the_prior(rng: np.random.Generator, config: FitConfig):
@@ -199,7 +198,7 @@ def test_origin_choices(spec, expected):
 
 def test_bad_origin_is_an_input_error():
     ij = np.array([(0, 0), (1, 0)])
-    with pytest.raises(InputError, match="cannot read --origin"):
+    with pytest.raises(InputError, match="cannot read the origin"):
         origin_index("middle", ij, ij * 1.0, (10, 10))
     with pytest.raises(InputError, match="outside"):
         origin_index("px:50,3", ij, ij * 1.0, (10, 10))

@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass, fields
 from typing import Any
 
+from vass.alignment.odometry_model import ODOMETRY_MODELS
 from vass_base.errors import InputError
 
 #: Shortest overlap the offset search may be asked to consider (s): over less than a second the
@@ -115,34 +116,53 @@ class AlignOptions:
                 raise InputError("the lever arm is two finite numbers, x and y in the robot "
                                  f"frame (m), not {self.lever_arm!r}")
             object.__setattr__(self, "lever_arm", arm)
-        for name in ("time_offset_s", "odometry_point_offset_m"):
-            value = getattr(self, name)
-            if value is not None and not math.isfinite(value):
-                raise InputError(f"{name} must be a finite number, not {value}")
         for name in ("search_step_s", "smoothing_s", "rpe_window_m", "chattering_cutoff_hz",
-                     "drift_end_window_s", "curve_halfwidth_s", "min_heading_span_rad"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise InputError(f"{name} must be a finite number > 0, not {value}")
-        if self.min_overlap_s is not None and not (math.isfinite(self.min_overlap_s)
-                                                   and self.min_overlap_s >= MIN_OVERLAP_S):
+                     "drift_end_window_s", "curve_halfwidth_s", "heading_walk_rad_per_sqrt_s",
+                     "max_relative_residual"):
+            _check_positive(name, getattr(self, name))
+        for name in ("heading_knot_s", "min_heading_span_rad"):
+            _check_positive(name, getattr(self, name), allow_zero=True)
+        if self.min_overlap_s is not None and not (
+                isinstance(self.min_overlap_s, (int, float)) and math.isfinite(self.min_overlap_s)
+                and self.min_overlap_s >= MIN_OVERLAP_S):
             raise InputError(f"the shortest overlap must be at least {MIN_OVERLAP_S:g} s (a "
                              "shorter one matches speeds by chance), not "
                              f"{self.min_overlap_s}")
-        if not 0 < self.min_correlation < 1 or not self.max_relative_residual > 0:
-            raise InputError("min_correlation must be in (0, 1) and max_relative_residual > 0")
-        if self.heading_knot_s < 0 or not self.heading_walk_rad_per_sqrt_s > 0:
-            raise InputError("heading_knot_s must be >= 0 and heading_walk_rad_per_sqrt_s > 0")
-        if self.odometry_model not in ("auto", "skid", "rigid"):
-            raise InputError(f"unknown odometry model {self.odometry_model!r}; use auto, skid "
-                             "or rigid")
+        if self.odometry_point_offset_m is not None and not math.isfinite(
+                self.odometry_point_offset_m):
+            raise InputError(f"odometry_point_offset_m must be a finite distance (m), not "
+                             f"{self.odometry_point_offset_m}")
+        if self.time_offset_s is not None and not math.isfinite(self.time_offset_s):
+            raise InputError(f"time_offset_s must be a finite number of seconds, not "
+                             f"{self.time_offset_s}")
+        if not -1.0 <= self.min_correlation <= 1.0:
+            raise InputError(f"min_correlation is a correlation coefficient in [-1, 1], not "
+                             f"{self.min_correlation}")
+        if self.odometry_model not in ODOMETRY_MODELS:
+            raise InputError(f"unknown odometry model {self.odometry_model!r}; use one of "
+                             f"{', '.join(ODOMETRY_MODELS)}")
+        for name in ("rpe_distances_m", "rpe_times_s"):
+            values = tuple(float(v) for v in getattr(self, name))
+            for value in values:
+                _check_positive(name, value)
+            object.__setattr__(self, name, values)
 
     @classmethod
     def from_kwargs(cls, options: dict[str, Any]) -> AlignOptions:
-        """Build from keyword options, naming any that is unknown."""
+        """Build from keyword options, naming any that is unknown (``TypeError``, as Python
+        does for an unknown keyword)."""
         known = {f.name for f in fields(cls)}
         unknown = sorted(set(options) - known)
         if unknown:
             raise TypeError(f"unknown alignment option(s) {', '.join(unknown)}; known: "
                             f"{', '.join(sorted(known))}")
         return cls(**options)
+
+
+def _check_positive(name: str, value: float, allow_zero: bool = False) -> None:
+    """InputError unless ``value`` is a finite number > 0 (>= 0 with ``allow_zero``)."""
+    ok = isinstance(value, (int, float)) and math.isfinite(value) and (
+        value >= 0 if allow_zero else value > 0)
+    if not ok:
+        bound = ">= 0" if allow_zero else "positive"
+        raise InputError(f"alignment option {name} must be {bound}, not {value!r}")

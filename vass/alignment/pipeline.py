@@ -18,17 +18,19 @@ pose the two agree.
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
+from vass.alignment.drift import drift_jacobian
 from vass.alignment.fit import FitOptions, JointFit, fit_joint, linear_fit_at, log_times
 from vass.alignment.geometry import rotate
 from vass.alignment.interpolation import LogTrajectory
-from vass.alignment.odometry_model import ODOMETRY_MODELS, RigidLog, SkidSteerOdometry
+from vass.alignment.odometry_model import RigidLog, SkidSteerOdometry
 from vass.alignment.options import AlignOptions
 from vass.alignment.reliability import ReliabilityInputs, assess, robust_sigma
 from vass.alignment.time_offset import OffsetSearch, search_offset, speed_profile
@@ -128,10 +130,14 @@ class AlignmentResult:
         return self.report
 
 
+#: The steps of :func:`align`, in order (the progress bar's).
+ALIGN_STEPS = ("read", "search", "fit", "metrics")
+
+
 def align(track: Any, log: Any, *, topic: str | None = None,
           columns: dict[str, str] | str | None = None, units: str = "m",
-          angle_units: str = "auto", meta: Any = None,
-          progress: Callable[[str], None] | None = None, **options: Any) -> AlignmentResult:
+          angle_units: str = "auto", meta: Any = None, progress: bool = False,
+          **options: Any) -> AlignmentResult:
     """Align a camera track with a robot log (the contract's ``vass.align``).
 
     Parameters
@@ -143,7 +149,7 @@ def align(track: Any, log: Any, *, topic: str | None = None,
     topic, columns, units, angle_units, meta
         How to read the log (see :func:`vass.logs.read_log`).
     progress
-        Called with the name of each step as it starts (for a progress bar).
+        Show a progress bar of the steps on stderr (when it is a terminal).
     **options
         Fields of :class:`vass.alignment.options.AlignOptions`.
 
@@ -152,7 +158,44 @@ def align(track: Any, log: Any, *, topic: str | None = None,
     InputError
         Unreadable inputs, no overlap, no match between the motions, a unit mistake.
     """
-    step = progress or (lambda name: None)
+    with _step_bar(ALIGN_STEPS, progress) as step:
+        return align_steps(track, log, step, topic=topic, columns=columns, units=units,
+                           angle_units=angle_units, meta=meta, **options)
+
+
+@contextmanager
+def _step_bar(steps: tuple[str, ...], progress: bool) -> Iterator[Callable[[str], None]]:
+    """A progress display over named steps (a bar on a terminal, plain lines in a log file);
+    yields the function to call as each step starts."""
+    from vass_base.progress import progress_bar
+
+    with progress_bar(len(steps), "align", "step", enabled=progress, leave=False) as bar:
+        def step(name: str) -> None:
+            bar.set_postfix_str(name)
+            if name != steps[0]:
+                bar.update(1)
+
+        yield step
+        bar.update(1)
+
+
+def align_steps(track: Any, log: Any, step: Callable[[str], None], *, topic: str | None = None,
+                columns: dict[str, str] | str | None = None, units: str = "m",
+                angle_units: str = "auto", meta: Any = None, **options: Any) -> AlignmentResult:
+    """:func:`align`, calling ``step(name)`` as each of :data:`ALIGN_STEPS` starts (for a
+    caller's own progress display).
+
+    Parameters
+    ----------
+    track, log
+        As for :func:`align`.
+    step
+        Called with the name of each step as it starts.
+    topic, columns, units, angle_units, meta
+        How to read the log (see :func:`vass.logs.read_log`).
+    **options
+        Fields of :class:`vass.alignment.options.AlignOptions`.
+    """
     opts = AlignOptions.from_kwargs(options)
     step("read")
     table = read_track(track)
@@ -190,7 +233,7 @@ def align(track: Any, log: Any, *, topic: str | None = None,
         covered = trajectory.covered(log_times(cam_t, start, 0.0))
         if covered.sum() < MIN_ROWS:
             raise InputError(
-                f"with --time-offset {opts.time_offset_s:g} s the log (its clock "
+                f"with the time offset fixed at {opts.time_offset_s:g} s the log (its clock "
                 f"{trajectory.t0:.3f}..{trajectory.t0 + trajectory.duration:.3f} s, video "
                 f"{start:.3f}..{start + trajectory.duration:.3f} s) does not overlap the track "
                 f"(video {cam_t[0]:.3f}..{cam_t[-1]:.3f} s); check the offset and that both "
@@ -270,7 +313,7 @@ def align(track: Any, log: Any, *, topic: str | None = None,
         raise InputError(f"the log does not match the video: after the best alignment the LED "
                          f"paths differ by {ate * 1000:.0f} mm RMS over a path of "
                          f"{spread * 1000:.0f} mm RMS spread; check that both record the same "
-                         "run and that they overlap in time (or give --time-offset)")
+                         "run and that they overlap in time (or give the time offset)")
     return AlignmentResult(
         time_offset_s=report["time_offset_s"], clock_drift_ppm=report["clock_drift_ppm"],
         rotation_rad=report["rotation_rad"], translation_m=tuple(report["translation_m"]),
@@ -284,7 +327,7 @@ def align(track: Any, log: Any, *, topic: str | None = None,
 
 
 def align_files(track_csv: str | os.PathLike[str], log_path: Any, out_dir: str | os.PathLike[str],
-                *, figures: bool = True, bag_format: str | None = "ros2", quiet: bool = True,
+                *, figures: bool = True, bag_format: str | None = "ros2", progress: bool = False,
                 **options: Any) -> AlignmentResult:
     """Align ``track_csv`` with the log and write the report folder.
 
@@ -306,16 +349,14 @@ def align_files(track_csv: str | os.PathLike[str], log_path: Any, out_dir: str |
         Draw the figures.
     bag_format
         ``"ros2"``, ``"ros1"`` or None.
-    quiet
-        Hide the progress bar (shown on stderr otherwise).
+    progress
+        Show a progress bar of the steps on stderr (when it is a terminal).
     **options
         Options of :func:`align` (log reading and :class:`AlignOptions`).
     """
-
     from vass.export import write_aligned_csv, write_ground_truth_bag, write_tum
     from vass_base.atomic import staged_folder, write_json_atomic
     from vass_base.paths import check_outputs, files_inside, same_file
-    from vass_base.progress import progress_bar
 
     if bag_format not in (None, "ros1", "ros2"):
         raise InputError(f"unknown bag format {bag_format!r}; use ros2, ros1 or none")
@@ -328,37 +369,30 @@ def align_files(track_csv: str | os.PathLike[str], log_path: Any, out_dir: str |
         if path is not None and same_file(path, out_dir):
             raise InputError(f"the report folder {str(out_dir)!r} is {role}; choose another "
                              "output folder")
-    steps = ["read", "search", "fit", "metrics", "export"] + (["figures"] if figures else [])
-    with progress_bar(len(steps), "align", "step", enabled=not quiet, leave=False) as bar:
-        def progress(name: str) -> None:
-            bar.set_postfix_str(name)
-            if name != "read":
-                bar.update(1)
-
-        result = align(track_csv, log_path, progress=progress, **options)
-        progress("export")
+    steps = ALIGN_STEPS + ("export",) + (("figures",) if figures else ())
+    with _step_bar(steps, progress) as step:
+        result = align_steps(track_csv, log_path, step, **options)
+        step("export")
         aligned = result.aligned
         # the folder is built aside and moved into place whole: a failure (a full disk, Ctrl-C)
         # leaves the previous report as it was, or no folder, never a mix of the two
         with staged_folder(out_dir, REPORT_ENTRIES) as out:
-            write_json_atomic(out / "alignment.json", result.report)
-            write_aligned_csv(out / "aligned.csv", aligned)
-            write_tum(out / "camera.tum", aligned["t"].to_numpy(),
-                      aligned[["camera_x", "camera_y"]].to_numpy())
-            write_tum(out / "log_aligned.tum", aligned["t"].to_numpy(),
-                      aligned[["log_led_x", "log_led_y"]].to_numpy(),
-                      yaw=aligned["log_heading"].to_numpy())
+            write_json_atomic(result.report, out / "alignment.json")
+            write_aligned_csv(aligned, out / "aligned.csv")
+            write_tum(aligned["t"].to_numpy(), aligned[["camera_x", "camera_y"]].to_numpy(),
+                      out / "camera.tum")
+            write_tum(aligned["t"].to_numpy(), aligned[["log_led_x", "log_led_y"]].to_numpy(),
+                      out / "log_aligned.tum", yaw=aligned["log_heading"].to_numpy())
             if bag_format is not None:
-                write_ground_truth_bag(out / BAG_NAMES[bag_format], aligned, fmt=bag_format,
+                write_ground_truth_bag(aligned, out / BAG_NAMES[bag_format], fmt=bag_format,
                                        time_offset_s=result.time_offset_s,
                                        clock_drift_ppm=result.clock_drift_ppm,
                                        log_t0=result.log.table["t"].iloc[0])
             if figures:
-                progress("figures")
+                step("figures")
                 from vass.figures import write_alignment_figures
 
                 write_alignment_figures(result, out)
-        bar.update(1)
     return result
 
 
@@ -383,19 +417,19 @@ def _search(cam_t: np.ndarray, cam_xy: np.ndarray, trajectory: LogTrajectory,
     if np.nanstd(camera.speed) < 1e-4 or np.nanstd(logp.speed) < 1e-4 * 1e-3:
         who = "camera track" if np.nanstd(camera.speed) < 1e-4 else "log"
         raise InputError(f"the {who} shows no change of speed to match; the time offset cannot "
-                         "be found from the motion: give it with --time-offset")
+                         "be found from the motion: give it (time_offset_s)")
     search = search_offset(camera, logp, min_overlap_s=min_overlap)
     if not search.candidates:
         raise InputError(f"the log ({trajectory.duration:.1f} s) and the video track "
                          f"({cam_span:.1f} s) cannot overlap by the {min_overlap:.1f} s the search "
-                         "needs; check that they record the same run (or lower "
-                         "--min-overlap, or give --time-offset)")
+                         "needs; check that they record the same run (or lower the minimum "
+                         "overlap, or give the time offset)")
     best_r = search.candidates[0][1]
     if best_r < opts.min_correlation:
         raise InputError(f"the log's motion matches the video's nowhere: the best speed "
                          f"correlation is r = {best_r:.2f} (at least {opts.min_correlation} "
                          "expected); check that the log and the video record the same run and "
-                         "overlap in time, or give --time-offset")
+                         "overlap in time, or give the time offset")
     scored = []
     for start, r in search.candidates:
         if r < opts.min_correlation:
@@ -415,10 +449,7 @@ def _search(cam_t: np.ndarray, cam_xy: np.ndarray, trajectory: LogTrajectory,
 def _log_models(trajectory: LogTrajectory, robot_log: RobotLog, opts: AlignOptions,
                 warnings: list[str]) -> list[RigidLog | SkidSteerOdometry]:
     """The log models to fit: the one asked for, or for ``auto`` both (``skid`` needs
-    headings)."""
-    if opts.odometry_model not in ODOMETRY_MODELS:
-        raise InputError(f"unknown odometry model {opts.odometry_model!r}; use one of "
-                         f"{', '.join(ODOMETRY_MODELS)}")
+    headings; :class:`AlignOptions` has checked the name)."""
     models: list[RigidLog | SkidSteerOdometry] = []
     if opts.odometry_model in ("auto", "rigid"):
         models.append(RigidLog(trajectory))
@@ -467,11 +498,11 @@ def _check_units(cam_t: np.ndarray, cam_xy: np.ndarray, weights: np.ndarray,
         if 0.5 * value < scale < 2.0 * value:
             raise InputError(f"the log's positions look like {unit}, not metres: its path is "
                              f"{1 / scale:.0f} times longer than the camera's; convert them to "
-                             f"metres or give their unit: units='{unit}' (--units {unit})")
+                             f"metres or give their unit ({unit})")
         if 0.5 / value < scale < 2.0 / value:
             raise InputError(f"the log's path is {scale:.0f} times shorter than the camera's "
                              f"once read as {unit}: its positions are in metres already; leave "
-                             "the unit at m (no --units)")
+                             "the unit at m")
     if not opts.fit_scale and abs(scale - 1.0) > SCALE_WARNING:
         warnings.append(f"the log's lengths are {1 / scale:.3f} times the camera's (wheel radius "
                         "or unit?); SE(2) keeps them as they are, --scale would fit the factor")
@@ -537,8 +568,7 @@ def _measure(table: pd.DataFrame, rows: np.ndarray, t: np.ndarray, c: np.ndarray
     drift_log = rotate(-odo.rotation, drift_cam)  # in the log's frame, metres
     log_clock = trajectory.t0 + tau
     drift_end = end_value(log_clock, drift_log, opts.drift_end_window_s)
-    drift_sigma = _drift_end_sigma(fit, state, p, drift_cam, arm, tr.scale, log_clock,
-                                   opts.drift_end_window_s,
+    drift_sigma = _drift_end_sigma(fit, t[-1], c[-1], log_clock, opts.drift_end_window_s,
                                    float(np.nanmedian(table["sigma_x"])) if
                                    np.isfinite(table["sigma_x"]).any() else DEFAULT_NOISE_M)
 
@@ -661,38 +691,13 @@ def _measure(table: pd.DataFrame, rows: np.ndarray, t: np.ndarray, c: np.ndarray
     return report, aligned
 
 
-def _drift_end_sigma(fit: JointFit, state: Any, p: np.ndarray, drift_cam: np.ndarray,
-                     arm: np.ndarray, scale: float, log_clock: np.ndarray, window_s: float,
-                     noise_m: float) -> np.ndarray:
+def _drift_end_sigma(fit: JointFit, video_t_end: float, camera_end: np.ndarray,
+                     log_clock: np.ndarray, window_s: float, noise_m: float) -> np.ndarray:
     """Covariance (2, 2) of the drift at the end, in the log's frame (m^2): the fit's
-    covariance of the odometry frame, lever arm, time offset and heading correction propagated
-    to the last row, plus the camera noise left by the straight-line fit over the last window.
+    covariance propagated to the last row (:func:`vass.alignment.drift.drift_jacobian`), plus
+    the camera noise left by the straight-line fit over the last window.
     """
-    names = fit.parameter_names
-    phi = fit.transform.rotation
-    heading = (state.theta[-1] if state.theta is not None else 0.0) + phi
-    r_head = np.array([[np.cos(heading), -np.sin(heading)], [np.sin(heading), np.cos(heading)]])
-    jmat = np.array([[0.0, -1.0], [1.0, 0.0]])
-    p_end, d_end = p[-1], drift_cam[-1]
-    # drift_log = R(-phi) (T + R(phi) s p - c + R(theta' + phi) l)
-    rot_back = np.array([[np.cos(-phi), -np.sin(-phi)], [np.sin(-phi), np.cos(-phi)]])
-    grads = {
-        "rotation_rad": rot_back @ (jmat @ rotate(phi, scale * p_end) + jmat @ r_head @ arm)
-        - jmat @ rot_back @ d_end,
-        "tx_m": rot_back @ np.array([1.0, 0.0]),
-        "ty_m": rot_back @ np.array([0.0, 1.0]),
-        "lever_x_m": rot_back @ r_head @ np.array([1.0, 0.0]),
-        "lever_y_m": rot_back @ r_head @ np.array([0.0, 1.0]),
-        "log_start_video_s": -rot_back @ rotate(phi, scale * state.dp[-1]),
-    }
-    # the drift maps the log as recorded, so the model's parameters reach it only through the
-    # corrected heading that places the camera's reference point
-    for j, name in enumerate(n for n in names if n in fit.odometry_parameters):
-        grads[name] = rot_back @ (jmat @ r_head @ arm) * state.dtheta_dk[-1, j]
-    g = np.zeros((2, len(names)))
-    for i, name in enumerate(names):
-        if name in grads:
-            g[:, i] = grads[name]
+    g = drift_jacobian(fit.model, fit.x, video_t_end, camera_end)
     cov = g @ np.nan_to_num(fit.covariance) @ g.T
     rows = int(np.sum(log_clock >= log_clock[-1] - window_s))
     # intercept of a straight line at the window's end: variance 4 sigma^2 / n
@@ -780,4 +785,4 @@ def _jsonable(value: Any) -> Any:
     return value
 
 
-__all__ = ["AlignmentResult", "align", "align_files"]
+__all__ = ["ALIGN_STEPS", "AlignmentResult", "align", "align_files", "align_steps"]

@@ -33,9 +33,11 @@ MAX_SCALE_ERROR = 0.05
 #: Agreement of heading and direction of motion (see vass.logs.heading_units) below which the
 #: heading does not describe the robot.
 MIN_HEADING_CONSISTENCY = 0.5
-#: Share of rows the robust fit down-weights as outliers beyond which the fit is dominated by
-#: them (reflections and swaps are rare: a few rows in a thousand).
-MAX_OUTLIER_SHARE = 0.1
+#: Share of rows the robust fit down-weights as outliers beyond which it has lost its majority
+#: (a robust fit breaks down at a half).  Not lower: the residuals of a right log are not
+#: Gaussian (what the odometry model leaves is smooth and heavy-tailed), and on the demo's
+#: rendered runs 12-18 % of the rows sit beyond the Huber threshold of a 0.1 mm robust scale.
+MAX_OUTLIER_SHARE = 0.5
 
 
 @dataclass(frozen=True)

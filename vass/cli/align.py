@@ -64,7 +64,9 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
                            "degrees; then it is converted, with a warning)")
     read.add_argument("--meta", metavar="JSON",
                       help="meta.json with the run's phases (default: the one beside the log, "
-                           "when it is a run's; 'none' for no phases)")
+                           "when it is a run's)")
+    read.add_argument("--no-meta", action="store_true",
+                      help="read no meta.json, not even the one beside the log")
     fit = parser.add_argument_group("alignment")
     fit.add_argument("--time-offset", type=float, metavar="S",
                      help="fix the offset (video time = log time + S) instead of searching")
@@ -97,22 +99,11 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     """Align and write the report; print a summary unless ``--quiet``."""
-    import math
-
     from vass.alignment.pipeline import align_files
-    from vass_base.errors import InputError
 
-    for name, value in (("--time-offset", args.time_offset),
-                        ("--odometry-point-offset", args.odometry_point_offset),
-                        ("--min-overlap", args.min_overlap)):
-        if value is not None and not math.isfinite(value):
-            raise InputError(f"{name} must be a finite number, not {value}")
-    if args.lever_arm is not None and not all(math.isfinite(v) for v in args.lever_arm):
-        raise InputError(f"--lever-arm must be two finite numbers (m), not {args.lever_arm}")
-    meta = False if args.meta is not None and args.meta.lower() == "none" else args.meta
     options: dict[str, Any] = {
-        "topic": args.topic, "columns": args.columns, "units": args.units, "meta": meta,
-        "angle_units": args.angle_units,
+        "topic": args.topic, "columns": args.columns, "units": args.units,
+        "meta": False if args.no_meta else args.meta, "angle_units": args.angle_units,
         "time_offset_s": args.time_offset, "fit_drift": args.clock_drift,
         "fit_scale": args.scale, "robust": not args.no_robust,
         "odometry_model": args.odometry_model,
@@ -125,7 +116,7 @@ def run(args: argparse.Namespace) -> int:
         options["lever_arm"] = (0.0, 0.0)
     result = align_files(args.track, args.log, args.output, figures=not args.no_figures,
                          bag_format=None if args.bag == "none" else args.bag,
-                         quiet=args.quiet, **options)
+                         progress=not args.quiet, **options)
     for warning in result.warnings:
         print(f"vass: warning: {warning}", file=sys.stderr)
     for note in result.reliability_notes:

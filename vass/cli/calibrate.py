@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from calib.marker import LED_HEIGHT_M
+
 DESCRIPTION = """\
 Calibrate the overhead camera from the taped floor grid filmed with the lights on: find the
 tape lines and their intersections (sub-pixel, each with its lattice index), fit the camera's
@@ -69,9 +71,9 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                      help="comma-separated intrinsics to refine (default: all, i.e. "
                           "fx,fy,cx,cy and the lens model's distortion coefficients, e.g. "
                           "k1,k2,k3,k4; 'none' for the pose only)")
-    fit.add_argument("--check-height", type=float, default=0.30, metavar="H",
+    fit.add_argument("--check-height", type=float, default=LED_HEIGHT_M, metavar="H",
                      help="height of the plane on which the predicted error is reported "
-                          "(m, default: 0.30, the LED's)")
+                          f"(m, default: {LED_HEIGHT_M:.2f}, the LED's)")
     fit.add_argument("--error-bound", type=float, default=1.0, metavar="MM",
                      help="warn when the predicted RMS error on the --check-height plane "
                           "exceeds this (mm, default: 1.0, the project's target)")
@@ -87,23 +89,13 @@ def run(args: argparse.Namespace) -> int:
 
     from calib.grid import FitConfig
     from calib.profiles import DEFAULT_CAMERA
-    from vass.calibrate import calibrate_file
-    from vass_base.errors import InputError
+    from vass.grid_calibration import calibrate_file
 
-    if not (math.isfinite(args.spacing) and args.spacing > 0):
-        raise InputError(f"--spacing must be a positive length in metres, got {args.spacing}")
     refine = None
     if args.refine is not None:
         text = args.refine.strip().lower()
         refine = () if text in ("", "none", "pose") else tuple(
             name.strip() for name in text.split(",") if name.strip())
-    if args.camera_height is not None and not (math.isfinite(args.camera_height)
-                                               and args.camera_height > 0):
-        raise InputError(f"--camera-height must be positive (m), got {args.camera_height}")
-    if not (math.isfinite(args.camera_height_sigma) and args.camera_height_sigma > 0):
-        raise InputError("--camera-height-sigma must be positive (m)")
-    if not (math.isfinite(args.check_height) and args.check_height >= 0):
-        raise InputError(f"--check-height must be a height >= 0 m, not {args.check_height}")
     config = FitConfig(refine=refine, camera_height=args.camera_height,
                        camera_height_sigma=args.camera_height_sigma,
                        check_height=args.check_height, error_bound_mm=args.error_bound)
@@ -141,7 +133,7 @@ def _check_paths(args: argparse.Namespace, figure: str | None) -> None:
     """The calibration and its figure overwrite neither the grid image nor each other."""
     from pathlib import Path
 
-    from vass.calibrate.pipeline import default_figure_path
+    from vass.grid_calibration.pipeline import default_figure_path
     from vass_base.paths import check_outputs
 
     camera = args.camera if args.camera and Path(args.camera).is_file() else None

@@ -143,9 +143,12 @@ def _stop_signals_as_interrupt() -> Iterator[None]:
 def _one_line_warnings(debug: bool) -> Iterator[None]:
     """Python warnings as ``vass: warning: <message>``, one line each; numerical
     RuntimeWarnings (an empty mean on a short phase, say) only with ``--debug``."""
+    from vass_base.errors import SidecarFileWarning
+
     def show(message, category, filename, lineno, file=None, line=None) -> None:
         text = " ".join(str(message).split())
-        print(f"vass: warning: {text}", file=file or sys.stderr)
+        kind = "note" if issubclass(category, SidecarFileWarning) else "warning"
+        print(f"vass: {kind}: {text}", file=file or sys.stderr)
 
     with warnings.catch_warnings():
         warnings.showwarning = show

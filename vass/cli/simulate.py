@@ -12,6 +12,8 @@ import argparse
 import math
 from pathlib import Path
 
+from calib.marker import LED_HEIGHT_M
+
 CONTROLLER_CHOICES = ("host", "st", "pid")
 SCENARIO_CHOICES = ("paper", "figure-eight", "rounded-square")
 
@@ -58,8 +60,8 @@ def register(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--led-offset", type=float, nargs=2, default=(0.0, 0.0),
                    metavar=("DX", "DY"), help="LED position on the robot relative to the "
                                               "controlled point, m (default 0 0)")
-    p.add_argument("--led-height", type=float, default=0.30, metavar="H",
-                   help="LED height above the floor, m (default 0.30)")
+    p.add_argument("--led-height", type=float, default=LED_HEIGHT_M, metavar="H",
+                   help=f"LED height above the floor, m (default {LED_HEIGHT_M:.2f})")
     p.add_argument("--plot", action="store_true", help="also write paper-style figures")
     p.add_argument("--compare", metavar="LIST",
                    help="comma-separated controllers to run side by side, e.g. host,st,pid")
@@ -142,8 +144,8 @@ def _run(args, out: Path, gains: dict) -> int:
         from sim.figures import comparison_figure
 
         comparison_figure({args.controller: result}, out / "figure.png")
-        write_json_atomic(out / "metrics.json", metrics)
-    write_text_atomic(out / "metrics.md", _table({args.controller: metrics}))
+        write_json_atomic(metrics, out / "metrics.json")
+    write_text_atomic(_table({args.controller: metrics}), out / "metrics.md")
     _say(args, f"wrote {out}/log.csv, truth.csv, meta.json" + (", figure.png" if args.plot
                                                                else ""))
     _say(args, _table({args.controller: metrics}))
@@ -197,7 +199,7 @@ def _compare(args, out: Path, names: list[str]) -> int:
         sim.write_run(results[name], out / name)
     metrics = {n: run_metrics(r) for n, r in results.items()}
     write_csv_atomic(pd.DataFrame(list(metrics.values())), out / "metrics.csv")
-    write_text_atomic(out / "metrics.md", _table(metrics))
+    write_text_atomic(_table(metrics), out / "metrics.md")
     figures = []
     for a, b in (("st", "pid"), ("host", "st")):
         if a in results and b in results:
@@ -228,7 +230,7 @@ def _monte_carlo(args, out: Path, gains: dict) -> int:
     summary = {"controller": args.controller, "runs": args.monte_carlo,
                "distribution": mc.summary(),
                "worst_corner_run": run_metrics(fixed), "meta": mc.meta}
-    write_json_atomic(out / "summary.json", summary)
+    write_json_atomic(summary, out / "summary.json")
     monte_carlo_figure(mc.table, out / "monte_carlo.png", args.controller)
     dist = summary["distribution"]
     _say(args, f"wrote {out}/runs.csv, summary.json, monte_carlo.png")

@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 from pathlib import Path
+
+from calib.marker import LED_HEIGHT_M
 
 DESCRIPTION = """\
 Track the LED through a dark-room video: one row per frame with the LED's centre in pixels
@@ -48,8 +49,9 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                              "camera.json; its image size must be the video's")
     parser.add_argument("-o", "--output", required=True, metavar="TRACK.csv",
                         help="the track, one row per frame (written atomically)")
-    parser.add_argument("--marker-height", type=float, default=0.30, metavar="H",
-                        help="height of the LED above the floor in metres (default: 0.30)")
+    parser.add_argument("--marker-height", type=float, default=LED_HEIGHT_M, metavar="H",
+                        help="height of the LED above the floor in metres (default: "
+                             f"{LED_HEIGHT_M:.2f})")
     detect = parser.add_argument_group("detection")
     detect.add_argument("--threshold", type=float, default=None, metavar="DN",
                         help="fixed luma threshold; default: from each frame, the larger of "
@@ -85,6 +87,9 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     shots.add_argument("--background", metavar="IMAGE", default=None,
                        help="lit grid image under the action shots (default: grid.png beside "
                             "the video if there is one, else the dark frame)")
+    shots.add_argument("--no-background", action="store_true",
+                       help="no lit image under the action shots, not even grid.png beside "
+                            "the video")
     shots.add_argument("--log", metavar="LOG.csv", default=None,
                        help="a run's log.csv: draw its reference path, colour the track by "
                             "phase")
@@ -105,20 +110,8 @@ def _check_args(args: argparse.Namespace) -> None:
 
     if args.strobe_every < 1:
         raise InputError("--strobe-every must be at least 1 frame")
-    if args.interpolate_gaps < 0:
-        raise InputError("--interpolate-gaps must be >= 0")
-    if args.max_frames is not None and args.max_frames < 1:
-        raise InputError("--max-frames must be at least 1")
-    if not (math.isfinite(args.max_speed) and args.max_speed > 0):
-        raise InputError(f"--max-speed must be a finite speed > 0 m/s, not {args.max_speed}")
-    if not math.isfinite(args.marker_height) or args.marker_height < 0:
-        raise InputError(f"--marker-height must be a height >= 0 m, not {args.marker_height}")
-    if args.threshold is not None and not (math.isfinite(args.threshold)
-                                           and args.threshold > 0):
-        raise InputError(f"--threshold must be a luma code > 0 (or left out to set it from "
-                         f"each frame), not {args.threshold}")
-    if args.clock_offset is not None and not math.isfinite(args.clock_offset):
-        raise InputError("--clock-offset must be a finite number of seconds")
+    # the tracking options (gaps, frames, speed, height, threshold) are checked once, by the
+    # library, before the first frame
     for option in ("output", "action_shot", "strobe", "tum"):
         value = getattr(args, option)
         if value is not None and Path(value).is_dir():
@@ -156,17 +149,21 @@ def _check_paths(args: argparse.Namespace, background: str | None) -> None:
 
 
 def _background_path(args: argparse.Namespace) -> str | None:
-    """--background, or grid.png beside the video (said on stderr) when action shots are
-    drawn; None otherwise."""
+    """--background, or grid.png beside the video (said, as a note) when action shots are
+    drawn and --no-background is not given; None otherwise."""
+    import warnings
+
+    from vass_base.errors import SidecarFileWarning
+
     if not (args.action_shot or args.strobe):
         return None
     if args.background is not None:
         return args.background
     beside = Path(args.video).parent / "grid.png"
-    if beside.is_file():
-        if not args.quiet:
-            print(f"vass: note: the action shots are drawn on {str(beside)!r}, found beside "
-                  "the video (--background chooses another image)", file=sys.stderr)
+    if beside.is_file() and not args.no_background:
+        warnings.warn(f"{str(beside)!r} beside the video is drawn under the action shots "
+                      "(--background chooses another, --no-background none)",
+                      SidecarFileWarning, stacklevel=2)
         return str(beside)
     return None
 
@@ -241,7 +238,7 @@ def run(args: argparse.Namespace) -> int:
             from vass.export import write_tum
 
             ok = table[table["flag"] == "ok"]
-            write_tum(args.tum, ok["t"].to_numpy(), ok[["x", "y"]].to_numpy())
+            write_tum(ok["t"].to_numpy(), ok[["x", "y"]].to_numpy(), args.tum)
         if shots is not None and recorder.trail is not None:
             _write_action_shots(args, table, calibration, recorder, shots)
     except OSError as exc:  # a full disk after the track was written: say that it was
@@ -345,10 +342,10 @@ def _write_action_shots(args: argparse.Namespace, table, calibration, recorder,
     summary = table.attrs.get("summary", {})
     white = 255.0 if summary.get("full_range") else 235.0
     if args.action_shot:
-        draw_light_trail(args.action_shot, recorder.trail, calibration, args.marker_height,
+        draw_light_trail(recorder.trail, calibration, args.marker_height, args.action_shot,
                          table, shots.background, shots.reference,
                          title=f"light trail of {name}", white=white)
     if args.strobe:
-        draw_strobe(args.strobe, recorder.samples, recorder.trail, calibration,
-                    args.marker_height, table, shots.background, shots.reference,
+        draw_strobe(recorder.samples, recorder.trail, calibration, args.marker_height,
+                    args.strobe, table, shots.background, shots.reference,
                     title=f"{name}: the LED every {args.strobe_every} frames", white=white)

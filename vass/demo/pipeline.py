@@ -177,7 +177,7 @@ def _render(result: ControllerOutcome, config: DemoConfig, camera, floor, progre
 def _calibrate(outcome: DemoOutcome, result: ControllerOutcome, camera, config: DemoConfig,
                say) -> Calibration:
     from calib.grid import FitConfig
-    from vass.calibrate.pipeline import calibrate_file
+    from vass.grid_calibration.pipeline import calibrate_file
 
     measured_height = round(camera.pose.height + config.camera_height_error, 3)
     target = outcome.folder / "calib" / "calib.json"
@@ -245,7 +245,7 @@ def _align(result: ControllerOutcome, config: DemoConfig, say) -> None:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             return align_files(result.folder / "track.csv", result.folder / "run" / "log.csv",
-                               report_dir)
+                               report_dir, meta=result.folder / "run" / "meta.json")
 
     aligned = _timed(result, "align", say, f"{report_dir}", work)
     truth = pd.read_csv(result.folder / "run" / "truth.csv")
@@ -284,8 +284,8 @@ def _action_shot(result: ControllerOutcome, calibration: Calibration, config: De
     placement = read_placement(result.folder / "align" / "alignment.json",
                                result.folder / "run" / "meta.json")
     reference = reference_from_log(result.folder / "run" / "log.csv", placement)
-    draw_light_trail(result.folder / "action_shot.png", recorder.trail, calibration,
-                     config.led_height, table, background, reference,
+    draw_light_trail(recorder.trail, calibration, config.led_height,
+                     result.folder / "action_shot.png", table, background, reference,
                      title=f"{result.controller.upper()}: light trail of the camera's video, "
                            "reference placed by vass align")
 

@@ -27,6 +27,7 @@ from vass.detection.bandpass import bandpass_centre
 from vass.detection.centroid import CENTROID_METHODS, Spot, SpotPixels, measure
 from vass.detection.threshold import DarkLevel, auto_threshold, dark_level, robust_level
 from vass.detection.transfer import TRANSFERS, light_table
+from vass_base.errors import InputError
 
 _CELL = 64  # px, grouping cell of the full-frame search
 
@@ -103,23 +104,23 @@ class DetectionConfig:
     def __post_init__(self) -> None:
         if self.threshold is not None and not (math.isfinite(self.threshold)
                                                and 0 < self.threshold < MAX_LUMA_CODE):
-            raise ValueError(f"threshold {self.threshold} is not a luma code: give a number "
+            raise InputError(f"threshold {self.threshold} is not a luma code: give a number "
                              f"between 0 and the video's white (255 for 8-bit video), or none "
                              "to set it from each frame")
         if self.method not in CENTROID_METHODS:
-            raise ValueError(f"unknown centroid method {self.method!r}; use one of "
+            raise InputError(f"unknown centroid method {self.method!r}; use one of "
                              f"{', '.join(CENTROID_METHODS)}")
         if self.transfer not in TRANSFERS:
-            raise ValueError(f"unknown transfer {self.transfer!r}; use one of "
+            raise InputError(f"unknown transfer {self.transfer!r}; use one of "
                              f"{', '.join(TRANSFERS)}")
         if not 0.0 <= self.core_fraction < 1.0:
-            raise ValueError("core_fraction must be in [0, 1)")
+            raise InputError("core_fraction must be in [0, 1)")
         if self.min_area < 1 or self.max_area < self.min_area:
-            raise ValueError("need 1 <= min_area <= max_area")
+            raise InputError("need 1 <= min_area <= max_area")
         if self.margin < 0:
-            raise ValueError("margin must be >= 0 px")
+            raise InputError("margin must be >= 0 px")
         if self.bandpass_radius < 2 or not self.bandpass_smoothing > 0:
-            raise ValueError("need bandpass_radius >= 2 px and bandpass_smoothing > 0 px")
+            raise InputError("need bandpass_radius >= 2 px and bandpass_smoothing > 0 px")
 
 
 @dataclass(frozen=True)

@@ -10,8 +10,9 @@ from __future__ import annotations
 
 import json
 import os
+import warnings as warnings_
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import pandas as pd
@@ -21,12 +22,14 @@ from vass.logs.rosbag import is_bag, read_bag_table, yaw_from_quaternion
 from vass.logs.tables import parse_column_map, read_csv_table, read_mat_table
 from vass.logs.track import read_track
 from vass.logs.validate import validate_log_table
-from vass_base.errors import InputError
+from vass_base.errors import InputError, SidecarFileWarning
 
 __all__ = ["KNOWN_COLUMNS", "REQUIRED_COLUMNS", "Phase", "RobotLog", "UNITS", "as_robot_log",
            "is_bag", "parse_column_map", "phases_from_meta", "read_log", "read_track",
            "validate_log_table", "yaw_from_quaternion"]
 
+#: A run's metadata: a meta.json path, its dict, None (the one beside the log, if any) or False.
+MetaSource = str | os.PathLike[str] | dict[str, Any] | Literal[False] | None
 #: Length units a log's positions may be given in, as metres per unit.
 UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}
 _LENGTH_COLUMNS = ("x", "y", "x_r", "y_r", "v", "v_r")
@@ -34,8 +37,7 @@ _LENGTH_COLUMNS = ("x", "y", "x_r", "y_r", "v", "v_r")
 
 def read_log(path: str | os.PathLike[str], *, topic: str | None = None,
              columns: dict[str, str] | str | None = None, units: str = "m",
-             meta: str | os.PathLike[str] | dict[str, Any] | bool | None = None,
-             angle_units: str = "auto") -> RobotLog:
+             meta: MetaSource = None, angle_units: str = "auto") -> RobotLog:
     """Read a robot log of any supported kind.
 
     Parameters
@@ -50,9 +52,10 @@ def read_log(path: str | os.PathLike[str], *, topic: str | None = None,
     units
         Length unit of the log's positions and speeds: ``m`` (default), ``cm`` or ``mm``.
     meta
-        The simulator's meta.json (path or dict) for the run's phases; None (default): the
-        ``meta.json`` beside the log when there is one -- said in the log's notes, and ignored
-        with a warning when it is not one of ours; False: none.
+        The simulator's meta.json (path or dict) for the run's phases; ``None`` (default) reads
+        the ``meta.json`` beside the log when there is one, and says so with a
+        :class:`~vass_base.errors.SidecarFileWarning` (one that is not a run's is ignored, with
+        a warning saying why); ``False`` reads none.
     angle_units
         Unit of the log's heading ``theta``: ``rad`` (the contract), ``deg``, or ``auto``
         (default): radians, unless the heading agrees with the direction of motion only when
@@ -71,13 +74,13 @@ def read_log(path: str | os.PathLike[str], *, topic: str | None = None,
     warnings: list[str] = []
     if is_bag(path):
         if columns:
-            raise InputError("--columns applies to CSV and MAT logs; for a bag choose --topic")
+            raise InputError("a column map applies to CSV and MAT logs; for a bag choose the topic")
         table, topic, warnings = read_bag_table(path, topic)
         source = f"{str(path)!r} topic {topic}"
         sort = True
     else:
         if topic:
-            raise InputError(f"--topic applies to ROS bags, and {str(path)!r} is not one "
+            raise InputError(f"a topic applies to ROS bags, and {str(path)!r} is not one "
                              f"(bags end in {', '.join(('.bag', '.db3', '.mcap'))})")
         if path.is_dir():
             raise InputError(f"{str(path)!r} is a folder without metadata.yaml, not a ROS 2 bag; "
@@ -95,6 +98,9 @@ def read_log(path: str | os.PathLike[str], *, topic: str | None = None,
         meta_dict, phases, note = _meta_beside(beside)
         if note:
             warnings.append(note)
+        else:
+            warnings_.warn(f"{str(beside)!r} beside the log is read for the run's phases and "
+                           "model", SidecarFileWarning, stacklevel=2)
     else:
         meta_dict = _load_meta(meta or None)
         phases = phases_from_meta(meta_dict)
@@ -104,10 +110,17 @@ def read_log(path: str | os.PathLike[str], *, topic: str | None = None,
 
 def as_robot_log(log: Any, *, topic: str | None = None,
                  columns: dict[str, str] | str | None = None, units: str = "m",
-                 meta: str | os.PathLike[str] | dict[str, Any] | bool | None = None,
-                 angle_units: str = "auto") -> RobotLog:
+                 meta: MetaSource = None, angle_units: str = "auto") -> RobotLog:
     """A :class:`RobotLog` from a path, a DataFrame, a simulator result (``.log``, ``.meta``)
-    or a RobotLog (returned as is).  Options as for :func:`read_log`."""
+    or a RobotLog (returned as is).
+
+    Parameters
+    ----------
+    log
+        The log, in any of those forms.
+    topic, columns, units, meta, angle_units
+        As for :func:`read_log` (a simulator result brings its own ``meta``).
+    """
     if isinstance(log, RobotLog):
         return log
     if isinstance(log, (str, os.PathLike)):
@@ -202,8 +215,8 @@ def phases_from_meta(meta: dict[str, Any]) -> tuple[Phase, ...]:
     return tuple(phases)
 
 
-def _load_meta(meta: str | os.PathLike[str] | dict[str, Any] | None) -> dict[str, Any]:
-    if meta is None:
+def _load_meta(meta: MetaSource) -> dict[str, Any]:
+    if meta is None or meta is False:
         return {}
     if isinstance(meta, dict):
         return meta

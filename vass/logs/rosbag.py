@@ -74,7 +74,7 @@ def read_bag_table(path: str | os.PathLike[str], topic: str | None = None
                 if len(usable) > 1:
                     listing = ", ".join(f"{n} ({t})" for n, t in sorted(usable.items()))
                     raise InputError(f"bag {str(path)!r} has several pose topics ({listing}); "
-                                     "choose one with --topic")
+                                     "choose the topic to read")
                 if not usable:
                     listing = ", ".join(f"{n} ({t})" for n, t in sorted(topics.items()))
                     raise InputError(f"bag {str(path)!r} has no pose topic ({', '.join(POSE_TYPES)}"
@@ -84,10 +84,10 @@ def read_bag_table(path: str | os.PathLike[str], topic: str | None = None
             if topic not in topics:
                 listing = ", ".join(sorted(usable)) or "none"
                 raise InputError(f"topic {topic!r} is not in bag {str(path)!r} (its pose topics: "
-                                 f"{listing}); choose one with --topic")
+                                 f"{listing}); choose one of those")
             if topic not in usable:
                 raise InputError(f"topic {topic!r} in bag {str(path)!r} is {topics[topic]}, not "
-                                 f"one of {', '.join(POSE_TYPES)}; choose another --topic")
+                                 f"one of {', '.join(POSE_TYPES)}; choose another topic")
             connections = [c for c in reader.connections if c.topic == topic]
             rows = []
             for connection, bag_ns, raw in reader.messages(connections=connections):

@@ -48,4 +48,4 @@ def write_track_sidecar(summary: dict, track_path: str | os.PathLike[str], *,
     status = "partial" if partial else ("frames_lost" if lost else "complete")
     data = {"schema": "vass-track", "schema_version": 1, "status": status,
             "track": Path(track_path).name, **summary}
-    return write_json_atomic(sidecar_path(track_path), data)
+    return write_json_atomic(data, sidecar_path(track_path))

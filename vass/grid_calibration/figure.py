@@ -16,6 +16,7 @@ import numpy as np
 
 from calib.grid import GridCalibration
 from calib.grid.fit import covered_fraction
+from calib.marker import LED_HEIGHT_M
 from vass_base.atomic import atomic_path
 
 
@@ -50,10 +51,7 @@ def plot_calibration(result: GridCalibration, image: np.ndarray, path: str | Pat
     title
         Shown above the image (e.g. the source file's name).
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
     from matplotlib.patches import Polygon
 
     fit = result.fit
@@ -67,7 +65,7 @@ def plot_calibration(result: GridCalibration, image: np.ndarray, path: str | Pat
     if shown.ndim == 3:
         shown = shown[:, :, :3]
 
-    fig = plt.figure(figsize=(16, 12.5), dpi=100)
+    fig = Figure(figsize=(16, 12.5), dpi=100)
     grid = fig.add_gridspec(2, 3, height_ratios=[2.6, 1.0], hspace=0.22, wspace=0.28,
                             left=0.05, right=0.98, top=0.95, bottom=0.05)
     ax = fig.add_subplot(grid[0, :])
@@ -140,7 +138,6 @@ def plot_calibration(result: GridCalibration, image: np.ndarray, path: str | Pat
     path = Path(path)
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png")
-    plt.close(fig)
     return path
 
 
@@ -179,7 +176,7 @@ def _summary(result: GridCalibration) -> str:
         f"(+- {unc.get('cx_px', 0):.1f}, {unc.get('cy_px', 0):.1f})",
         f"refined        {', '.join(stats.get('refined', []))}",
         f"predicted err  {pred.get('floor_rms', 0):.3f} mm floor, "
-        f"{pred.get('plane_rms', 0):.3f} mm at {pred.get('plane_height_m', 0.3):g} m",
+        f"{pred.get('plane_rms', 0):.3f} mm at {pred.get('plane_height_m', LED_HEIGHT_M):g} m",
     ]
     if stats.get("camera_height_measured_m") is not None:
         lines.append(f"measured h     {stats['camera_height_measured_m']:.3f} m "
