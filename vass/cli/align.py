@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from typing import Any
 
@@ -127,8 +128,10 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _mm(value: Any, digits: int = 2) -> str:
-    """A length in mm, or n/a where the report has none (null: not computable)."""
-    return "n/a" if value is None else f"{1000.0 * value:.{digits}f}"
+    """A length in mm, or n/a where the report has none (NaN or null: not computable)."""
+    if value is None or not math.isfinite(value):
+        return "n/a"
+    return f"{1000.0 * value:.{digits}f}"
 
 
 def summary(report: dict[str, Any], out_dir: str) -> str:
@@ -155,7 +158,7 @@ def summary(report: dict[str, Any], out_dir: str) -> str:
         f"{_mm(report['ate_median_m'])} mm, max {_mm(report['ate_max_m'])} mm",
         f"RPE            {_mm(report['rpe_rmse_m'])} mm RMS over "
         f"{report['rpe_window']['size_m']} m of travel"
-        + (" (the run is shorter than that)" if report['rpe_rmse_m'] is None else ""),
+        + (" (the run is shorter than that)" if _mm(report['rpe_rmse_m']) == "n/a" else ""),
         f"odometry drift {_mm(report['odometry_drift_end_m'], 1)} mm at the end",
     ]
     cycles = [c for c in report.get("cycles", []) if c.get("tracking_error")]

@@ -82,9 +82,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     # OpenCV's and FFmpeg's own log lines ([ WARN:0@...]) are not ours to show
     os.environ.setdefault("OPENCV_LOG_LEVEL", "ERROR")
     _quiet_libraries()
-    debug = "--debug" in (sys.argv[1:] if argv is None else argv)
+    words = sys.argv[1:] if argv is None else list(argv)
+    debug = "--debug" in words
     try:
-        with _stop_signals_as_interrupt(), _one_line_warnings(debug):
+        with _stop_signals_as_interrupt(), _one_line_warnings(debug, quiet="--quiet" in words):
             parser = build_parser()
             args = parser.parse_args(argv)
             return int(args._run(args) or 0)
@@ -140,15 +141,18 @@ def _stop_signals_as_interrupt() -> Iterator[None]:
 
 
 @contextlib.contextmanager
-def _one_line_warnings(debug: bool) -> Iterator[None]:
-    """Python warnings as ``vass: warning: <message>``, one line each; numerical
-    RuntimeWarnings (an empty mean on a short phase, say) only with ``--debug``."""
+def _one_line_warnings(debug: bool, quiet: bool = False) -> Iterator[None]:
+    """Python warnings as ``vass: warning: <message>``, one line each; a file read because it
+    lay beside an input as ``vass: note: ...`` (not with ``--quiet``); numerical RuntimeWarnings
+    (an empty mean on a short phase, say) only with ``--debug``."""
     from vass_base.errors import SidecarFileWarning
 
     def show(message, category, filename, lineno, file=None, line=None) -> None:
         text = " ".join(str(message).split())
-        kind = "note" if issubclass(category, SidecarFileWarning) else "warning"
-        print(f"vass: {kind}: {text}", file=file or sys.stderr)
+        note = issubclass(category, SidecarFileWarning)
+        if note and quiet:
+            return
+        print(f"vass: {'note' if note else 'warning'}: {text}", file=file or sys.stderr)
 
     with warnings.catch_warnings():
         warnings.showwarning = show

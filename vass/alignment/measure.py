@@ -1,0 +1,262 @@
+"""The log measured against the camera once they are aligned: ATE, RPE, the odometry's drift
+from the frame it started in (with its sigma), the true and the logged tracking error per
+cycle, chattering, and the aligned table.  Numbers only (NaN where one cannot be computed);
+:mod:`vass.alignment.report` turns them into ``alignment.json``."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from vass.alignment.drift import drift_jacobian
+from vass.alignment.fit import FitOptions, JointFit
+from vass.alignment.geometry import rotate
+from vass.alignment.odometry_model import RigidLog, SkidSteerOdometry
+from vass.alignment.options import AlignOptions
+from vass.logs import RobotLog
+from vass.metrics import (
+    chattering,
+    compare_tracking,
+    end_value,
+    error_statistics,
+    rpe_statistics,
+    travelled_distance,
+)
+
+#: The camera's noise per axis when the track gives no sigma (m): the tracker's typical figure.
+DEFAULT_NOISE_M = 5e-4
+#: Huber weight below which a row counts as an outlier in the report: its residual is more than
+#: twice the threshold, ~3.6 robust sigmas (the Huber fit down-weights any row beyond 1.3).
+OUTLIER_WEIGHT = 0.5
+#: Commands and measured speeds whose chattering is reported when the log has them.
+CHATTER_COLUMNS = ("v_r", "omega_r", "v", "omega")
+
+
+@dataclass(frozen=True)
+class AlignmentMetrics:
+    """What :func:`measure` found (lengths m, times s; NaN where not computable).
+
+    Attributes
+    ----------
+    ate
+        Error statistics of the log's LED against the camera's, best-fit frame
+        (``rmse_m, mean_m, median_m, std_m, max_m``).
+    rpe_headline, rpe_distance, rpe_time
+        Relative error over the headline window, and over each distance and time window.
+    drift_end_xy_m, drift_end_cov
+        Odometry drift at the end of the overlap in the log's frame (m) and its covariance
+        (m^2).
+    drift_end_time_s
+        Log time of that end (s).
+    cycles
+        One entry per phase of the run.
+    tracking_error
+        True (camera) against logged tracking error over the whole overlap (None without a
+        reference in the log).
+    chattering
+        Chattering of each command and measured speed the log has.
+    rows, overlap
+        Row counts and the overlap's span.
+    aligned
+        One row per camera row used: both paths, errors, drift, tracking errors.
+    """
+
+    ate: dict[str, float]
+    rpe_headline: dict[str, Any]
+    rpe_distance: list[dict[str, Any]]
+    rpe_time: list[dict[str, Any]]
+    drift_end_xy_m: np.ndarray
+    drift_end_cov: np.ndarray
+    drift_end_time_s: float
+    cycles: list[dict[str, Any]]
+    tracking_error: dict[str, Any] | None
+    chattering: dict[str, Any]
+    rows: dict[str, int]
+    overlap: dict[str, float]
+    aligned: pd.DataFrame
+
+    @property
+    def drift_end_m(self) -> float:
+        """|drift| at the end (m)."""
+        return float(np.hypot(*self.drift_end_xy_m))
+
+    @property
+    def drift_end_sigma_m(self) -> float:
+        """Standard deviation of the drift vector at the end (m): sqrt of the covariance's
+        trace."""
+        return float(np.sqrt(np.trace(self.drift_end_cov)))
+
+
+def measure(table: pd.DataFrame, rows: np.ndarray, t: np.ndarray, c: np.ndarray,
+             tau: np.ndarray, robot_log: RobotLog, log_model: RigidLog | SkidSteerOdometry,
+             fit: JointFit, best: JointFit, fit_opts: FitOptions, opts: AlignOptions,
+             warnings: list[str]) -> AlignmentMetrics:
+    """Every metric of the log against the camera on the final rows (NaN where one cannot be
+    computed, e.g. an RPE window longer than the run), and the aligned table.
+
+    Parameters
+    ----------
+    table
+        The camera track (``read_track``'s table).
+    rows
+        Indices into ``table`` of the rows used.
+    t, c, tau
+        Their video times (s), camera positions (m) and log times (s from the log's start).
+    robot_log, log_model
+        The log and the model of it the fit chose.
+    fit, best
+        The joint fit (odometry frame, lever arm, time mapping) and the best rigid fit of the
+        log as recorded (the ATE's frame).
+    fit_opts, opts
+        The fit's and the alignment's options.
+    warnings
+        Appended to (phases that do not meet the log's clock).
+    """
+    data = robot_log.table
+    trajectory = log_model.trajectory
+    tr = best.transform
+    arm = fit.lever_arm
+    p, theta = trajectory.at(tau)
+    led_log = tr.scale * p + (rotate(theta, np.broadcast_to(arm, p.shape))
+                              if theta is not None else 0.0)
+    q = tr.translation + rotate(tr.rotation, led_log)  # the log's LED, best-fit frame
+    ate_err = c - q
+    ate = error_statistics(ate_err)
+    weights_used = _robust_weights_on(best, t, c, q)
+
+    # the odometry's own frame, from the joint fit of the corrected log (for the rigid model,
+    # the best-fit frame); the corrected heading is the best estimate of the true one
+    odo = fit.transform
+    state = log_model.evaluate(tau, np.array(list(fit.odometry_parameters.values())))
+    heading_cam = None if state.theta is None else state.theta + odo.rotation
+    cam_ref = c - (rotate(heading_cam, np.broadcast_to(arm, c.shape))
+                   if heading_cam is not None else 0.0)  # the camera's reference point
+    odo_ref = odo.apply(p)
+    drift_cam = odo_ref - cam_ref
+    drift_log = rotate(-odo.rotation, drift_cam)  # in the log's frame, metres
+    log_clock = trajectory.t0 + tau
+    drift_end = end_value(log_clock, drift_log, opts.drift_end_window_s)
+    drift_sigma = _drift_end_sigma(fit, t[-1], c[-1], log_clock, opts.drift_end_window_s,
+                                   float(np.nanmedian(table["sigma_x"])) if
+                                   np.isfinite(table["sigma_x"]).any() else DEFAULT_NOISE_M)
+
+    cols = {name: np.interp(tau, trajectory.t, data[name].to_numpy(dtype=float))
+            for name in ("x_r", "y_r") if name in data.columns}
+    has_ref = len(cols) == 2
+    if has_ref:
+        ref_log = np.stack([cols["x_r"], cols["y_r"]], axis=1)
+        ref_cam = odo.apply(ref_log)
+        err_true = rotate(-odo.rotation, ref_cam - cam_ref)  # log frame, m
+        err_logged = tr.scale * (ref_log - p)
+    else:
+        ref_cam = np.full_like(c, np.nan)
+        err_true = err_logged = np.full_like(c, np.nan)
+
+    phases = _phase_windows(robot_log, log_clock, warnings)
+    phase_of = np.full(len(t), "", dtype=object)
+    for name, lo, hi in phases:
+        phase_of[(log_clock >= lo) & (log_clock < hi)] = name
+
+    rpe_dist = rpe_statistics(c, q, travelled_distance(c), opts.rpe_distances_m)
+    rpe_time = rpe_statistics(c, q, t, opts.rpe_times_s)
+    headline = rpe_statistics(c, q, travelled_distance(c), (opts.rpe_window_m,))[0]
+
+    cycles = []
+    log_t = data["t"].to_numpy(dtype=float)
+    for name, lo, hi in phases:
+        sel = (log_clock >= lo) & (log_clock < hi)
+        entry: dict[str, Any] = {"name": name, "start_s": lo, "end_s": hi, "rows": int(sel.sum())}
+        if sel.sum() >= 3:
+            entry["ate"] = error_statistics(ate_err[sel])
+            entry["ate_rmse_m"] = entry["ate"]["rmse_m"]
+            end = end_value(log_clock[sel], drift_log[sel], opts.drift_end_window_s)
+            entry["odometry_drift_end_m"] = float(np.hypot(*end))
+            entry["odometry_drift_end_xy_m"] = [float(v) for v in end]
+            if has_ref:
+                entry["tracking_error"] = compare_tracking(err_true[sel], err_logged[sel])
+        in_log = (log_t >= lo) & (log_t < hi)
+        entry["chattering"] = {col: chattering(log_t[in_log], data[col].to_numpy()[in_log],
+                                               opts.chattering_cutoff_hz)
+                               for col in CHATTER_COLUMNS if col in data.columns}
+        cycles.append(entry)
+
+    heading = np.full(len(t), np.nan) if theta is None else tr.apply_heading(theta)
+    aligned = pd.DataFrame({
+        "frame": table["frame"].to_numpy()[rows], "t": t, "t_log": log_clock,
+        "phase": phase_of, "camera_x": c[:, 0], "camera_y": c[:, 1],
+        "log_led_x": q[:, 0], "log_led_y": q[:, 1], "log_heading": heading,
+        "error_x": ate_err[:, 0], "error_y": ate_err[:, 1], "error": np.hypot(*ate_err.T),
+        "robust_weight": weights_used,
+        "sigma_x": table["sigma_x"].to_numpy(dtype=float)[rows],
+        "sigma_y": table["sigma_y"].to_numpy(dtype=float)[rows],
+        "camera_ref_x": cam_ref[:, 0], "camera_ref_y": cam_ref[:, 1],
+        "odometry_x": odo_ref[:, 0], "odometry_y": odo_ref[:, 1],
+        "drift_x": drift_log[:, 0], "drift_y": drift_log[:, 1],
+        "drift": np.hypot(*drift_log.T),
+        "reference_x": ref_cam[:, 0], "reference_y": ref_cam[:, 1],
+        "tracking_error_camera_x": err_true[:, 0], "tracking_error_camera_y": err_true[:, 1],
+        "tracking_error_camera": np.hypot(*err_true.T),
+        "tracking_error_logged_x": err_logged[:, 0], "tracking_error_logged_y": err_logged[:, 1],
+        "tracking_error_logged": np.hypot(*err_logged.T),
+    })
+    return AlignmentMetrics(
+        ate=ate, rpe_headline=headline, rpe_distance=rpe_dist, rpe_time=rpe_time,
+        drift_end_xy_m=np.asarray(drift_end, dtype=float), drift_end_cov=drift_sigma,
+        drift_end_time_s=float(log_clock[-1]), cycles=cycles,
+        tracking_error=compare_tracking(err_true, err_logged) if has_ref else None,
+        chattering={col: chattering(log_t, data[col].to_numpy(), opts.chattering_cutoff_hz)
+                    for col in CHATTER_COLUMNS if col in data.columns},
+        rows={"track": int(len(table)), "track_usable": int(table["usable"].sum()),
+              "used": int(len(t)), "outliers": int((weights_used < OUTLIER_WEIGHT).sum()),
+              "log": int(len(data))},
+        overlap={"video_start_s": float(t[0]), "video_end_s": float(t[-1]),
+                 "log_start_s": float(log_clock[0]), "log_end_s": float(log_clock[-1]),
+                 "duration_s": float(t[-1] - t[0])},
+        aligned=aligned)
+
+
+def _drift_end_sigma(fit: JointFit, video_t_end: float, camera_end: np.ndarray,
+                     log_clock: np.ndarray, window_s: float, noise_m: float) -> np.ndarray:
+    """Covariance (2, 2) of the drift at the end, in the log's frame (m^2): the fit's
+    covariance propagated to the last row (:func:`vass.alignment.drift.drift_jacobian`), plus
+    the camera noise left by the straight-line fit over the last window.
+    """
+    g = drift_jacobian(fit.model, fit.x, video_t_end, camera_end)
+    cov = g @ np.nan_to_num(fit.covariance) @ g.T
+    rows = int(np.sum(log_clock >= log_clock[-1] - window_s))
+    # intercept of a straight line at the window's end: variance 4 sigma^2 / n
+    cov += np.eye(2) * (4.0 * noise_m ** 2 / max(rows, 1))
+    return cov
+
+
+def _robust_weights_on(fit: JointFit, t: np.ndarray, c: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Huber weight of each final row (1 for inliers), from its residual and the threshold."""
+    if not np.isfinite(fit.huber_threshold_m):
+        return np.ones(len(t))
+    r = np.abs(c - q).max(axis=1)
+    return np.minimum(1.0, fit.huber_threshold_m / np.maximum(r, 1e-300))
+
+
+def _phase_windows(robot_log: RobotLog, log_clock: np.ndarray, warnings: list[str]
+                   ) -> list[tuple[str, float, float]]:
+    """Phases on the log's clock: the run's, or the whole overlap as one.
+
+    Phases are on the log's clock; when none of them meets the log's span (a log re-stamped
+    with an epoch clock, say) they are taken as relative to the log's first row.
+    """
+    if not robot_log.phases:
+        return [("run", float(log_clock[0]), float(log_clock[-1]) + 1e-9)]
+    t = robot_log.table["t"].to_numpy(dtype=float)
+    shift = 0.0
+    if all(ph.end_s <= t[0] or ph.start_s >= t[-1] for ph in robot_log.phases):
+        shift = float(t[0])
+        warnings.append("the phases in meta.json do not meet the log's clock; they are taken as "
+                        "relative to the log's first row")
+    out = []
+    for i, ph in enumerate(robot_log.phases):
+        last = i == len(robot_log.phases) - 1
+        out.append((ph.name, ph.start_s + shift, ph.end_s + shift + (1e-9 if last else 0.0)))
+    return out

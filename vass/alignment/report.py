@@ -1,0 +1,119 @@
+"""``alignment.json`` from what the alignment found: the fit (time mapping, frames, lever arm,
+model), the metrics and the offset search.  NaN stays NaN here; the file's writer
+(:func:`vass_base.atomic.write_json_atomic`) turns it into null."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from vass.alignment.fit import FitOptions, JointFit
+from vass.alignment.measure import AlignmentMetrics
+from vass.alignment.odometry_model import RigidLog, SkidSteerOdometry
+from vass.alignment.options import AlignOptions
+from vass.alignment.time_offset import OffsetSearch
+
+SCHEMA = "vass-alignment"
+SCHEMA_VERSION = 1
+
+
+def alignment_report(metrics: AlignmentMetrics, fit: JointFit, best: JointFit,
+                     log_model: RigidLog | SkidSteerOdometry, fit_opts: FitOptions,
+                     opts: AlignOptions, selection: dict[str, float]) -> dict[str, Any]:
+    """The fields of ``alignment.json`` that the fit and the metrics give (DESIGN section 4);
+    the search, the uncertainty summary, the reliability and the inputs are added by
+    :func:`vass.alignment.pipeline.align_steps`."""
+    uncertainty = fit.sigma
+    trajectory = log_model.trajectory
+    tr = best.transform
+    odo = fit.transform
+    ate = metrics.ate
+    drift_end = metrics.drift_end_xy_m
+    drift_sigma = metrics.drift_end_cov
+    return {
+        "schema": SCHEMA, "schema_version": SCHEMA_VERSION,
+        "time_offset_s": float(fit.log_start_video_s - trajectory.t0),
+        "time_offset_sigma_s": uncertainty.get("log_start_video_s", 0.0),
+        "time_offset_fixed": not fit_opts.fit_time,
+        "log_start_video_s": float(fit.log_start_video_s),
+        "clock_drift_ppm": float(fit.drift_ppm),
+        "clock_drift_fitted": "clock_drift_ppm" in uncertainty,
+        "clock_drift_reference_s": float(trajectory.t0),
+        "transform": "Sim(2)" if fit_opts.fit_scale else "SE(2)",
+        "transform_convention": "camera = T + scale * R(rotation) * log (log frame -> camera "
+                                "floor frame); LED = p + R(theta) * lever_arm",
+        "rotation_rad": float(tr.rotation),
+        "translation_m": [float(v) for v in tr.translation],
+        "scale": float(tr.scale),
+        "lever_arm_m": [float(v) for v in fit.lever_arm],
+        "lever_arm_fitted": "lever_x_m" in uncertainty,
+        "ate_rmse_m": ate["rmse_m"], "ate_mean_m": ate["mean_m"],
+        "ate_median_m": ate["median_m"], "ate_std_m": ate["std_m"], "ate_max_m": ate["max_m"],
+        "rpe_rmse_m": metrics.rpe_headline["rmse_m"],
+        "rpe_window": {"kind": "distance", "size_m": opts.rpe_window_m},
+        "rpe": {"distance_m": metrics.rpe_distance, "time_s": metrics.rpe_time},
+        "odometry_drift_end_m": float(np.hypot(*drift_end)),
+        "odometry_drift_end_xy_m": [float(v) for v in drift_end],
+        "odometry_drift_end_sigma_m": float(np.sqrt(np.trace(drift_sigma))),
+        "odometry_drift_end_sigma_xy_m": [float(v) for v in np.sqrt(np.diag(drift_sigma))],
+        "odometry_drift_end_time_s": metrics.drift_end_time_s,
+        "odometry_drift_frame": "log frame (m): log position minus the camera's, growing from "
+                                "zero at the start of the overlap",
+        "odometry_frame": {
+            "rotation_rad": float(odo.rotation),
+            "translation_m": [float(v) for v in odo.translation],
+            "scale": float(odo.scale),
+            "note": "the frame the odometry started in (its first row), from the joint fit of "
+                    "the log corrected by the odometry model",
+        },
+        "odometry_model": {
+            "name": "rigid" if isinstance(log_model, RigidLog) else "skid",
+            "selection_bic": selection,
+            "parameters": fit.odometry_parameters,
+            "sigma": {k: fit.sigma.get(k, 0.0) for k in fit.odometry_parameters},
+            "point_offset_m": float(getattr(log_model, "point_offset_m", 0.0)),
+        },
+        "cycles": metrics.cycles,
+        "tracking_error": metrics.tracking_error,
+        "chattering": metrics.chattering,
+        "rows": metrics.rows,
+        "overlap": metrics.overlap,
+        "huber_threshold_m": fit.huber_threshold_m,
+        "residual_autocorrelation_rows": fit.autocorrelation_time,
+    }
+
+
+def search_summary(search: OffsetSearch | None, curve: pd.DataFrame, opts: AlignOptions,
+                    fit: JointFit) -> dict[str, Any]:
+    out: dict[str, Any] = {"method": "fixed" if search is None else
+                           "speed cross-correlation over every overlap, then joint robust fit",
+                           "step_s": opts.search_step_s, "smoothing_s": opts.smoothing_s}
+    if search is not None:
+        out["candidates"] = [{"log_start_video_s": s, "correlation": r}
+                             for s, r in search.candidates]
+        out["correlation_peak"] = search.candidates[0][1]
+    if len(curve):
+        i = int(np.argmin(curve["rms_m"].to_numpy()))
+        out["spatial_minimum_log_start_video_s"] = float(curve["log_start_video_s"].iloc[i])
+        out["spatial_minimum_rms_m"] = float(curve["rms_m"].iloc[i])
+        out["spatial_minimum_minus_estimate_s"] = float(curve["log_start_video_s"].iloc[i]
+                                                        - fit.log_start_video_s)
+    return out
+
+
+def uncertainty_summary(fit: JointFit) -> dict[str, Any]:
+    s = fit.sigma
+    out: dict[str, Any] = {
+        "method": "Gauss-Newton covariance of the robust fit, inflated by the residuals' "
+                  "integrated autocorrelation time (1 sigma)",
+        "time_offset_s": s.get("log_start_video_s", 0.0),
+        "clock_drift_ppm": s.get("clock_drift_ppm", 0.0),
+        "rotation_rad": s["rotation_rad"],
+        "translation_m": [s["tx_m"], s["ty_m"]],
+        "scale": s.get("scale", 0.0),
+        "lever_arm_m": [s.get("lever_x_m", 0.0), s.get("lever_y_m", 0.0)],
+        "autocorrelation_time_rows": fit.autocorrelation_time,
+    }
+    return out
