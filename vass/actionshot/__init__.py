@@ -8,6 +8,7 @@
   calibrated 20 cm grid and a scale bar.
 """
 
+from vass.actionshot.background import read_background
 from vass.actionshot.compose import (
     ActionShotStyle,
     draw_light_trail,
@@ -19,5 +20,6 @@ from vass.actionshot.reference import Placement, ReferencePath, read_placement, 
 from vass.actionshot.trail import StrobeSample, TrailRecorder
 
 __all__ = ["ActionShotStyle", "Placement", "ReferencePath", "StrobeSample", "TrailRecorder",
-           "draw_light_trail", "draw_strobe", "read_placement", "reference_from_log",
+           "draw_light_trail", "draw_strobe", "read_background", "read_placement",
+           "reference_from_log",
            "strobe_composite", "trail_composite"]

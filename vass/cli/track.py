@@ -169,26 +169,9 @@ def _background_path(args: argparse.Namespace) -> str | None:
 
 
 def _read_background(path: str | None, size: tuple[int, int]):
-    import cv2
-    import numpy as np
+    from vass.actionshot.background import read_background
 
-    from vass_base.errors import InputError
-    from vass_base.native_output import native_stderr_captured
-
-    if path is None:
-        return None
-    if not Path(path).is_file():
-        raise InputError(f"background image {path!r} does not exist")
-    with native_stderr_captured():  # libpng's own "Read Error" line on a truncated file
-        image = cv2.imread(path, cv2.IMREAD_UNCHANGED)
-    if image is None:
-        raise InputError(f"background image {path!r} cannot be read; give a PNG or JPEG")
-    if image.shape[1] != size[0] or image.shape[0] != size[1]:
-        raise InputError(f"background image {path!r} is {image.shape[1]}x{image.shape[0]} but "
-                         f"the video is {size[0]}x{size[1]}")
-    if image.ndim == 3:
-        image = cv2.cvtColor(image[:, :, :3], cv2.COLOR_BGR2RGB)
-    return np.ascontiguousarray(image)
+    return None if path is None else read_background(path, size)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -272,15 +272,17 @@ def _align(result: ControllerOutcome, config: DemoConfig, say) -> None:
 
 def _action_shot(result: ControllerOutcome, calibration: Calibration, config: DemoConfig,
                  recorder) -> None:
-    import cv2
-
-    from vass.actionshot import draw_light_trail, read_placement, reference_from_log
+    from vass.actionshot import (
+        draw_light_trail,
+        read_background,
+        read_placement,
+        reference_from_log,
+    )
 
     if recorder.trail is None:
         return
     table = pd.read_csv(result.folder / "track.csv")
-    grid = cv2.imread(str(result.folder / "footage" / "grid.png"), cv2.IMREAD_COLOR)
-    background = None if grid is None else cv2.cvtColor(grid, cv2.COLOR_BGR2RGB)
+    background = read_background(result.folder / "footage" / "grid.png", calibration.image_size)
     placement = read_placement(result.folder / "align" / "alignment.json",
                                result.folder / "run" / "meta.json")
     reference = reference_from_log(result.folder / "run" / "log.csv", placement)
