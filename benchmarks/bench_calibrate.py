@@ -9,7 +9,7 @@ Every figure is printed with a ratio to a baseline measured in the same run:
   detector (tape lines, edge pairs) and the alternatives (tape centroids, the crossing's blob,
   ``cv2.cornerSubPix``), as ratios to the default's;
 - accuracy: to_floor's metric error on the floor and 0.3 m up, and the reprojection RMS, on the
-  four set-ups of ``tests/calibration``, as ratios to the issue's bounds;
+  four set-ups of ``tests/grid_calibration``, as ratios to the issue's bounds;
 - lens unlike its profile: a unit whose lens follows the HERO5 Linear 4:3 profile's distortion
   curve (the published profiles of the same lens disagree by ~3 px), calibrated from the 16:9
   profile, with the distortion trusted (held fixed) or refined under its prior.
@@ -40,7 +40,7 @@ from helpers.grid_setups import (  # noqa: E402
 )
 
 from calib import Camera, Pose  # noqa: E402
-from calib.grid import DetectionConfig, FitConfig, calibrate_image, detect_grid  # noqa: E402
+from calib.grid import FitConfig, GridDetectionConfig, calibrate_image, detect_grid  # noqa: E402
 from calib.grid.accuracy import accuracy_against_camera  # noqa: E402
 from calib.grid.image import as_gray  # noqa: E402
 from calib.grid.intersections import crossing_peaks  # noqa: E402
@@ -85,7 +85,7 @@ def bench_speed_and_precision(camera: Camera, scene: GridScene, image: np.ndarra
           f"(detection = {t_detect / max(t_subpix, 1e-9):.0f} x that)")
 
     _, truth_uv, matched = match_to_truth(det.indices, det.uv, camera, scene)
-    centroid = detect_grid(image, GOPRO, DetectionConfig(centre_method="centroid"))
+    centroid = detect_grid(image, GOPRO, GridDetectionConfig(centre_method="centroid"))
     _, truth_c, matched_c = match_to_truth(centroid.indices, centroid.uv, camera, scene)
     blob = crossing_peaks(as_gray(image), det.uv, det.tape_width_px, det.polarity)
     ok = np.all(np.isfinite(blob), axis=1) & matched

@@ -99,7 +99,7 @@ def per_frame_work_ms(path: Path, calibration: Calibration, frames: int,
     over frames ``start .. start + frames`` decoded into memory beforehand (one thread, as in a
     real run).  Returns the figure and the number of whole-frame searches made."""
     from vass.tracking.metric import scale_px_per_m
-    from vass.tracking.pipeline import TrackOptions, _Rows, _track_frames
+    from vass.tracking.track_video import TrackOptions, _Rows, _track_frames
     from vass.tracking.tracker import LedTracker
     from vass.video import LumaFrame, open_video
 

@@ -21,10 +21,10 @@ __all__ = ["align", "calibrate", "simulate", "track"]
 
 #: Where each entry point lives: module and attribute.
 _ENTRY_POINTS = {
-    "align": ("vass.alignment.pipeline", "align"),
-    "calibrate": ("vass.grid_calibration.pipeline", "calibrate"),
+    "align": ("vass.alignment.align_log", "align"),
+    "calibrate": ("vass.grid_calibration.calibrate_grid", "calibrate"),
     "simulate": ("sim.api", "simulate"),
-    "track": ("vass.tracking.pipeline", "track"),
+    "track": ("vass.tracking.track_video", "track"),
 }
 
 

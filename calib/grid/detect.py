@@ -52,7 +52,7 @@ MIN_SITES = 12
 
 
 @dataclass(frozen=True)
-class DetectionConfig:
+class GridDetectionConfig:
     """Options of :func:`detect_grid`.
 
     Parameters
@@ -131,7 +131,8 @@ def _image_box(intrinsics: Intrinsics) -> tuple[float, float, float, float]:
 
 
 def detect_grid(image: np.ndarray, intrinsics: Intrinsics,
-                config: DetectionConfig | None = None, what: str = "the image") -> GridDetection:
+                config: GridDetectionConfig | None = None,
+                what: str = "the image") -> GridDetection:
     """Detect the taped floor grid and measure its intersections.
 
     Parameters
@@ -141,7 +142,7 @@ def detect_grid(image: np.ndarray, intrinsics: Intrinsics,
     intrinsics
         The camera profile (its lens straightens the lines; its size must match the image).
     config
-        Options (:class:`DetectionConfig`).
+        Options (:class:`GridDetectionConfig`).
     what
         How to name the image in error messages.
 
@@ -150,7 +151,7 @@ def detect_grid(image: np.ndarray, intrinsics: Intrinsics,
     InputError
         Wrong image size, blank or saturated image, no grid found.
     """
-    config = config or DetectionConfig()
+    config = config or GridDetectionConfig()
     gray = as_gray(image)
     height, width = gray.shape
     intrinsics.check_image_size(width, height, what)

@@ -152,7 +152,7 @@ def test_scale_is_fitted_with_sim2_and_warned_about_without(kinematic):
 
 @pytest.mark.parametrize("fmt, name", [("ros1", "gt.bag"), ("ros2", "gt")])
 def test_ground_truth_bag_reads_back(tmp_path, result, fmt, name):
-    from vass.export import write_ground_truth_bag
+    from vass.formats import write_ground_truth_bag
     from vass.logs import read_log
 
     path = write_ground_truth_bag(result.aligned, tmp_path / name, fmt=fmt,

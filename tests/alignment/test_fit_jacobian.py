@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 from vass.alignment.drift import drift_at, drift_jacobian
-from vass.alignment.fit import FitOptions, JointModel, JointParameters
+from vass.alignment.fit import JointFitOptions, JointModel, JointParameters
 from vass.alignment.interpolation import LogTrajectory
 from vass.alignment.odometry_model import RigidLog, SkidSteerOdometry
 
@@ -102,7 +102,7 @@ def _model(kind: str, fit_time: bool, fit_drift: bool, fit_scale: bool, fit_leve
     trajectory = _trajectory()
     video_t, camera, weights = _camera_rows(trajectory)
     # a known, non-zero lever arm when it is not fitted, so that its terms are exercised too
-    options = FitOptions(fit_drift=fit_drift, fit_scale=fit_scale, fit_lever=fit_lever,
+    options = JointFitOptions(fit_drift=fit_drift, fit_scale=fit_scale, fit_lever=fit_lever,
                          lever_arm=(0.05, 0.02), fit_time=fit_time)
     return JointModel(video_t, camera, weights, _log_model(kind, trajectory), options,
                       log_start_video_s=START_S + 0.001, drift_ppm=DRIFT_PPM - 20.0)

@@ -11,7 +11,8 @@ import pandas as pd
 import pytest
 from scipy.io import savemat
 
-from vass.logs import parse_column_map, read_log, read_track
+from vass.formats.track_csv import read_track
+from vass.logs import parse_column_map, read_log
 from vass_base.errors import InputError, SidecarFileWarning
 
 EPOCH = 1_700_000_000.0  # a plausible ROS stamp (2023), in seconds

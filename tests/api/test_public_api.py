@@ -14,20 +14,19 @@ from helpers.docstrings import documented_parameters, signature_parameters
 import calib
 import sim
 import vass
-from calib.grid import DetectionConfig as GridDetectionConfig
-from calib.grid import FitConfig
+from calib.grid import FitConfig, GridDetectionConfig
 from sim.figures import comparison_figure, monte_carlo_figure
 from sim.render import RenderOptions
 from vass.actionshot import draw_light_trail, draw_strobe
 from vass.alignment import AlignOptions, align_files
-from vass.alignment.pipeline import align_steps
+from vass.alignment.align_log import align_steps
 from vass.detection import DetectionConfig
 from vass.figures.alignment import write_alignment_figures
 from vass.figures.demo import plot_demo_summary
 from vass.grid_calibration import calibrate_file
 from vass.grid_calibration.figure import plot_calibration
 from vass.logs import as_robot_log, read_log
-from vass.tracking.pipeline import TrackOptions
+from vass.tracking.track_video import TrackOptions
 from vass.tracking.tracker import TrackerConfig
 from vass_base.errors import InputError
 
@@ -40,7 +39,7 @@ PUBLIC_FUNCTIONS = {
     "calib.Calibration.to_pixel": calib.Calibration.to_pixel,
     "vass.grid_calibration.calibrate_file": calibrate_file,
     "vass.alignment.align_files": align_files,
-    "vass.alignment.pipeline.align_steps": align_steps,
+    "vass.alignment.align_log.align_steps": align_steps,
     "vass.logs.read_log": read_log,
     "vass.figures.alignment.write_alignment_figures": write_alignment_figures,
     "vass.figures.demo.plot_demo_summary": plot_demo_summary,
@@ -55,7 +54,7 @@ PUBLIC_FUNCTIONS = {
 OPTION_CLASSES = {
     "AlignOptions": AlignOptions, "TrackOptions": TrackOptions, "TrackerConfig": TrackerConfig,
     "vass.detection.DetectionConfig": DetectionConfig, "calib.grid.FitConfig": FitConfig,
-    "calib.grid.DetectionConfig": GridDetectionConfig, "RenderOptions": RenderOptions,
+    "calib.grid.GridDetectionConfig": GridDetectionConfig, "RenderOptions": RenderOptions,
 }
 
 
@@ -133,7 +132,7 @@ def test_library_errors_name_no_command_line_flag(tmp_path):
 
 
 def test_writers_take_the_data_first_and_refuse_the_other_order(tmp_path):
-    from vass.export import write_tum
+    from vass.formats import write_tum
     from vass_base.atomic import write_json_atomic, write_text_atomic
 
     target = tmp_path / "out.json"

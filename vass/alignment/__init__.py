@@ -4,10 +4,10 @@
 - :mod:`vass.alignment.fit`: joint robust fit of offset, drift, SE(2)/Sim(2) and lever arm;
 - :mod:`vass.alignment.geometry`: planar transforms and the closed-form first fit;
 - :mod:`vass.alignment.interpolation`: the log as a continuous trajectory;
-- :mod:`vass.alignment.pipeline`: :func:`align` (``vass.align``) and :func:`align_files`.
+- :mod:`vass.alignment.align_log`: :func:`align` (``vass.align``) and :func:`align_files`.
 """
 
+from vass.alignment.align_log import AlignmentResult, align, align_files
 from vass.alignment.options import AlignOptions
-from vass.alignment.pipeline import AlignmentResult, align, align_files
 
 __all__ = ["AlignOptions", "AlignmentResult", "align", "align_files"]

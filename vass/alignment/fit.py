@@ -37,7 +37,7 @@ ROBUST_ITERATIONS = 5
 
 
 @dataclass(frozen=True)
-class FitOptions:
+class JointFitOptions:
     """What the joint fit estimates.
 
     Parameters
@@ -126,7 +126,7 @@ def log_times(video_t: np.ndarray, log_start_video_s: float, drift_ppm: float) -
 
 
 def linear_fit_at(video_t: np.ndarray, camera_xy: np.ndarray, weights: np.ndarray,
-                  trajectory: LogTrajectory, log_start_video_s: float, options: FitOptions,
+                  trajectory: LogTrajectory, log_start_video_s: float, options: JointFitOptions,
                   drift_ppm: float = 0.0) -> tuple[Similarity2D, np.ndarray, np.ndarray]:
     """Closed-form transform and lever arm for a fixed time mapping (see
     :func:`vass.alignment.geometry.fit_linear`); the rows must be covered by the log."""
@@ -228,7 +228,7 @@ class JointModel:
     """
 
     def __init__(self, video_t: np.ndarray, camera_xy: np.ndarray, weights: np.ndarray,
-                 log_model: RigidLog | SkidSteerOdometry, options: FitOptions, *,
+                 log_model: RigidLog | SkidSteerOdometry, options: JointFitOptions, *,
                  log_start_video_s: float, drift_ppm: float = 0.0,
                  noise_scale_m: float = 5e-4) -> None:
         self.video_t = np.asarray(video_t, dtype=float)
@@ -501,7 +501,7 @@ def model_residuals_xy(model: JointModel, x: np.ndarray) -> np.ndarray:
 
 def fit_joint(video_t: np.ndarray, camera_xy: np.ndarray, weights: np.ndarray,
               log_model: RigidLog | SkidSteerOdometry, log_start_video_s: float,
-              options: FitOptions, *, drift_ppm: float = 0.0,
+              options: JointFitOptions, *, drift_ppm: float = 0.0,
               max_evaluations: int = 300, noise_scale_m: float = 5e-4) -> JointFit:
     """Fit time mapping, transform, lever arm and the log model's parameters to the camera rows.
 

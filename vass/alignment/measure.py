@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 
 from vass.alignment.drift import drift_jacobian
-from vass.alignment.fit import FitOptions, JointFit
+from vass.alignment.fit import JointFit, JointFitOptions
 from vass.alignment.geometry import rotate
 from vass.alignment.odometry_model import RigidLog, SkidSteerOdometry
 from vass.alignment.options import AlignOptions
@@ -91,9 +91,9 @@ class AlignmentMetrics:
 
 
 def measure(table: pd.DataFrame, rows: np.ndarray, t: np.ndarray, c: np.ndarray,
-             tau: np.ndarray, robot_log: RobotLog, log_model: RigidLog | SkidSteerOdometry,
-             fit: JointFit, best: JointFit, fit_opts: FitOptions, opts: AlignOptions,
-             warnings: list[str]) -> AlignmentMetrics:
+            tau: np.ndarray, robot_log: RobotLog, log_model: RigidLog | SkidSteerOdometry,
+            fit: JointFit, best: JointFit, fit_opts: JointFitOptions, opts: AlignOptions,
+            warnings: list[str]) -> AlignmentMetrics:
     """Every metric of the log against the camera on the final rows (NaN where one cannot be
     computed, e.g. an RPE window longer than the run), and the aligned table.
 

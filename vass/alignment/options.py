@@ -16,7 +16,7 @@ MIN_OVERLAP_S = 1.0
 
 @dataclass(frozen=True)
 class AlignOptions:
-    """How :func:`vass.alignment.pipeline.align` aligns a track with a log.
+    """How :func:`vass.alignment.align_log.align` aligns a track with a log.
 
     Parameters
     ----------

@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from vass.alignment.fit import FitOptions, JointFit
+from vass.alignment.fit import JointFit, JointFitOptions
 from vass.alignment.measure import AlignmentMetrics
 from vass.alignment.odometry_model import RigidLog, SkidSteerOdometry
 from vass.alignment.options import AlignOptions
@@ -20,11 +20,11 @@ SCHEMA_VERSION = 1
 
 
 def alignment_report(metrics: AlignmentMetrics, fit: JointFit, best: JointFit,
-                     log_model: RigidLog | SkidSteerOdometry, fit_opts: FitOptions,
+                     log_model: RigidLog | SkidSteerOdometry, fit_opts: JointFitOptions,
                      opts: AlignOptions, selection: dict[str, float]) -> dict[str, Any]:
     """The fields of ``alignment.json`` that the fit and the metrics give (DESIGN section 4);
     the search, the uncertainty summary, the reliability and the inputs are added by
-    :func:`vass.alignment.pipeline.align_steps`."""
+    :func:`vass.alignment.align_log.align_steps`."""
     uncertainty = fit.sigma
     trajectory = log_model.trajectory
     tr = best.transform
@@ -86,7 +86,7 @@ def alignment_report(metrics: AlignmentMetrics, fit: JointFit, best: JointFit,
 
 
 def search_summary(search: OffsetSearch | None, curve: pd.DataFrame, opts: AlignOptions,
-                    fit: JointFit) -> dict[str, Any]:
+                   fit: JointFit) -> dict[str, Any]:
     out: dict[str, Any] = {"method": "fixed" if search is None else
                            "speed cross-correlation over every overlap, then joint robust fit",
                            "step_s": opts.search_step_s, "smoothing_s": opts.smoothing_s}

@@ -1,13 +1,13 @@
 """Which time offset and which log model: the coarse offset search, the unit check, the
 candidate models of the log and the choice between them (BIC), and the spatial residual around
-the chosen offset (for the figure).  Steps of :func:`vass.alignment.pipeline.align`."""
+the chosen offset (for the figure).  Steps of :func:`vass.alignment.align_log.align`."""
 
 from __future__ import annotations
 
 import numpy as np
 import pandas as pd
 
-from vass.alignment.fit import FitOptions, JointFit, linear_fit_at, log_times
+from vass.alignment.fit import JointFit, JointFitOptions, linear_fit_at, log_times
 from vass.alignment.interpolation import LogTrajectory
 from vass.alignment.odometry_model import RigidLog, SkidSteerOdometry
 from vass.alignment.options import AlignOptions
@@ -24,8 +24,8 @@ SCALE_WARNING = 0.05
 
 
 def search_log_start(cam_t: np.ndarray, cam_xy: np.ndarray, trajectory: LogTrajectory,
-            weights: np.ndarray, fit_opts: FitOptions, opts: AlignOptions
-            ) -> tuple[OffsetSearch, float]:
+                     weights: np.ndarray, fit_opts: JointFitOptions, opts: AlignOptions
+                     ) -> tuple[OffsetSearch, float]:
     """Coarse speed correlation, then the candidate with the smallest spatial residual."""
     step = opts.search_step_s
     cam_gap = max(5.0 * float(np.median(np.diff(cam_t))), 0.25)
@@ -70,7 +70,7 @@ def search_log_start(cam_t: np.ndarray, cam_xy: np.ndarray, trajectory: LogTraje
 
 
 def candidate_models(trajectory: LogTrajectory, robot_log: RobotLog, opts: AlignOptions,
-                warnings: list[str]) -> list[RigidLog | SkidSteerOdometry]:
+                     warnings: list[str]) -> list[RigidLog | SkidSteerOdometry]:
     """The log models to fit: the one asked for, or for ``auto`` both (``skid`` needs
     headings; :class:`AlignOptions` has checked the name)."""
     models: list[RigidLog | SkidSteerOdometry] = []
@@ -110,11 +110,11 @@ def bic_by_model(fits: list[JointFit]) -> dict[str, float]:
 
 
 def check_length_units(cam_t: np.ndarray, cam_xy: np.ndarray, weights: np.ndarray,
-                 trajectory: LogTrajectory, start: float, fit_opts: FitOptions,
-                 opts: AlignOptions, warnings: list[str]) -> float:
+                       trajectory: LogTrajectory, start: float, fit_opts: JointFitOptions,
+                       opts: AlignOptions, warnings: list[str]) -> float:
     """Say so when the log's lengths are in the wrong unit (from the Sim(2) scale); returns
     the scale (camera length / log length)."""
-    sim_opts = FitOptions(**{**fit_opts.__dict__, "fit_scale": True})
+    sim_opts = JointFitOptions(**{**fit_opts.__dict__, "fit_scale": True})
     transform, _, _ = linear_fit_at(cam_t, cam_xy, weights, trajectory, start, sim_opts)
     scale = transform.scale
     for unit, value in _UNIT_SCALES.items():
@@ -133,8 +133,8 @@ def check_length_units(cam_t: np.ndarray, cam_xy: np.ndarray, weights: np.ndarra
 
 
 def spatial_residual_curve(cam_t: np.ndarray, cam_xy: np.ndarray, weights: np.ndarray,
-                   log_model: RigidLog | SkidSteerOdometry, fit: JointFit, fit_opts: FitOptions,
-                   opts: AlignOptions) -> pd.DataFrame:
+                           log_model: RigidLog | SkidSteerOdometry, fit: JointFit,
+                           fit_opts: JointFitOptions, opts: AlignOptions) -> pd.DataFrame:
     """RMS residual against the log's start on the video clock, on one fixed set of rows around
     the estimate: at each offset the transform and lever arm are re-fitted in closed form, the
     odometry model's parameters are held at their estimate."""

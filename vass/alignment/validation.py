@@ -14,7 +14,7 @@ from vass.alignment.geometry import fit_rigid_known_lever
 
 def against_truth(result: Any, truth: pd.DataFrame, *, clock_offset_s: float | None = None,
                   led_offset_m: tuple[float, float] | None = None) -> dict[str, Any]:
-    """Compare an :class:`~vass.alignment.pipeline.AlignmentResult` with the simulator's truth.
+    """Compare an :class:`~vass.alignment.align_log.AlignmentResult` with the simulator's truth.
 
     The log must be on the simulator's clock (as ``log.csv`` is) and in its world frame, which
     is the frame the odometry started in.

@@ -100,7 +100,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     """Align and write the report; print a summary unless ``--quiet``."""
-    from vass.alignment.pipeline import align_files
+    from vass.alignment.align_log import align_files
 
     options: dict[str, Any] = {
         "topic": args.topic, "columns": args.columns, "units": args.units,

@@ -133,7 +133,7 @@ def _check_paths(args: argparse.Namespace, figure: str | None) -> None:
     """The calibration and its figure overwrite neither the grid image nor each other."""
     from pathlib import Path
 
-    from vass.grid_calibration.pipeline import default_figure_path
+    from vass.grid_calibration.calibrate_grid import default_figure_path
     from vass_base.paths import check_outputs
 
     camera = args.camera if args.camera and Path(args.camera).is_file() else None

@@ -36,7 +36,7 @@ def run(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
     from vass.demo.config import CONTROLLERS, DemoConfig, quick
-    from vass.demo.pipeline import print_line, run_demo
+    from vass.demo.run import print_line, run_demo
     from vass_base.errors import InputError
 
     controllers = tuple(c.strip().lower() for c in args.controllers.split(",") if c.strip())

@@ -132,7 +132,7 @@ def _role(option: str) -> str:
 
 def _check_paths(args: argparse.Namespace, background: str | None) -> None:
     """No output over an input, no two outputs on one path (refused before any work)."""
-    from vass.tracking.io import sidecar_path
+    from vass.formats.track_csv import sidecar_path
     from vass_base.atomic import check_writable_location, partial_path
     from vass_base.paths import check_outputs
 
@@ -178,8 +178,8 @@ def run(args: argparse.Namespace) -> int:
     import warnings
 
     from calib.calibration import Calibration
-    from vass.tracking.io import write_track_csv, write_track_sidecar
-    from vass.tracking.pipeline import TrackingInterrupted, TrackWarning, track
+    from vass.formats.track_csv import write_track_csv, write_track_sidecar
+    from vass.tracking.track_video import TrackingInterrupted, TrackWarning, track
     from vass_base.atomic import partial_path
 
     _check_args(args)
@@ -218,7 +218,7 @@ def run(args: argparse.Namespace) -> int:
         partial.with_suffix(".json").unlink(missing_ok=True)
     try:
         if args.tum:
-            from vass.export import write_tum
+            from vass.formats import write_tum
 
             ok = table[table["flag"] == "ok"]
             write_tum(ok["t"].to_numpy(), ok[["x", "y"]].to_numpy(), args.tum)
@@ -248,7 +248,7 @@ def _keep_partial(args: argparse.Namespace, exc) -> int:
     whole track, say) is left as it was."""
     import signal
 
-    from vass.tracking.io import write_track_csv, write_track_sidecar
+    from vass.formats.track_csv import write_track_csv, write_track_sidecar
     from vass_base.atomic import partial_path
 
     table = exc.partial

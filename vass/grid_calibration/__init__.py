@@ -3,10 +3,10 @@
 ``calib.json`` and diagnostic figure.  The geometry is :mod:`calib.grid`; this package reads the
 input (:mod:`~vass.grid_calibration.frames`), draws the figure
 (:mod:`~vass.grid_calibration.figure`) and calibrates and writes
-(:mod:`~vass.grid_calibration.pipeline`)."""
+(:mod:`~vass.grid_calibration.calibrate_grid`)."""
 
+from vass.grid_calibration.calibrate_grid import CalibrateOutcome, calibrate, calibrate_file
 from vass.grid_calibration.frames import LitImage, load_lit_image, pick_lit_frames
-from vass.grid_calibration.pipeline import CalibrateOutcome, calibrate, calibrate_file
 
 __all__ = ["CalibrateOutcome", "LitImage", "calibrate", "calibrate_file", "load_lit_image",
            "pick_lit_frames"]

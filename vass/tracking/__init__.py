@@ -12,7 +12,7 @@ table; the modules hold its parts as functions on arrays:
 """
 
 from vass.tracking.flags import AMBIGUOUS, FLAGS, INTERPOLATED, MISSING, OK
-from vass.tracking.pipeline import (
+from vass.tracking.track_video import (
     TRACK_COLUMNS,
     TrackingInterrupted,
     TrackOptions,

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from vass.alignment.fit import FitOptions, fit_joint, log_times
+from vass.alignment.fit import JointFitOptions, fit_joint, log_times
 from vass.alignment.interpolation import LogTrajectory
 from vass.alignment.measure import DEFAULT_NOISE_M, measure
 from vass.alignment.odometry_model import RigidLog
@@ -42,7 +42,8 @@ from vass.alignment.selection import (
     spatial_residual_curve,
 )
 from vass.alignment.time_offset import OffsetSearch
-from vass.logs import RobotLog, as_robot_log, read_track
+from vass.formats.track_csv import read_track
+from vass.logs import RobotLog, as_robot_log
 from vass.logs.heading_units import heading_consistency
 from vass_base.errors import InputError
 
@@ -212,7 +213,7 @@ def align_steps(track: Any, log: Any, step: Callable[[str], None], *, topic: str
 
     step("search")
     search: OffsetSearch | None = None
-    fit_opts = FitOptions(fit_drift=opts.fit_drift, fit_scale=opts.fit_scale,
+    fit_opts = JointFitOptions(fit_drift=opts.fit_drift, fit_scale=opts.fit_scale,
                           fit_lever=opts.estimate_lever_arm and opts.lever_arm is None,
                           lever_arm=opts.lever_arm or (0.0, 0.0),
                           fit_time=opts.time_offset_s is None, robust=opts.robust)
@@ -233,14 +234,14 @@ def align_steps(track: Any, log: Any, step: Callable[[str], None], *, topic: str
     length_scale = check_length_units(cam_t[covered], cam_xy[covered], weights[covered], trajectory,
                                 start, fit_opts, opts, warnings)
     if fit_opts.fit_lever and trajectory.heading is None:
-        fit_opts = FitOptions(**{**fit_opts.__dict__, "fit_lever": False})
+        fit_opts = JointFitOptions(**{**fit_opts.__dict__, "fit_lever": False})
     if fit_opts.fit_lever:
         _, theta = trajectory.at(log_times(cam_t[covered], start, 0.0))
         if np.ptp(theta) < opts.min_heading_span_rad:
             warnings.append(f"the robot turns by only {np.degrees(np.ptp(theta)):.0f} deg in the "
                             "overlap, too little to tell the LED's lever arm from a translation; "
                             "it is taken as zero (give it with --lever-arm)")
-            fit_opts = FitOptions(**{**fit_opts.__dict__, "fit_lever": False})
+            fit_opts = JointFitOptions(**{**fit_opts.__dict__, "fit_lever": False})
 
     step("fit")
     candidates = candidate_models(trajectory, robot_log, opts, warnings)
@@ -262,7 +263,7 @@ def align_steps(track: Any, log: Any, step: Callable[[str], None], *, topic: str
     else:
         best = fit_joint(cam_t[final], cam_xy[final], weights[final], RigidLog(trajectory),
                          fit.log_start_video_s,
-                         FitOptions(fit_scale=fit_opts.fit_scale, fit_lever=False,
+                         JointFitOptions(fit_scale=fit_opts.fit_scale, fit_lever=False,
                                     lever_arm=tuple(fit.lever_arm), fit_time=False,
                                     robust=fit_opts.robust),
                          drift_ppm=fit.drift_ppm)
@@ -339,7 +340,7 @@ def align_files(track_csv: str | os.PathLike[str], log_path: Any, out_dir: str |
     **options
         Options of :func:`align` (log reading and :class:`AlignOptions`).
     """
-    from vass.export import write_aligned_csv, write_ground_truth_bag, write_tum
+    from vass.formats import write_aligned_csv, write_ground_truth_bag, write_tum
     from vass_base.atomic import staged_folder, write_json_atomic
     from vass_base.paths import check_outputs, files_inside, same_file
 

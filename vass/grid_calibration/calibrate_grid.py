@@ -11,7 +11,13 @@ import numpy as np
 
 from calib.calibration import Calibration
 from calib.camera import Intrinsics
-from calib.grid import DEFAULT_ORIGIN, DetectionConfig, FitConfig, GridCalibration, calibrate_image
+from calib.grid import (
+    DEFAULT_ORIGIN,
+    FitConfig,
+    GridCalibration,
+    GridDetectionConfig,
+    calibrate_image,
+)
 from calib.marker import LED_HEIGHT_M
 from calib.profiles import DEFAULT_CAMERA, load_intrinsics
 from vass.grid_calibration.frames import DEFAULT_MAX_FRAMES, LitImage, load_lit_image
@@ -56,7 +62,7 @@ def calibrate(image_or_video: str | Path | np.ndarray, spacing: float = 0.20,
               *, camera_height_sigma: float = 0.01, refine: Sequence[str] | None = None,
               check_height: float = LED_HEIGHT_M, origin: str = DEFAULT_ORIGIN,
               frame: int | None = None, max_frames: int = DEFAULT_MAX_FRAMES,
-              detection: DetectionConfig | None = None, progress: bool = False) -> Calibration:
+              detection: GridDetectionConfig | None = None, progress: bool = False) -> Calibration:
     """Calibrate the camera from the lit floor grid, writing nothing (the contract's
     ``vass.calibrate``).
 
@@ -115,7 +121,7 @@ def calibrate_source(source: str | Path | np.ndarray, spacing: float = 0.20,
                      camera: str | Path | Intrinsics | None = None, *,
                      fit: FitConfig | None = None, origin: str = DEFAULT_ORIGIN,
                      frame: int | None = None, max_frames: int = DEFAULT_MAX_FRAMES,
-                     detection: DetectionConfig | None = None, progress: bool = False
+                     detection: GridDetectionConfig | None = None, progress: bool = False
                      ) -> tuple[GridCalibration, LitImage, Intrinsics]:
     """The work of :func:`calibrate` with the fit's options as a :class:`FitConfig`; returns the
     calibration with its detection and fit, the lit image and the starting intrinsics."""
@@ -146,7 +152,7 @@ def calibrate_file(source: str | Path, output: str | Path, spacing: float = 0.20
                    camera: str | Path | None = None, figure: str | Path | None = "auto",
                    frame: int | None = None, max_frames: int = DEFAULT_MAX_FRAMES,
                    origin: str = DEFAULT_ORIGIN, fit: FitConfig | None = None,
-                   detection: DetectionConfig | None = None,
+                   detection: GridDetectionConfig | None = None,
                    progress: bool = False) -> CalibrateOutcome:
     """Calibrate from an image or a video of the lit grid and write the results
     (:func:`calibrate_source`, then ``calib.json`` and the figure).

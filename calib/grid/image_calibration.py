@@ -9,7 +9,7 @@ import numpy as np
 
 from calib.calibration import Calibration
 from calib.camera import Intrinsics
-from calib.grid.detect import DetectionConfig, GridDetection, detect_grid
+from calib.grid.detect import GridDetection, GridDetectionConfig, detect_grid
 from calib.grid.fit import CameraFit, FitConfig, fit_camera
 from calib.grid.floor_frame import DEFAULT_ORIGIN, origin_index
 from vass_base.errors import InputError
@@ -40,7 +40,7 @@ class GridCalibration:
 
 
 def calibrate_image(image: np.ndarray, intrinsics: Intrinsics, spacing: float,
-                    detection: DetectionConfig | None = None, fit: FitConfig | None = None,
+                    detection: GridDetectionConfig | None = None, fit: FitConfig | None = None,
                     origin: str = DEFAULT_ORIGIN, what: str = "the image") -> GridCalibration:
     """Calibrate a camera from one lit image of the taped floor grid.
 
@@ -70,7 +70,7 @@ def calibrate_image(image: np.ndarray, intrinsics: Intrinsics, spacing: float,
                         "axes": "x along the grid lines closest to image +u, y towards the "
                                 "image top, z up"},
         "detection": {"method": DETECTION_METHOD,
-                      "centre_method": (detection or DetectionConfig()).centre_method,
+                      "centre_method": (detection or GridDetectionConfig()).centre_method,
                       "tape_polarity": "bright" if found.polarity > 0 else "dark",
                       "tape_width_px": found.tape_width_px, "cell_px": found.cell_px,
                       "n_candidates": int(len(found.candidates)),

@@ -177,7 +177,7 @@ def _render(result: ControllerOutcome, config: DemoConfig, camera, floor, progre
 def _calibrate(outcome: DemoOutcome, result: ControllerOutcome, camera, config: DemoConfig,
                say) -> Calibration:
     from calib.grid import FitConfig
-    from vass.grid_calibration.pipeline import calibrate_file
+    from vass.grid_calibration.calibrate_grid import calibrate_file
 
     measured_height = round(camera.pose.height + config.camera_height_error, 3)
     target = outcome.folder / "calib" / "calib.json"
@@ -208,8 +208,8 @@ def _track(result: ControllerOutcome, calibration: Calibration, config: DemoConf
            progress: bool, say):
     """Track the run's video; returns the light-trail recorder for the action shot."""
     from vass.actionshot import TrailRecorder
-    from vass.tracking.io import write_track_csv
-    from vass.tracking.pipeline import TrackWarning, track
+    from vass.formats.track_csv import write_track_csv
+    from vass.tracking.track_video import TrackWarning, track
 
     video = result.folder / "footage" / "video.mp4"
     recorder = TrailRecorder(strobe_every=0)
