@@ -105,8 +105,7 @@ def run(args) -> int:
     from vass_base.atomic import ensure_writable_dir, write_json_atomic, write_text_atomic
     from vass_base.errors import InputError
 
-    if args.duration is not None and not args.duration > 0:
-        raise InputError(f"--duration must be a positive number of seconds (got {args.duration})")
+    # the duration is checked once, by the simulator (sim.scenario.with_duration)
     if args.compare and args.monte_carlo:
         raise InputError("choose one of --compare and --monte-carlo")
     gains = _gains(args.gain)
