@@ -142,3 +142,23 @@ def test_ctrl_c_writes_the_rows_done_and_exits_130(default_clip, calib_file, tmp
     assert "interrupted" in capsys.readouterr().err
     assert len(pd.read_csv(out)) == 26
     assert not (tmp_path / "shot.png").exists()
+
+
+@pytest.mark.parametrize("flag", [None, "--no-background"])
+def test_a_grid_png_beside_the_video_is_used_visibly_or_refused(default_clip, calib_file,
+                                                                tmp_path, capsys, flag):
+    import shutil
+
+    video = tmp_path / "video.mp4"
+    shutil.copy(default_clip.path, video)
+    width, height = default_clip.scene.calibration.image_size
+    cv2.imwrite(str(tmp_path / "grid.png"), np.full((height, width), 200, np.uint8))
+    status = main(["track", str(video), "--calib", str(calib_file), "-o",
+                   str(tmp_path / "track.csv"), "--action-shot", str(tmp_path / "shot.png"),
+                   "--quiet", *([flag] if flag else [])])
+    assert status == 0
+    lines = [line for line in capsys.readouterr().err.splitlines() if "grid.png" in line]
+    expected = [] if flag else [f"vass: warning: {str(tmp_path / 'grid.png')!r} beside the video "
+                                "is drawn under the action shots (--background chooses another, "
+                                "--no-background none)"]
+    assert lines == expected
