@@ -63,6 +63,16 @@ class EncoderSettings:
     gop: int = 15
     threads: int = 0
 
+    def __post_init__(self) -> None:
+        if not self.maxrate > 0:
+            raise InputError(f"the encoder's bit rate must be positive (bit/s), got "
+                             f"{self.maxrate}")
+        if self.gop < 1 or self.threads < 0:
+            raise InputError(f"the keyframe interval must be >= 1 frame and the threads >= 0, "
+                             f"got gop={self.gop}, threads={self.threads}")
+        if self.crf is not None and not 0 <= self.crf <= 51:
+            raise InputError(f"x264's CRF is between 0 and 51, got {self.crf}")
+
     def to_dict(self) -> dict:
         return asdict(self)
 

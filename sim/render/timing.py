@@ -61,6 +61,14 @@ class VideoClock:
     offset: float = 0.0
     drift_ppm: float = 0.0
 
+    def __post_init__(self) -> None:
+        if not self.fps > 0:
+            raise InputError(f"the frame rate must be positive, got {self.fps}")
+        for name in ("offset", "drift_ppm"):
+            if not np.isfinite(getattr(self, name)):
+                raise InputError(f"the clock's {name} must be a finite number, got "
+                                 f"{getattr(self, name)}")
+
     @property
     def period(self) -> float:
         """Frame period (s)."""

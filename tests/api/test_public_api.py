@@ -18,6 +18,8 @@ from calib.grid import DetectionConfig as GridDetectionConfig
 from calib.grid import FitConfig
 from sim.figures import comparison_figure, monte_carlo_figure
 from sim.render import RenderOptions
+from sim.render.encoder import EncoderSettings
+from sim.render.timing import VideoClock
 from vass.actionshot import draw_light_trail, draw_strobe
 from vass.alignment import AlignOptions, align_files
 from vass.alignment.pipeline import align_steps
@@ -56,6 +58,7 @@ OPTION_CLASSES = {
     "AlignOptions": AlignOptions, "TrackOptions": TrackOptions, "TrackerConfig": TrackerConfig,
     "vass.detection.DetectionConfig": DetectionConfig, "calib.grid.FitConfig": FitConfig,
     "calib.grid.DetectionConfig": GridDetectionConfig, "RenderOptions": RenderOptions,
+    "VideoClock": VideoClock, "EncoderSettings": EncoderSettings,
 }
 
 
@@ -112,9 +115,11 @@ def test_unknown_keywords_are_refused_before_any_work(call):
     lambda: DetectionConfig(method="nearest"),
     lambda: FitConfig(camera_height=-3.0),
     lambda: FitConfig(camera_height_sigma=0.0),
+    lambda: VideoClock(fps=0),
+    lambda: EncoderSettings(maxrate=0),
 ], ids=["search_step_s", "smoothing_s", "odometry_model", "lever_arm", "rpe_distances_m",
         "min_correlation", "marker_height", "interpolate_gaps", "max_speed", "method",
-        "camera_height", "camera_height_sigma"])
+        "camera_height", "camera_height_sigma", "fps", "maxrate"])
 def test_options_are_validated_when_made(make):
     with pytest.raises(InputError):
         make()

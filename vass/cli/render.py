@@ -165,9 +165,8 @@ def run(args: argparse.Namespace) -> int:
                          "vass simulate -o DIR")
     if args.scale < 1:
         raise InputError("--scale must be a whole number >= 1")
-    bitrate = 60.0 / args.scale**2 if args.bitrate is None else args.bitrate
-    if not bitrate > 0:
-        raise InputError("--bitrate must be positive (Mbit/s)")
+    bitrate = 60.0 / args.scale**2 if args.bitrate is None else args.bitrate  # checked by
+    # the encoder's settings (EncoderSettings), once
     camera = _camera(args)
     clock = VideoClock(fps=parse_frame_rate(args.fps),
                        offset=DEFAULT_CLOCK_OFFSET if args.clock_offset is None
