@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from vass.alignment import align
+from vass.alignment import AlignmentWarning, align
 from vass_base.errors import InputError
 
 OFFSET = 3.217                  # video time = robot time + OFFSET
@@ -107,9 +107,10 @@ def test_millimetres_are_detected_and_units_fix_them(run):
 
 
 def test_a_log_without_heading_aligns_without_lever_arm(run):
-    res = align(run.track, run.log.drop(columns="theta"))
+    with pytest.warns(AlignmentWarning, match="no heading"):  # the one warning channel
+        res = align(run.track, run.log.drop(columns="theta"))
     assert res.lever_arm_m == (0.0, 0.0)
-    assert any("no heading" in w for w in res.warnings)
+    assert any("no heading" in w for w in res.warnings)  # and the report keeps it
     # the unmodelled 65 mm lever arm now shows in the ATE, up to its size
     assert 5e-3 < res.ate_rmse_m < np.hypot(*run.lever_arm)
 

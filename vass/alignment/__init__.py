@@ -8,6 +8,6 @@
 """
 
 from vass.alignment.options import AlignOptions
-from vass.alignment.pipeline import AlignmentResult, align, align_files
+from vass.alignment.pipeline import AlignmentResult, AlignmentWarning, align, align_files
 
-__all__ = ["AlignOptions", "AlignmentResult", "align", "align_files"]
+__all__ = ["AlignOptions", "AlignmentResult", "AlignmentWarning", "align", "align_files"]

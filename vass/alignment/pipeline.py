@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import os
 import sys
+import warnings as _warnings
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -43,7 +44,13 @@ from vass.metrics import (
     rpe_statistics,
     travelled_distance,
 )
-from vass_base.errors import InputError
+from vass_base.errors import InputError, VassWarning
+
+
+class AlignmentWarning(VassWarning):
+    """Something the user should know about an alignment that was nevertheless made (also in
+    ``alignment.json``'s ``warnings`` and :attr:`AlignmentResult.warnings`)."""
+
 
 SCHEMA = "vass-alignment"
 SCHEMA_VERSION = 1
@@ -286,6 +293,8 @@ def align_steps(track: Any, log: Any, step: Callable[[str], None], *, topic: str
                          f"paths differ by {ate * 1000:.0f} mm RMS over a path of "
                          f"{spread * 1000:.0f} mm RMS spread; check that both record the same "
                          "run and that they overlap in time (or give the time offset)")
+    for text in report["warnings"]:  # the one warning channel; the report keeps them too
+        _warnings.warn(text, AlignmentWarning, stacklevel=3)
     return AlignmentResult(
         time_offset_s=report["time_offset_s"], clock_drift_ppm=report["clock_drift_ppm"],
         rotation_rad=report["rotation_rad"], translation_m=tuple(report["translation_m"]),
@@ -734,4 +743,5 @@ def _jsonable(value: Any) -> Any:
     return value
 
 
-__all__ = ["ALIGN_STEPS", "AlignmentResult", "align", "align_files", "align_steps"]
+__all__ = ["ALIGN_STEPS", "AlignmentResult", "AlignmentWarning", "align", "align_files",
+           "align_steps"]

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from typing import Any
 
 DESCRIPTION = """\
@@ -106,8 +105,7 @@ def run(args: argparse.Namespace) -> int:
     result = align_files(args.track, args.log, args.output, figures=not args.no_figures,
                          bag_format=None if args.bag == "none" else args.bag,
                          progress=not args.quiet, **options)
-    for warning in result.warnings:
-        print(f"vass: warning: {warning}", file=sys.stderr)
+    # its warnings reached stderr as they were raised (vass.cli.main prints every VassWarning)
     if not args.quiet:
         print(summary(result.report, args.output))
     return 0
