@@ -503,7 +503,7 @@ def _add_statistics(fit: CameraFit, model: _Model, p: np.ndarray, base: Intrinsi
         warnings.append(f"the grid covers only {100 * coverage:.0f} % of the image; positions "
                         "outside it rely on the lens profile")
     if 1000 * err_plane > TARGET_ERROR_MM:
-        hint = ("measure the camera height to 1 cm and pass --camera-height"
+        hint = ("measure the camera height to 1 cm and give it (camera_height)"
                 if config.camera_height is None else "measure the camera height more precisely")
         coupled = (f" (focal length and height correlated at {corr:+.2f})"
                    if corr is not None and abs(corr) > 0.9 else "")

@@ -59,7 +59,7 @@ def test_grid_alone_floor_accuracy_and_honest_plane_error(rendered, calibrated, 
     assert stats["rms_px"] <= 0.3
     assert acc.floor_rms <= 0.5e-3
     predicted = stats["predicted_error_mm"]["plane_rms"] / 1000
-    warned = any("--camera-height" in w for w in stats["warnings"])
+    warned = any("camera height to 1 cm" in w for w in stats["warnings"])
     assert warned == (predicted > 1e-3)
     if not warned:
         assert acc.plane_rms <= 1e-3

@@ -245,7 +245,7 @@ def align_steps(track: Any, log: Any, step: Callable[[str], None], *, topic: str
         if np.ptp(theta) < opts.min_heading_span_rad:
             warnings.append(f"the robot turns by only {np.degrees(np.ptp(theta)):.0f} deg in the "
                             "overlap, too little to tell the LED's lever arm from a translation; "
-                            "it is taken as zero (give it with --lever-arm)")
+                            "it is taken as zero (give it: lever_arm)")
             fit_opts = FitOptions(**{**fit_opts.__dict__, "fit_lever": False})
 
     step("fit")
@@ -464,7 +464,8 @@ def _check_units(cam_t: np.ndarray, cam_xy: np.ndarray, weights: np.ndarray,
                              f"metres or give their unit ({unit})")
     if not opts.fit_scale and abs(scale - 1.0) > SCALE_WARNING:
         warnings.append(f"the log's lengths are {1 / scale:.3f} times the camera's (wheel radius "
-                        "or unit?); SE(2) keeps them as they are, --scale would fit the factor")
+                        "or unit?); SE(2) keeps them as they are, fitting the scale (fit_scale) "
+                        "would fit the factor")
 
 
 def _spatial_curve(cam_t: np.ndarray, cam_xy: np.ndarray, weights: np.ndarray,
