@@ -23,6 +23,7 @@ from sim.render.timing import VideoClock
 from vass.actionshot import draw_light_trail, draw_strobe
 from vass.alignment import AlignOptions, align_files
 from vass.alignment.pipeline import align_steps
+from vass.demo.config import DemoConfig
 from vass.detection import DetectionConfig
 from vass.figures.alignment import write_alignment_figures
 from vass.figures.demo import plot_demo_summary
@@ -116,10 +117,11 @@ def test_unknown_keywords_are_refused_before_any_work(call):
     lambda: FitConfig(camera_height=-3.0),
     lambda: FitConfig(camera_height_sigma=0.0),
     lambda: VideoClock(fps=0),
+    lambda: DemoConfig(controllers=("host", "mpc")),
     lambda: EncoderSettings(maxrate=0),
 ], ids=["search_step_s", "smoothing_s", "odometry_model", "lever_arm", "rpe_distances_m",
         "min_correlation", "marker_height", "interpolate_gaps", "max_speed", "method",
-        "camera_height", "camera_height_sigma", "fps", "maxrate"])
+        "camera_height", "camera_height_sigma", "fps", "demo_controllers", "maxrate"])
 def test_options_are_validated_when_made(make):
     with pytest.raises(InputError):
         make()

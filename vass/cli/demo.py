@@ -35,15 +35,11 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
-    from vass.demo.config import CONTROLLERS, DemoConfig, quick
+    from vass.demo.config import DemoConfig, quick
     from vass.demo.pipeline import print_line, run_demo
-    from vass_base.errors import InputError
 
-    controllers = tuple(c.strip().lower() for c in args.controllers.split(",") if c.strip())
-    unknown = [c for c in controllers if c not in CONTROLLERS]
-    if not controllers or unknown:
-        raise InputError(f"unknown controller(s) {', '.join(unknown) or '(none)'} in "
-                         f"--controllers; choose from {', '.join(CONTROLLERS)}")
+    # the controllers are checked once, by DemoConfig
+    controllers = tuple(c for c in args.controllers.split(",") if c.strip())
     config = replace(DemoConfig(), controllers=controllers, seed=args.seed)
     if args.quick:
         config = quick(config)

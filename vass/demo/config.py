@@ -13,10 +13,12 @@ not tuned to a result:
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 
 from calib.marker import LED_HEIGHT_M
 from sim.defaults import DEFAULT_CLOCK_OFFSET_S
+from vass_base.errors import InputError
 
 CONTROLLERS = ("host", "st", "pid")
 
@@ -51,6 +53,20 @@ class DemoConfig:
     clock_offsets: dict[str, float] = field(
         default_factory=lambda: {"host": DEFAULT_CLOCK_OFFSET_S, "st": 1.4826, "pid": 3.0519})
     camera_height_error: float = 0.004
+
+    def __post_init__(self) -> None:
+        controllers = tuple(str(c).strip().lower() for c in self.controllers)
+        unknown = [c for c in controllers if c not in CONTROLLERS]
+        if not controllers or unknown:
+            raise InputError(f"unknown controller(s) {', '.join(unknown) or '(none)'}; choose "
+                             f"from {', '.join(CONTROLLERS)}")
+        object.__setattr__(self, "controllers", controllers)
+        if self.duration is not None and not (math.isfinite(self.duration)
+                                              and self.duration > 0):
+            raise InputError(f"the demo's duration must be a positive number of seconds, got "
+                             f"{self.duration}")
+        if not (math.isfinite(self.led_height) and self.led_height >= 0):
+            raise InputError(f"the LED height must be >= 0 m, got {self.led_height}")
 
     def clock_offset(self, controller: str) -> float:
         return self.clock_offsets.get(controller, DEFAULT_CLOCK_OFFSET_S)
