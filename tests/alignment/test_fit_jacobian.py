@@ -29,6 +29,7 @@ START_S = 3.2          # video time of the log's first row
 DRIFT_PPM = 150.0
 RELATIVE_TOLERANCE = 1e-6
 STEP_FRACTION = 1e-4   # finite-difference step, as a fraction of each parameter's typical size
+DRAWS = 60             # noise draws of the covariance check
 
 
 def _trajectory(duration: float = 20.0) -> LogTrajectory:
@@ -177,3 +178,40 @@ def test_the_skid_prior_is_a_random_walk_in_the_data_units():
     np.testing.assert_allclose(r[:2], [model.noise_scale_m, -model.noise_scale_m * sd
                                        / (log_model.heading_walk_rad_per_sqrt_s
                                           * np.sqrt(np.diff(log_model.knots)[1]))], rtol=1e-12)
+
+
+@pytest.mark.parametrize("fit_drift, fit_scale", [(False, False), (True, True)],
+                         ids=["offset-lever", "offset-drift-scale-lever"])
+def test_reported_covariance_matches_the_scatter_over_noise_draws(fit_drift, fit_scale):
+    """The fit's covariance against 60 noise draws of the same rows: with white noise of the
+    assumed size, ``e^T C^-1 e`` (e the estimate minus the truth) is chi-square with P degrees of
+    freedom, so its mean over 60 draws is P within 4 of its standard deviations, 4 sqrt(2 P / 60).
+    A covariance that is wrong anywhere -- a wrong Jacobian column, a missing correlation, a
+    wrong noise scale -- moves that mean by a factor, not by a few per cent."""
+    from vass.alignment.fit import fit_joint
+
+    trajectory = _trajectory()
+    video_t, _, _ = _camera_rows(trajectory)
+    options = FitOptions(fit_drift=fit_drift, fit_scale=fit_scale, fit_lever=True,
+                         robust=False)
+    truth_model = JointModel(video_t, np.zeros((len(video_t), 2)), np.ones(len(video_t)),
+                             RigidLog(trajectory), options, log_start_video_s=START_S,
+                             drift_ppm=DRIFT_PPM)
+    x_true = truth_model.pack(JointParameters(START_S, DRIFT_PPM, 0.3, np.array([0.4, -0.3]),
+                                              1.02 if fit_scale else 1.0,
+                                              np.array([0.06, -0.03]), np.zeros(0)))
+    clean = truth_model.evaluate(x_true).prediction
+    rng = np.random.default_rng(11)
+    statistics = []
+    for _ in range(DRAWS):
+        camera = clean + rng.normal(0.0, 5e-4, clean.shape)
+        fit = fit_joint(video_t, camera, np.ones(len(video_t)), RigidLog(trajectory),
+                        START_S + 0.003, options, drift_ppm=DRIFT_PPM if not fit_drift else 0.0)
+        error = fit.x - x_true
+        # the covariance is inflated by the residuals' autocorrelation time, which for white
+        # noise is 1 in expectation but, summed until the first non-positive lag, comes out at
+        # 1.1-1.3 on 258 rows (a conservative sigma); the Gauss-Newton part is what is tested
+        gauss_newton = fit.covariance / fit.autocorrelation_time
+        statistics.append(float(error @ np.linalg.solve(gauss_newton, error)))
+    p = len(x_true)
+    assert abs(np.mean(statistics) - p) < 4 * np.sqrt(2 * p / DRAWS), (p, np.mean(statistics))
