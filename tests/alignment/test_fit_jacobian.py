@@ -10,6 +10,9 @@ the clock-rate factor 1 / (1 + kappa) is 1.5e-4 at the 150 ppm used here, and ev
 (the lever arm's turn with the heading, the scale, the skid model's columns) is of order one.
 The camera times sit half-way between log rows, so that no step crosses a row of the skid
 model's piecewise-linear interpolation.
+
+Last, the covariance those Jacobians give is checked against the scatter of the estimates over
+noise draws (a chi-square statistic, see its test).
 """
 
 from __future__ import annotations
@@ -210,7 +213,8 @@ def test_reported_covariance_matches_the_scatter_over_noise_draws(fit_drift, fit
         error = fit.x - x_true
         # the covariance is inflated by the residuals' autocorrelation time, which for white
         # noise is 1 in expectation but, summed until the first non-positive lag, comes out at
-        # 1.1-1.3 on 258 rows (a conservative sigma); the Gauss-Newton part is what is tested
+        # ~1.06 on these 258 rows (a slightly conservative sigma); the Gauss-Newton part is
+        # what is tested
         gauss_newton = fit.covariance / fit.autocorrelation_time
         statistics.append(float(error @ np.linalg.solve(gauss_newton, error)))
     p = len(x_true)
