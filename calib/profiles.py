@@ -59,7 +59,13 @@ BUILTIN_CAMERAS: dict[str, Intrinsics] = {
 
 
 def builtin_camera(name: str) -> Intrinsics:
-    """The built-in camera ``name`` (see ``BUILTIN_CAMERAS``)."""
+    """The built-in camera ``name`` (see ``BUILTIN_CAMERAS``).
+
+    Parameters
+    ----------
+    name
+        A built-in camera's name, e.g. ``gopro-hero5-linear-2.7k``.
+    """
     try:
         return BUILTIN_CAMERAS[name]
     except KeyError:
@@ -105,7 +111,13 @@ def intrinsics_from_gyroflow(data: dict, name: str = "gyroflow") -> Intrinsics:
 
 
 def load_intrinsics(spec: str | Path) -> Intrinsics:
-    """Intrinsics from a built-in camera name, a Gyroflow lens profile or a ``calib.json``."""
+    """Intrinsics from a built-in camera name, a Gyroflow lens profile or a ``calib.json``.
+
+    Parameters
+    ----------
+    spec
+        The name, or the path of the profile or calibration file.
+    """
     spec_str = str(spec)
     if spec_str in BUILTIN_CAMERAS:
         return BUILTIN_CAMERAS[spec_str]

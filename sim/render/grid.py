@@ -247,6 +247,15 @@ def render_grid_linear(camera: Camera, scene: GridScene,
     """The noise-free linear image (H, W, 3) float32 (fraction of full well) of the lit grid.
 
     ``floor`` may pass a :func:`floor_map` of the same camera and scene, to save its cost.
+
+    Parameters
+    ----------
+    camera
+        The camera.
+    scene
+        The taped floor grid.
+    floor
+        A :func:`floor_map` of the same camera and scene, or None to compute it.
     """
     floor = floor if floor is not None else floor_map(camera, scene)
     out = np.empty(floor.albedo.shape, np.float32)
@@ -495,6 +504,15 @@ def grid_intersections(camera: Camera, scene: GridScene,
     An intersection counts as visible when it lies inside the image (at least ``margin_px``
     from the border), inside the taped region, and no part of its tape crossing (the tape-width
     square and its centre) is hidden by the robot, an occluder or a cable.
+
+    Parameters
+    ----------
+    camera
+        The camera.
+    scene
+        The taped floor grid and what hides it.
+    margin_px
+        Least distance of a visible intersection from the image border (px).
 
     Returns
     -------

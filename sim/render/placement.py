@@ -82,6 +82,15 @@ def crop_camera(camera: Camera, u0: int, v0: int, width: int, height: int) -> Ca
     Shifting the principal point by the window's corner gives every pixel of the window exactly
     the ray it has in the full image, so renders of a crop equal the crop of a full render (at a
     fraction of the cost).  The read-out time is scaled with the rows so row timing is kept.
+
+    Parameters
+    ----------
+    camera
+        The full camera.
+    u0, v0
+        Top-left corner of the window (px).
+    width, height
+        Size of the window (px).
     """
     intr = camera.intrinsics
     return Camera(replace(intr, width=width, height=height, cx=intr.cx - u0, cy=intr.cy - v0,
@@ -93,6 +102,13 @@ def scaled_intrinsics(intrinsics: Intrinsics, factor: int) -> Intrinsics:
     """The same lens on a sensor binned ``factor`` x ``factor`` (quick previews and tests).
 
     Pixel centres map as ``u' = (u + 1/2) / factor - 1/2``; the rows' timing is unchanged.
+
+    Parameters
+    ----------
+    intrinsics
+        The full sensor's intrinsics.
+    factor
+        Binning factor (a whole number >= 1).
     """
     if factor == 1:
         return intrinsics

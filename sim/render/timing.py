@@ -22,6 +22,11 @@ NTSC_RATES = {"29.97": Fraction(30000, 1001), "59.94": Fraction(60000, 1001),
 def parse_frame_rate(text: str | float | Fraction) -> Fraction:
     """A frame rate as an exact fraction: ``"29.97"`` is 30000/1001, ``"30000/1001"`` too.
 
+    Parameters
+    ----------
+    text
+        ``"29.97"``, ``"30000/1001"``, a number or a Fraction (frames per second).
+
     Raises
     ------
     InputError

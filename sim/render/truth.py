@@ -81,6 +81,11 @@ class LedPath:
 def read_truth(path: str | Path) -> LedPath:
     """Read a run's ``truth.csv`` (or the run folder holding it).
 
+    Parameters
+    ----------
+    path
+        ``truth.csv`` or the run folder.
+
     Raises
     ------
     InputError

@@ -63,10 +63,38 @@ OPTION_CLASSES = {
 }
 
 
+#: Packages whose ``__all__`` is public API: every function they export is checked too.
+PUBLIC_MODULES = ("vass", "sim", "calib", "vass.alignment", "vass.logs", "vass.metrics",
+                  "vass.export", "vass.actionshot", "vass.grid_calibration", "vass.tracking",
+                  "vass.detection", "vass.figures", "vass.video", "calib.grid", "sim.render")
+
+
+def _exported_functions() -> dict[str, object]:
+    import importlib
+
+    out = {}
+    for module_name in PUBLIC_MODULES:
+        module = importlib.import_module(module_name)
+        for name in module.__all__:
+            obj = getattr(module, name)
+            if inspect.isfunction(obj):
+                out[f"{module_name}.{name}"] = obj
+    return out
+
+
+EXPORTED_FUNCTIONS = _exported_functions()
+
+
 @pytest.mark.parametrize("name", list(PUBLIC_FUNCTIONS) + list(OPTION_CLASSES))
 def test_the_docstring_documents_exactly_the_signature(name):
     obj = PUBLIC_FUNCTIONS.get(name) or OPTION_CLASSES[name]
     assert documented_parameters(obj) == signature_parameters(obj)
+
+
+@pytest.mark.parametrize("name", sorted(EXPORTED_FUNCTIONS))
+def test_every_exported_function_documents_its_signature(name):
+    function = EXPORTED_FUNCTIONS[name]
+    assert documented_parameters(function) == signature_parameters(function)
 
 
 @pytest.mark.parametrize("name", ["vass.track", "vass.align", "vass.calibrate", "vass.simulate"])

@@ -113,7 +113,23 @@ def trail_composite(trail: np.ndarray, background: np.ndarray | None, dim: float
 def strobe_composite(samples: Sequence[StrobeSample], shape: tuple[int, int],
                      background: np.ndarray | None, dim: float, dark: float,
                      white: float = 235.0) -> np.ndarray:
-    """RGB image (H, W, 3): the LED patches every N frames screened over the background."""
+    """RGB image (H, W, 3): the LED patches every N frames screened over the background.
+
+    Parameters
+    ----------
+    samples
+        The LED's patches every N frames.
+    shape
+        (H, W) of the image (px).
+    background
+        The lit grid image under the patches, or None.
+    dim
+        Brightness of the background (0..1).
+    dark
+        Luma of the dark room (the patches' floor).
+    white
+        Luma of full light (235 for limited-range video, 255 for full range).
+    """
     base = dim * _normalise(background, shape)
     for sample in samples:
         h, w = sample.patch.shape

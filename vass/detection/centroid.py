@@ -213,6 +213,13 @@ def measure(pixels: SpotPixels, method: str = "weighted") -> Spot:
     ``"bandpass"`` needs the frame around the spot, not only its pixels: here it gives the
     weighted centroid, which :func:`vass.detection.spots.find_spots_in_window` then refines
     (:mod:`vass.detection.bandpass`).
+
+    Parameters
+    ----------
+    pixels
+        The spot's pixels (:class:`SpotPixels`).
+    method
+        ``"weighted"``, ``"gaussian"`` or ``"bandpass"`` (see above).
     """
     if method in ("weighted", "bandpass"):
         return weighted_centroid(pixels)

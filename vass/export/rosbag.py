@@ -59,11 +59,11 @@ def write_ground_truth_bag(aligned: pd.DataFrame, path: str | os.PathLike[str], 
 
     Parameters
     ----------
-    path
-        ``.bag`` file (ROS 1) or bag folder (ROS 2).
     aligned
         The alignment's table (columns ``t``, ``camera_x``, ``camera_y``, optionally
         ``sigma_x``, ``sigma_y``).
+    path
+        ``.bag`` file (ROS 1) or bag folder (ROS 2).
     fmt
         ``"ros2"`` (sqlite3 storage) or ``"ros1"``.
     time_offset_s, clock_drift_ppm, log_t0

@@ -41,6 +41,20 @@ def tum_lines(t: np.ndarray, xy: np.ndarray, yaw: np.ndarray | None = None,
 
 def write_tum(t: np.ndarray, xy: np.ndarray, path: str | os.PathLike[str],
               yaw: np.ndarray | None = None, z: float = 0.0) -> Path:
-    """Write a TUM trajectory file atomically (see :func:`tum_lines`)."""
+    """Write a TUM trajectory file atomically (see :func:`tum_lines`).
+
+    Parameters
+    ----------
+    t
+        (N,) times (s).
+    xy
+        (N, 2) positions (m).
+    path
+        The file to write.
+    yaw
+        (N,) headings (rad), or None for the identity orientation.
+    z
+        Height of every pose (m).
+    """
     check_target(path, "write_tum")
     return write_text_atomic(tum_lines(t, xy, yaw, z), path)

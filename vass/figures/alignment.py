@@ -61,7 +61,15 @@ def _phase_labels(ax: Any, result: Any, t_zero: float) -> None:
 
 
 def plot_xy(result: Any, path: str | os.PathLike[str]) -> Path:
-    """Camera ground truth vs odometry vs reference in the camera's floor frame."""
+    """Camera ground truth vs odometry vs reference in the camera's floor frame.
+
+    Parameters
+    ----------
+    result
+        What :func:`vass.align` returned.
+    path
+        The PNG to write (atomically).
+    """
     a = result.aligned
     fig = _figure(figsize=(7.0, 6.2), layout="constrained")
     ax = fig.subplots()
@@ -88,7 +96,15 @@ def plot_xy(result: Any, path: str | os.PathLike[str]) -> Path:
 
 
 def plot_errors(result: Any, path: str | os.PathLike[str]) -> Path:
-    """ATE, odometry drift and tracking errors against time, phases marked."""
+    """ATE, odometry drift and tracking errors against time, phases marked.
+
+    Parameters
+    ----------
+    result
+        What :func:`vass.align` returned.
+    path
+        The PNG to write (atomically).
+    """
     a = result.aligned
     t_zero = float(result.log.table["t"].iloc[0])
     t = a["t_log"].to_numpy() - t_zero
@@ -131,7 +147,15 @@ def plot_errors(result: Any, path: str | os.PathLike[str]) -> Path:
 
 
 def plot_offset_search(result: Any, path: str | os.PathLike[str]) -> Path:
-    """The coarse correlation over every overlap and the spatial residual near the optimum."""
+    """The coarse correlation over every overlap and the spatial residual near the optimum.
+
+    Parameters
+    ----------
+    result
+        What :func:`vass.align` returned.
+    path
+        The PNG to write (atomically).
+    """
     t0 = float(result.log.table["t"].iloc[0])
     offset = result.time_offset_s
     sigma = result.report.get("time_offset_sigma_s", 0.0)
@@ -179,7 +203,15 @@ def plot_offset_search(result: Any, path: str | os.PathLike[str]) -> Path:
 
 
 def plot_histograms(result: Any, path: str | os.PathLike[str]) -> Path:
-    """Histograms of the ATE error and of the camera-minus-logged tracking error."""
+    """Histograms of the ATE error and of the camera-minus-logged tracking error.
+
+    Parameters
+    ----------
+    result
+        What :func:`vass.align` returned.
+    path
+        The PNG to write (atomically).
+    """
     a = result.aligned
     diff = np.hypot(a["tracking_error_camera_x"] - a["tracking_error_logged_x"],
                     a["tracking_error_camera_y"] - a["tracking_error_logged_y"]).to_numpy()

@@ -193,7 +193,19 @@ def pick_lit_frames(path: str | Path, frame: int | None = None,
 
 def load_lit_image(path: str | Path, frame: int | None = None,
                    max_frames: int = DEFAULT_MAX_FRAMES, progress: bool = False) -> LitImage:
-    """The lit grid from an image file or a video (see :func:`pick_lit_frames`)."""
+    """The lit grid from an image file or a video (see :func:`pick_lit_frames`).
+
+    Parameters
+    ----------
+    path
+        Image file or video.
+    frame
+        Video only: this frame (0-based) instead of searching for the lit ones.
+    max_frames
+        Video only: average at most this many lit frames.
+    progress
+        Progress bar while scanning a video.
+    """
     if is_image_file(path):
         if frame is not None:
             raise InputError("a frame number applies to videos; the input is an image")

@@ -134,7 +134,13 @@ def as_robot_log(log: Any, *, topic: str | None = None,
 
 
 def phases_from_meta(meta: dict[str, Any]) -> tuple[Phase, ...]:
-    """The run's phases from a meta.json dict (``"phases": [{"name", "start_s", "end_s"}]``)."""
+    """The run's phases from a meta.json dict (``"phases": [{"name", "start_s", "end_s"}]``).
+
+    Parameters
+    ----------
+    meta
+        The run's meta.json, as a dict.
+    """
     phases = []
     for i, item in enumerate(meta.get("phases") or []):
         try:

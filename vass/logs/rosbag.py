@@ -24,14 +24,26 @@ BAG_SUFFIXES = (".bag", ".db3", ".mcap")
 
 
 def is_bag(path: str | os.PathLike[str]) -> bool:
-    """Whether ``path`` looks like a ROS bag (a bag file, or a ROS 2 bag folder)."""
+    """Whether ``path`` looks like a ROS bag (a bag file, or a ROS 2 bag folder).
+
+    Parameters
+    ----------
+    path
+        A file or folder.
+    """
     path = Path(path)
     return path.suffix in BAG_SUFFIXES or (path.is_dir() and (path / "metadata.yaml").exists())
 
 
 def yaw_from_quaternion(qx: np.ndarray, qy: np.ndarray, qz: np.ndarray, qw: np.ndarray
                         ) -> np.ndarray:
-    """Heading (rad) of a rotation given as a unit quaternion (z-y-x yaw)."""
+    """Heading (rad) of a rotation given as a unit quaternion (z-y-x yaw).
+
+    Parameters
+    ----------
+    qx, qy, qz, qw
+        (N,) components of unit quaternions.
+    """
     return np.arctan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
 
 

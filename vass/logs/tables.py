@@ -18,6 +18,11 @@ def parse_column_map(text: str | None) -> dict[str, str]:
 
     Keys are the contract's names (:data:`vass.logs.model.KNOWN_COLUMNS`), values the file's.
 
+    Parameters
+    ----------
+    text
+        ``NAME=COLUMN`` pairs separated by commas; None or empty for none.
+
     Raises
     ------
     InputError

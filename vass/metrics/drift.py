@@ -32,5 +32,13 @@ def end_value(t: np.ndarray, values: np.ndarray, window_s: float = 1.0) -> np.nd
 
 def drift_series(log_xy_in_camera: np.ndarray, camera_reference_xy: np.ndarray) -> np.ndarray:
     """Drift vectors (N, 2): odometry position (mapped into the camera frame through the frame
-    the odometry started in) minus the camera's measure of the same body point (m)."""
+    the odometry started in) minus the camera's measure of the same body point (m).
+
+    Parameters
+    ----------
+    log_xy_in_camera
+        (N, 2) the log's positions in the camera frame, through the odometry's start frame (m).
+    camera_reference_xy
+        (N, 2) the camera's measure of the same body point (m).
+    """
     return np.asarray(log_xy_in_camera, dtype=float) - np.asarray(camera_reference_xy, dtype=float)

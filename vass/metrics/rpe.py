@@ -16,7 +16,13 @@ from vass.metrics.ate import error_statistics
 
 
 def travelled_distance(xy: np.ndarray) -> np.ndarray:
-    """Cumulative path length along (N, 2) positions, starting at 0 (m)."""
+    """Cumulative path length along (N, 2) positions, starting at 0 (m).
+
+    Parameters
+    ----------
+    xy
+        (N, 2) positions (m).
+    """
     steps = np.hypot(*np.diff(np.asarray(xy, dtype=float), axis=0).T)
     return np.concatenate([[0.0], np.cumsum(steps)])
 
@@ -25,6 +31,13 @@ def window_pairs(axis: np.ndarray, window: float) -> tuple[np.ndarray, np.ndarra
     """Index pairs ``(i, j)``: ``j`` is the first index with ``axis[j] >= axis[i] + window``.
 
     ``axis`` is non-decreasing (time in s, or travelled distance in m).
+
+    Parameters
+    ----------
+    axis
+        (N,) non-decreasing time (s) or travelled distance (m).
+    window
+        Window length along ``axis`` (s or m).
     """
     axis = np.asarray(axis, dtype=float)
     j = np.searchsorted(axis, axis + window, side="left")
@@ -35,7 +48,19 @@ def window_pairs(axis: np.ndarray, window: float) -> tuple[np.ndarray, np.ndarra
 
 def relative_errors(camera_xy: np.ndarray, aligned_xy: np.ndarray, axis: np.ndarray,
                     window: float) -> np.ndarray:
-    """Displacement errors (P, 2) over windows of ``window`` along ``axis``."""
+    """Displacement errors (P, 2) over windows of ``window`` along ``axis``.
+
+    Parameters
+    ----------
+    camera_xy
+        (N, 2) camera positions (m).
+    aligned_xy
+        (N, 2) the aligned log's positions at the same rows (m).
+    axis
+        (N,) non-decreasing time (s) or travelled distance (m).
+    window
+        Window length along ``axis`` (s or m).
+    """
     i, j = window_pairs(axis, window)
     c = np.asarray(camera_xy, dtype=float)
     q = np.asarray(aligned_xy, dtype=float)
@@ -45,7 +70,15 @@ def relative_errors(camera_xy: np.ndarray, aligned_xy: np.ndarray, axis: np.ndar
 def rpe_statistics(camera_xy: np.ndarray, aligned_xy: np.ndarray, axis: np.ndarray,
                    windows: tuple[float, ...]) -> list[dict[str, float]]:
     """Statistics of :func:`relative_errors` for each window (``window`` plus those of
-    :func:`vass.metrics.ate.error_statistics`)."""
+    :func:`vass.metrics.ate.error_statistics`).
+
+    Parameters
+    ----------
+    camera_xy, aligned_xy, axis
+        As for :func:`relative_errors`.
+    windows
+        Window lengths along ``axis`` (s or m).
+    """
     out = []
     for window in windows:
         stats = error_statistics(relative_errors(camera_xy, aligned_xy, axis, window))

@@ -9,7 +9,15 @@ from vass.metrics.ate import error_statistics
 
 
 def tracking_errors(reference_xy: np.ndarray, position_xy: np.ndarray) -> np.ndarray:
-    """``e = p_r - p`` (N, 2) (m), the paper's ``e1 = x_r - x, e2 = y_r - y``."""
+    """``e = p_r - p`` (N, 2) (m), the paper's ``e1 = x_r - x, e2 = y_r - y``.
+
+    Parameters
+    ----------
+    reference_xy
+        (N, 2) reference positions ``p_r`` (m).
+    position_xy
+        (N, 2) positions ``p`` (m).
+    """
     return np.asarray(reference_xy, dtype=float) - np.asarray(position_xy, dtype=float)
 
 
@@ -17,6 +25,13 @@ def compare_tracking(true_error: np.ndarray, logged_error: np.ndarray) -> dict[s
     """Statistics of the true (camera) and logged tracking errors and of their difference.
 
     Both errors must be expressed in the same frame (rows matched in time).
+
+    Parameters
+    ----------
+    true_error
+        (N, 2) tracking error measured by the camera (m).
+    logged_error
+        (N, 2) tracking error in the robot's log, same rows and frame (m).
 
     Returns
     -------

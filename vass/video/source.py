@@ -352,7 +352,17 @@ class VideoSource:
 
 
 def open_video(path: str | Path, stream: int | None = None, threads: bool = True) -> VideoSource:
-    """Open ``path`` for luma decoding (see :class:`VideoSource`)."""
+    """Open ``path`` for luma decoding (see :class:`VideoSource`).
+
+    Parameters
+    ----------
+    path
+        The video file.
+    stream
+        Video stream index; None picks the video stream.
+    threads
+        Let the decoder use threads.
+    """
     return VideoSource(path, stream=stream, threads=threads)
 
 
