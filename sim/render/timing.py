@@ -22,6 +22,11 @@ NTSC_RATES = {"29.97": Fraction(30000, 1001), "59.94": Fraction(60000, 1001),
 def parse_frame_rate(text: str | float | Fraction) -> Fraction:
     """A frame rate as an exact fraction: ``"29.97"`` is 30000/1001, ``"30000/1001"`` too.
 
+    Parameters
+    ----------
+    text
+        ``"29.97"``, ``"30000/1001"``, a number or a Fraction (frames per second).
+
     Raises
     ------
     InputError
@@ -60,6 +65,14 @@ class VideoClock:
     fps: Fraction = Fraction(30000, 1001)
     offset: float = 0.0
     drift_ppm: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not self.fps > 0:
+            raise InputError(f"the frame rate must be positive, got {self.fps}")
+        for name in ("offset", "drift_ppm"):
+            if not np.isfinite(getattr(self, name)):
+                raise InputError(f"the clock's {name} must be a finite number, got "
+                                 f"{getattr(self, name)}")
 
     @property
     def period(self) -> float:

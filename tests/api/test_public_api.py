@@ -17,9 +17,12 @@ import vass
 from calib.grid import FitConfig, GridDetectionConfig
 from sim.figures import comparison_figure, monte_carlo_figure
 from sim.render import RenderOptions
+from sim.render.encoder import EncoderSettings
+from sim.render.timing import VideoClock
 from vass.actionshot import draw_light_trail, draw_strobe
 from vass.alignment import AlignOptions, align_files
 from vass.alignment.align_log import align_steps
+from vass.demo.config import DemoConfig
 from vass.detection import DetectionConfig
 from vass.figures.alignment import write_alignment_figures
 from vass.figures.demo import plot_demo_summary
@@ -55,13 +58,42 @@ OPTION_CLASSES = {
     "AlignOptions": AlignOptions, "TrackOptions": TrackOptions, "TrackerConfig": TrackerConfig,
     "vass.detection.DetectionConfig": DetectionConfig, "calib.grid.FitConfig": FitConfig,
     "calib.grid.GridDetectionConfig": GridDetectionConfig, "RenderOptions": RenderOptions,
+    "VideoClock": VideoClock, "EncoderSettings": EncoderSettings,
 }
+
+
+#: Packages whose ``__all__`` is public API: every function they export is checked too.
+PUBLIC_MODULES = ("vass", "sim", "calib", "vass.alignment", "vass.logs", "vass.metrics",
+                  "vass.formats", "vass.actionshot", "vass.grid_calibration", "vass.tracking",
+                  "vass.detection", "vass.figures", "vass.video", "calib.grid", "sim.render")
+
+
+def _exported_functions() -> dict[str, object]:
+    import importlib
+
+    out = {}
+    for module_name in PUBLIC_MODULES:
+        module = importlib.import_module(module_name)
+        for name in module.__all__:
+            obj = getattr(module, name)
+            if inspect.isfunction(obj):
+                out[f"{module_name}.{name}"] = obj
+    return out
+
+
+EXPORTED_FUNCTIONS = _exported_functions()
 
 
 @pytest.mark.parametrize("name", list(PUBLIC_FUNCTIONS) + list(OPTION_CLASSES))
 def test_the_docstring_documents_exactly_the_signature(name):
     obj = PUBLIC_FUNCTIONS.get(name) or OPTION_CLASSES[name]
     assert documented_parameters(obj) == signature_parameters(obj)
+
+
+@pytest.mark.parametrize("name", sorted(EXPORTED_FUNCTIONS))
+def test_every_exported_function_documents_its_signature(name):
+    function = EXPORTED_FUNCTIONS[name]
+    assert documented_parameters(function) == signature_parameters(function)
 
 
 @pytest.mark.parametrize("name", ["vass.track", "vass.align", "vass.calibrate", "vass.simulate"])
@@ -111,9 +143,12 @@ def test_unknown_keywords_are_refused_before_any_work(call):
     lambda: DetectionConfig(method="nearest"),
     lambda: FitConfig(camera_height=-3.0),
     lambda: FitConfig(camera_height_sigma=0.0),
+    lambda: VideoClock(fps=0),
+    lambda: DemoConfig(controllers=("host", "mpc")),
+    lambda: EncoderSettings(maxrate=0),
 ], ids=["search_step_s", "smoothing_s", "odometry_model", "lever_arm", "rpe_distances_m",
         "min_correlation", "marker_height", "interpolate_gaps", "max_speed", "method",
-        "camera_height", "camera_height_sigma"])
+        "camera_height", "camera_height_sigma", "fps", "demo_controllers", "maxrate"])
 def test_options_are_validated_when_made(make):
     with pytest.raises(InputError):
         make()

@@ -7,7 +7,7 @@
 - :mod:`vass.alignment.align_log`: :func:`align` (``vass.align``) and :func:`align_files`.
 """
 
-from vass.alignment.align_log import AlignmentResult, align, align_files
+from vass.alignment.align_log import AlignmentResult, AlignmentWarning, align, align_files
 from vass.alignment.options import AlignOptions
 
-__all__ = ["AlignOptions", "AlignmentResult", "align", "align_files"]
+__all__ = ["AlignOptions", "AlignmentResult", "AlignmentWarning", "align", "align_files"]

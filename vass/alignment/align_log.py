@@ -18,6 +18,7 @@ pose the two agree.
 from __future__ import annotations
 
 import os
+import warnings as _warnings
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -45,7 +46,13 @@ from vass.alignment.time_offset import OffsetSearch
 from vass.formats.track_csv import read_track
 from vass.logs import RobotLog, as_robot_log
 from vass.logs.heading_units import heading_consistency
-from vass_base.errors import InputError
+from vass_base.errors import InputError, VassWarning
+
+
+class AlignmentWarning(VassWarning):
+    """Something the user should know about an alignment that was nevertheless made (also in
+    ``alignment.json``'s ``warnings`` and :attr:`AlignmentResult.warnings`)."""
+
 
 #: The bag of the camera's ground truth, by format.
 BAG_NAMES = {"ros2": "camera_ground_truth", "ros1": "camera_ground_truth.bag"}
@@ -240,7 +247,7 @@ def align_steps(track: Any, log: Any, step: Callable[[str], None], *, topic: str
         if np.ptp(theta) < opts.min_heading_span_rad:
             warnings.append(f"the robot turns by only {np.degrees(np.ptp(theta)):.0f} deg in the "
                             "overlap, too little to tell the LED's lever arm from a translation; "
-                            "it is taken as zero (give it with --lever-arm)")
+                            "it is taken as zero (give it: lever_arm)")
             fit_opts = JointFitOptions(**{**fit_opts.__dict__, "fit_lever": False})
 
     step("fit")
@@ -301,6 +308,8 @@ def align_steps(track: Any, log: Any, step: Callable[[str], None], *, topic: str
                          f"paths differ by {ate * 1000:.0f} mm RMS over a path of "
                          f"{spread * 1000:.0f} mm RMS spread; check that both record the same "
                          "run and that they overlap in time (or give the time offset)")
+    for text in report["warnings"]:  # the one warning channel; the report keeps them too
+        _warnings.warn(text, AlignmentWarning, stacklevel=3)
     return AlignmentResult(
         time_offset_s=report["time_offset_s"], clock_drift_ppm=report["clock_drift_ppm"],
         rotation_rad=report["rotation_rad"], translation_m=tuple(report["translation_m"]),
@@ -408,4 +417,5 @@ def align_files(track_csv: str | os.PathLike[str], log_path: Any, out_dir: str |
 
 
 
-__all__ = ["ALIGN_STEPS", "AlignmentResult", "align", "align_files", "align_steps"]
+__all__ = ["ALIGN_STEPS", "AlignmentResult", "AlignmentWarning", "align", "align_files",
+           "align_steps"]

@@ -128,7 +128,8 @@ def check_length_units(cam_t: np.ndarray, cam_xy: np.ndarray, weights: np.ndarra
                              "the unit at m")
     if not opts.fit_scale and abs(scale - 1.0) > SCALE_WARNING:
         warnings.append(f"the log's lengths are {1 / scale:.3f} times the camera's (wheel radius "
-                        "or unit?); SE(2) keeps them as they are, --scale would fit the factor")
+                        "or unit?); SE(2) keeps them as they are, fitting the scale (fit_scale) "
+                        "would fit the factor")
     return float(scale)
 
 

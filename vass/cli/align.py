@@ -118,8 +118,7 @@ def run(args: argparse.Namespace) -> int:
     result = align_files(args.track, args.log, args.output, figures=not args.no_figures,
                          bag_format=None if args.bag == "none" else args.bag,
                          progress=not args.quiet, **options)
-    for warning in result.warnings:
-        print(f"vass: warning: {warning}", file=sys.stderr)
+    # its warnings reached stderr as they were raised (vass.cli.main prints every VassWarning)
     for note in result.reliability_notes:
         print(f"vass: warning: unreliable: {note}", file=sys.stderr)
     if not args.quiet:

@@ -154,6 +154,13 @@ def write_track_csv(table: pd.DataFrame, path: str | os.PathLike[str]) -> Path:
     """Write a :func:`vass.tracking.track_video.track` table as ``track.csv`` (atomically).
 
     Missing values (frames without the LED) are written as empty fields.
+
+    Parameters
+    ----------
+    table
+        The track (the contract's columns first, then the extra ones it has).
+    path
+        The CSV to write.
     """
     from vass.tracking.track_video import EXTRA_COLUMNS, TRACK_COLUMNS
 
@@ -168,7 +175,13 @@ def write_track_csv(table: pd.DataFrame, path: str | os.PathLike[str]) -> Path:
 
 
 def sidecar_path(track_path: str | os.PathLike[str]) -> Path:
-    """Where a track's description goes: ``track.csv`` -> ``track.json``."""
+    """Where a track's description goes: ``track.csv`` -> ``track.json``.
+
+    Parameters
+    ----------
+    track_path
+        The track's CSV.
+    """
     return Path(track_path).with_suffix(".json")
 
 
@@ -176,7 +189,17 @@ def write_track_sidecar(summary: dict, track_path: str | os.PathLike[str], *,
                         partial: bool = False) -> Path:
     """Write ``track.json`` beside ``track.csv``: what was tracked and how, and whether the
     track is whole (``"complete"``), was interrupted (``"partial"``) or lost frames of a damaged
-    video (``"frames_lost"``, also counted).  Written atomically, after the CSV."""
+    video (``"frames_lost"``, also counted).  Written atomically, after the CSV.
+
+    Parameters
+    ----------
+    summary
+        The track's ``attrs["summary"]`` (video, counts, settings, ``frames_lost``).
+    track_path
+        The track's CSV; the description goes beside it (:func:`sidecar_path`).
+    partial
+        The track is the partial result of an interrupted run.
+    """
     from vass_base.atomic import write_json_atomic
 
     lost = summary.get("frames_lost") or 0

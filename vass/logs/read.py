@@ -185,7 +185,13 @@ def _meta_beside(path: Path) -> tuple[dict[str, Any], tuple[Phase, ...], str | N
 
 
 def phases_from_meta(meta: dict[str, Any]) -> tuple[Phase, ...]:
-    """The run's phases from a meta.json dict (``"phases": [{"name", "start_s", "end_s"}]``)."""
+    """The run's phases from a meta.json dict (``"phases": [{"name", "start_s", "end_s"}]``).
+
+    Parameters
+    ----------
+    meta
+        The run's meta.json, as a dict.
+    """
     phases = []
     items = meta.get("phases") or []
     if not isinstance(items, list):
