@@ -22,8 +22,11 @@ from vass.metrics import (
     compare_tracking,
     end_value,
     error_statistics,
+    heading_error_statistics,
+    heading_offset,
     rpe_statistics,
     travelled_distance,
+    wrap_angle,
 )
 
 #: The camera's noise per axis when the track gives no sigma (m): the tracker's typical figure.
@@ -33,6 +36,34 @@ DEFAULT_NOISE_M = 5e-4
 OUTLIER_WEIGHT = 0.5
 #: Commands and measured speeds whose chattering is reported when the log has them.
 CHATTER_COLUMNS = ("v_r", "omega_r", "v", "omega")
+
+
+@dataclass(frozen=True)
+class HeadingErrors:
+    """The odometry's heading measured against the camera's (rad).
+
+    Attributes
+    ----------
+    camera_theta
+        (N,) the camera's heading of each row used (floor frame).
+    error
+        (N,) the log's heading in the odometry's own frame minus the camera's (wrapped): how
+        far the odometry's heading has drifted.
+    offset_rad, offset_sigma_rad
+        The error over the first drift window, before the odometry has drifted: the marker's
+        own angle on the robot (or the log's heading convention), and its standard deviation.
+    end_rad, end_sigma_rad
+        The error at the end of the overlap (straight-line fit over the drift window) and its
+        standard deviation (the camera's heading noise averaged over the window, with the
+        odometry frame's rotation uncertainty).
+    """
+
+    camera_theta: np.ndarray
+    error: np.ndarray
+    offset_rad: float
+    offset_sigma_rad: float
+    end_rad: float
+    end_sigma_rad: float
 
 
 @dataclass(frozen=True)
@@ -62,6 +93,9 @@ class AlignmentMetrics:
         Row counts and the overlap's span.
     aligned
         One row per camera row used: both paths, errors, drift, tracking errors.
+    heading
+        The odometry's heading against the camera's, when the track measures a heading
+        (a two-light marker's ``theta``); None otherwise.
     """
 
     ate: dict[str, float]
@@ -77,6 +111,7 @@ class AlignmentMetrics:
     rows: dict[str, int]
     overlap: dict[str, float]
     aligned: pd.DataFrame
+    heading: HeadingErrors | None = None
 
     @property
     def drift_end_m(self) -> float:
@@ -155,6 +190,9 @@ def measure(table: pd.DataFrame, rows: np.ndarray, t: np.ndarray, c: np.ndarray,
         ref_cam = np.full_like(c, np.nan)
         err_true = err_logged = np.full_like(c, np.nan)
 
+    heading_errors = _heading_errors(table, rows, theta, odo.rotation, fit, log_clock,
+                                     opts.drift_end_window_s)
+
     phases = _phase_windows(robot_log, log_clock, warnings)
     phase_of = np.full(len(t), "", dtype=object)
     for name, lo, hi in phases:
@@ -177,6 +215,11 @@ def measure(table: pd.DataFrame, rows: np.ndarray, t: np.ndarray, c: np.ndarray,
             entry["odometry_drift_end_xy_m"] = [float(v) for v in end]
             if has_ref:
                 entry["tracking_error"] = compare_tracking(err_true[sel], err_logged[sel])
+            if heading_errors is not None:
+                entry["odometry_heading_error"] = {
+                    **heading_error_statistics(heading_errors.error[sel]),
+                    "end_rad": float(end_value(log_clock[sel], heading_errors.error[sel],
+                                               opts.drift_end_window_s))}
         in_log = (log_t >= lo) & (log_t < hi)
         entry["chattering"] = {col: chattering(log_t[in_log], data[col].to_numpy()[in_log],
                                                opts.chattering_cutoff_hz)
@@ -202,6 +245,9 @@ def measure(table: pd.DataFrame, rows: np.ndarray, t: np.ndarray, c: np.ndarray,
         "tracking_error_logged_x": err_logged[:, 0], "tracking_error_logged_y": err_logged[:, 1],
         "tracking_error_logged": np.hypot(*err_logged.T),
     })
+    if heading_errors is not None:
+        aligned["camera_theta"] = heading_errors.camera_theta
+        aligned["odometry_heading_error"] = heading_errors.error
     return AlignmentMetrics(
         ate=ate, rpe_headline=headline, rpe_distance=rpe_dist, rpe_time=rpe_time,
         drift_end_xy_m=np.asarray(drift_end, dtype=float), drift_end_cov=drift_sigma,
@@ -215,7 +261,7 @@ def measure(table: pd.DataFrame, rows: np.ndarray, t: np.ndarray, c: np.ndarray,
         overlap={"video_start_s": float(t[0]), "video_end_s": float(t[-1]),
                  "log_start_s": float(log_clock[0]), "log_end_s": float(log_clock[-1]),
                  "duration_s": float(t[-1] - t[0])},
-        aligned=aligned)
+        aligned=aligned, heading=heading_errors)
 
 
 def _drift_end_sigma(fit: JointFit, video_t_end: float, camera_end: np.ndarray,
@@ -260,3 +306,33 @@ def _phase_windows(robot_log: RobotLog, log_clock: np.ndarray, warnings: list[st
         last = i == len(robot_log.phases) - 1
         out.append((ph.name, ph.start_s + shift, ph.end_s + shift + (1e-9 if last else 0.0)))
     return out
+
+
+def _heading_errors(table: pd.DataFrame, rows: np.ndarray, log_theta: np.ndarray | None,
+                    odometry_rotation: float, fit: JointFit,
+                    log_clock: np.ndarray, window_s: float) -> HeadingErrors | None:
+    """The odometry's heading error, when both the track (``theta``) and the log have
+    headings."""
+    if log_theta is None or "theta" not in table.columns:
+        return None
+    camera = table["theta"].to_numpy(dtype=float)[rows]
+    if not np.isfinite(camera).any():
+        return None
+    error = wrap_angle(log_theta + odometry_rotation - camera)
+    finite = np.isfinite(error)
+    end = float(end_value(log_clock[finite], error[finite], window_s))
+    sigma_cam = (table["sigma_theta"].to_numpy(dtype=float)[rows]
+                 if "sigma_theta" in table.columns else np.full(len(rows), np.nan))
+    in_window = finite & (log_clock >= log_clock[finite][-1] - window_s)
+    noise = float(np.nanmedian(sigma_cam[in_window])) if np.isfinite(sigma_cam).any() else 0.0
+    # intercept of a straight line at the window's end: variance 4 sigma^2 / n
+    end_var = 4.0 * noise ** 2 / max(int(in_window.sum()), 1) \
+        + fit.sigma.get("rotation_rad", 0.0) ** 2
+    # at the start the odometry has not drifted yet: what error there is then is the marker's
+    # own angle on the robot (or the log's heading convention)
+    start = finite & (log_clock <= log_clock[finite][0] + window_s)
+    offset = heading_offset(camera[start], (log_theta + odometry_rotation)[start])
+    offset_var = noise ** 2 / max(int(start.sum()), 1) + fit.sigma.get("rotation_rad", 0.0) ** 2
+    return HeadingErrors(camera_theta=camera, error=error, offset_rad=offset,
+                         offset_sigma_rad=float(np.sqrt(offset_var)), end_rad=end,
+                         end_sigma_rad=float(np.sqrt(end_var)))

@@ -14,6 +14,7 @@ from vass.alignment.measure import AlignmentMetrics
 from vass.alignment.odometry_model import RigidLog, SkidSteerOdometry
 from vass.alignment.options import AlignOptions
 from vass.alignment.time_offset import OffsetSearch
+from vass.metrics import heading_error_statistics
 
 SCHEMA = "vass-alignment"
 SCHEMA_VERSION = 1
@@ -82,7 +83,24 @@ def alignment_report(metrics: AlignmentMetrics, fit: JointFit, best: JointFit,
         "overlap": metrics.overlap,
         "huber_threshold_m": fit.huber_threshold_m,
         "residual_autocorrelation_rows": fit.autocorrelation_time,
+        **_heading_fields(metrics),
     }
+
+
+def _heading_fields(metrics: AlignmentMetrics) -> dict[str, Any]:
+    """With a track that measures the heading: the constant angle between the log's heading and
+    the camera's, and the odometry's heading error over time and at the end (DESIGN section 4);
+    nothing otherwise."""
+    heading = metrics.heading
+    if heading is None:
+        return {}
+    return {"heading_offset_rad": heading.offset_rad,
+            "heading_offset_sigma_rad": heading.offset_sigma_rad,
+            "odometry_heading_error": {**heading_error_statistics(heading.error),
+                                       "end_rad": heading.end_rad,
+                                       "end_sigma_rad": heading.end_sigma_rad,
+                                       "frame": "log heading in the odometry's own frame minus "
+                                                "the camera's (rad)"}}
 
 
 def search_summary(search: OffsetSearch | None, curve: pd.DataFrame, opts: AlignOptions,
