@@ -17,10 +17,13 @@ as numbers, see ``shared/reference/lens/SOURCES.txt``).  Two timing values are o
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 from calib.camera import Intrinsics
 from calib.lens import LensDistortion
+from calib.lens_database import entries_that_fit, entry_intrinsics, get_entry, measured_readout
+from calib.rescale import rescale_intrinsics, same_aspect
 from vass_base.errors import InputError
 
 DEFAULT_CAMERA = "gopro-hero5-linear-2.7k"
@@ -91,12 +94,8 @@ def intrinsics_from_gyroflow(data: dict, name: str = "gyroflow") -> Intrinsics:
     except (KeyError, TypeError, ValueError, IndexError) as exc:
         raise InputError(f"lens profile {name!r} is not a Gyroflow profile with OpenCV parameters "
                          f"(missing or malformed {exc}); export it again from Gyroflow") from None
-    readout = GOPRO_READOUT_TIME
-    if readout_ms is not None and fps > 0:
-        period_ms = 1000.0 / fps
-        ratio = float(readout_ms) / period_ms
-        if not (abs(ratio - 1) < 0.02 or abs(ratio - 0.5) < 0.02) and 0 < ratio < 1:
-            readout = float(readout_ms) / 1000.0
+    measured = measured_readout(readout_ms, fps)
+    readout = measured if measured is not None else GOPRO_READOUT_TIME
     exposure = 1.0 / fps if fps > 0 else GOPRO_EXPOSURE_TIME
     return Intrinsics(width=size[0], height=size[1], fx=float(k[0][0]), fy=float(k[1][1]),
                       cx=float(k[0][2]), cy=float(k[1][2]),
@@ -104,15 +103,78 @@ def intrinsics_from_gyroflow(data: dict, name: str = "gyroflow") -> Intrinsics:
                       exposure_time=exposure, name=str(data.get("identifier") or name))
 
 
-def load_intrinsics(spec: str | Path) -> Intrinsics:
-    """Intrinsics from a built-in camera name, a Gyroflow lens profile or a ``calib.json``."""
+# Model and mode of the built-in cameras (for the entries listed when a size does not fit).
+_BUILTIN_LENS = {"gopro-hero5-linear-2.7k": ("HERO5 Black", "Linear"),
+                 "gopro-hero5-linear-2.7k-4by3": ("HERO5 Black", "Linear"),
+                 "gopro-hero5-wide-4k": ("HERO5 Black", "Wide")}
+
+
+def load_intrinsics(spec: str | Path, size: tuple[int, int] | None = None) -> Intrinsics:
+    """Intrinsics from a camera name, a Gyroflow lens profile or a ``calib.json``.
+
+    Parameters
+    ----------
+    spec
+        A built-in name (``gopro-hero5-linear-2.7k``), an entry of the bundled lens database
+        (``vass cameras`` lists them), or the path of a Gyroflow profile or a ``calib.json``.
+    size
+        The image size (px) the camera is for; None keeps the profile's.  Another size of the
+        same aspect scales the camera matrix (:mod:`calib.rescale`) and, for a database profile,
+        takes the read-out time of the profile's setting at that size when it lists one.
+
+    Raises
+    ------
+    InputError
+        Unknown name, unreadable file, or a size of another aspect (the message lists the
+        database entries that fit that size).
+    """
+    intrinsics, lens = _load_spec(spec)
+    if size is None or (int(size[0]), int(size[1])) == intrinsics.size:
+        return intrinsics
+    size = (int(size[0]), int(size[1]))
+    if not same_aspect(intrinsics.size, size):
+        fits = entries_that_fit(size, *lens)
+        listed = ", ".join(e.name for e in fits) or "none in the database"
+        raise InputError(f"camera {intrinsics.name} is {intrinsics.width}x{intrinsics.height}, "
+                         f"another aspect than the {size[0]}x{size[1]} image (a different crop "
+                         f"of the sensor, not a scale); entries that fit: {listed}")
+    scaled = rescale_intrinsics(intrinsics, *size)
+    readout = _readout_at_size(spec, size, intrinsics)
+    return replace(scaled, readout_time=readout if readout is not None else scaled.readout_time,
+                   name=f"{intrinsics.name} scaled to {size[0]}x{size[1]}")
+
+
+def _readout_at_size(spec: str | Path, size: tuple[int, int],
+                     intrinsics: Intrinsics) -> float | None:
+    """The database's measured read-out of the same profile at ``size``, nearest in rate."""
+    entry = get_entry(str(spec))
+    if entry is None:
+        return None
+    from calib.lens_database import load_database
+
+    fps = 1.0 / intrinsics.exposure_time if intrinsics.exposure_time > 0 else None
+    same = [e for e in load_database() if e.file == entry.file and e.size == size]
+    if not same:
+        return None
+    best = min(same, key=lambda e: abs((e.fps or 0) - (fps or 0)))
+    return measured_readout(best.readout_ms, best.fps)
+
+
+def _load_spec(spec: str | Path) -> tuple[Intrinsics, tuple[str | None, str | None]]:
+    """The camera ``spec`` names at its own size, with its (model, mode) when known."""
     spec_str = str(spec)
     if spec_str in BUILTIN_CAMERAS:
-        return BUILTIN_CAMERAS[spec_str]
+        return BUILTIN_CAMERAS[spec_str], _BUILTIN_LENS.get(spec_str, (None, None))
+    entry = get_entry(spec_str)
+    if entry is not None:
+        return entry_intrinsics(entry, GOPRO_READOUT_TIME), (entry.model, entry.mode)
     path = Path(spec_str)
     if not path.exists():
         if path.suffix.lower() != ".json":
-            builtin_camera(spec_str)  # raises with the list of names
+            raise InputError(f"unknown camera {spec_str!r}; use a built-in name "
+                             f"({', '.join(BUILTIN_CAMERAS)}), an entry of the lens database "
+                             "('vass cameras' lists them) or the path of a Gyroflow lens "
+                             "profile or calib.json")
         raise InputError(f"camera file {spec_str!r} does not exist")
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
@@ -123,10 +185,12 @@ def load_intrinsics(spec: str | Path) -> Intrinsics:
     if not isinstance(data, dict):
         raise InputError(f"camera file {spec_str!r} does not hold a JSON object")
     if "calib_dimension" in data:
-        return intrinsics_from_gyroflow(data, name=path.stem)
+        return intrinsics_from_gyroflow(data, name=path.stem), (
+            data.get("camera_model") or None, data.get("lens_model") or None)
     if "intrinsic_matrix" in data:
         try:
-            return Intrinsics.from_dict({**data, "name": data.get("camera_model", path.stem)})
+            return Intrinsics.from_dict({**data, "name": data.get("camera_model", path.stem)}), (
+                None, None)
         except (KeyError, TypeError, ValueError, IndexError) as exc:
             raise InputError(f"camera file {spec_str!r} is a malformed calibration ({exc})"
                              ) from None
