@@ -124,13 +124,13 @@ def pick_lit_frames(path: str | Path, frame: int | None = None,
     """
     from tqdm import tqdm
 
-    from vass.video import open_video
+    from vass.video.chapters import open_recording
 
     if max_frames < 1:
         raise InputError(f"--max-frames must be at least 1, got {max_frames}")
     if frame is not None and frame < 0:
         raise InputError(f"--frame must be 0 or more, got {frame}")
-    with open_video(path) as video:
+    with open_recording(path) as video:
         info = video.info
         black = 0.0 if info.full_range else 16.0 * (info.luma_max + 1) / 256
         white = float(info.luma_max) if info.full_range else 235.0 * (info.luma_max + 1) / 256

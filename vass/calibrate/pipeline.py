@@ -13,6 +13,45 @@ from vass_base.atomic import ensure_writable_dir
 from vass_base.errors import InputError
 
 
+def resolve_camera(camera: str | Path | None, source: str | Path) -> tuple[str, str | None]:
+    """The camera to start from, and why when it was chosen from the telemetry.
+
+    ``"auto"``, or no camera for a video that carries GoPro telemetry, takes the lens database
+    entry the telemetry names (:func:`vass.video.recording.auto_camera`); no camera otherwise
+    takes :data:`calib.profiles.DEFAULT_CAMERA`.
+
+    Raises
+    ------
+    InputError
+        ``"auto"`` for a file whose telemetry names no camera of the database.
+    """
+    if camera is not None and str(camera) != "auto":
+        return str(camera), None
+    from vass.calibrate.frames import is_image_file
+    from vass.video.telemetry import has_gpmf
+
+    if is_image_file(source) or not has_gpmf(source):
+        if camera == "auto":
+            raise InputError(f"--camera auto needs a video with GoPro telemetry; {source} has "
+                             "none: name the camera (vass cameras lists the database)")
+        return DEFAULT_CAMERA, None
+    from vass.video import VideoSource
+    from vass.video.recording import auto_camera, recording_chapters, recording_telemetry
+
+    chapters = recording_chapters(source)
+    infos = []
+    for chapter in chapters:
+        with VideoSource(chapter, threads=False) as video:
+            infos.append(video.info)
+    auto = auto_camera(recording_telemetry(chapters, infos), infos[0])
+    if auto.entry is None:
+        if camera == "auto":
+            raise InputError(f"--camera auto found no lens profile for {source}: {auto.reason}; "
+                             "name the camera (vass cameras lists the database)")
+        return DEFAULT_CAMERA, f"telemetry gave no database entry ({auto.reason}); default used"
+    return auto.entry, f"--camera auto: {auto.entry} ({auto.reason})"
+
+
 @dataclass(frozen=True)
 class CalibrateOutcome:
     """What :func:`calibrate_file` made.
@@ -79,10 +118,11 @@ def calibrate_file(source: str | Path, output: str | Path, spacing: float = 0.20
     if output.exists() and output.is_dir():
         raise InputError(f"output {str(output)!r} is a folder; give the calib.json file to write")
     ensure_writable_dir(output.parent if str(output.parent) else Path("."))
-    camera_given = camera is not None
-    camera = DEFAULT_CAMERA if camera is None else camera
-    intrinsics = load_intrinsics(camera)
+    camera_given = camera is not None and camera != "auto"
     lit = load_lit_image(source, frame=frame, max_frames=max_frames, progress=progress)
+    size = (int(lit.image.shape[1]), int(lit.image.shape[0]))
+    camera, auto_reason = resolve_camera(camera, source)
+    intrinsics = load_intrinsics(camera, size=size)
     name = Path(source).name
     result = calibrate_image(lit.image, intrinsics, spacing, detection=detection, fit=fit,
                              origin=origin, what=name)
@@ -90,6 +130,8 @@ def calibrate_file(source: str | Path, output: str | Path, spacing: float = 0.20
     calibration.fit["source"] = lit.describe()
     calibration.fit["camera_profile"] = str(camera)
     calibration.fit["camera_profile_given"] = camera_given
+    if auto_reason is not None:
+        calibration.fit["camera_auto"] = auto_reason
     figure_path = None
     if figure is not None:
         from vass.calibrate.figure import plot_calibration

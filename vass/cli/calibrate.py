@@ -47,8 +47,12 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     parser.add_argument("--spacing", type=float, default=0.20, metavar="M",
                         help="grid spacing in metres (default: 0.20)")
     parser.add_argument("--camera", default=None, metavar="NAME|FILE",
-                        help="starting camera: a built-in name, a Gyroflow lens profile or a "
-                             "calib.json (default: gopro-hero5-linear-2.7k)")
+                        help="starting camera: 'auto' (the lens database entry the video's "
+                             "GoPro telemetry names; the default for such videos), an entry of "
+                             "the lens database (vass cameras), a built-in name, a Gyroflow "
+                             "profile or a calib.json, at any size of the same aspect (the "
+                             "camera matrix scaled); default without telemetry: "
+                             "gopro-hero5-linear-2.7k")
     parser.add_argument("--camera-height", type=float, default=None, metavar="H",
                         help="measured height of the lens above the floor (m); pins the focal "
                              "length where the view cannot")
@@ -121,10 +125,12 @@ def run(args: argparse.Namespace) -> int:
               f"above the floor, tilt {math.degrees(cam.pose.tilt):.2f} deg; "
               f"predicted error {stats['predicted_error_mm']['plane_rms']:.2f} mm RMS at "
               f"{stats['predicted_error_mm']['plane_height_m']:g} m")
-        if args.camera is None:
-            print(f"no --camera given: started from the built-in {DEFAULT_CAMERA} profile "
-                  "(its image size matches); the grid refined its focal length, centre and "
-                  "distortion")
+        auto = stats.get("camera_auto")
+        if auto:
+            print(auto)
+        elif args.camera is None:
+            print(f"no --camera given: started from the built-in {DEFAULT_CAMERA} profile; "
+                  "the grid refined its focal length, centre and distortion")
         if outcome.figure is not None:
             print(f"figure: {outcome.figure}")
     return 0

@@ -64,7 +64,8 @@ def format_info(info: dict) -> str:
         lines.append(f"           #{s['index']} {s['type']} {s['codec'] or ''}{extra}")
     cam = info.get("camera")
     if cam is None:
-        lines.append("camera     no GoPro telemetry in the file")
+        why = info.get("telemetry_error") or "no GoPro telemetry in the file"
+        lines.append(f"camera     {why}")
     else:
         eis = {True: "on", False: "off", None: "not recorded"}[cam["stabilised"]]
         lines.append(f"camera     {cam['brand'] or ''} {cam['model'] or '?'}, firmware "

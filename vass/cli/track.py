@@ -69,6 +69,16 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                         help="video stream index (default: the video stream)")
     detect.add_argument("--max-frames", type=int, default=None, metavar="N",
                         help="track only the first N frames")
+    timing = parser.add_argument_group("recording and timing")
+    timing.add_argument("--single-file", action="store_true",
+                        help="track only VIDEO, not every chapter of its GoPro recording")
+    timing.add_argument("--exposure-file", default=None, metavar="CSV",
+                        help="per-frame exposure table (columns frame, exposure_s); default: "
+                             "the GoPro telemetry's SHUT, else the renderer's exposure.csv "
+                             "beside the video, else calib.json's exposure")
+    timing.add_argument("--camera", default=None, metavar="ENTRY",
+                        help="lens database entry whose measured read-out to use when the "
+                             "telemetry has no SROT (default: the calibration's profile)")
     shots = parser.add_argument_group("action shots and exports")
     shots.add_argument("--action-shot", metavar="SHOT.png", default=None,
                        help="light trail (maximum over frames) with the track, grid and "
@@ -143,7 +153,7 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from calib.calibration import Calibration
-    from vass.tracking.io import write_track_csv
+    from vass.tracking.io import write_track_csv, write_track_sidecar
     from vass.tracking.pipeline import TrackingInterrupted, TrackWarning, track
     from vass_base.atomic import ensure_writable_dir
 
@@ -167,13 +177,15 @@ def run(args: argparse.Namespace) -> int:
                           method=args.centroid, transfer=args.transfer,
                           max_speed=args.max_speed,
                           interpolate_gaps=args.interpolate_gaps, stream=args.stream,
-                          max_frames=args.max_frames)
+                          max_frames=args.max_frames, single_file=args.single_file,
+                          exposure_file=args.exposure_file, camera_profile=args.camera)
         except TrackingInterrupted as exc:
             table, interrupted = exc.partial, exc
     for warning in caught:
         if issubclass(warning.category, TrackWarning):
             print(f"vass: warning: {warning.message}", file=sys.stderr)
     write_track_csv(table, args.output)
+    write_track_sidecar(table, args.output)
     if interrupted is not None:
         print(f"vass: interrupted: the {len(table)} frames tracked so far are in {args.output}",
               file=sys.stderr)

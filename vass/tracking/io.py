@@ -10,7 +10,7 @@ import pandas as pd
 from vass_base.atomic import atomic_path
 
 #: Decimals kept per column: 0.1 us for times, 0.1 um for positions, 1e-4 px for centres.
-DECIMALS = {"t": 7, "frame_time": 7, "u": 4, "v": 4, "x": 7, "y": 7, "sigma_x": 8,
+DECIMALS = {"t": 7, "frame_time": 7, "exposure": 8, "u": 4, "v": 4, "x": 7, "y": 7, "sigma_x": 8,
             "sigma_y": 8, "sigma_u": 5, "sigma_v": 5, "flux": 1, "peak": 1, "radius": 3,
             "background": 2, "threshold": 2}
 
@@ -30,3 +30,34 @@ def write_track_csv(table: pd.DataFrame, path: str | os.PathLike[str]) -> Path:
     with atomic_path(path) as tmp:
         out.to_csv(tmp, index=False, na_rep="")
     return Path(path)
+
+
+def sidecar_path(path: str | os.PathLike[str]) -> Path:
+    """``track.csv`` -> ``track.json``: the sidecar holding how the track was made."""
+    path = Path(path)
+    side = path.with_suffix(".json")
+    return side if side != path else path.with_name(path.name + ".json")
+
+
+def write_track_sidecar(table: pd.DataFrame, path: str | os.PathLike[str]) -> Path:
+    """Write the track's summary (``attrs["summary"]``) beside it: video, chapters, flag
+    counts and, under ``timing``, which source the read-out and the exposures came from."""
+    import json
+    import math
+
+    def clean(value):
+        if isinstance(value, float) and not math.isfinite(value):
+            return None
+        if isinstance(value, dict):
+            return {k: clean(v) for k, v in value.items()}
+        if isinstance(value, list | tuple):
+            return [clean(v) for v in value]
+        return value
+
+    from vass_base.atomic import write_text_atomic
+
+    summary = clean(dict(table.attrs.get("summary", {})))
+    side = sidecar_path(path)
+    write_text_atomic(side, json.dumps({"track": Path(path).name, **summary}, indent=1,
+                                       default=str) + "\n")
+    return side

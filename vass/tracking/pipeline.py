@@ -32,19 +32,22 @@ import pandas as pd
 
 from calib.calibration import Calibration
 from vass.detection import DetectionConfig, Spot, find_spots, find_spots_in_window, frame_levels
+from vass.tracking.darkroom import check_dark_room, not_dark_message
 from vass.tracking.exposure import flag_partial_exposures
 from vass.tracking.flags import AMBIGUOUS, FLAGS, MISSING, OK
+from vass.tracking.frame_timing import FrameTiming, resolve_timing
 from vass.tracking.interpolate import interpolate_gaps
 from vass.tracking.metric import plane_jacobian, scale_px_per_m, to_metres
-from vass.tracking.timing import capture_times
 from vass.tracking.tracker import LedTracker, TrackerConfig
 from vass.tracking.uncertainty import calibration_sigma, position_sigma
 from vass.video import VideoSource
+from vass.video.chapters import ChapteredSource, open_recording
+from vass.video.recording import recording_telemetry
 from vass_base.errors import InputError
 
 TRACK_COLUMNS = ("frame", "t", "u", "v", "x", "y", "flag", "sigma_x", "sigma_y")
-EXTRA_COLUMNS = ("frame_time", "sigma_u", "sigma_v", "flux", "peak", "area", "saturated",
-                 "radius", "background", "threshold")
+EXTRA_COLUMNS = ("frame_time", "exposure", "sigma_u", "sigma_v", "flux", "peak", "area",
+                 "saturated", "radius", "background", "threshold")
 
 
 class TrackWarning(UserWarning):
@@ -83,6 +86,13 @@ class TrackOptions:
         Stop after this many frames (None: the whole video).
     threads
         Decoder threads on.
+    single_file
+        Track only the file given, not every chapter of its GoPro recording.
+    exposure_file
+        A per-frame exposure table (``frame, exposure_s``) that overrides the telemetry's.
+    camera_profile
+        The lens database entry the camera is (for its measured read-out); default: the
+        calibration's ``camera_profile``.
     detection
         Detection settings.
     tracker
@@ -95,6 +105,9 @@ class TrackOptions:
     stream: int | None = None
     max_frames: int | None = None
     threads: bool = True
+    single_file: bool = False
+    exposure_file: str | None = None
+    camera_profile: str | None = None
     detection: DetectionConfig = field(default_factory=DetectionConfig)
     tracker: TrackerConfig = field(default_factory=TrackerConfig)
 
@@ -193,24 +206,29 @@ def track(video_path: str | Path, calibration: Calibration | str | Path, *,
     """
     opts = TrackOptions.from_keywords(**options)
     calib = _as_calibration(calibration)
-    with VideoSource(video_path, stream=opts.stream, threads=opts.threads) as source:
+    with open_recording(video_path, stream=opts.stream, threads=opts.threads,
+                        single_file=opts.single_file) as source:
         info = source.info
+        if (info.width, info.height) != calib.intrinsics.size:
+            check_dark_room(video_path, opts.detection, stream=opts.stream)
         calib.intrinsics.check_image_size(info.width, info.height, f"the video {source.path!r}")
+        timing = _timing(source, calib, video_path, opts)
         px_per_m = scale_px_per_m(calib, opts.marker_height)
         tracker = LedTracker(opts.tracker, px_per_m, (info.width, info.height))
         rows = _Rows()
         counts = {"lit_frames": 0, "full_frame_searches": 0}
         interrupted = False
         try:
-            _track_frames(source, calib, opts, tracker, rows, counts, recorder, progress)
+            _track_frames(source, timing, opts, tracker, rows, counts, recorder, progress)
         except KeyboardInterrupt:
             interrupted = True
         for index, spot, flag in tracker.finish():
             rows.set(index, spot, flag)
         stop = source.stop
-        table = _table(rows, calib, opts)
+        table = _table(rows, calib, timing, opts)
         summary = _summary(table, source, counts, opts, px_per_m, tracker.acquisition,
                            interrupted)
+        summary["timing"] = timing.describe()
         table.attrs["summary"] = summary
     if interrupted:
         raise TrackingInterrupted(table)
@@ -221,9 +239,7 @@ def track(video_path: str | Path, calibration: Calibration | str | Path, *,
     detected = int(table["flag"].isin((OK, AMBIGUOUS)).sum())
     if detected == 0:
         if counts["lit_frames"] == n_frames:
-            raise InputError(f"none of the {n_frames} frames of {source.path!r} is dark (lights "
-                             "on?): film the run in the dark, with the LED the only bright "
-                             "thing")
+            raise InputError(not_dark_message(source.path, n_frames, every=True))
         lit = f"; {counts['lit_frames']} frames were not dark" if counts["lit_frames"] else ""
         raise InputError(
             f"no LED found in any of the {n_frames} frames of {source.path!r} (threshold "
@@ -249,14 +265,29 @@ def track(video_path: str | Path, calibration: Calibration | str | Path, *,
     return table
 
 
-def _track_frames(source: VideoSource, calib: Calibration, opts: TrackOptions,
+def _timing(source: VideoSource | ChapteredSource, calib: Calibration, video_path: str | Path,
+            opts: TrackOptions) -> FrameTiming:
+    """The read-out and per-frame exposures of the recording (:mod:`frame_timing`)."""
+    paths = getattr(source, "paths", [Path(source.path)])
+    infos = getattr(source, "chapter_infos", [source.info])
+    try:
+        telemetry = recording_telemetry(paths, infos)
+    except InputError as exc:  # timing falls back to the calibration's; say so
+        warnings.warn(f"{exc}; capture times use the calibration's read-out and exposure",
+                      TrackWarning, stacklevel=3)
+        telemetry = None
+    return resolve_timing(calib, video_path, telemetry, exposure_file=opts.exposure_file,
+                          profile=opts.camera_profile)
+
+
+def _track_frames(source: VideoSource | ChapteredSource, timing: FrameTiming,
+                  opts: TrackOptions,
                   tracker: LedTracker, rows: _Rows, counts: dict[str, int], recorder: Any,
                   progress: bool) -> None:
     """The per-frame loop (see module docs)."""
     from tqdm import tqdm
 
     info = source.info
-    intrinsics = calib.intrinsics
     detection = opts.detection
     scratch = np.empty((info.height, info.width), np.uint8)
     total = info.frame_count
@@ -274,7 +305,8 @@ def _track_frames(source: VideoSource, calib: Calibration, opts: TrackOptions,
             rows.add(frame.time, levels.threshold)
             # The motion model runs on capture times; the LED's row moves < 10 px per frame, so
             # the last detection's row gives this frame's delay to ~0.1 ms.
-            time = frame.time + float(intrinsics.capture_delay(last_v))
+            time = frame.time + float(timing.row_delay(last_v)) \
+                + 0.5 * timing.exposure(frame.index, frame.time)
             full = tracker.needs_full_frame(frame.index) or levels.lit
             spots: list[Spot] = []
             if not full:
@@ -303,7 +335,8 @@ def _track_frames(source: VideoSource, calib: Calibration, opts: TrackOptions,
         bar.close()
 
 
-def _table(rows: _Rows, calib: Calibration, opts: TrackOptions) -> pd.DataFrame:
+def _table(rows: _Rows, calib: Calibration, timing: FrameTiming,
+           opts: TrackOptions) -> pd.DataFrame:
     """All rows as the ``track.csv`` table: times, metres and uncertainties, vectorised."""
     n = len(rows.flag)
     nan = np.full(n, np.nan)
@@ -319,11 +352,12 @@ def _table(rows: _Rows, calib: Calibration, opts: TrackOptions) -> pd.DataFrame:
     sigma_uv = np.sqrt(np.stack([column("sigma_u"), column("sigma_v")], axis=1) ** 2
                        + floor ** 2) if n else np.zeros((0, 2))
     flags = flag_partial_exposures(flags, column("flux"))
-    intrinsics = calib.intrinsics
-    t = capture_times(frame_time, uv[:, 1], intrinsics)
+    t, exposure = timing.capture_times(frame_time, uv[:, 1])
     if opts.interpolate_gaps > 0:
-        t, uv, sigma_uv, flags = interpolate_gaps(frame_time, t, uv, sigma_uv, flags,
-                                                  opts.interpolate_gaps, intrinsics.capture_delay)
+        # Each frame's mid-exposure offset goes into its "frame time", the row delay is left.
+        t, uv, sigma_uv, flags = interpolate_gaps(frame_time + 0.5 * exposure, t, uv, sigma_uv,
+                                                  flags, opts.interpolate_gaps,
+                                                  timing.row_delay)
     xy = to_metres(calib, uv, opts.marker_height)
     sigma_x = nan.copy()
     sigma_y = nan.copy()
@@ -336,7 +370,7 @@ def _table(rows: _Rows, calib: Calibration, opts: TrackOptions) -> pd.DataFrame:
     table = pd.DataFrame({
         "frame": np.arange(n, dtype=np.int64), "t": t, "u": uv[:, 0], "v": uv[:, 1],
         "x": xy[:, 0], "y": xy[:, 1], "flag": pd.Series(flags, dtype=object).astype(str),
-        "sigma_x": sigma_x, "sigma_y": sigma_y, "frame_time": frame_time,
+        "sigma_x": sigma_x, "sigma_y": sigma_y, "frame_time": frame_time, "exposure": exposure,
         "sigma_u": sigma_uv[:, 0], "sigma_v": sigma_uv[:, 1], "flux": column("flux"),
         "peak": column("peak"), "area": column("area"), "saturated": column("saturated"),
         "radius": column("radius"), "background": column("background"),
@@ -346,13 +380,14 @@ def _table(rows: _Rows, calib: Calibration, opts: TrackOptions) -> pd.DataFrame:
     return table
 
 
-def _summary(table: pd.DataFrame, source: VideoSource, counts: dict[str, int],
+def _summary(table: pd.DataFrame, source: VideoSource | ChapteredSource, counts: dict[str, int],
              opts: TrackOptions, px_per_m: float, acquisition: str,
              interrupted: bool) -> dict[str, Any]:
     info = source.info
     flags = table["flag"].value_counts().to_dict() if len(table) else {}
     return {
         "video": str(info.path), "frames": int(len(table)),
+        "chapters": [str(p) for p in getattr(source, "paths", [info.path])],
         "frames_in_index": info.frame_count, "fps": info.fps, "width": info.width,
         "height": info.height, "codec": info.codec, "pixel_format": info.pixel_format,
         "full_range": info.full_range,

@@ -137,7 +137,11 @@ def describe_recording(path: str | Path, single_file: bool = False) -> dict[str,
     offsets = chapter_offsets(infos) if len(infos) > 1 else [0.0]
     durations = [i.duration for i in infos]
     counts = [i.frame_count for i in infos]
-    telemetry = recording_telemetry(chapters, infos)
+    telemetry_error = None
+    try:
+        telemetry = recording_telemetry(chapters, infos)
+    except InputError as exc:
+        telemetry, telemetry_error = None, str(exc)
     auto = auto_camera(telemetry, first)
     return {
         "file": str(path),
@@ -171,5 +175,6 @@ def describe_recording(path: str | Path, single_file: bool = False) -> dict[str,
             "readout_source": "SROT" if telemetry.readout_time else None,
             "notes": telemetry.notes},
         "firmware": facts["firmware"],
+        "telemetry_error": telemetry_error,
         "auto_camera": {"entry": auto.entry, "reason": auto.reason},
     }

@@ -1,0 +1,58 @@
+"""Shared fixtures of the recording tests: the real GoPro file and a small chaptered clip."""
+
+from __future__ import annotations
+
+import sys
+from fractions import Fraction
+from pathlib import Path
+
+import av
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tracking"))
+
+from synthetic import Scene, camera, render  # noqa: E402
+
+KARMA = Path(__file__).resolve().parents[1] / "data" / "gopro" / "hero5-black-karma.mp4"
+
+
+def encode_with_keyframes(frames: list[np.ndarray], path: Path, gop: int = 10) -> Path:
+    """H.264 at 29.97 fps with a keyframe every ``gop`` frames (so it can be cut in chapters)."""
+    height, width = frames[0].shape
+    with av.open(str(path), "w") as out:
+        video = out.add_stream("libx264", rate=Fraction(30000, 1001))
+        video.width, video.height, video.pix_fmt = width, height, "yuv420p"
+        video.options = {"crf": "12", "preset": "veryfast", "g": str(gop),
+                         "keyint_min": str(gop), "sc_threshold": "0"}
+        for k, image in enumerate(frames):
+            buffer = np.full((height * 3 // 2, width), 128, np.uint8)
+            buffer[:height] = image
+            frame = av.VideoFrame.from_ndarray(buffer, format="yuv420p")
+            frame.pts = k
+            for packet in video.encode(frame):
+                out.mux(packet)
+        for packet in video.encode():
+            out.mux(packet)
+    return path
+
+
+@pytest.fixture(scope="session")
+def karma() -> Path:
+    """The real HERO5 Black recording (tests/data/gopro/SOURCES.txt)."""
+    assert KARMA.is_file(), "tests/data/gopro/hero5-black-karma.mp4 is part of the repository"
+    return KARMA
+
+
+@pytest.fixture(scope="session")
+def led_clip(tmp_path_factory):
+    """60 frames of the LED on a circle (640x360, dark room), keyframe every 10 frames."""
+    scene = Scene(frames=60, seed=5)
+    frames, truth = render(scene)
+    path = encode_with_keyframes(frames, tmp_path_factory.mktemp("one") / "video.mp4")
+    return path, scene, truth
+
+
+@pytest.fixture(scope="session")
+def synthetic_camera():
+    return camera
