@@ -158,7 +158,8 @@ def _entries_of(data: dict, file: str) -> list[LensEntry]:
         if _is_warped_setting(name, mode) and not base["digital_lens"]:
             # A SuperView/HyperView setting listed under a Wide 4:3 profile: GoPro's digital
             # warp of that geometry, which the profile's own numbers do not describe.
-            setting_base = {**base, "digital_lens": "gopro_superview (setting)"}
+            warp = "HyperView" if "-hyper" in name.lower() else "SuperView"
+            setting_base = {**base, "mode": warp, "digital_lens": f"gopro {warp} (setting)"}
         entries.append(LensEntry(name=name, width=w, height=h, fps=s_fps,
                                  readout_ms=float(s_readout) if s_readout is not None else None,
                                  calibrated=False, **setting_base))
