@@ -32,6 +32,9 @@ import numpy as np
 from vass_base.atomic import atomic_path
 from vass_base.errors import InputError
 
+# FFmpeg encoders of HEVC (H.265), as GoPro's HERO6 and later record it.
+HEVC_ENCODERS = ("libx265", "hevc")
+
 
 @dataclass(frozen=True)
 class EncoderSettings:
@@ -40,7 +43,7 @@ class EncoderSettings:
     Parameters
     ----------
     codec
-        FFmpeg encoder name.
+        FFmpeg encoder name: ``libx264`` (H.264, default) or ``libx265`` (HEVC, 8 bit).
     preset
         x264 preset.
     x264_params
@@ -149,11 +152,14 @@ def open_h264(path: str | Path, width: int, height: int, fps: Fraction,
             cc.color_trc = 1  # BT.709
             if settings.threads:
                 cc.thread_count = settings.threads
+            hevc = settings.codec in HEVC_ENCODERS
             options = {"preset": settings.preset, "maxrate": str(settings.maxrate),
                        "bufsize": str(settings.maxrate), "g": str(settings.gop),
-                       "profile": "high"}
+                       "profile": "main" if hevc else "high"}
             if settings.x264_params and settings.codec == "libx264":
                 options["x264-params"] = settings.x264_params
+            if hevc:  # closed GOPs (chapters cut at keyframes), and x265 quiet on stderr
+                options["x265-params"] = "log-level=error:open-gop=0"
             if settings.crf is None:
                 stream.bit_rate = settings.maxrate
             else:

@@ -30,6 +30,7 @@ from calib.calibration import Calibration
 from calib.camera import Camera
 from sim.render.dark_room import DarkRoom, render_background
 from sim.render.encoder import EncoderSettings, H264Writer, open_h264
+from sim.render.exposure import ExposureSchedule
 from sim.render.frames import FrameComposer, LedEvents
 from sim.render.grid import FloorMap, GridScene, floor_map, render_grid_image
 from sim.render.led import LedModel
@@ -63,6 +64,8 @@ class RenderOptions:
         Video seconds to render from video time 0 (None: until the run's end).
     seed
         Seed of the sensor noise (the floor's texture has ``floor.seed``).
+    exposure
+        A changing (or fixed) exposure (:mod:`sim.render.exposure`); None: the camera's.
     """
 
     clock: VideoClock = field(default_factory=lambda: VideoClock(offset=DEFAULT_CLOCK_OFFSET))
@@ -73,6 +76,14 @@ class RenderOptions:
     encoder: EncoderSettings = field(default_factory=EncoderSettings)
     duration: float | None = None
     seed: int = 0
+    exposure: ExposureSchedule | None = None
+
+    def frame_exposures(self, camera: Camera, frames: int) -> np.ndarray:
+        """Each frame's exposure (s), at most one frame period."""
+        times = self.clock.frame_time(np.arange(frames))
+        if self.exposure is None:
+            return np.full(frames, min(camera.intrinsics.exposure_time, self.clock.period))
+        return np.minimum(self.exposure.at(times), self.clock.period)
 
 
 @dataclass(frozen=True)
@@ -105,7 +116,9 @@ def frame_count(path: LedPath, camera: Camera, options: RenderOptions) -> int:
     """Frames from video time 0 to the last whose every row is exposed before the run ends."""
     clock = options.clock
     intr = camera.intrinsics
-    end = float(clock.to_video(path.end)) - intr.readout_time - intr.exposure_time
+    longest = intr.exposure_time if options.exposure is None else min(
+        options.exposure.longest, clock.period)
+    end = float(clock.to_video(path.end)) - intr.readout_time - longest
     if options.duration is not None:
         if not options.duration > 0:
             raise InputError(f"duration must be positive, got {options.duration} s")
@@ -132,7 +145,8 @@ def effective_camera(camera: Camera, clock: VideoClock) -> Camera:
 def truth_table(camera: Camera, path: LedPath, options: RenderOptions,
                 frames: int) -> pd.DataFrame:
     """``truth_px.csv``'s rows for frames 0..frames-1."""
-    table = frame_truth(camera, path, options.clock, np.arange(frames))
+    exposures = None if options.exposure is None else options.frame_exposures(camera, frames)
+    table = frame_truth(camera, path, options.clock, np.arange(frames), exposures=exposures)
     robot_t = options.clock.to_robot(table["t"].to_numpy())
     hidden = options.events.hidden(robot_t)
     led = path.led_at(robot_t)
@@ -169,8 +183,10 @@ def render_video(path: LedPath, camera: Camera, video: str | Path, options: Rend
     width, height = camera.intrinsics.size
     background = render_background(camera, options.room, options.floor, progress=progress,
                                    floor_pixels=floor)
+    schedule = None if options.exposure is None else options.exposure.clipped(
+        options.clock.period)
     composer = FrameComposer(camera, background, options.room, options.led, path, options.clock,
-                             options.events, options.seed)
+                             options.events, options.seed, exposure=schedule)
     started = time.perf_counter()
     with open_h264(video, width, height, options.clock.fps, options.encoder) as writer:
         compose_and_encode(composer, writer, frames, progress=progress)
@@ -238,6 +254,12 @@ def render_run(run: str | Path, video: str | Path, camera: Camera,
     result = render_video(path, camera, video, options, progress=progress, frames=frames,
                           floor=floor)
 
+    if options.exposure is not None:
+        exposure_table = pd.DataFrame({"frame": table["frame"],
+                                       "t": options.clock.frame_time(table["frame"].to_numpy()),
+                                       "exposure_s": options.frame_exposures(camera, frames)})
+        with atomic_path(out_dir / "exposure.csv") as tmp:
+            exposure_table.to_csv(tmp, index=False, float_format="%.12g")
     truth_px = out_dir / "truth_px.csv"
     with atomic_path(truth_px) as tmp:
         table.to_csv(tmp, index=False, float_format="%.12g")
@@ -295,6 +317,6 @@ def render_record(camera: Camera, options: RenderOptions, result: RenderResult, 
         "options": _jsonable({"led": options.led, "room": options.room,
                               "events": options.events, "floor": options.floor,
                               "encoder": options.encoder, "duration": options.duration,
-                              "seed": options.seed}),
+                              "seed": options.seed, "exposure": options.exposure}),
         **({"command_line": _jsonable(extra)} if extra else {}),
     }

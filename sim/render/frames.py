@@ -9,13 +9,14 @@ layout PyAV's ``yuv420p`` frames take.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import cv2
 import numpy as np
 
 from calib.camera import Camera
 from sim.render.dark_room import Background, DarkRoom
+from sim.render.exposure import ExposureSchedule
 from sim.render.led import LedModel, SpotPatch, led_patch
 from sim.render.noise import SCALE, NoiseBank
 from sim.render.timing import VideoClock
@@ -88,8 +89,10 @@ class FrameComposer:
     """
 
     def __init__(self, camera: Camera, background: Background, room: DarkRoom, led: LedModel,
-                 path: LedPath, clock: VideoClock, events: LedEvents, seed: int) -> None:
+                 path: LedPath, clock: VideoClock, events: LedEvents, seed: int,
+                 exposure: ExposureSchedule | None = None) -> None:
         self.camera = camera
+        self.exposure = exposure
         self.background = background
         self.room = room
         self.led = led
@@ -145,15 +148,29 @@ class FrameComposer:
             cb_plane[:] = self._quiet[h:h + h // 4].reshape(cb_plane.shape)
             cr_plane[:] = self._quiet[h + h // 4:].reshape(cr_plane.shape)
         start = float(self.clock.frame_time(frame))
-        intr = self.camera.intrinsics
+        camera, gain = self.frame_camera(start)
+        intr = camera.intrinsics
         span = intr.readout_time + intr.exposure_time
         samples = self.events.time_samples(float(self.clock.to_robot(start)),
                                            float(self.clock.to_robot(start + span)),
                                            intr.exposure_time)
-        patch = led_patch(self.camera, self.led_at, start, self.led, self.flux_at,
+        patch = led_patch(camera, self.led_at, start, self.led, self.flux_at,
                           min_samples=samples)
+        if patch is not None and gain != 1.0:
+            patch = SpotPatch(u0=patch.u0, v0=patch.v0, light=patch.light * gain)
         if patch is not None:
             self._paint_patch(patch, rng, y_plane, cb_plane, cr_plane)
+
+    def frame_camera(self, start: float) -> tuple[Camera, float]:
+        """The camera with the exposure of the frame stamped ``start`` (s), and the LED's light
+        relative to the nominal exposure (charge is light x time)."""
+        if self.exposure is None:
+            return self.camera, 1.0
+        nominal = self.camera.intrinsics.exposure_time
+        exposure = float(self.exposure.at(start))
+        camera = Camera(replace(self.camera.intrinsics, exposure_time=exposure),
+                        self.camera.pose)
+        return camera, (exposure / nominal if nominal > 0 else 1.0)
 
     def _paint_patch(self, patch: SpotPatch, rng: np.random.Generator, y_plane: np.ndarray,
                      cb_plane: np.ndarray, cr_plane: np.ndarray) -> None:

@@ -16,7 +16,8 @@ import numpy as np
 from vass_base.errors import InputError
 
 NTSC_RATES = {"29.97": Fraction(30000, 1001), "59.94": Fraction(60000, 1001),
-              "23.976": Fraction(24000, 1001), "119.88": Fraction(120000, 1001)}
+              "23.976": Fraction(24000, 1001), "119.88": Fraction(120000, 1001),
+              "239.76": Fraction(240000, 1001)}
 
 
 def parse_frame_rate(text: str | float | Fraction) -> Fraction:

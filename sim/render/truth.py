@@ -117,7 +117,7 @@ def led_pixel_path(camera: Camera, path: LedPath, clock: VideoClock,
 
 
 def frame_truth(camera: Camera, path: LedPath, clock: VideoClock, frames: np.ndarray,
-                iterations: int = 8) -> pd.DataFrame:
+                iterations: int = 8, exposures: np.ndarray | None = None) -> pd.DataFrame:
     """Where the LED's centre truly is in each frame, at its own row's mid-exposure time.
 
     Parameters
@@ -132,6 +132,8 @@ def frame_truth(camera: Camera, path: LedPath, clock: VideoClock, frames: np.nda
         Frame numbers.
     iterations
         Fixed-point iterations (each shrinks the error by ~ readout * |dv/dt| / H < 1e-2).
+    exposures
+        Each frame's own exposure (s), for a changing exposure; default the camera's.
 
     Returns
     -------
@@ -141,11 +143,13 @@ def frame_truth(camera: Camera, path: LedPath, clock: VideoClock, frames: np.nda
     frames = np.asarray(frames, dtype=int)
     intr = camera.intrinsics
     start = clock.frame_time(frames)
+    half = 0.5 * (np.full(len(frames), intr.exposure_time) if exposures is None
+                  else np.asarray(exposures, dtype=float))
     v = np.full(len(frames), 0.5 * intr.height)
     for _ in range(iterations):
-        uv = led_pixel_path(camera, path, clock, start + intr.capture_delay(v))
+        uv = led_pixel_path(camera, path, clock, start + intr.rolling_shutter_delay(v) + half)
         v = np.where(np.isfinite(uv[:, 1]), uv[:, 1], v)
-    t = start + intr.capture_delay(v)
+    t = start + intr.rolling_shutter_delay(v) + half
     uv = led_pixel_path(camera, path, clock, t)
     inside = (np.isfinite(uv).all(axis=1) & (uv[:, 0] >= -0.5) & (uv[:, 0] <= intr.width - 0.5)
               & (uv[:, 1] >= -0.5) & (uv[:, 1] <= intr.height - 0.5))

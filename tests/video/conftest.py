@@ -56,3 +56,36 @@ def led_clip(tmp_path_factory):
 @pytest.fixture(scope="session")
 def synthetic_camera():
     return camera
+
+
+def write_circle_truth(folder: Path, seconds: float = 4.0, speed: float = 0.25) -> Path:
+    """A truth.csv of a 1 m circle at ``speed`` m/s, LED 0.1 m ahead and 0.3 m up, 1 kHz."""
+    import pandas as pd
+
+    folder.mkdir(parents=True, exist_ok=True)
+    t = np.arange(0.0, seconds + 1e-9, 0.001)
+    x, y, theta = np.cos(speed * t), np.sin(speed * t), speed * t + np.pi / 2
+    pd.DataFrame({"t": t, "x": x, "y": y, "theta": theta,
+                  "led_x": x + 0.1 * np.cos(theta), "led_y": y + 0.1 * np.sin(theta),
+                  "led_z": np.full_like(t, 0.3)}).to_csv(folder / "truth.csv", index=False)
+    return folder
+
+
+@pytest.fixture(scope="session")
+def stepped_render(tmp_path_factory):
+    """2.4 s of renderer footage (the default GoPro binned 4x, 676x380) whose exposure steps
+    4x, 1/120 s -> 1/30 s, at 1.2 s; returns the video's folder."""
+    from sim.render.dark_room import DarkRoom
+    from sim.render.exposure import parse_exposure
+    from sim.render.footage import RenderOptions, render_run
+    from sim.render.placement import default_camera, scaled_intrinsics
+    from sim.render.timing import VideoClock
+
+    run = write_circle_truth(tmp_path_factory.mktemp("circle"))
+    base = default_camera()
+    camera = type(base)(scaled_intrinsics(base.intrinsics, 4), base.pose)
+    out = tmp_path_factory.mktemp("stepped") / "video.mp4"
+    options = RenderOptions(clock=VideoClock(offset=-0.5), room=DarkRoom(noise=True),
+                            duration=2.4, exposure=parse_exposure("0:1/120,1.2:1/30"))
+    render_run(run, out, camera, options)
+    return out.parent

@@ -31,8 +31,15 @@ def register(subparsers) -> argparse.ArgumentParser:
                      help="built-in camera name, a Gyroflow lens profile (JSON, as exported) or "
                           "a calib.json/camera.json (whose pose is used unless the pose options "
                           "below are given); default gopro-hero5-linear-2.7k")
-    cam.add_argument("--fps", default="29.97", metavar="RATE",
-                     help="frame rate; 29.97 means 30000/1001 exactly (default 29.97)")
+    cam.add_argument("--fps", default=None, metavar="RATE",
+                     help="frame rate; 29.97 means 30000/1001 exactly, likewise 23.976, "
+                          "59.94, 119.88, 239.76 (default: the lens database entry's rate, "
+                          "else 29.97)")
+    cam.add_argument("--exposure", default=None, metavar="SCHEDULE",
+                     help="exposure per frame: a fixed value (1/120) or steps START:EXPOSURE,"
+                          "... in video seconds (0:1/120,10:1/30 is a 4x step at 10 s); "
+                          "written to exposure.csv beside the video (default: one frame "
+                          "period, the camera's)")
     cam.add_argument("--height", type=float, metavar="M",
                      help="camera height above the floor (default 3.0)")
     cam.add_argument("--tilt", type=float, metavar="DEG",
@@ -78,6 +85,12 @@ def register(subparsers) -> argparse.ArgumentParser:
     enc.add_argument("--bitrate", type=float, metavar="MBPS",
                      help="H.264 bitrate (and VBV cap) in Mbit/s (default 60, the HERO5's; "
                           "60/N^2 with --scale N)")
+    enc.add_argument("--codec", choices=("h264", "hevc"), default="h264",
+                     help="H.264 (default, as the HERO5) or HEVC 8 bit (HERO6 on)")
+    enc.add_argument("--chapter-size", type=int, default=None, metavar="BYTES",
+                     help="split the video into GoPro-named chapters of about BYTES each "
+                          "(GH01nnnn.MP4, GH02nnnn.MP4, ... or GX for HEVC; a GoPro-named "
+                          "output such as GOPR0042.MP4 sets the family and number)")
     enc.add_argument("--crf", type=float, metavar="Q",
                      help="constant-quality mode instead (x264 CRF), capped at --bitrate")
     enc.add_argument("--preset", default="ultrafast",
@@ -109,6 +122,33 @@ def _flicker(text: str | None) -> tuple[float, float]:
         return float(hz), float(depth) if depth else 0.5
     except ValueError:
         raise InputError(f"--flicker takes HZ or HZ:DEPTH, got {text!r}") from None
+
+
+def _frame_rate(args) -> str:
+    """--fps, else the lens database entry's rate, else 29.97."""
+    if args.fps is not None:
+        return args.fps
+    from calib.lens_database import get_entry
+
+    entry = get_entry(str(args.camera))
+    if entry is not None and entry.fps:
+        for text in ("23.976", "29.97", "59.94", "119.88", "239.76"):
+            if abs(entry.fps - float(text)) < 0.01:
+                return text
+        return f"{entry.fps:g}"
+    return "29.97"
+
+
+def _split(args, video: Path) -> list[Path]:
+    """The rendered video cut into GoPro-named chapters beside it (the single file removed)."""
+    from sim.render.chapters import naming_for, split_into_chapters
+
+    family, recording = naming_for(video, "hevc" if args.codec == "hevc" else "h264")
+    chapters = split_into_chapters(video, args.chapter_size, family=family,
+                                   recording=recording, out_dir=video.parent)
+    if video not in chapters:
+        video.unlink()
+    return chapters
 
 
 def _camera(args):
@@ -151,6 +191,7 @@ def run(args: argparse.Namespace) -> int:
 
     from sim.render.dark_room import DarkRoom, SecondLight, StaticReflection
     from sim.render.encoder import EncoderSettings
+    from sim.render.exposure import parse_exposure
     from sim.render.footage import DEFAULT_CLOCK_OFFSET, RenderOptions, render_run
     from sim.render.frames import LedEvents
     from sim.render.grid import GridScene
@@ -167,7 +208,7 @@ def run(args: argparse.Namespace) -> int:
     if not bitrate > 0:
         raise InputError("--bitrate must be positive (Mbit/s)")
     camera = _camera(args)
-    clock = VideoClock(fps=parse_frame_rate(args.fps),
+    clock = VideoClock(fps=parse_frame_rate(_frame_rate(args)),
                        offset=DEFAULT_CLOCK_OFFSET if args.clock_offset is None
                        else args.clock_offset, drift_ppm=args.clock_drift_ppm)
     led = LedModel()
@@ -186,14 +227,23 @@ def run(args: argparse.Namespace) -> int:
     hz, depth = _flicker(args.flicker)
     events = LedEvents(occlusions=tuple(_interval(t) for t in args.occlude), flicker_hz=hz,
                        flicker_depth=depth)
-    encoder = EncoderSettings(preset=args.preset, crf=args.crf,
+    encoder = EncoderSettings(codec="libx265" if args.codec == "hevc" else "libx264",
+                              preset=args.preset, crf=args.crf,
                               maxrate=int(round(bitrate * 1e6)))
+    if args.chapter_size is not None and args.chapter_size <= 0:
+        raise InputError("--chapter-size must be a positive number of bytes")
+    exposure = parse_exposure(args.exposure) if args.exposure else None
     options = RenderOptions(clock=clock, led=led, room=room, events=events, floor=floor,
-                            encoder=encoder, duration=args.duration, seed=args.seed)
+                            encoder=encoder, duration=args.duration, seed=args.seed,
+                            exposure=exposure)
     argv = {k: v for k, v in vars(args).items() if not k.startswith("_")}
     result = render_run(args.run, args.output, camera, options, progress=not args.quiet,
                         extra=argv)
+    chapters = _split(args, result.video) if args.chapter_size else []
     if not args.quiet:
+        if chapters:
+            print(f"vass render: chapters {', '.join(p.name for p in chapters)}",
+                  file=sys.stderr)
         print(f"vass render: {result.frames} frames ({result.frames / float(clock.fps):.1f} s) "
               f"at {camera.intrinsics.width}x{camera.intrinsics.height}, "
               f"{result.bitrate / 1e6:.1f} Mbit/s, {result.frames / result.seconds:.1f} frames/s"

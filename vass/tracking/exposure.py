@@ -71,3 +71,25 @@ def flag_partial_exposures(flags: np.ndarray, flux: np.ndarray, edge_ratio: floa
             doubtful.append(row)
     flags[doubtful] = AMBIGUOUS
     return flags
+
+
+def flag_partial_exposures_by_setting(flags: np.ndarray, flux: np.ndarray,
+                                      exposures: np.ndarray, tolerance: float = 0.01
+                                      ) -> np.ndarray:
+    """:func:`flag_partial_exposures` within each run of frames of one exposure setting.
+
+    When the camera changes its exposure (auto exposure in a dark room), the LED's light
+    changes with it, by less than the exposure's ratio because the core is clipped (4x the
+    exposure gave 1.9x the light on the renderer's footage), so neither the raw light nor the
+    light per second compares across the change.  Each row is compared with neighbours exposed
+    alike (relative difference under ``tolerance``) only.
+    """
+    flags = np.asarray(flags, dtype=object).copy()
+    exposures = np.asarray(exposures, dtype=float)
+    if len(flags) == 0:
+        return flags
+    change = np.abs(np.diff(exposures)) > tolerance * np.maximum(exposures[:-1], 1e-12)
+    bounds = np.concatenate([[0], np.flatnonzero(change) + 1, [len(flags)]])
+    for start, end in zip(bounds[:-1], bounds[1:], strict=True):
+        flags[start:end] = flag_partial_exposures(flags[start:end], flux[start:end])
+    return flags

@@ -33,7 +33,7 @@ import pandas as pd
 from calib.calibration import Calibration
 from vass.detection import DetectionConfig, Spot, find_spots, find_spots_in_window, frame_levels
 from vass.tracking.darkroom import check_dark_room, not_dark_message
-from vass.tracking.exposure import flag_partial_exposures
+from vass.tracking.exposure import flag_partial_exposures_by_setting
 from vass.tracking.flags import AMBIGUOUS, FLAGS, MISSING, OK
 from vass.tracking.frame_timing import FrameTiming, resolve_timing
 from vass.tracking.interpolate import interpolate_gaps
@@ -351,8 +351,8 @@ def _table(rows: _Rows, calib: Calibration, timing: FrameTiming,
     floor = opts.pixel_sigma_floor
     sigma_uv = np.sqrt(np.stack([column("sigma_u"), column("sigma_v")], axis=1) ** 2
                        + floor ** 2) if n else np.zeros((0, 2))
-    flags = flag_partial_exposures(flags, column("flux"))
     t, exposure = timing.capture_times(frame_time, uv[:, 1])
+    flags = flag_partial_exposures_by_setting(flags, column("flux"), exposure)
     if opts.interpolate_gaps > 0:
         # Each frame's mid-exposure offset goes into its "frame time", the row delay is left.
         t, uv, sigma_uv, flags = interpolate_gaps(frame_time + 0.5 * exposure, t, uv, sigma_uv,
