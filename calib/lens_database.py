@@ -237,6 +237,15 @@ def measured_readout(readout_ms: float | None, fps: float | None) -> float | Non
     return float(readout_ms) / 1000.0
 
 
+def placeholder_readout(default_readout: float, fps: float | None) -> float:
+    """The read-out assumed when a profile gives none: ``default_readout``, or half a frame
+    period where that does not fit in one (100 fps and up: a sensor mode at that rate reads in
+    under a period, and half is the middle of what is possible)."""
+    if fps and default_readout >= 0.9 / fps:
+        return 0.5 / fps
+    return default_readout
+
+
 def _profile_data(entry: LensEntry) -> dict:
     return json.loads((DATABASE_DIR / entry.file).read_text(encoding="utf-8"))
 
@@ -271,8 +280,9 @@ def entry_intrinsics(entry: LensEntry | str, default_readout: float) -> Intrinsi
     base = intrinsics_from_gyroflow(_profile_data(entry), name=entry.name)
     scaled = rescale_intrinsics(base, entry.width, entry.height, what=entry.name)
     readout = measured_readout(entry.readout_ms, entry.fps)
-    return replace(scaled, name=entry.name,
-                   readout_time=readout if readout is not None else default_readout,
+    if readout is None:
+        readout = placeholder_readout(default_readout, entry.fps)
+    return replace(scaled, name=entry.name, readout_time=readout,
                    exposure_time=1.0 / entry.fps if entry.fps else scaled.exposure_time)
 
 

@@ -65,16 +65,30 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--fps must be positive, got {args.fps}")
     entries = find_entries(model=args.model, mode=args.mode, size=size, fps=args.fps)
     if args.json:
-        print(json.dumps([asdict(e) for e in entries], indent=1))
+        print_lines([json.dumps([asdict(e) for e in entries], indent=1)])
         return 0
     if not entries:
         raise InputError("no lens database entry matches these filters; loosen them (vass "
                          "cameras --model M lists a model's modes and sizes)")
+    lines = []
     for e in entries:
         fps = f"{e.fps:7.3f}" if e.fps else "      ?"
         flags = ("calibrated " if e.calibrated else "") + ("warp" if e.digital_lens else "")
-        print(f"{e.name:58s} {e.model:18s} {e.mode or '?':10s} {e.width:>5d}x{e.height:<5d} "
-              f"{fps} fps {e.note:8s} {flags}".rstrip())
+        lines.append(f"{e.name:58s} {e.model:18s} {e.mode or '?':10s} "
+                     f"{e.width:>5d}x{e.height:<5d} {fps} fps {e.note:8s} {flags}".rstrip())
     if not args.quiet:
-        print(f"{len(entries)} entries")
+        lines.append(f"{len(entries)} entries")
+    print_lines(lines)
     return 0
+
+
+def print_lines(lines: list[str]) -> None:
+    """Print to stdout; a reader that stops early (``| head``) is not an error."""
+    import os
+    import sys
+
+    try:
+        print("\n".join(lines))
+        sys.stdout.flush()
+    except BrokenPipeError:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())

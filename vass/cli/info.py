@@ -90,5 +90,7 @@ def run(args: argparse.Namespace) -> int:
     from vass.video.recording import describe_recording
 
     info = describe_recording(args.video, single_file=args.single_file)
-    print(json.dumps(info, indent=1) if args.json else format_info(info))
+    from vass.cli.cameras import print_lines
+
+    print_lines([json.dumps(info, indent=1) if args.json else format_info(info)])
     return 0
