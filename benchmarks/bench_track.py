@@ -98,6 +98,7 @@ def per_frame_work_ms(path: Path, calibration: Calibration, frames: int,
     """Milliseconds of tracking work per frame with the decoding taken out: the tracker's loop
     over frames ``start .. start + frames`` decoded into memory beforehand (one thread, as in a
     real run).  Returns the figure and the number of whole-frame searches made."""
+    from vass.tracking.frame_timing import resolve_timing
     from vass.tracking.metric import scale_px_per_m
     from vass.tracking.pipeline import TrackOptions, _Rows, _track_frames
     from vass.tracking.tracker import LedTracker
@@ -117,7 +118,8 @@ def per_frame_work_ms(path: Path, calibration: Calibration, frames: int,
                          (info.width, info.height))
     counts = {"lit_frames": 0, "full_frame_searches": 0}
     begin = time.process_time()
-    _track_frames(_FramesInMemory(info, kept), calibration, opts, tracker, _Rows(), counts,
+    timing = resolve_timing(calibration, path)
+    _track_frames(_FramesInMemory(info, kept), timing, opts, tracker, _Rows(), counts,
                   None, False)
     return 1e3 * (time.process_time() - begin) / len(kept), counts["full_frame_searches"]
 

@@ -52,6 +52,11 @@ class SampleSeries:
     times: np.ndarray
     values: np.ndarray
 
+    def __post_init__(self) -> None:
+        # Half a sample period of slack: a frame stamped a rounding error before its sample.
+        slack = 0.5 * float(np.median(np.diff(self.times))) if len(self.times) > 1 else 0.0
+        object.__setattr__(self, "_slack", slack)
+
     def __len__(self) -> int:
         return len(self.values)
 
@@ -59,9 +64,7 @@ class SampleSeries:
         """The value in force at each time of ``t`` (s): the last sample at or before it, the
         first sample before the first one."""
         t = np.asarray(t, dtype=float)
-        # Half a sample period of slack: a frame stamped a rounding error before its sample.
-        slack = 0.5 * float(np.median(np.diff(self.times))) if len(self.times) > 1 else 0.0
-        index = np.searchsorted(self.times, t + slack, side="right") - 1
+        index = np.searchsorted(self.times, t + self._slack, side="right") - 1
         return self.values[np.clip(index, 0, len(self.values) - 1)]
 
     def range(self) -> tuple[float, float] | None:
