@@ -247,5 +247,5 @@ def run(args: argparse.Namespace) -> int:
         print(f"vass render: {result.frames} frames ({result.frames / float(clock.fps):.1f} s) "
               f"at {camera.intrinsics.width}x{camera.intrinsics.height}, "
               f"{result.bitrate / 1e6:.1f} Mbit/s, {result.frames / result.seconds:.1f} frames/s"
-              f" -> {result.video}", file=sys.stderr)
+              f" -> {chapters[0].parent if chapters else result.video}", file=sys.stderr)
     return 0
