@@ -103,7 +103,8 @@ def _frame_level(luma: np.ndarray, black: float, scale: float) -> tuple[float, f
 
 
 def pick_lit_frames(path: str | Path, frame: int | None = None,
-                    max_frames: int = DEFAULT_MAX_FRAMES, progress: bool = False) -> LitImage:
+                    max_frames: int = DEFAULT_MAX_FRAMES, progress: bool = False,
+                    single_file: bool = False) -> LitImage:
     """The average of the lit frames at the start of a video (or one chosen frame).
 
     Parameters
@@ -116,6 +117,8 @@ def pick_lit_frames(path: str | Path, frame: int | None = None,
         Average at most this many lit frames.
     progress
         Show a progress bar on stderr while scanning (if stderr is a terminal).
+    single_file
+        Read only ``path``, not every chapter of its GoPro recording.
 
     Raises
     ------
@@ -130,7 +133,7 @@ def pick_lit_frames(path: str | Path, frame: int | None = None,
         raise InputError(f"--max-frames must be at least 1, got {max_frames}")
     if frame is not None and frame < 0:
         raise InputError(f"--frame must be 0 or more, got {frame}")
-    with open_recording(path) as video:
+    with open_recording(path, single_file=single_file) as video:
         info = video.info
         black = 0.0 if info.full_range else 16.0 * (info.luma_max + 1) / 256
         white = float(info.luma_max) if info.full_range else 235.0 * (info.luma_max + 1) / 256
@@ -192,10 +195,12 @@ def pick_lit_frames(path: str | Path, frame: int | None = None,
 
 
 def load_lit_image(path: str | Path, frame: int | None = None,
-                   max_frames: int = DEFAULT_MAX_FRAMES, progress: bool = False) -> LitImage:
+                   max_frames: int = DEFAULT_MAX_FRAMES, progress: bool = False,
+                   single_file: bool = False) -> LitImage:
     """The lit grid from an image file or a video (see :func:`pick_lit_frames`)."""
     if is_image_file(path):
         if frame is not None:
             raise InputError("--frame applies to videos; the input is an image")
         return read_image(path)
-    return pick_lit_frames(path, frame=frame, max_frames=max_frames, progress=progress)
+    return pick_lit_frames(path, frame=frame, max_frames=max_frames, progress=progress,
+                           single_file=single_file)

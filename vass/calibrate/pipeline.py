@@ -13,7 +13,8 @@ from vass_base.atomic import ensure_writable_dir
 from vass_base.errors import InputError
 
 
-def resolve_camera(camera: str | Path | None, source: str | Path) -> tuple[str, str | None]:
+def resolve_camera(camera: str | Path | None, source: str | Path,
+                   single_file: bool = False) -> tuple[str, str | None]:
     """The camera to start from, and why when it was chosen from the telemetry.
 
     ``"auto"``, or no camera for a video that carries GoPro telemetry, takes the lens database
@@ -38,7 +39,7 @@ def resolve_camera(camera: str | Path | None, source: str | Path) -> tuple[str, 
     from vass.video import VideoSource
     from vass.video.recording import auto_camera, recording_chapters, recording_telemetry
 
-    chapters = recording_chapters(source)
+    chapters = recording_chapters(source, single_file)
     infos = []
     for chapter in chapters:
         with VideoSource(chapter, threads=False) as video:
@@ -89,7 +90,7 @@ def calibrate_file(source: str | Path, output: str | Path, spacing: float = 0.20
                    frame: int | None = None, max_frames: int = DEFAULT_MAX_FRAMES,
                    origin: str = DEFAULT_ORIGIN, fit: FitConfig | None = None,
                    detection: DetectionConfig | None = None,
-                   progress: bool = False) -> CalibrateOutcome:
+                   progress: bool = False, single_file: bool = False) -> CalibrateOutcome:
     """Calibrate from an image or a video of the lit grid and write the results.
 
     Parameters
@@ -101,8 +102,10 @@ def calibrate_file(source: str | Path, output: str | Path, spacing: float = 0.20
     spacing
         Grid spacing (m).
     camera
-        Starting camera: a built-in name, a Gyroflow lens profile or a calib.json; None for
-        the default profile (recorded in ``calib.json`` as assumed, not given).
+        Starting camera: ``"auto"`` (from the video's GoPro telemetry), a lens database entry,
+        a built-in name, a Gyroflow lens profile or a calib.json, at any size of the same
+        aspect; None for auto with telemetry, else the default profile (recorded in
+        ``calib.json`` as assumed, not given).
     figure
         Diagnostic PNG: ``"auto"`` for ``output`` with a ``.png`` suffix, a path, or None.
     frame, max_frames
@@ -113,15 +116,18 @@ def calibrate_file(source: str | Path, output: str | Path, spacing: float = 0.20
         Options of the fit and of the detection.
     progress
         Progress bar while scanning a video.
+    single_file
+        Video only: read that file, not every chapter of its GoPro recording.
     """
     output = Path(output)
     if output.exists() and output.is_dir():
         raise InputError(f"output {str(output)!r} is a folder; give the calib.json file to write")
     ensure_writable_dir(output.parent if str(output.parent) else Path("."))
     camera_given = camera is not None and camera != "auto"
-    lit = load_lit_image(source, frame=frame, max_frames=max_frames, progress=progress)
+    lit = load_lit_image(source, frame=frame, max_frames=max_frames, progress=progress,
+                         single_file=single_file)
     size = (int(lit.image.shape[1]), int(lit.image.shape[0]))
-    camera, auto_reason = resolve_camera(camera, source)
+    camera, auto_reason = resolve_camera(camera, source, single_file)
     intrinsics = load_intrinsics(camera, size=size)
     name = Path(source).name
     result = calibrate_image(lit.image, intrinsics, spacing, detection=detection, fit=fit,

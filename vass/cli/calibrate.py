@@ -68,6 +68,8 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                        help="use frame N (0-based) instead of searching for lit frames")
     video.add_argument("--max-frames", type=int, default=30, metavar="N",
                        help="average at most N lit frames (default: 30)")
+    video.add_argument("--single-file", action="store_true",
+                       help="read only this file, not every chapter of its GoPro recording")
     fit = parser.add_argument_group("fit")
     fit.add_argument("--refine", default=None, metavar="LIST",
                      help="comma-separated intrinsics to refine (default: all, i.e. "
@@ -109,6 +111,7 @@ def run(args: argparse.Namespace) -> int:
     outcome = calibrate_file(args.source, args.output, spacing=args.spacing,
                              camera=args.camera, figure=figure,
                              frame=args.frame, max_frames=args.max_frames, origin=args.origin,
+                             single_file=args.single_file,
                              fit=config, progress=not args.quiet)
     stats = outcome.calibration.fit or {}
     for text in stats.get("warnings", []):

@@ -85,8 +85,9 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                             "scale bar")
     shots.add_argument("--strobe", metavar="STROBE.png", default=None,
                        help="stroboscopic composite: the LED every --strobe-every frames")
-    shots.add_argument("--strobe-every", type=int, default=30, metavar="N",
-                       help="frames between stroboscopic samples (default: 30, ~1 s)")
+    shots.add_argument("--strobe-every", type=int, default=None, metavar="N",
+                       help="frames between stroboscopic samples (default: one second of "
+                            "the video's frame rate, 30 at 29.97 fps, 240 at 239.76)")
     shots.add_argument("--background", metavar="IMAGE", default=None,
                        help="lit grid image under the action shots (default: grid.png beside "
                             "the video if there is one, else the dark frame)")
@@ -108,7 +109,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
 def _check_args(args: argparse.Namespace) -> None:
     from vass_base.errors import InputError
 
-    if args.strobe_every < 1:
+    if args.strobe_every is not None and args.strobe_every < 1:
         raise InputError("--strobe-every must be at least 1 frame")
     if args.interpolate_gaps < 0:
         raise InputError("--interpolate-gaps must be >= 0")
@@ -121,6 +122,13 @@ def _check_args(args: argparse.Namespace) -> None:
         if value is not None and Path(value).is_dir():
             raise InputError(f"--{option.replace('_', '-')} {value!r} is a folder; give a "
                              "file name")
+    from vass.tracking.io import sidecar_path
+
+    side = sidecar_path(args.output).resolve()
+    for given in (args.video, args.calib, args.exposure_file):
+        if given is not None and Path(given).resolve() == side:
+            raise InputError(f"the track's sidecar {side.name} would overwrite the input "
+                             f"{given}; name the output differently")
     if args.log is None and (args.alignment or args.meta):
         raise InputError("--alignment and --meta place a log's reference path; give --log too")
 
@@ -167,6 +175,8 @@ def run(args: argparse.Namespace) -> int:
     if args.action_shot or args.strobe:
         from vass.actionshot import TrailRecorder
 
+        if args.strobe and args.strobe_every is None:
+            args.strobe_every = _one_second_of_frames(args.video)
         recorder = TrailRecorder(strobe_every=args.strobe_every if args.strobe else 0)
     interrupted = None
     with warnings.catch_warnings(record=True) as caught:
@@ -208,6 +218,15 @@ def run(args: argparse.Namespace) -> int:
                                                               "interpolated") if flags.get(k))
               + f"; median position sigma {noise:.2f} mm", file=sys.stderr)
     return 0
+
+
+def _one_second_of_frames(video: str) -> int:
+    """Frames in one second of the video (its nominal rate rounded), 30 if it does not say."""
+    from vass.video import VideoSource
+
+    with VideoSource(video, threads=False) as source:
+        fps = source.info.fps
+    return max(1, round(fps)) if fps else 30
 
 
 def _controller(meta: str | None) -> str | None:
