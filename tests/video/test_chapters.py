@@ -86,3 +86,23 @@ def test_tracking_a_chaptered_recording_equals_tracking_the_single_file(chaptere
                                   atol=1e-9)
     first_chapter = vass.track(chapters[0], calib, single_file=True)
     assert len(first_chapter) < len(one)
+
+
+def test_vass_info_lists_the_chapters_and_their_starts(chaptered, capsys):
+    import json
+
+    from vass.cli.main import main
+
+    single, chapters = chaptered
+    assert main(["info", str(chapters[1]), "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert [c["file"] for c in info["chapters"]] == [str(p) for p in chapters]
+    assert info["video"]["frames"] == 60
+    starts = [c["start_s"] for c in info["chapters"]]
+    frames = [c["frames"] for c in info["chapters"]]
+    # each chapter starts where the previous one's frames end, at 30000/1001 fps
+    np.testing.assert_allclose(starts, np.r_[0, np.cumsum(frames)[:-1]] * 1001 / 30000,
+                               atol=1e-9)
+    assert info["camera"] is None and info["auto_camera"]["entry"] is None
+    assert main(["info", str(chapters[1]), "--single-file", "--json"]) == 0
+    assert len(json.loads(capsys.readouterr().out)["chapters"]) == 1
