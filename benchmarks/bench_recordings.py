@@ -96,16 +96,20 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seconds", type=float, default=4.0, help="seconds per clip")
     parser.add_argument("--repeats", type=int, default=3, help="alternating speed runs")
+    parser.add_argument("--cases", default="h264-29.97,hevc-29.97,h264-59.94,hevc-59.94",
+                        help="comma-separated codec-rate cases of part 1")
+    parser.add_argument("--part1-only", action="store_true", help="skip parts 2 and 3")
     args = parser.parse_args()
+    cases = [c.strip() for c in args.cases.split(",") if c.strip()]
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         run = _circle_truth(tmp / "run", args.seconds)
         print("== 1. codecs and rates (2.7K, HERO5 Linear entries)")
         clips = {}
-        for rate in ("29.97", "59.94"):
-            for codec in ("libx264", "libx265"):
-                name = f"{'hevc' if codec == 'libx265' else 'h264'}-{rate}"
-                clips[name] = render(run, tmp / name / "video.mp4", rate, codec, args.seconds)
+        for name in cases:
+            kind, rate = name.split("-")
+            codec = "libx265" if kind == "hevc" else "libx264"
+            clips[name] = render(run, tmp / name / "video.mp4", rate, codec, args.seconds)
         for name, video in clips.items():
             calibration = Calibration.load(video.parent / "camera.json")
             truth = pd.read_csv(video.parent / "truth_px.csv")
@@ -116,6 +120,8 @@ def main() -> None:
                   f"{acc['dt_us']:.1f} us; bare decode {decode_fps:.1f} frames/s, "
                   f"tracking {ratio:.2f} x decode", flush=True)
 
+        if args.part1_only:
+            return
         print("\n== 2. capture times through a 4x exposure step (1/120 s -> 1/30 s at 2 s)")
         video = render(run, tmp / "stepped" / "video.mp4", "29.97", "libx264", args.seconds,
                        exposure="0:1/120,2:1/30")
@@ -135,7 +141,8 @@ def main() -> None:
               f"(baseline; {nominal['dt_us'] / max(own['dt_us'], 1e-3):.0f} x larger)")
 
         print("\n== 3. chapters (H.264 29.97 footage in three GoPro-named chapters)")
-        single = clips["h264-29.97"]
+        single = clips.get("h264-29.97") or render(run, tmp / "h264-29.97" / "video.mp4",
+                                                   "29.97", "libx264", args.seconds)
         folder = tmp / "chapters"
         folder.mkdir()
         chapters = split_into_chapters(single, single.stat().st_size // 3 + 1, family="GH",

@@ -12,6 +12,7 @@ import json
 
 import numpy as np
 import pandas as pd
+import pytest
 
 import vass
 from calib.calibration import Calibration
@@ -74,3 +75,34 @@ def test_the_track_sidecar_records_the_timing_sources(stepped_render, tmp_path, 
     assert timing["readout_s"] == Calibration.load(stepped_render / "camera.json"
                                                    ).intrinsics.readout_time
     assert "exposure" in pd.read_csv(out).columns
+
+
+def test_readout_sources_in_order_of_preference(stepped_render):
+    """SROT from the telemetry first, then the lens entry's measured read-out at the
+    calibration's size, else calib.json's."""
+    from dataclasses import replace
+
+    from calib.lens_database import get_entry
+    from vass.tracking.frame_timing import resolve_timing
+    from vass.video.telemetry import SampleSeries, Telemetry
+
+    calib = Calibration.load(stepped_render / "camera.json")
+    video = stepped_render / "video.mp4"
+    assert resolve_timing(calib, video).readout_source == "calib.json"
+    # An entry with a measured read-out (26.69 ms), at the calibration's size
+    entry = get_entry("gopro-hero5black-wide-2704x1520@29970-no-eis")
+    big = replace(calib, camera=type(calib.camera)(
+        replace(calib.intrinsics, width=2704, height=1520), calib.camera.pose),
+        fit={"camera_profile": entry.name})
+    timing = resolve_timing(big, video)
+    assert timing.readout_source == f"lens profile {entry.name}"
+    assert timing.readout_time == pytest.approx(0.02669333)
+    # the same entry named for a calibration of another size is not used
+    other = replace(calib, fit={"camera_profile": entry.name})
+    assert resolve_timing(other, video).readout_source == "calib.json"
+    empty = SampleSeries(np.zeros(0), np.zeros(0))
+    telemetry = Telemetry(brand="GoPro", model="HERO9 Black", firmware=None, lens_mode=None,
+                          fov_code=None, stabilised=None, exposure=empty, iso=empty,
+                          readout_time=0.0081, payloads=1)
+    timing = resolve_timing(big, video, telemetry)
+    assert (timing.readout_source, timing.readout_time) == ("telemetry SROT", 0.0081)

@@ -123,14 +123,16 @@ def _table_lookup(table: pd.DataFrame, name: str) -> Callable[[np.ndarray, np.nd
     return exposure_of
 
 
-def _profile_readout(spec: str | None) -> tuple[float, str] | None:
-    """A database entry's measured read-out (s), None for placeholders or other cameras."""
+def _profile_readout(spec: str | None, size: tuple[int, int]) -> tuple[float, str] | None:
+    """A database entry's measured read-out (s), None for placeholders, other cameras, or an
+    entry of another size (whose read-out is another sensor mode's; ``calib.json`` then holds
+    the one :func:`calib.profiles.load_intrinsics` took for the calibration's size)."""
     if not spec:
         return None
     from calib.lens_database import get_entry, measured_readout
 
     entry = get_entry(str(spec))
-    if entry is None:
+    if entry is None or entry.size != tuple(size):
         return None
     value = measured_readout(entry.readout_ms, entry.fps)
     return None if value is None else (value, f"lens profile {entry.name}")
@@ -160,7 +162,7 @@ def resolve_timing(calibration: Calibration, video: str | Path, telemetry=None,
         readout, readout_source = float(telemetry.readout_time), "telemetry SROT"
     else:
         spec = profile or (calibration.fit or {}).get("camera_profile")
-        found = _profile_readout(spec)
+        found = _profile_readout(spec, intr.size)
         readout, readout_source = found if found else (intr.readout_time, "calib.json")
     beside = Path(video).parent / EXPOSURE_FILE
     if exposure_file is not None:
