@@ -143,18 +143,8 @@ def _payload_spans(path: str, time_offset: float = 0.0) -> tuple[list[tuple[floa
     return spans, firmware
 
 
-def _values(entry: object) -> list:
-    if isinstance(entry, dict):
-        data = entry.get("Data")
-        if data is None:
-            data = next((v for k, v in entry.items() if k.startswith("0x")
-                         and isinstance(v, list)), None)
-        return list(data) if isinstance(data, list) else []
-    return []
-
-
 def _scalar(group: dict, tag: str) -> object:
-    """A four-character tag's value anywhere in a payload (its hex key or a known name)."""
+    """A four-character tag's value anywhere in a payload (under its hex key)."""
     key = _TAG[tag]
     for entry in group.values():
         if isinstance(entry, dict) and key in entry:
@@ -162,21 +152,25 @@ def _scalar(group: dict, tag: str) -> object:
     return None
 
 
-def _series(groups: list[dict], spans: list[tuple[float, float]], names: tuple[str, ...],
+def _stream_values(group: dict, name: str | None, tag: str) -> list[float]:
+    """A per-frame stream's numbers in one payload: under telemetry-parser's ``name`` (its
+    ``Data`` list) when it knows the stream, else under the tag's hex key."""
+    entry = group.get(name) if name else None
+    if isinstance(entry, dict) and isinstance(entry.get("Data"), list):
+        data = entry["Data"]
+    else:
+        data = _scalar(group, tag)
+        data = data if isinstance(data, list) else [] if data is None else [data]
+    return [float(v) for v in data if isinstance(v, int | float)]
+
+
+def _series(groups: list[dict], spans: list[tuple[float, float]], name: str | None, tag: str,
             scale: float = 1.0) -> SampleSeries:
+    """A per-frame stream over the recording: payload k's n values spread over its span."""
     times: list[np.ndarray] = []
     values: list[np.ndarray] = []
     for group, (start, duration) in zip(groups, spans, strict=False):
-        entry = next((group[n] for n in names if n in group), None)
-        if entry is None:
-            entry = next((e for e in group.values() if isinstance(e, dict)
-                          and any(_TAG.get(n, "-") in e for n in names)), None)
-            data = [] if entry is None else next(
-                (entry[_TAG[n]] for n in names if n in _TAG and _TAG[n] in entry), [])
-            data = data if isinstance(data, list) else [data]
-        else:
-            data = _values(entry)
-        data = [float(v) for v in data if isinstance(v, int | float)]
+        data = _stream_values(group, name, tag)
         if not data:
             continue
         n = len(data)
@@ -241,12 +235,12 @@ def read_telemetry(path: str | Path, time_offset: float = 0.0) -> Telemetry | No
         notes.append(f"{len(groups)} telemetry payloads parsed for {len(spans)} in the track")
     fov = _first_text(groups, "VFOV")
     eis = _first_text(groups, "EISA") or _first_text(groups, "EISE")
-    iso = _series(groups, spans, ("ISOE",))
+    iso = _series(groups, spans, None, "ISOE")
     if not len(iso):
-        iso = _series(groups, spans, ("ISOG",), scale=100.0)
+        iso = _series(groups, spans, None, "ISOG", scale=100.0)
     return Telemetry(
         brand=brand or None, model=(model or _first_text(groups, "MINF")), firmware=firmware,
         lens_mode=FOV_MODES.get(fov or "", None), fov_code=fov,
         stabilised=None if eis is None else eis.upper() not in ("N", "NO", "OFF", "0"),
-        exposure=_series(groups, spans, ("Exposure", "SHUT")), iso=iso,
+        exposure=_series(groups, spans, "Exposure", "SHUT"), iso=iso,
         readout_time=_readout(groups), payloads=len(groups), notes=notes)
