@@ -8,15 +8,19 @@ from pathlib import Path
 
 DESCRIPTION = """\
 Track the LED through a dark-room video: one row per frame with the LED's centre in pixels
-(u, v), its capture time t (frame timestamp + the rolling-shutter delay of its row + half the
-exposure, read-out and exposure from the calibration), its position x, y (m) on the plane of
-the marker's height, a flag (ok, missing, ambiguous, interpolated) and sigma_x, sigma_y (m).
+(u, v), its capture time t (frame timestamp + the rolling-shutter delay of its row + half that
+frame's exposure; read-out and exposures from the GoPro telemetry where the file has them, see
+'recording and timing'), its position x, y (m) on the plane of the marker's height, a flag
+(ok, missing, ambiguous, interpolated) and sigma_x, sigma_y (m).  TRACK.json beside the track
+records the summary and where the timing came from.  Any chapter of a GoPro recording tracks
+the whole recording.
 
 The threshold is set from each frame's dark level and lit tape; the LED is the light that moves
 (a static reflection or lamp never becomes the track); a motion model gates the candidates and
 limits the search to a small window around the prediction, so tracking runs at the decoder's
 speed.  Exit status 2 with one line 'vass: error: ...' when nothing useful came out (not a
-video, a calibration of another size, no LED anywhere); a truncated video is tracked up to
+video, not a dark-room recording, a calibration of another size, no LED anywhere); a truncated
+video is tracked up to
 where it stops, with a warning."""
 
 EPILOG = """\
