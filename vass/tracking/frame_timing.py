@@ -56,10 +56,19 @@ class FrameTiming:
     exposure_source: str
     exposure_of: Callable[[np.ndarray, np.ndarray], np.ndarray]
     height: int
+    constant_exposure: float | None = None
 
     def exposure(self, index: int, time: float) -> float:
         """Exposure of one frame (s)."""
+        if self.constant_exposure is not None:
+            return self.constant_exposure
         return float(self.exposure_of(np.array([index]), np.array([time]))[0])
+
+    def capture_delay(self, index: int, time: float, v: float) -> float:
+        """Frame ``index``'s delay to mid-exposure of row ``v`` (s); scalar, for the
+        per-frame loop (plain floats: a few microseconds)."""
+        row = min(max(float(v), 0.0), float(self.height))
+        return self.readout_time * row / self.height + 0.5 * self.exposure(index, time)
 
     def row_delay(self, v: np.ndarray | float) -> np.ndarray:
         """Rolling-shutter delay of row ``v`` from the frame's timestamp (s)."""
@@ -178,5 +187,8 @@ def resolve_timing(calibration: Calibration, video: str | Path, telemetry=None,
     else:
         value = intr.exposure_time
         exposure_of, source = (lambda i, _t: np.full(len(i), value)), "calib.json"
+        return FrameTiming(readout_time=readout, readout_source=readout_source,
+                           exposure_source=source, exposure_of=exposure_of,
+                           height=intr.height, constant_exposure=float(value))
     return FrameTiming(readout_time=readout, readout_source=readout_source,
                        exposure_source=source, exposure_of=exposure_of, height=intr.height)

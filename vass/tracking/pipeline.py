@@ -305,8 +305,7 @@ def _track_frames(source: VideoSource | ChapteredSource, timing: FrameTiming,
             rows.add(frame.time, levels.threshold)
             # The motion model runs on capture times; the LED's row moves < 10 px per frame, so
             # the last detection's row gives this frame's delay to ~0.1 ms.
-            time = frame.time + float(timing.row_delay(last_v)) \
-                + 0.5 * timing.exposure(frame.index, frame.time)
+            time = frame.time + timing.capture_delay(frame.index, frame.time, last_v)
             full = tracker.needs_full_frame(frame.index) or levels.lit
             spots: list[Spot] = []
             if not full:
