@@ -5,7 +5,10 @@ table; the modules hold its parts as functions on arrays:
 
 - :mod:`~vass.tracking.motion` — constant-velocity Kalman filter in the image;
 - :mod:`~vass.tracking.tracker` — which spot is the LED, frame by frame, and the flags;
-- :mod:`~vass.tracking.timing` — capture time of a detection (rolling shutter, mid-exposure);
+- :mod:`~vass.tracking.timing` — capture time of a detection with one exposure for all frames;
+- :mod:`~vass.tracking.frame_timing` — the read-out and each frame's own exposure, and where
+  they came from (telemetry SHUT/SROT, an exposure table, the lens profile, ``calib.json``);
+- :mod:`~vass.tracking.darkroom` — the "not a dark-room recording" check;
 - :mod:`~vass.tracking.metric` — pixels to metres on the marker's plane, and the Jacobian;
 - :mod:`~vass.tracking.uncertainty` — ``sigma_x, sigma_y`` per row;
 - :mod:`~vass.tracking.interpolate` — optional gap filling, flagged ``interpolated``.
