@@ -270,6 +270,10 @@ def _timing(source: VideoSource | ChapteredSource, calib: Calibration, video_pat
     """The read-out and per-frame exposures of the recording (:mod:`frame_timing`)."""
     paths = getattr(source, "paths", [Path(source.path)])
     infos = getattr(source, "chapter_infos", [source.info])
+    if not any(" data " in text for info in infos for text in info.streams):
+        # No data stream, no GPMF: skip opening the files again (~0.2 s per 2.7K file).
+        return resolve_timing(calib, video_path, None, exposure_file=opts.exposure_file,
+                              profile=opts.camera_profile)
     try:
         telemetry = recording_telemetry(paths, infos)
     except InputError as exc:  # timing falls back to the calibration's; say so
