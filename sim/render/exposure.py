@@ -2,11 +2,12 @@
 
 ``--exposure 1/120`` fixes every frame's exposure; ``--exposure 0:1/120,10:1/30`` starts at
 1/120 s and steps to 1/30 s from video time 10 s (a 4x step).  Each frame takes the value in
-force at its timestamp.  The LED's collected light scales with the exposure (charge is light x
-time; relative to the camera's nominal exposure, at which the LED's brightness is specified), so
-a longer exposure makes a brighter, longer streak, as on the sensor.  The renderer writes the
-schedule's per-frame values to ``exposure.csv`` beside the video (``frame, t, exposure_s``), the
-synthetic counterpart of the GoPro telemetry's SHUT.
+force at its timestamp.  All collected light scales with the exposure (charge is light x time,
+relative to the camera's nominal exposure, at which the scene's brightness is specified): the
+LED makes a brighter, longer streak, and the faint floor, a reflection and a static light rise
+with the dark level, as on the sensor (there is no ISO: the gain stays the same).  The
+renderer writes the schedule's per-frame values to ``exposure.csv`` beside the video (``frame,
+t, exposure_s``), the synthetic counterpart of the GoPro telemetry's SHUT.
 """
 
 from __future__ import annotations

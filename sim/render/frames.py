@@ -15,7 +15,7 @@ import cv2
 import numpy as np
 
 from calib.camera import Camera
-from sim.render.dark_room import Background, DarkRoom
+from sim.render.dark_room import Background, DarkRoom, background_from_linear
 from sim.render.exposure import ExposureSchedule
 from sim.render.led import LedModel, SpotPatch, led_patch
 from sim.render.noise import SCALE, NoiseBank
@@ -80,6 +80,33 @@ class LedEvents:
         return np.where(self.hidden(robot_time), 0.0, factor)
 
 
+# Static frames kept for as many exposure values (each ~90 MB at 2.7K; a schedule that
+# returns to a value beyond these recomputes it, ~1 s).
+_KEPT_STATICS = 4
+
+
+@dataclass(frozen=True)
+class _Static:
+    """A static frame ready to compose: the background and its noise scales or its codes."""
+
+    background: Background
+    sy: np.ndarray | None
+    scb: np.ndarray | None
+    scr: np.ndarray | None
+    quiet: np.ndarray | None
+
+    @classmethod
+    def of(cls, background: Background, noise: bool) -> _Static:
+        if noise:
+            return cls(background, background.sigma_y / SCALE, background.sigma_cb / SCALE,
+                       background.sigma_cr / SCALE, None)
+        width = background.y.shape[1]
+        quiet = np.concatenate([cv2.convertScaleAbs(background.y),
+                                cv2.convertScaleAbs(background.cb).reshape(-1, width),
+                                cv2.convertScaleAbs(background.cr).reshape(-1, width)])
+        return cls(background, None, None, None, quiet)
+
+
 class FrameComposer:
     """Builds frame n's Y'CbCr buffer from a precomputed background.
 
@@ -106,13 +133,8 @@ class FrameComposer:
             rng = np.random.default_rng([seed, 1])
             self.bank_y = NoiseBank.draw(height, width, rng)
             self.bank_c = NoiseBank.draw(height // 2, width // 2, rng)
-            self._sy = background.sigma_y / SCALE
-            self._scb = background.sigma_cb / SCALE
-            self._scr = background.sigma_cr / SCALE
-        else:
-            self._quiet = np.concatenate([cv2.convertScaleAbs(background.y),
-                                          cv2.convertScaleAbs(background.cb).reshape(-1, width),
-                                          cv2.convertScaleAbs(background.cr).reshape(-1, width)])
+        # The static frame per light gain (1 = the nominal exposure), most recent last.
+        self._statics: dict[float, _Static] = {1.0: _Static.of(background, room.noise)}
 
     def led_at(self, video_time: np.ndarray) -> np.ndarray:
         """LED position (..., 3) (m) at video times."""
@@ -138,17 +160,18 @@ class FrameComposer:
         """
         h = self.height
         rng = np.random.default_rng([self.seed, 2, frame])
-        bg = self.background
-        if self.room.noise:
-            _noisy(bg.y, self._sy, self.bank_y.window(frame, rng), y_plane)
-            _noisy(bg.cb, self._scb, self.bank_c.window(2 * frame, rng), cb_plane)
-            _noisy(bg.cr, self._scr, self.bank_c.window(2 * frame + 1, rng), cr_plane)
-        else:
-            y_plane[:] = self._quiet[:h]
-            cb_plane[:] = self._quiet[h:h + h // 4].reshape(cb_plane.shape)
-            cr_plane[:] = self._quiet[h + h // 4:].reshape(cr_plane.shape)
         start = float(self.clock.frame_time(frame))
         camera, gain = self.frame_camera(start)
+        static = self._static(gain)
+        bg = static.background
+        if self.room.noise:
+            _noisy(bg.y, static.sy, self.bank_y.window(frame, rng), y_plane)
+            _noisy(bg.cb, static.scb, self.bank_c.window(2 * frame, rng), cb_plane)
+            _noisy(bg.cr, static.scr, self.bank_c.window(2 * frame + 1, rng), cr_plane)
+        else:
+            y_plane[:] = static.quiet[:h]
+            cb_plane[:] = static.quiet[h:h + h // 4].reshape(cb_plane.shape)
+            cr_plane[:] = static.quiet[h + h // 4:].reshape(cr_plane.shape)
         intr = camera.intrinsics
         span = intr.readout_time + intr.exposure_time
         samples = self.events.time_samples(float(self.clock.to_robot(start)),
@@ -159,7 +182,19 @@ class FrameComposer:
         if patch is not None and gain != 1.0:
             patch = SpotPatch(u0=patch.u0, v0=patch.v0, light=patch.light * gain)
         if patch is not None:
-            self._paint_patch(patch, rng, y_plane, cb_plane, cr_plane)
+            self._paint_patch(patch, bg, rng, y_plane, cb_plane, cr_plane)
+
+    def _static(self, gain: float) -> _Static:
+        """The static frame with its light scaled by ``gain`` (every light of the room is
+        collected for the frame's exposure); the last few gains are kept."""
+        key = round(float(gain), 9)
+        if key not in self._statics:
+            if len(self._statics) >= _KEPT_STATICS:
+                self._statics.pop(next(k for k in self._statics if k != 1.0))
+            nominal = self._statics[1.0].background
+            scaled = background_from_linear((nominal.linear * np.float32(key)), self.room)
+            self._statics[key] = _Static.of(scaled, self.room.noise)
+        return self._statics[key]
 
     def frame_camera(self, start: float) -> tuple[Camera, float]:
         """The camera with the exposure of the frame stamped ``start`` (s), and the LED's light
@@ -172,11 +207,12 @@ class FrameComposer:
                         self.camera.pose)
         return camera, (exposure / nominal if nominal > 0 else 1.0)
 
-    def _paint_patch(self, patch: SpotPatch, rng: np.random.Generator, y_plane: np.ndarray,
-                     cb_plane: np.ndarray, cr_plane: np.ndarray) -> None:
+    def _paint_patch(self, patch: SpotPatch, background: Background,
+                     rng: np.random.Generator, y_plane: np.ndarray, cb_plane: np.ndarray,
+                     cr_plane: np.ndarray) -> None:
         ph, pw = patch.light.shape
         v0, u0 = patch.v0, patch.u0
-        linear = (self.background.linear[v0:v0 + ph, u0:u0 + pw].astype(float)
+        linear = (background.linear[v0:v0 + ph, u0:u0 + pw].astype(float)
                   + patch.light[..., None] * np.asarray(self.led.colour))
         if self.room.noise:
             fw, rn = self.room.full_well, self.room.read_noise

@@ -106,3 +106,14 @@ def test_readout_sources_in_order_of_preference(stepped_render):
                           readout_time=0.0081, payloads=1)
     timing = resolve_timing(big, video, telemetry)
     assert (timing.readout_source, timing.readout_time) == ("telemetry SROT", 0.0081)
+
+
+def test_the_dark_level_follows_the_exposure(stepped_render):
+    """All the room's light is collected for the frame's exposure: the tracker's measured dark
+    level is higher after the 4x step (gain 0.25 -> 1.0 of the nominal exposure)."""
+    table = _track(stepped_render)
+    before = table.loc[table["exposure"] < 0.01, "background"].median()
+    after = table.loc[table["exposure"] > 0.03, "background"].median()
+    # Measured 20.4 -> 30.9 DN (4x the light is ~3x the code above black at this level of
+    # the sRGB curve); 3 DN is over 4 times the frame-to-frame spread (< 0.8 DN RMS).
+    assert after > before + 3.0, (before, after)
