@@ -288,15 +288,21 @@ def entry_intrinsics(entry: LensEntry | str, default_readout: float) -> Intrinsi
 
 def entries_that_fit(size: tuple[int, int], model: str | None = None,
                      mode: str | None = None, limit: int = 6) -> list[LensEntry]:
-    """Entries for an image of ``size``: the same model and mode if any, else any at that size.
-
-    Used in the message that refuses a profile of another aspect.
+    """Entries for an image of ``size``: of the same model and mode (then model) at that size,
+    then of that aspect; else any at that size or aspect.  Warped (SuperView) entries are left
+    out.  Used in the message that refuses a profile of another aspect.
     """
-    for filters in ({"model": model, "mode": mode}, {"model": model}, {}):
-        found = find_entries(size=size, **filters)
-        if found:
-            return found[:limit]
-    return [e for e in load_database() if same_aspect(e.size, size)][:limit]
+    tries = ({"model": model, "mode": mode}, {"model": model}) if model else ()
+    for filters in tries:  # the same camera first: this size, then this aspect
+        for exact in (True, False):
+            found = [e for e in find_entries(**filters)
+                     if not e.digital_lens and (e.size == tuple(size) if exact
+                                                else same_aspect(e.size, size))]
+            if found:
+                return found[:limit]
+    found = [e for e in find_entries(size=size) if not e.digital_lens]
+    return found[:limit] or [e for e in load_database()
+                             if not e.digital_lens and same_aspect(e.size, size)][:limit]
 
 
 def pick_entry(model: str, mode: str | None, size: tuple[int, int], fps: float | None,
