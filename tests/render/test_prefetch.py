@@ -36,10 +36,16 @@ def test_an_error_on_the_composing_thread_reaches_the_consumer():
 
 
 def test_leaving_early_stops_the_worker():
-    before = threading.active_count()
+    # the worker by its name: other threads of the session (a library's monitor thread, say)
+    # may come and go meanwhile
+    def workers():
+        return [t for t in threading.enumerate() if t.name == "compose-frames" and t.is_alive()]
+
+    before = len(workers())
     with composed_frames(_stamp, 10_000, 64, 32, ahead=2) as frames:
         next(frames)
-    assert threading.active_count() == before
+        assert len(workers()) == before + 1
+    assert len(workers()) == before
 
 
 def test_planes_of_a_video_frame_take_the_composers_bytes(gopro_camera):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from pathlib import Path
 from typing import Any
 
 DESCRIPTION = """\
@@ -49,8 +50,11 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
         description=DESCRIPTION, epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("track", help="track.csv from 'vass track' (video clock)")
-    parser.add_argument("log", help="robot log: .csv, .mat, .bag, .db3, .mcap or a ROS 2 bag "
-                                    "folder")
+    parser.add_argument("log", nargs="+", metavar="LOG",
+                        help="robot log: .csv, .mat, .bag, .db3, .mcap or a ROS 2 bag folder; "
+                             "for a track of several robots, NAME=LOG for each (each robot is "
+                             "matched to the log that fits it: DIR/NAME/ and "
+                             "DIR/assignment.json)")
     parser.add_argument("-o", "--output", required=True, metavar="DIR",
                         help="report folder (created if needed)")
     read = parser.add_argument_group("reading the log")
@@ -115,7 +119,9 @@ def run(args: argparse.Namespace) -> int:
         options["lever_arm"] = tuple(args.lever_arm)
     if args.no_lever_arm:
         options["lever_arm"] = (0.0, 0.0)
-    result = align_files(args.track, args.log, args.output, figures=not args.no_figures,
+    if len(args.log) > 1 or "=" in args.log[0] and not Path(args.log[0]).exists():
+        return _align_several(args, options)
+    result = align_files(args.track, args.log[0], args.output, figures=not args.no_figures,
                          bag_format=None if args.bag == "none" else args.bag,
                          progress=not args.quiet, **options)
     # its warnings reached stderr as they were raised (vass.cli.main prints every VassWarning)
@@ -123,6 +129,50 @@ def run(args: argparse.Namespace) -> int:
         print(f"vass: warning: unreliable: {note}", file=sys.stderr)
     if not args.quiet:
         print(summary(result.report, args.output))
+    return 0
+
+
+def _named_logs(items: list[str]) -> dict[str, str]:
+    """``NAME=LOG`` pairs, each name once."""
+    from vass_base.errors import InputError
+
+    logs: dict[str, str] = {}
+    for item in items:
+        name, sep, path = item.partition("=")
+        if not sep or not name.strip() or not path.strip():
+            raise InputError(f"{item!r} is not NAME=LOG; with several logs give each as "
+                             "NAME=LOG, e.g. alpha=alpha.csv beta=beta.bag")
+        if name.strip() in logs:
+            raise InputError(f"the name {name.strip()!r} is given to two logs")
+        logs[name.strip()] = path.strip()
+    return logs
+
+
+def _align_several(args: argparse.Namespace, options: dict[str, Any]) -> int:
+    """Several robots: match each to its log, then write one report folder per log."""
+    import pandas as pd
+
+    from vass.alignment.align_log import align_files
+    from vass.alignment.identity import assign_logs
+    from vass.formats.track_csv import read_track
+    from vass_base.atomic import ensure_writable_dir, write_json_atomic
+
+    logs = _named_logs(args.log)
+    table = pd.read_csv(args.track)
+    assignment = assign_logs(table, logs, **options)
+    out = ensure_writable_dir(args.output)
+    for robot, name in assignment.pairs.items():
+        rows = read_track(table, robot=None if robot == "the LED" else robot)
+        align_files(rows, logs[name], out / name, figures=not args.no_figures,
+                    bag_format=None if args.bag == "none" else args.bag, **options)
+    write_json_atomic(assignment.to_json(), out / "assignment.json")
+    if not args.quiet:
+        margin = "only one log fits" if assignment.margin == float("inf") else \
+            f"margin {assignment.margin:.1f}x"
+        for robot, name in assignment.pairs.items():
+            print(f"{robot} -> {name} ({name}/alignment.json)")
+        print(f"assignment     {margin} (runner-up's residual over the assigned one's; "
+              f"{args.output}/assignment.json)")
     return 0
 
 

@@ -49,8 +49,12 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     parser.add_argument("--spacing", type=float, default=0.20, metavar="M",
                         help="grid spacing in metres (default: 0.20)")
     parser.add_argument("--camera", default=None, metavar="NAME|FILE",
-                        help="starting camera: a built-in name, a Gyroflow lens profile or a "
-                             "calib.json (default: gopro-hero5-linear-2.7k)")
+                        help="starting camera: 'auto' (the lens database entry the video's "
+                             "GoPro telemetry names; the default for such videos), an entry of "
+                             "the lens database (vass cameras), a built-in name, a Gyroflow "
+                             "profile or a calib.json, at any size of the same aspect (the "
+                             "camera matrix scaled); default without telemetry: "
+                             "gopro-hero5-linear-2.7k")
     parser.add_argument("--camera-height", type=float, default=None, metavar="H",
                         help="measured height of the lens above the floor (m); pins the focal "
                              "length where the view cannot")
@@ -66,6 +70,8 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                        help="use frame N (0-based) instead of searching for lit frames")
     video.add_argument("--max-frames", type=int, default=30, metavar="N",
                        help="average at most N lit frames (default: 30)")
+    video.add_argument("--single-file", action="store_true",
+                       help="read only this file, not every chapter of its GoPro recording")
     fit = parser.add_argument_group("fit")
     fit.add_argument("--refine", default=None, metavar="LIST",
                      help="comma-separated intrinsics to refine (default: all, i.e. "
@@ -104,6 +110,7 @@ def run(args: argparse.Namespace) -> int:
     outcome = calibrate_file(args.source, args.output, spacing=args.spacing,
                              camera=args.camera, figure=figure,
                              frame=args.frame, max_frames=args.max_frames, origin=args.origin,
+                             single_file=args.single_file,
                              fit=config, progress=not args.quiet)
     stats = outcome.calibration.fit or {}
     for text in stats.get("warnings", []):
@@ -120,10 +127,12 @@ def run(args: argparse.Namespace) -> int:
               f"above the floor, tilt {math.degrees(cam.pose.tilt):.2f} deg; "
               f"predicted error {stats['predicted_error_mm']['plane_rms']:.2f} mm RMS at "
               f"{stats['predicted_error_mm']['plane_height_m']:g} m")
-        if args.camera is None:
-            print(f"no --camera given: started from the built-in {DEFAULT_CAMERA} profile "
-                  "(its image size matches); the grid refined its focal length, centre and "
-                  "distortion")
+        auto = stats.get("camera_auto")
+        if auto:
+            print(auto)
+        elif args.camera is None:
+            print(f"no --camera given: started from the built-in {DEFAULT_CAMERA} profile; "
+                  "the grid refined its focal length, centre and distortion")
         if outcome.figure is not None:
             print(f"figure: {outcome.figure}")
     return 0

@@ -10,20 +10,25 @@ from calib.marker import LED_HEIGHT_M
 
 DESCRIPTION = """\
 Track the LED through a dark-room video: one row per frame with the LED's centre in pixels
-(u, v), its capture time t (frame timestamp + the rolling-shutter delay of its row + half the
-exposure, read-out and exposure from the calibration), its position x, y (m) on the plane of
-the marker's height, a flag (ok, missing, ambiguous, interpolated) and sigma_x, sigma_y (m).
+(u, v), its capture time t (frame timestamp + the rolling-shutter delay of its row + half that
+frame's exposure; read-out and exposures from the GoPro telemetry where the file has them, see
+'recording and timing'), its position x, y (m) on the plane of the marker's height, a flag
+(ok, missing, ambiguous, interpolated) and sigma_x, sigma_y (m).  TRACK.json beside the track
+records the summary and where the timing came from.  Any chapter of a GoPro recording tracks
+the whole recording.
 
 The threshold is set from each frame's dark level and lit tape; the LED is the light that moves
 (a static reflection or lamp never becomes the track); a motion model gates the candidates and
 limits the search to a small window around the prediction, so tracking runs at the decoder's
-speed.  Beside the track, TRACK.json says how it was made and whether it is complete.
+speed.  Beside the track, TRACK.json says how it was made (and where each frame's read-out and
+exposure came from) and whether it is complete.
 
 Exit status: 0 done; 2 with one line 'vass: error: ...' when nothing useful came out (not a
-video, a calibration of another size, no LED anywhere) and nothing is written; 3 when the video
-is damaged or truncated: the frames that decode are tracked, and TRACK.json counts the frames
-lost; 130 (Ctrl-C), 143 (SIGTERM) or 129 (SIGHUP) when interrupted: the rows tracked so far go
-to TRACK.partial.csv, and an earlier complete TRACK.csv is left as it was."""
+video, not a dark-room recording, a calibration of another size, no LED anywhere) and nothing
+is written; 3 when the video is damaged or truncated: the frames that decode are tracked, and
+TRACK.json counts the frames lost; 130 (Ctrl-C), 143 (SIGTERM) or 129 (SIGHUP) when
+interrupted: the rows tracked so far go to TRACK.partial.csv, and an earlier complete TRACK.csv
+is left as it was."""
 
 EPILOG = """\
 examples:
@@ -76,14 +81,25 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                         help="video stream index (default: the video stream)")
     detect.add_argument("--max-frames", type=int, default=None, metavar="N",
                         help="track only the first N frames")
+    timing = parser.add_argument_group("recording and timing")
+    timing.add_argument("--single-file", action="store_true",
+                        help="track only VIDEO, not every chapter of its GoPro recording")
+    timing.add_argument("--exposure-file", default=None, metavar="CSV",
+                        help="per-frame exposure table (columns frame, exposure_s); default: "
+                             "the GoPro telemetry's SHUT, else the renderer's exposure.csv "
+                             "beside the video, else calib.json's exposure")
+    timing.add_argument("--camera", default=None, metavar="ENTRY",
+                        help="lens database entry whose measured read-out to use when the "
+                             "telemetry has no SROT (default: the calibration's profile)")
     shots = parser.add_argument_group("action shots and exports")
     shots.add_argument("--action-shot", metavar="SHOT.png", default=None,
                        help="light trail (maximum over frames) with the track, grid and "
                             "scale bar")
     shots.add_argument("--strobe", metavar="STROBE.png", default=None,
                        help="stroboscopic composite: the LED every --strobe-every frames")
-    shots.add_argument("--strobe-every", type=int, default=30, metavar="N",
-                       help="frames between stroboscopic samples (default: 30, ~1 s)")
+    shots.add_argument("--strobe-every", type=int, default=None, metavar="N",
+                       help="frames between stroboscopic samples (default: one second of "
+                            "the video's frame rate, 30 at 29.97 fps, 240 at 239.76)")
     shots.add_argument("--background", metavar="IMAGE", default=None,
                        help="lit grid image under the action shots (default: grid.png beside "
                             "the video if there is one, else the dark frame)")
@@ -108,7 +124,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
 def _check_args(args: argparse.Namespace) -> None:
     from vass_base.errors import InputError
 
-    if args.strobe_every < 1:
+    if args.strobe_every is not None and args.strobe_every < 1:
         raise InputError("--strobe-every must be at least 1 frame")
     # the tracking options (gaps, frames, speed, height, threshold) are checked once, by the
     # library, before the first frame
@@ -117,6 +133,13 @@ def _check_args(args: argparse.Namespace) -> None:
         if value is not None and Path(value).is_dir():
             raise InputError(f"--{option.replace('_', '-')} {value!r} is a folder; give a "
                              "file name")
+    from vass.formats.track_csv import sidecar_path
+
+    side = sidecar_path(args.output).resolve()
+    for given in (args.video, args.calib, args.exposure_file):
+        if given is not None and Path(given).resolve() == side:
+            raise InputError(f"the track's sidecar {side.name} would overwrite the input "
+                             f"{given}; name the output differently")
     if args.log is None and (args.alignment or args.meta):
         raise InputError("--alignment and --meta place a log's reference path; give --log too")
     for option in ("video", "calib", "background", "log", "meta", "alignment"):
@@ -191,6 +214,8 @@ def run(args: argparse.Namespace) -> int:
     if args.action_shot or args.strobe:
         from vass.actionshot import TrailRecorder
 
+        if args.strobe and args.strobe_every is None:
+            args.strobe_every = _one_second_of_frames(args.video)
         # every input of the action shots is read now, not after minutes of tracking
         shots = _ShotInputs(background=_read_background(background_path,
                                                         calibration.image_size),
@@ -204,7 +229,8 @@ def run(args: argparse.Namespace) -> int:
                           method=args.centroid, transfer=args.transfer,
                           max_speed=args.max_speed,
                           interpolate_gaps=args.interpolate_gaps, stream=args.stream,
-                          max_frames=args.max_frames)
+                          max_frames=args.max_frames, single_file=args.single_file,
+                          exposure_file=args.exposure_file, camera_profile=args.camera)
         except TrackingInterrupted as exc:
             return _keep_partial(args, exc)
     for warning in caught:
@@ -302,6 +328,15 @@ def _reference(args: argparse.Namespace) -> dict:
     controller = _controller(meta)
     name = f"{controller.upper()} run ({Path(args.video).name})" if controller else None
     return {"reference": reference, "name": name}
+
+
+def _one_second_of_frames(video: str) -> int:
+    """Frames in one second of the video (its nominal rate rounded), 30 if it does not say."""
+    from vass.video import VideoSource
+
+    with VideoSource(video, threads=False) as source:
+        fps = source.info.fps
+    return max(1, round(fps)) if fps else 30
 
 
 def _controller(meta: str | None) -> str | None:

@@ -20,7 +20,8 @@ MEASURED_FLAGS = ("ok",)
 MIN_TRACK_ROWS = 10
 
 
-def read_track(track: str | os.PathLike[str] | pd.DataFrame) -> pd.DataFrame:
+def read_track(track: str | os.PathLike[str] | pd.DataFrame,
+               robot: str | None = None) -> pd.DataFrame:
     """Read and check a camera track.
 
     Parameters
@@ -28,6 +29,9 @@ def read_track(track: str | os.PathLike[str] | pd.DataFrame) -> pd.DataFrame:
     track
         Path of a ``track.csv`` or a DataFrame with its columns (at least ``t, x, y``; ``flag``
         defaults to ``ok``, ``sigma_x, sigma_y`` to NaN, ``frame`` to the row number).
+    robot
+        For a track of several robots (a ``robot`` column, from a marker file): the robot whose
+        rows to take; None when the track holds one robot.
 
     Returns
     -------
@@ -48,6 +52,7 @@ def read_track(track: str | os.PathLike[str] | pd.DataFrame) -> pd.DataFrame:
     table = track.copy()
     table.columns = [str(c).strip() for c in table.columns]
     _check_not_a_log(table, source)
+    table = _one_robot(table, robot, source)
     missing = [c for c in ("t", "x", "y") if c not in table.columns]
     if missing:
         raise InputError(f"{source} has no column {', '.join(missing)}; expected the columns "
@@ -88,6 +93,32 @@ def read_track(track: str | os.PathLike[str] | pd.DataFrame) -> pd.DataFrame:
 
 #: Columns of a robot log that a track never has: a file holding them was given as the track.
 _LOG_ONLY_COLUMNS = ("theta", "v_r", "omega_r", "x_r", "y_r", "omega")
+
+
+def track_robots(track: pd.DataFrame) -> list[str]:
+    """The robots a track holds, in order of first appearance (empty: a single-LED track).
+
+    Parameters
+    ----------
+    track
+        A track table.
+    """
+    if "robot" not in track.columns:
+        return []
+    return [str(name) for name in pd.unique(track["robot"].astype(str))]
+
+
+def _one_robot(table: pd.DataFrame, robot: str | None, source: str) -> pd.DataFrame:
+    names = track_robots(table)
+    if robot is None:
+        if len(names) > 1:
+            raise InputError(f"{source} holds several robots ({', '.join(names)}); name one, or "
+                             "give each robot's log as NAME=LOG to match them")
+        return table
+    if robot not in names:
+        raise InputError(f"{source} has no robot {robot!r} (it has: "
+                         f"{', '.join(names) or 'one unnamed LED'})")
+    return table[table["robot"].astype(str) == robot].reset_index(drop=True)
 
 
 def _read_csv(path: Path, source: str) -> pd.DataFrame:
@@ -145,7 +176,7 @@ def _numeric(column: pd.Series, name: str, source: str) -> pd.Series:
 
 
 #: Decimals kept per column: 0.1 us for times, 0.1 um for positions, 1e-4 px for centres.
-DECIMALS = {"t": 7, "frame_time": 7, "u": 4, "v": 4, "x": 7, "y": 7, "sigma_x": 8,
+DECIMALS = {"t": 7, "frame_time": 7, "exposure": 8, "u": 4, "v": 4, "x": 7, "y": 7, "sigma_x": 8,
             "sigma_y": 8, "sigma_u": 5, "sigma_v": 5, "flux": 1, "peak": 1, "radius": 3,
             "background": 2, "threshold": 2}
 

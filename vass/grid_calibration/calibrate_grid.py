@@ -51,6 +51,55 @@ class CalibrateOutcome:
         return self.result.calibration
 
 
+def resolve_camera(camera: str | Path | None, source: str | Path,
+                   single_file: bool = False) -> tuple[str, str | None]:
+    """The camera to start from, and why when it was chosen from the telemetry.
+
+    ``"auto"``, or no camera for a video that carries GoPro telemetry, takes the lens database
+    entry the telemetry names (:func:`vass.video.recording.auto_camera`); no camera otherwise
+    takes :data:`calib.profiles.DEFAULT_CAMERA`.
+
+    Parameters
+    ----------
+    camera
+        What was asked for: None, ``"auto"``, or a name or file (returned as it is).
+    source
+        The image or video of the grid.
+    single_file
+        Video only: read that file, not every chapter of its GoPro recording.
+
+    Raises
+    ------
+    InputError
+        ``"auto"`` for a file whose telemetry names no camera of the database.
+    """
+    if camera is not None and str(camera) != "auto":
+        return str(camera), None
+    from vass.grid_calibration.frames import is_image_file
+    from vass.video.telemetry import has_gpmf
+
+    if is_image_file(source) or not has_gpmf(source):
+        if camera == "auto":
+            raise InputError(f"camera 'auto' needs a video with GoPro telemetry; {source} has "
+                             "none: name the camera (vass cameras lists the database)")
+        return DEFAULT_CAMERA, None
+    from vass.video import VideoSource
+    from vass.video.recording import auto_camera, recording_chapters, recording_telemetry
+
+    chapters = recording_chapters(source, single_file)
+    infos = []
+    for chapter in chapters:
+        with VideoSource(chapter, threads=False) as video:
+            infos.append(video.info)
+    auto = auto_camera(recording_telemetry(chapters, infos), infos[0])
+    if auto.entry is None:
+        if camera == "auto":
+            raise InputError(f"camera 'auto' found no lens profile for {source}: {auto.reason}; "
+                             "name the camera (vass cameras lists the database)")
+        return DEFAULT_CAMERA, f"telemetry gave no database entry ({auto.reason}); default used"
+    return auto.entry, f"camera auto: {auto.entry} ({auto.reason})"
+
+
 def default_figure_path(output: str | Path) -> Path:
     """``calib.json`` -> ``calib.png`` beside it."""
     output = Path(output)
@@ -121,30 +170,54 @@ def calibrate_source(source: str | Path | np.ndarray, spacing: float = 0.20,
                      camera: str | Path | Intrinsics | None = None, *,
                      fit: FitConfig | None = None, origin: str = DEFAULT_ORIGIN,
                      frame: int | None = None, max_frames: int = DEFAULT_MAX_FRAMES,
-                     detection: GridDetectionConfig | None = None, progress: bool = False
+                     detection: GridDetectionConfig | None = None, progress: bool = False,
+                     single_file: bool = False
                      ) -> tuple[GridCalibration, LitImage, Intrinsics]:
     """The work of :func:`calibrate` with the fit's options as a :class:`FitConfig`; returns the
-    calibration with its detection and fit, the lit image and the starting intrinsics."""
-    camera_given = camera is not None
-    if isinstance(camera, Intrinsics):
-        intrinsics, camera_name = camera, camera.name
-    else:
-        camera_name = str(DEFAULT_CAMERA if camera is None else camera)
-        intrinsics = load_intrinsics(camera_name)
+    calibration with its detection and fit, the lit image and the starting intrinsics.
+
+    Parameters
+    ----------
+    source, spacing, camera, origin, frame, max_frames, detection, progress
+        As for :func:`calibrate` (``camera="auto"``: from a video's GoPro telemetry, see
+        :func:`resolve_camera`; the profile is scaled to the image's size when its aspect
+        allows).
+    fit
+        Options of the fit.
+    single_file
+        Video only: read that file, not every chapter of its GoPro recording.
+    """
+    camera_given = camera is not None and str(camera) != "auto"
     if isinstance(source, np.ndarray):
         if frame is not None:
             raise InputError("a frame number applies to videos; the input is an image")
         lit = LitImage(image=source, source="array", kind="array")
         name = "the image"
     else:
-        lit = load_lit_image(source, frame=frame, max_frames=max_frames, progress=progress)
+        lit = load_lit_image(source, frame=frame, max_frames=max_frames, progress=progress,
+                             single_file=single_file)
         name = Path(source).name
+    size = (int(lit.image.shape[1]), int(lit.image.shape[0]))
+    auto_reason = None
+    if isinstance(camera, Intrinsics):
+        intrinsics, camera_name = camera, camera.name
+    else:
+        if isinstance(source, np.ndarray):
+            if camera is not None and str(camera) == "auto":
+                raise InputError("camera 'auto' needs a video with GoPro telemetry; the input "
+                                 "is an image: name the camera")
+            camera_name = str(DEFAULT_CAMERA if camera is None else camera)
+        else:
+            camera_name, auto_reason = resolve_camera(camera, source, single_file)
+        intrinsics = load_intrinsics(camera_name, size=size)
     result = calibrate_image(lit.image, intrinsics, spacing, detection=detection, fit=fit,
                              origin=origin, what=name)
     stats = result.calibration.fit
     stats["source"] = lit.describe()
     stats["camera_profile"] = camera_name
     stats["camera_profile_given"] = camera_given
+    if auto_reason is not None:
+        stats["camera_auto"] = auto_reason
     return result, lit, intrinsics
 
 
@@ -153,7 +226,7 @@ def calibrate_file(source: str | Path, output: str | Path, spacing: float = 0.20
                    frame: int | None = None, max_frames: int = DEFAULT_MAX_FRAMES,
                    origin: str = DEFAULT_ORIGIN, fit: FitConfig | None = None,
                    detection: GridDetectionConfig | None = None,
-                   progress: bool = False) -> CalibrateOutcome:
+                   progress: bool = False, single_file: bool = False) -> CalibrateOutcome:
     """Calibrate from an image or a video of the lit grid and write the results
     (:func:`calibrate_source`, then ``calib.json`` and the figure).
 
@@ -182,6 +255,8 @@ def calibrate_file(source: str | Path, output: str | Path, spacing: float = 0.20
         Options of the detection.
     progress
         Progress bar while scanning a video.
+    single_file
+        Video only: read that file, not every chapter of its GoPro recording.
     """
     output = Path(output)
     if output.exists() and output.is_dir():
@@ -189,7 +264,8 @@ def calibrate_file(source: str | Path, output: str | Path, spacing: float = 0.20
     ensure_writable_dir(output.parent if str(output.parent) else Path("."))
     result, lit, intrinsics = calibrate_source(source, spacing, camera, fit=fit, origin=origin,
                                                frame=frame, max_frames=max_frames,
-                                               detection=detection, progress=progress)
+                                               detection=detection, progress=progress,
+                                               single_file=single_file)
     figure_path = None
     if figure is not None:
         from vass.grid_calibration.figure import plot_calibration

@@ -111,7 +111,8 @@ def _frame_level(luma: np.ndarray, black: float, scale: float) -> tuple[float, f
 
 
 def pick_lit_frames(path: str | Path, frame: int | None = None,
-                    max_frames: int = DEFAULT_MAX_FRAMES, progress: bool = False) -> LitImage:
+                    max_frames: int = DEFAULT_MAX_FRAMES, progress: bool = False,
+                    single_file: bool = False) -> LitImage:
     """The average of the lit frames at the start of a video (or one chosen frame).
 
     Parameters
@@ -124,20 +125,22 @@ def pick_lit_frames(path: str | Path, frame: int | None = None,
         Average at most this many lit frames.
     progress
         Show a progress bar on stderr while scanning (if stderr is a terminal).
+    single_file
+        Read only ``path``, not every chapter of its GoPro recording.
 
     Raises
     ------
     InputError
         No lit frame in the video, or ``frame`` beyond its end.
     """
-    from vass.video import open_video
+    from vass.video.chapters import open_recording
     from vass_base.progress import progress_bar
 
     if max_frames < 1:
         raise InputError(f"the number of frames to average must be at least 1, got {max_frames}")
     if frame is not None and frame < 0:
         raise InputError(f"the frame number must be 0 or more, got {frame}")
-    with open_video(path) as video:
+    with open_recording(path, single_file=single_file) as video:
         info = video.info
         black = 0.0 if info.full_range else 16.0 * (info.luma_max + 1) / 256
         white = float(info.luma_max) if info.full_range else 235.0 * (info.luma_max + 1) / 256
@@ -198,7 +201,8 @@ def pick_lit_frames(path: str | Path, frame: int | None = None,
 
 
 def load_lit_image(path: str | Path, frame: int | None = None,
-                   max_frames: int = DEFAULT_MAX_FRAMES, progress: bool = False) -> LitImage:
+                   max_frames: int = DEFAULT_MAX_FRAMES, progress: bool = False,
+                   single_file: bool = False) -> LitImage:
     """The lit grid from an image file or a video (see :func:`pick_lit_frames`).
 
     Parameters
@@ -211,9 +215,12 @@ def load_lit_image(path: str | Path, frame: int | None = None,
         Video only: average at most this many lit frames.
     progress
         Progress bar while scanning a video.
+    single_file
+        Video only: read that file, not every chapter of its GoPro recording.
     """
     if is_image_file(path):
         if frame is not None:
             raise InputError("a frame number applies to videos; the input is an image")
         return read_image(path)
-    return pick_lit_frames(path, frame=frame, max_frames=max_frames, progress=progress)
+    return pick_lit_frames(path, frame=frame, max_frames=max_frames, progress=progress,
+                           single_file=single_file)
