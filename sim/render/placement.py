@@ -10,7 +10,9 @@ start at (0.2, 0)), i.e. on the floor rectangle x in [-1.2, 1.0], y in [-1.2, 1.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, replace
+from pathlib import Path
 
 import numpy as np
 
@@ -120,3 +122,47 @@ def scaled_intrinsics(intrinsics: Intrinsics, factor: int) -> Intrinsics:
                    fy=intrinsics.fy / factor, cx=(intrinsics.cx + 0.5) / factor - 0.5,
                    cy=(intrinsics.cy + 0.5) / factor - 0.5, skew=intrinsics.skew / factor,
                    name=f"{intrinsics.name}/{factor}")
+
+
+def render_camera(camera: str | os.PathLike[str], *, height: float | None = None,
+                  tilt: float | None = None, tilt_azimuth: float | None = None,
+                  yaw: float | None = None, aim: tuple[float, float] | None = None,
+                  scale: int = 1) -> Camera:
+    """The camera a render films with: a lens, and a pose over the floor.
+
+    Parameters
+    ----------
+    camera
+        A built-in name, a lens database entry, a Gyroflow lens profile, or a ``calib.json`` /
+        ``camera.json`` -- whose pose is used as it is unless a pose option below is given.
+    height, tilt, tilt_azimuth, yaw, aim
+        The placement (m, rad, rad, rad, (m, m)); None keeps :class:`CameraPlacement`'s default
+        for that option (or the calibration file's whole pose when all are None).
+    scale
+        Render at 1/scale of the resolution (a binned sensor; see :func:`scaled_intrinsics`).
+
+    Returns
+    -------
+    Camera
+        Intrinsics and pose.
+    """
+    import json
+
+    from calib.calibration import Calibration
+    from calib.profiles import load_intrinsics
+
+    intrinsics = load_intrinsics(camera)
+    file_pose = None
+    path = Path(camera)
+    if path.suffix.lower() == ".json" and path.is_file():
+        data = json.loads(path.read_text(encoding="utf-8"))
+        if isinstance(data, dict) and "rotation" in data:
+            calibrated = Calibration.load(path).camera
+            intrinsics, file_pose = calibrated.intrinsics, calibrated.pose
+    options = {"height": height, "tilt": tilt, "tilt_azimuth": tilt_azimuth, "yaw": yaw,
+               "aim": None if aim is None else tuple(aim)}
+    if file_pose is not None and all(v is None for v in options.values()):
+        pose = file_pose
+    else:
+        pose = CameraPlacement(**{k: v for k, v in options.items() if v is not None}).pose()
+    return Camera(scaled_intrinsics(intrinsics, scale), pose)

@@ -154,37 +154,17 @@ def _split(args, video: Path) -> list[Path]:
 
 
 def _camera(args):
-    import json
+    """The render's camera from the command line (angles given in degrees)."""
     import math
 
-    from calib.calibration import Calibration
-    from calib.camera import Camera
-    from calib.profiles import load_intrinsics
-    from sim.render.placement import CameraPlacement, scaled_intrinsics
+    from sim.render.placement import render_camera
 
-    intrinsics = load_intrinsics(args.camera)
-    pose_flags = {"height": args.height, "tilt": args.tilt, "tilt_azimuth": args.tilt_azimuth,
-                  "yaw": args.yaw, "aim": args.aim}
-    file_pose = None
-    path = Path(args.camera)
-    if path.suffix.lower() == ".json" and path.exists():
-        data = json.loads(path.read_text(encoding="utf-8"))
-        if isinstance(data, dict) and "rotation" in data:
-            calibrated = Calibration.load(path).camera
-            intrinsics, file_pose = calibrated.intrinsics, calibrated.pose
-    if file_pose is not None and all(v is None for v in pose_flags.values()):
-        pose = file_pose
-    else:
-        defaults = CameraPlacement()
-        placement = CameraPlacement(
-            height=args.height if args.height is not None else defaults.height,
-            tilt=math.radians(args.tilt) if args.tilt is not None else defaults.tilt,
-            tilt_azimuth=(math.radians(args.tilt_azimuth) if args.tilt_azimuth is not None
-                          else defaults.tilt_azimuth),
-            yaw=math.radians(args.yaw) if args.yaw is not None else defaults.yaw,
-            aim=tuple(args.aim) if args.aim is not None else defaults.aim)
-        pose = placement.pose()
-    return Camera(scaled_intrinsics(intrinsics, args.scale), pose)
+    def radians(value):
+        return None if value is None else math.radians(value)
+
+    return render_camera(args.camera, height=args.height, tilt=radians(args.tilt),
+                         tilt_azimuth=radians(args.tilt_azimuth), yaw=radians(args.yaw),
+                         aim=None if args.aim is None else tuple(args.aim), scale=args.scale)
 
 
 def run(args: argparse.Namespace) -> int:
