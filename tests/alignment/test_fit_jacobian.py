@@ -219,3 +219,26 @@ def test_reported_covariance_matches_the_scatter_over_noise_draws(fit_drift, fit
         statistics.append(float(error @ np.linalg.solve(gauss_newton, error)))
     p = len(x_true)
     assert abs(np.mean(statistics) - p) < 4 * np.sqrt(2 * p / DRAWS), (p, np.mean(statistics))
+
+
+@pytest.mark.parametrize("combo", COMBINATIONS, ids=_ids)
+def test_measured_heading_rows_jacobian_matches_finite_differences(combo):
+    kind, fit_time, fit_drift, fit_scale, fit_lever = combo
+    trajectory = _trajectory()
+    video_t, camera, weights = _camera_rows(trajectory)
+    options = JointFitOptions(fit_drift=fit_drift, fit_scale=fit_scale, fit_lever=fit_lever,
+                              lever_arm=(0.05, 0.02), fit_time=fit_time)
+    rng = np.random.default_rng(4)
+    camera_theta = rng.uniform(-np.pi, np.pi, len(video_t))
+    camera_theta[::7] = np.nan  # rows without a measured heading add no row
+    model = JointModel(video_t, camera, weights, _log_model(kind, trajectory), options,
+                       log_start_video_s=START_S + 0.001, drift_ppm=DRIFT_PPM - 20.0,
+                       camera_theta=camera_theta, theta_sigma=2e-3)
+    x = _point(model)
+    steps = STEP_FRACTION * model.x_scale
+    rows, analytic = model.heading(x)
+    assert len(rows) == int(np.isfinite(camera_theta).sum())
+    numeric = _numeric_jacobian(lambda v: model.heading(v)[0], x, steps)
+    _assert_columns_match(analytic, numeric, model.names)
+    stacked = model.stacked_jacobian(x, np.ones(2 * model.n_rows))
+    assert stacked.shape == (2 * model.n_rows + len(rows) + model.n_prior, len(x))

@@ -62,3 +62,19 @@ def test_a_marker_mounted_at_an_angle_shows_as_the_heading_offset(sim_odometry_r
     report = align(track, sim_odometry_run).report
     assert report["heading_offset_rad"] == pytest.approx(-0.05,
                                                          abs=3 * report["heading_offset_sigma_rad"])
+
+
+def test_the_measured_heading_pins_the_odometry_frame_and_the_drift(sim_odometry_run):
+    from vass.alignment.validation import against_truth
+
+    truth = sim_odometry_run.truth
+    without = align(track_from_truth(truth, CLOCK_OFFSET_S), sim_odometry_run)
+    with_heading = align(_track_with_heading(truth), sim_odometry_run)
+    checked = against_truth(with_heading, truth, clock_offset_s=CLOCK_OFFSET_S,
+                            led_offset_m=(0.05, 0.02))
+    sigma_with = with_heading.report["odometry_drift_end_sigma_m"]
+    sigma_without = without.report["odometry_drift_end_sigma_m"]
+    # positions alone leave the starting frame uncertain by a few mrad: a heading measured to
+    # 2.3 mrad per frame at 30 fps pins it, and the drift's sigma shrinks (3.0 -> 1.4 mm here)
+    assert sigma_with < 0.7 * sigma_without
+    assert checked["drift_end_mm"]["error"] < 3 * 1000 * sigma_with

@@ -257,6 +257,19 @@ def align_steps(track: Any, log: Any, step: Callable[[str], None], *, topic: str
     selection = bic_by_model(fits)
     chosen = int(np.argmin(list(selection.values())))
     log_model, fit = candidates[chosen], fits[chosen]
+    measured = measured_heading(table, rows, covered)
+    if measured is not None and trajectory.heading is not None:
+        agrees, offset = heading_agrees(fit, log_model, cam_t[covered], *measured,
+                                        opts.drift_end_window_s)
+        if agrees:  # the marker's heading pins the odometry's frame and its heading model
+            fit = fit_joint(cam_t[covered], cam_xy[covered], weights[covered], log_model, start,
+                            fit_opts, noise_scale_m=noise_scale, camera_theta=measured[0],
+                            theta_sigma=measured[1])
+        else:
+            warnings.append(f"the log's heading and the marker's differ by "
+                            f"{1000 * offset:.0f} mrad where the odometry has not drifted yet "
+                            "(a marker mounted turned, or another heading convention): the "
+                            "measured heading is not used to place the odometry's frame")
     # the rows used are those the final time mapping puts inside the log
     tau_all = log_times(cam_t, fit.log_start_video_s, fit.drift_ppm)
     final = trajectory.covered(tau_all)
@@ -417,5 +430,66 @@ def align_files(track_csv: str | os.PathLike[str], log_path: Any, out_dir: str |
 
 
 
+#: Heading disagreement at the start (rad) beyond which the marker's heading is not trusted to
+#: be the robot's, as a multiple of its standard deviation.
+HEADING_AGREEMENT_SIGMAS = 3.0
+
+
+def measured_heading(table: pd.DataFrame, rows: np.ndarray, covered: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray] | None:
+    """The camera's heading and its sigma (rad) of the covered rows, when the track measures
+    one (a two-light marker); None otherwise.
+
+    Parameters
+    ----------
+    table
+        The track (``read_track``'s table).
+    rows
+        Indices of its usable rows.
+    covered
+        Which of those the log covers.
+    """
+    if "theta" not in table.columns:
+        return None
+    theta = table["theta"].to_numpy(dtype=float)[rows][covered]
+    if not np.isfinite(theta).any():
+        return None
+    sigma = (table["sigma_theta"].to_numpy(dtype=float)[rows][covered]
+             if "sigma_theta" in table.columns else np.full(len(theta), np.nan))
+    return theta, sigma
+
+
+def heading_agrees(fit: Any, log_model: Any, video_t: np.ndarray, camera_theta: np.ndarray,
+                   theta_sigma: np.ndarray, window_s: float) -> tuple[bool, float]:
+    """Whether the marker's heading agrees with the log's, placed by a fit of positions alone,
+    where the odometry has not drifted yet (the first ``window_s`` of the overlap), within
+    :data:`HEADING_AGREEMENT_SIGMAS` of its sigma; and the difference there (rad).
+
+    Parameters
+    ----------
+    fit, log_model
+        The positions-only joint fit and the log model it chose.
+    video_t
+        (N,) the rows' video times (s).
+    camera_theta, theta_sigma
+        (N,) the camera's heading and its sigma (rad).
+    window_s
+        Length of the start window (s).
+    """
+    from vass.alignment.fit import log_times
+    from vass.metrics import heading_offset
+
+    tau = log_times(video_t, fit.log_start_video_s, fit.drift_ppm)
+    state = log_model.evaluate(tau, np.array(list(fit.odometry_parameters.values())))
+    start = np.isfinite(camera_theta) & (video_t <= video_t[np.isfinite(camera_theta)][0]
+                                         + window_s)
+    if start.sum() < 3 or state.theta is None:
+        return False, float("nan")
+    offset = heading_offset(camera_theta[start], state.theta[start] + fit.transform.rotation)
+    noise = float(np.nanmedian(theta_sigma[start])) if np.isfinite(theta_sigma).any() else 0.0
+    sigma = float(np.hypot(noise / np.sqrt(start.sum()), fit.sigma.get("rotation_rad", 0.0)))
+    return abs(offset) <= HEADING_AGREEMENT_SIGMAS * max(sigma, 1e-6), offset
+
+
 __all__ = ["ALIGN_STEPS", "AlignmentResult", "AlignmentWarning", "align", "align_files",
-           "align_steps"]
+           "align_steps", "heading_agrees", "measured_heading"]

@@ -225,12 +225,20 @@ class JointModel:
         Fixed clock drift when it is not fitted (ppm).
     noise_scale_m
         The camera's noise per axis (m), which puts the log model's prior in the data's units.
+    camera_theta, theta_sigma
+        (N,) the camera's measured heading of each row (rad, floor frame; NaN where none) and
+        its standard deviation (rad), from a two-light marker; None without.  Each finite one
+        adds a row ``(theta_cam - rotation - theta_model) * noise_scale_m / theta_sigma`` (in
+        the data's units, as the prior's rows are): the heading the marker measures pins the
+        frame the odometry started in and the log model's heading, which positions alone leave
+        uncertain by a few mrad.  The marker file's body frame is trusted to be the robot's.
     """
 
     def __init__(self, video_t: np.ndarray, camera_xy: np.ndarray, weights: np.ndarray,
                  log_model: RigidLog | SkidSteerOdometry, options: JointFitOptions, *,
                  log_start_video_s: float, drift_ppm: float = 0.0,
-                 noise_scale_m: float = 5e-4) -> None:
+                 noise_scale_m: float = 5e-4, camera_theta: np.ndarray | None = None,
+                 theta_sigma: np.ndarray | None = None) -> None:
         self.video_t = np.asarray(video_t, dtype=float)
         self.camera_xy = np.asarray(camera_xy, dtype=float)
         self.weights = np.asarray(weights, dtype=float)
@@ -253,6 +261,15 @@ class JointModel:
         self._prior = prior
         self.n_prior = 0 if prior is None else len(prior(np.zeros(n_k))[0])
         self._cache: dict[bytes, _Evaluation] = {}
+        self.heading_rows = np.zeros(len(self.video_t), dtype=bool)
+        if camera_theta is not None and has_heading:
+            camera_theta = np.asarray(camera_theta, dtype=float)
+            sigma = np.broadcast_to(np.asarray(theta_sigma, dtype=float), camera_theta.shape)
+            self.heading_rows = np.isfinite(camera_theta) & np.isfinite(sigma) & (sigma > 0)
+            self.camera_theta = camera_theta
+            self.heading_scale = np.where(self.heading_rows, noise_scale_m / np.where(
+                self.heading_rows, sigma, 1.0), 0.0)
+        self.n_heading = int(self.heading_rows.sum())
 
     def _names(self) -> tuple[str, ...]:
         names: list[str] = []
@@ -388,9 +405,36 @@ class JointModel:
         jac[:, self.odometry_slice] = self.noise_scale_m * j_k
         return self.noise_scale_m * r, jac
 
+    def heading(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The measured-heading rows (see the class's parameters), in the data's units, and
+        their (n_heading, P) Jacobian."""
+        jac = np.zeros((self.n_heading, len(x)))
+        if not self.n_heading:
+            return np.zeros(0), jac
+        ev = self.evaluate(x)
+        rows = self.heading_rows
+        c = self.heading_scale[rows]
+        model_theta = ev.params.rotation_rad + ev.state.theta[rows]
+        diff = self.camera_theta[rows] - model_theta
+        r = c * ((diff + np.pi) % (2.0 * np.pi) - np.pi)
+        jac[:, self.index["rotation_rad"]] = -c
+        if self.options.fit_time:
+            one_k = 1.0 + 1e-6 * ev.params.drift_ppm
+            dtheta = ev.state.dtheta[rows]
+            jac[:, self.index["log_start_video_s"]] = -c * dtheta * (-1.0 / one_k)
+            if self.fit_drift:
+                dtau_dk = -1e-6 * (self.video_t[rows] - ev.params.log_start_video_s) / one_k ** 2
+                jac[:, self.index["clock_drift_ppm"]] = -c * dtheta * dtau_dk
+        for j in range(len(self.log_model.names)):
+            jac[:, self.odometry_slice.start + j] = -c * ev.state.dtheta_dk[rows, j]
+        return r, jac
+
     def stacked_residual(self, x: np.ndarray, row_weights: np.ndarray) -> np.ndarray:
-        """Data residuals times ``sqrt(row_weights)`` (the IRLS weights), then the prior rows."""
+        """Data residuals times ``sqrt(row_weights)`` (the IRLS weights), then the measured
+        heading's rows and the prior's."""
         r = self.residual(x) * np.sqrt(row_weights)
+        if self.n_heading:
+            r = np.concatenate([r, self.heading(x)[0]])
         if self.n_prior:
             r = np.concatenate([r, self.prior(x)[0]])
         return r
@@ -398,6 +442,8 @@ class JointModel:
     def stacked_jacobian(self, x: np.ndarray, row_weights: np.ndarray) -> np.ndarray:
         """Jacobian of :meth:`stacked_residual`."""
         jac = self.jacobian(x) * np.sqrt(row_weights)[:, None]
+        if self.n_heading:
+            jac = np.concatenate([jac, self.heading(x)[1]])
         if self.n_prior:
             jac = np.concatenate([jac, self.prior(x)[1]])
         return jac
@@ -502,7 +548,9 @@ def model_residuals_xy(model: JointModel, x: np.ndarray) -> np.ndarray:
 def fit_joint(video_t: np.ndarray, camera_xy: np.ndarray, weights: np.ndarray,
               log_model: RigidLog | SkidSteerOdometry, log_start_video_s: float,
               options: JointFitOptions, *, drift_ppm: float = 0.0,
-              max_evaluations: int = 300, noise_scale_m: float = 5e-4) -> JointFit:
+              max_evaluations: int = 300, noise_scale_m: float = 5e-4,
+              camera_theta: np.ndarray | None = None,
+              theta_sigma: np.ndarray | None = None) -> JointFit:
     """Fit time mapping, transform, lever arm and the log model's parameters to the camera rows.
 
     Parameters
@@ -526,10 +574,14 @@ def fit_joint(video_t: np.ndarray, camera_xy: np.ndarray, weights: np.ndarray,
         Cap on the residual evaluations of each pass.
     noise_scale_m
         The camera's noise per axis (m), which puts the log model's prior in the data's units.
+    camera_theta, theta_sigma
+        The camera's measured heading per row and its sigma (rad), or None (see
+        :class:`JointModel`).
     """
     model = JointModel(video_t, camera_xy, weights, log_model, options,
                        log_start_video_s=log_start_video_s, drift_ppm=drift_ppm,
-                       noise_scale_m=noise_scale_m)
+                       noise_scale_m=noise_scale_m, camera_theta=camera_theta,
+                       theta_sigma=theta_sigma)
     solution = solve_robust(model, model.initial(log_start_video_s, drift_ppm),
                             robust=options.robust, max_evaluations=max_evaluations)
     x, rw = solution.x, solution.row_weights
