@@ -15,7 +15,7 @@ from collections.abc import Sequence
 
 from vass_base.errors import InputError
 
-SUBCOMMANDS = ("simulate", "render", "calibrate", "track", "align", "demo")
+SUBCOMMANDS = ("simulate", "render", "calibrate", "track", "align", "demo", "batch")
 EXIT_INPUT_ERROR = 2
 
 

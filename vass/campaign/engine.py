@@ -1,0 +1,245 @@
+"""Running a campaign's runs on Dask distributed.
+
+The cluster is an embedded :class:`distributed.LocalCluster` by default (worker processes with
+one thread each, sized to the machine: tracking is decode-bound, so one worker per core), or an
+existing cluster given by its scheduler's address (``--scheduler tcp://HOST:PORT`` or
+``DASK_SCHEDULER_ADDRESS``) that a lab started with ``dask scheduler`` and ``dask worker``.
+
+Each run is one task (:func:`vass.campaign.tasks.process_run`), each distinct grid calibration one
+task its runs depend on.  A worker lost mid-run is Dask's to handle: the scheduler gives the
+task to another worker, up to ``distributed.scheduler.allowed-failures`` times (3 by default),
+after which the run is recorded as failed.  Runs whose ``run.json`` holds the same hash of
+inputs and options are not submitted at all.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import sys
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from vass.campaign.hashing import file_fingerprint, run_hash
+from vass.campaign.manifest import Campaign, RunSpec, describe
+from vass.campaign.tasks import (
+    FRAMES_TOPIC,
+    RUN_RECORD,
+    STATUS_FAILED,
+    STATUS_OK,
+    RunOptions,
+    calibrate_grid,
+    one_line,
+    process_run,
+)
+from vass_base.errors import InputError
+
+#: Seconds to wait for an existing scheduler to answer.
+CONNECT_TIMEOUT_S = 20
+
+
+@dataclass
+class Outcome:
+    """What one invocation did: the records of every run in campaign order, and counts."""
+
+    records: list[dict[str, Any]]
+    done: int
+    skipped: int
+    failed: int
+    interrupted: bool = False
+
+
+def scheduler_address(scheduler: str | None) -> str | None:
+    """The scheduler to use: the one given, else ``DASK_SCHEDULER_ADDRESS``, else None (an
+    embedded local cluster)."""
+    return scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS") or None
+
+
+@contextlib.contextmanager
+def dask_client(scheduler: str | None = None, workers: int | None = None) -> Iterator[Any]:
+    """A :class:`distributed.Client` on the given scheduler, or on an embedded local cluster
+    of ``workers`` single-threaded worker processes (default: one per core), closed on exit.
+
+    Raises
+    ------
+    InputError
+        The scheduler cannot be reached, or ``workers`` is not a positive number.
+    """
+    from distributed import Client, LocalCluster
+
+    address = scheduler_address(scheduler)
+    if address is not None:
+        try:
+            client = Client(address, timeout=f"{CONNECT_TIMEOUT_S}s")
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise InputError(f"cannot reach the Dask scheduler at {address!r} ({one_line(exc)}); "
+                             "start one with 'dask scheduler' and 'dask worker', or leave out "
+                             "--scheduler (and DASK_SCHEDULER_ADDRESS) for a local cluster"
+                             ) from None
+        try:
+            yield client
+        finally:
+            client.close()
+        return
+    if workers is not None and workers < 1:
+        raise InputError(f"--workers must be at least 1 (got {workers})")
+    from dask.system import CPU_COUNT
+
+    cluster = LocalCluster(n_workers=workers or CPU_COUNT, threads_per_worker=1,
+                           processes=True, host="127.0.0.1", dashboard_address=None,
+                           scheduler_port=0, silence_logs=40)
+    client = Client(cluster)
+    try:
+        yield client
+    finally:
+        client.close()
+        cluster.close()
+
+
+def plan(campaign: Campaign, out: Path, options: RunOptions
+         ) -> tuple[dict[str, str], dict[str, dict[str, Any]]]:
+    """Each run's hash, and the records of the runs already done with that hash.
+
+    Returns
+    -------
+    hashes, done
+        Run name -> hash; run name -> its ``run.json`` for the runs to skip.
+    """
+    fingerprints: dict[str, dict[str, Any]] = {}
+
+    def fingerprint(path: str) -> dict[str, Any]:
+        if path not in fingerprints:
+            fingerprints[path] = file_fingerprint(path)
+        return fingerprints[path]
+
+    hashes: dict[str, str] = {}
+    done: dict[str, dict[str, Any]] = {}
+    batch_options = options.for_hash()
+    for spec in campaign.runs:
+        inputs = {"video": spec.video, "log": spec.log, "calibration": spec.calibration}
+        hashes[spec.name] = run_hash(inputs, describe(spec), batch_options, fingerprint)
+        record = _read_record(out / "runs" / spec.name)
+        if record is not None and record.get("hash") == hashes[spec.name] \
+                and record.get("status") == STATUS_OK:
+            done[spec.name] = record
+    return hashes, done
+
+
+def _read_record(folder: Path) -> dict[str, Any] | None:
+    try:
+        return json.loads((folder / RUN_RECORD).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+
+
+def calibration_target(out: Path, spec: RunSpec) -> Path:
+    """Where the calibration of a grid image or video goes: one folder per distinct file and
+    starting camera, named by their content digest."""
+    import hashlib
+
+    key = json.dumps({"grid": file_fingerprint(spec.calibration), "camera": spec.camera},
+                     sort_keys=True)
+    digest = hashlib.sha256(key.encode()).hexdigest()[:16]
+    return out / "calibrations" / f"{Path(spec.calibration).stem}-{digest}" / "calib.json"
+
+
+def run_campaign(client: Any, campaign: Campaign, out: Path, options: RunOptions,
+                 hashes: dict[str, str], done: dict[str, dict[str, Any]], *,
+                 progress: bool = False) -> Outcome:
+    """Submit the runs not done yet, collect their records as they finish.
+
+    A KeyboardInterrupt cancels what is pending and returns with ``interrupted`` set; the runs
+    finished until then are in place and a next invocation skips them.
+    """
+    from distributed import as_completed
+    from tqdm import tqdm
+
+    todo = [spec for spec in campaign.runs if spec.name not in done]
+    records: dict[str, dict[str, Any]] = dict(done)
+    runs_bar = tqdm(total=len(campaign.runs), initial=len(done), unit="run", desc="runs",
+                    disable=not progress, file=sys.stderr, position=0, dynamic_ncols=True)
+    frame_total = sum(spec.frames or 0 for spec in todo)
+    frames_bar = tqdm(total=frame_total or None, unit="frame", desc="frames", disable=not progress,
+                      file=sys.stderr, position=1, dynamic_ncols=True, unit_scale=True)
+    counts: dict[str, int] = {}
+
+    def on_frames(event: tuple[float, dict[str, Any]]) -> None:
+        message = event[1]
+        name, frames = message.get("run"), int(message.get("frames", 0))
+        if frames > counts.get(name, 0):  # a run retried elsewhere counts from 0 again
+            frames_bar.update(frames - counts.get(name, 0))
+            counts[name] = frames
+
+    interrupted = False
+    if todo:
+        if progress:
+            client.subscribe_topic(FRAMES_TOPIC, on_frames)
+        futures = _submit(client, todo, out, options, hashes)
+        try:
+            for future in as_completed(list(futures)):
+                spec = futures[future]
+                record = _collect(future, spec, hashes[spec.name])
+                records[spec.name] = record
+                if record.get("frames") and record["frames"] > counts.get(spec.name, 0):
+                    frames_bar.update(record["frames"] - counts.get(spec.name, 0))
+                    counts[spec.name] = record["frames"]
+                runs_bar.update(1)
+                if record["status"] == STATUS_FAILED:
+                    runs_bar.write(f"vass: run {spec.name!r} failed: {record['reason']}",
+                                   file=sys.stderr)
+        except KeyboardInterrupt:
+            interrupted = True
+            client.cancel(list(futures))
+        finally:
+            if progress:
+                with contextlib.suppress(Exception):
+                    client.unsubscribe_topic(FRAMES_TOPIC)
+    runs_bar.close()
+    frames_bar.close()
+    ordered = [records[s.name] for s in campaign.runs if s.name in records]
+    new = [r for r in ordered if r["name"] not in done]
+    return Outcome(records=ordered, done=sum(r["status"] == STATUS_OK for r in new),
+                   skipped=len(done), failed=sum(r["status"] == STATUS_FAILED for r in new),
+                   interrupted=interrupted)
+
+
+def _submit(client: Any, todo: list[RunSpec], out: Path, options: RunOptions,
+            hashes: dict[str, str]) -> dict[Any, RunSpec]:
+    """One task per distinct grid calibration, one per run; the longest videos first."""
+    import uuid
+
+    token = uuid.uuid4().hex[:8]
+    calibrations: dict[Path, Any] = {}
+    futures: dict[Any, RunSpec] = {}
+    for spec in todo:
+        calibration: Any = spec.calibration
+        if spec.calibration_is_grid:
+            target = calibration_target(out, spec)
+            if target not in calibrations:
+                calibrations[target] = client.submit(
+                    calibrate_grid, spec.calibration, spec.camera, str(target), pure=False,
+                    key=f"vass-calibrate-{target.parent.name}-{token}", priority=1 << 40)
+            calibration = calibrations[target]
+        future = client.submit(process_run, spec, calibration, str(out), options,
+                               hashes[spec.name], pure=False,
+                               key=f"vass-run-{spec.name}-{token}", priority=spec.frames or 0)
+        futures[future] = spec
+    return futures
+
+
+def _collect(future: Any, spec: RunSpec, run_hash_: str) -> dict[str, Any]:
+    """The run's record, or a failed record when the task itself did not finish."""
+    from distributed import KilledWorker
+
+    try:
+        return future.result()
+    except KilledWorker as exc:
+        reason = (f"every worker that ran it died ({one_line(exc)}); the video may need more "
+                  "memory than a worker has")
+    except Exception as exc:  # the task could not run at all (e.g. vass missing on a worker)
+        reason = f"the task did not run: {one_line(exc)}"
+    return {"name": spec.name, "hash": run_hash_, "status": STATUS_FAILED, "reason": reason,
+            "frames": None, "warnings": []}

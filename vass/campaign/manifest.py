@@ -1,0 +1,302 @@
+"""``CAMPAIGN.csv``: one row per run, checked whole before any work starts.
+
+Columns (DESIGN section 4): ``name, video, log, calibration`` and optional ``marker, topic,
+camera, marker_height, time_offset``; every other column is a label (controller, repetition,
+surface, ...).  Relative paths are taken from the folder of the campaign file, so a campaign
+folder can be moved (or mounted elsewhere on a cluster) as a whole.
+
+:func:`read_campaign` checks every row (files exist, names unique and usable as folder names,
+options valid, each video readable and of its calibration's size) and raises one
+:class:`~vass_base.errors.InputError` that names the line of every row at fault.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from vass_base.errors import InputError
+
+REQUIRED = ("name", "video", "log", "calibration")
+OPTIONAL = ("marker", "topic", "camera", "marker_height", "time_offset")
+#: Suffixes of a calibration given as a ready calib.json (anything else is a grid image/video).
+CALIBRATION_JSON = (".json",)
+GRID_IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp")
+#: Errors listed in the one-line message before "and N more".
+MAX_LISTED = 5
+DEFAULT_MARKER_HEIGHT = 0.30
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One row of the campaign, with absolute paths (what a task carries to a worker).
+
+    Parameters
+    ----------
+    name
+        The run's name, also its folder ``OUT/runs/<name>/``.
+    line
+        Line of the row in the campaign file (the header is line 1).
+    video, log, calibration
+        Absolute paths.
+    calibration_is_grid
+        True when ``calibration`` is a lit grid image or video to calibrate (once per distinct
+        file and camera), False for a ready ``calib.json``.
+    camera
+        Starting lens profile for a grid calibration (None: the default GoPro profile).
+    marker_height
+        Height of the LED above the floor (m).
+    topic
+        Bag topic of the log (None: the bag's only pose topic).
+    time_offset
+        Fixed clock offset, video time = log time + S (s); None to search it.
+    labels
+        The row's label columns, as written.
+    frames
+        Frames of the video according to its container (None if it does not say).
+    """
+
+    name: str
+    line: int
+    video: str
+    log: str
+    calibration: str
+    calibration_is_grid: bool = False
+    camera: str | None = None
+    marker_height: float = DEFAULT_MARKER_HEIGHT
+    topic: str | None = None
+    time_offset: float | None = None
+    labels: dict[str, str] = field(default_factory=dict)
+    frames: int | None = None
+
+
+@dataclass(frozen=True)
+class Campaign:
+    """A checked campaign: its file, label columns (in file order) and runs."""
+
+    path: Path
+    label_columns: tuple[str, ...]
+    runs: tuple[RunSpec, ...]
+
+
+def read_campaign(path: str | os.PathLike[str], *, probe_videos: bool = True) -> Campaign:
+    """Read and check a campaign file.
+
+    Parameters
+    ----------
+    path
+        The ``CAMPAIGN.csv``.
+    probe_videos
+        Open each video's header: check that it is a video, of its calibration's image size,
+        and read its frame count (for the progress bar and to start the longest runs first).
+
+    Raises
+    ------
+    InputError
+        One line naming the file and, for each row at fault, its line and what is wrong.
+    """
+    path = Path(path)
+    header, rows = _read_rows(path)
+    missing = [c for c in REQUIRED if c not in header]
+    if missing:
+        raise InputError(f"campaign {str(path)!r} lacks the column(s) {', '.join(missing)}; its "
+                         f"header must name at least {', '.join(REQUIRED)}")
+    labels = tuple(c for c in header if c not in REQUIRED and c not in OPTIONAL)
+    base = path.resolve().parent
+    errors: list[str] = []
+    runs: list[RunSpec] = []
+    seen: dict[str, int] = {}
+    for line, row in rows:
+        problems: list[str] = []
+        spec = _row_spec(row, line, base, labels, problems)
+        if spec is not None:
+            if spec.name in seen:
+                problems.append(f"name {spec.name!r} is already used on line {seen[spec.name]}")
+            else:
+                seen[spec.name] = line
+            if probe_videos and not problems:
+                spec = _probe(spec, problems)
+        label = f"line {line}" + (f" ({row.get('name', '').strip()})"
+                                  if row.get("name", "").strip() else "")
+        errors.extend(f"{label}: {p}" for p in problems)
+        if spec is not None and not problems:
+            runs.append(spec)
+    if errors:
+        listed = "; ".join(errors[:MAX_LISTED])
+        more = f"; and {len(errors) - MAX_LISTED} more" if len(errors) > MAX_LISTED else ""
+        raise InputError(f"campaign {str(path)!r}: {listed}{more}; fix these rows and run "
+                         "again (nothing was started)")
+    return Campaign(path=path, label_columns=labels, runs=tuple(runs))
+
+
+def _read_rows(path: Path) -> tuple[list[str], list[tuple[int, dict[str, str]]]]:
+    """Header and rows (with their line numbers) of a CSV file; blank lines are skipped."""
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except FileNotFoundError:
+        raise InputError(f"campaign file {str(path)!r} not found; give the CAMPAIGN.csv "
+                         "with one row per run") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"campaign file {str(path)!r} cannot be read ({exc}); give a UTF-8 "
+                         "CSV file") from None
+    reader = csv.reader(text.splitlines())
+    try:
+        header = [h.strip() for h in next(reader)]
+    except StopIteration:
+        raise InputError(f"campaign file {str(path)!r} is empty; give a header row "
+                         f"({', '.join(REQUIRED)}, ...) and one row per run") from None
+    except csv.Error as exc:
+        raise InputError(f"campaign file {str(path)!r} is not a CSV file ({exc})") from None
+    duplicated = sorted({h for h in header if header.count(h) > 1})
+    if duplicated or "" in header:
+        what = f"repeats the column(s) {', '.join(duplicated)}" if duplicated else \
+            "has a column without a name"
+        raise InputError(f"campaign {str(path)!r} {what}; give each column one name")
+    rows = []
+    try:
+        for number, values in enumerate(reader, start=2):
+            if not any(v.strip() for v in values):
+                continue
+            if len(values) != len(header):
+                raise InputError(f"campaign {str(path)!r} line {number} has {len(values)} "
+                                 f"fields but the header has {len(header)}; quote fields that "
+                                 "hold commas")
+            rows.append((number, dict(zip(header, (v.strip() for v in values), strict=True))))
+    except csv.Error as exc:
+        raise InputError(f"campaign file {str(path)!r} is not a CSV file ({exc})") from None
+    if not rows:
+        raise InputError(f"campaign {str(path)!r} has no run; add one row per run below the "
+                         "header")
+    return header, rows
+
+
+def _row_spec(row: dict[str, str], line: int, base: Path, labels: tuple[str, ...],
+              problems: list[str]) -> RunSpec | None:
+    """The row as a :class:`RunSpec`, appending what is wrong with it to ``problems``."""
+    name = row["name"]
+    _check_name(name, problems)
+    video = _existing(row["video"], base, "video", problems, folder_ok=False)
+    log = _existing(row["log"], base, "log", problems, folder_ok=True)
+    calibration = _existing(row["calibration"], base, "calibration", problems, folder_ok=False)
+    is_grid = calibration is not None and Path(calibration).suffix.lower() not in CALIBRATION_JSON
+    camera = row.get("camera") or None
+    if camera is not None:
+        if not is_grid:
+            problems.append(f"camera {camera!r} is for calibrating a grid image or video, but "
+                            "the calibration is a calib.json; leave camera empty")
+        else:
+            camera = _camera(camera, base, problems)
+    if row.get("marker"):
+        problems.append("a multi-light marker file is not supported by this version's vass "
+                        "track; leave the marker column empty for a single LED")
+    height = _number(row.get("marker_height", ""), "marker_height", problems,
+                     DEFAULT_MARKER_HEIGHT)
+    if height is not None and not 0.0 <= height < 100.0:
+        problems.append(f"marker_height {height} must be >= 0 m (the LED's height above the "
+                        "floor)")
+    offset = _number(row.get("time_offset", ""), "time_offset", problems, None)
+    if problems:
+        return None
+    return RunSpec(name=name, line=line, video=video, log=log, calibration=calibration,
+                   calibration_is_grid=is_grid, camera=camera,
+                   marker_height=float(height), topic=row.get("topic") or None,
+                   time_offset=offset, labels={c: row[c] for c in labels})
+
+
+def _check_name(name: str, problems: list[str]) -> None:
+    if not name:
+        problems.append("the name is empty; give every run a name (it becomes its folder)")
+    elif name.startswith(".") or any(c in name for c in '/\\:*?"<>|') or \
+            any(ord(c) < 32 for c in name):
+        problems.append(f"name {name!r} cannot be a folder name; use letters, digits, '-', '_'")
+
+
+def _existing(value: str, base: Path, what: str, problems: list[str], *,
+              folder_ok: bool) -> str | None:
+    """The absolute path of an existing input, or None after noting the problem."""
+    if not value:
+        problems.append(f"no {what} given")
+        return None
+    path = Path(os.path.expanduser(value))
+    if not path.is_absolute():
+        path = base / path
+    if not path.exists():
+        problems.append(f"{what} {value!r} not found (relative paths are from the campaign "
+                        "file's folder)")
+        return None
+    if path.is_dir() and not folder_ok:
+        problems.append(f"{what} {value!r} is a folder; give a file")
+        return None
+    if not os.access(path, os.R_OK):
+        problems.append(f"{what} {value!r} is not readable")
+        return None
+    return str(path.resolve())
+
+
+def _camera(value: str, base: Path, problems: list[str]) -> str | None:
+    from calib.profiles import load_intrinsics
+
+    candidate = Path(value) if Path(value).is_absolute() else base / value
+    spec = str(candidate.resolve()) if candidate.exists() else value
+    try:
+        load_intrinsics(spec)
+    except InputError as exc:
+        problems.append(f"camera: {exc}")
+        return None
+    return spec
+
+
+def _number(value: str, what: str, problems: list[str], default: float | None) -> float | None:
+    if value == "":
+        return default
+    try:
+        number = float(value)
+    except ValueError:
+        problems.append(f"{what} {value!r} is not a number")
+        return None
+    if not math.isfinite(number):
+        problems.append(f"{what} {value!r} must be finite")
+        return None
+    return number
+
+
+def _probe(spec: RunSpec, problems: list[str]) -> RunSpec:
+    """Open the video's header: a video stream, its size against the calibration, frames."""
+    import dataclasses
+
+    from vass.video import VideoSource
+
+    try:
+        with VideoSource(spec.video, threads=False) as source:
+            info = source.info
+    except InputError as exc:
+        problems.append(f"video: {exc}")
+        return spec
+    if not spec.calibration_is_grid:
+        size = _calibration_size(spec.calibration, problems)
+        if size is not None and size != (info.width, info.height):
+            problems.append(f"calibration {Path(spec.calibration).name!r} is for "
+                            f"{size[0]}x{size[1]} images but the video is "
+                            f"{info.width}x{info.height}; give the calibration of this camera "
+                            "mode")
+    return dataclasses.replace(spec, frames=info.frame_count)
+
+
+def _calibration_size(path: str, problems: list[str]) -> tuple[int, int] | None:
+    from calib.calibration import Calibration
+
+    try:
+        return Calibration.load(path).image_size
+    except InputError as exc:
+        problems.append(f"calibration: {exc}")
+        return None
+
+
+def describe(spec: RunSpec) -> dict[str, Any]:
+    """The row's options as plain values (for hashing and the run's record)."""
+    return {"camera": spec.camera, "marker_height": spec.marker_height, "topic": spec.topic,
+            "time_offset": spec.time_offset, "calibration_is_grid": spec.calibration_is_grid}

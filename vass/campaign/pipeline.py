@@ -1,0 +1,174 @@
+"""``batch(campaign, output)``: a campaign of runs, tracked and aligned on Dask, then summarised.
+
+Output folder::
+
+    OUT/runs/<name>/        track.csv and the vass align report of each run (alignment.json,
+                            aligned.csv, TUM files, ROS bag, figures) and run.json (its hash,
+                            timings, warnings)
+    OUT/calibrations/       calib.json of each distinct grid image or video (when the campaign
+                            gives grids rather than calib.json files)
+    OUT/summary.csv         one row per run (and summary.parquet)
+    OUT/statistics.csv      headline metrics grouped by each label column
+    OUT/controller_cycle.csv  tracking error per group of the primary label and cycle
+    OUT/figures/campaign.png  box and strip plots by group
+    OUT/report.html         the self-contained page
+
+The campaign-level files are written once every run has a result; an interrupted campaign
+writes ``summary.partial.csv`` instead (the runs finished are complete in ``runs/`` and the next
+invocation skips them).
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from vass.campaign.engine import Outcome, dask_client, plan, run_campaign
+from vass.campaign.manifest import Campaign, read_campaign
+from vass.campaign.tasks import RunOptions
+from vass_base.atomic import ensure_writable_dir
+from vass_base.errors import InputError
+
+#: Campaign-level outputs, removed before new work so that a stale one never passes for the
+#: result of the campaign being run.
+CAMPAIGN_OUTPUTS = ("summary.csv", "summary.parquet", "statistics.csv", "controller_cycle.csv",
+                    "report.html", "figures/campaign.png", "summary.partial.csv")
+
+
+def batch(campaign: str | os.PathLike[str], output: str | os.PathLike[str],
+          scheduler: str | None = None, *, workers: int | None = None,
+          track_options: dict[str, Any] | None = None,
+          align_options: dict[str, Any] | None = None, figures: bool = True,
+          bag_format: str | None = "ros2", progress: bool = False,
+          report: bool = True) -> pd.DataFrame:
+    """Track and align every run of a campaign on Dask; write the summary, statistics and
+    report.
+
+    Parameters
+    ----------
+    campaign
+        The ``CAMPAIGN.csv`` (DESIGN section 4): ``name, video, log, calibration``, optional
+        ``marker, topic, camera, marker_height, time_offset``, any other column a label.
+    output
+        The campaign's output folder (created if needed).
+    scheduler
+        Address of an existing Dask scheduler (``tcp://HOST:PORT``); None uses
+        ``DASK_SCHEDULER_ADDRESS`` if set, else an embedded local cluster.
+    workers
+        Worker processes of the embedded cluster (default: one per core); ignored with a
+        scheduler.
+    track_options
+        Keywords of :func:`vass.track` for every run (``threshold``, ``method``, ...).
+    align_options
+        Keywords of :func:`vass.align` for every run (``odometry_model``, ``fit_drift``, ...).
+    figures
+        Draw each run's alignment figures (shown in the report).
+    bag_format
+        ROS bag of each run's camera ground truth: ``"ros2"``, ``"ros1"`` or None.
+    progress
+        Progress bars (runs and frames) on stderr.
+    report
+        Write the statistics, figure and report.html (the summary is always written).
+
+    Returns
+    -------
+    DataFrame
+        The summary table (``OUT/summary.csv``).
+
+    Raises
+    ------
+    InputError
+        A row of the campaign is wrong (nothing is started), the output folder cannot be
+        written, or the scheduler cannot be reached.
+    KeyboardInterrupt
+        Interrupted; the runs finished are kept and ``summary.partial.csv`` lists them.
+    """
+    options = RunOptions(track=dict(track_options or {}), align=dict(align_options or {}),
+                         figures=figures, bag_format=bag_format)
+    checked = read_campaign(campaign)
+    out = ensure_writable_dir(output)
+    _check_output(out, checked)
+    hashes, done = plan(checked, out, options)
+    started = time.perf_counter()
+    if len(done) < len(checked.runs):
+        _remove_stale(out)
+        with dask_client(scheduler, workers) as client:
+            outcome = run_campaign(client, checked, out, options, hashes, done,
+                                   progress=progress)
+    else:
+        outcome = run_campaign(None, checked, out, options, hashes, done, progress=False)
+    return _finish(checked, out, outcome, time.perf_counter() - started, report)
+
+
+def _check_output(out: Path, campaign: Campaign) -> None:
+    """Refuse an output folder whose results would land on an input."""
+    out = out.resolve()
+    owned = [out / "runs", out / "calibrations", out / "figures"]
+    owned_files = [out / name for name in CAMPAIGN_OUTPUTS]
+    inputs = [campaign.path.resolve()]
+    for spec in campaign.runs:
+        inputs += [Path(spec.video), Path(spec.log), Path(spec.calibration)]
+    for path in inputs:
+        if path in owned_files or any(path.is_relative_to(folder) for folder in owned):
+            raise InputError(f"input {str(path)!r} is inside the campaign's output "
+                             f"{str(out)!r} (runs/, calibrations/, figures/ or its summary "
+                             "files), where results are written; choose another -o")
+
+
+def _remove_stale(out: Path) -> None:
+    for name in CAMPAIGN_OUTPUTS:
+        path = out / name
+        if path.is_file():
+            path.unlink()
+
+
+def _finish(campaign: Campaign, out: Path, outcome: Outcome, seconds: float,
+            report: bool) -> pd.DataFrame:
+    from vass.campaign.summary import summary_table, write_summary
+
+    labels = {spec.name: spec.labels for spec in campaign.runs}
+    table = summary_table(outcome.records, labels, campaign.label_columns)
+    if outcome.interrupted:
+        write_summary(table, out, stem="summary.partial")
+        (out / "summary.partial.parquet").unlink(missing_ok=True)
+        raise KeyboardInterrupt(f"{len(outcome.records)} of {len(campaign.runs)} runs have a "
+                                f"result in {out / 'summary.partial.csv'}")
+    write_summary(table, out)
+    table.attrs["outcome"] = {"done": outcome.done, "skipped": outcome.skipped,
+                              "failed": outcome.failed, "seconds": seconds}
+    if report:
+        write_campaign_report(campaign, out, table, outcome, seconds)
+    return table
+
+
+def write_campaign_report(campaign: Campaign, out: Path, table: pd.DataFrame,
+                          outcome: Outcome, seconds: float) -> None:
+    """Write statistics.csv, controller_cycle.csv, figures/campaign.png and report.html."""
+    from vass.campaign.figures import campaign_figure
+    from vass.campaign.report_html import write_report
+    from vass.campaign.statistics import cycle_table, grouped_statistics, primary_label
+    from vass_base.atomic import atomic_path
+
+    statistics = grouped_statistics(table, campaign.label_columns)
+    with atomic_path(out / "statistics.csv") as tmp:
+        statistics.to_csv(tmp, index=False, float_format="%.9g")
+    by = primary_label(campaign.label_columns)
+    cycles = None
+    if by is not None and (table["status"] == "ok").any():
+        cycles = cycle_table(table, by)
+        with atomic_path(out / "controller_cycle.csv") as tmp:
+            cycles.to_csv(tmp, index=False, float_format="%.9g")
+    figure = None
+    if (table["status"] == "ok").any():
+        figure = campaign_figure(table, by, out / "figures" / "campaign.png")
+    ok = int((table["status"] == "ok").sum())
+    note = (f"{len(table)} runs: {ok} ok, {len(table) - ok} failed; this invocation did "
+            f"{outcome.done + outcome.failed} and skipped {outcome.skipped} unchanged "
+            f"({seconds:.1f} s). Campaign file: {campaign.path.name}.")
+    write_report(out / "report.html", title=f"vass campaign {campaign.path.stem}",
+                 summary=table, label_columns=campaign.label_columns, statistics=statistics,
+                 cycles=cycles, figure=figure, runs_folder=out / "runs", note=note)

@@ -1,0 +1,229 @@
+"""What a Dask worker runs: one run (track, then align) or one grid calibration.
+
+Tasks carry paths, never frames: a worker opens the video, log and calibration itself from the
+shared filesystem, and writes its outputs under the campaign's output folder.  A run is built in
+a staging folder ``OUT/runs/.<name>.partial-<pid>-<token>/`` (a name no reader takes for a
+result) and renamed to ``OUT/runs/<name>/`` once every file is written, so a worker that dies
+mid-run leaves no half-result under the run's name.  Every failure inside a run is returned as a
+record with a one-line reason rather than raised, so that one bad recording never stops the
+campaign; only the loss of the worker itself reaches the scheduler, which runs the task again
+on another worker.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import shutil
+import socket
+import time
+import uuid
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from vass.campaign.manifest import RunSpec
+from vass_base.errors import InputError
+
+#: Topic of the frame-count events the workers send while tracking.
+FRAMES_TOPIC = "vass-batch-frames"
+#: Seconds between two frame-count events from one run.
+FRAMES_EVENT_PERIOD_S = 0.5
+RUN_RECORD = "run.json"
+STATUS_OK = "ok"
+STATUS_FAILED = "failed"
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    """Options common to every run of a campaign.
+
+    Parameters
+    ----------
+    track
+        Keywords of :func:`vass.track` (``threshold``, ``method``, ``max_speed``, ...); the
+        row's ``marker_height`` is added per run.
+    align
+        Keywords of :func:`vass.alignment.pipeline.align_files` (``odometry_model``,
+        ``fit_drift``, ...); the row's ``topic`` and ``time_offset`` are added per run.
+    figures
+        Draw the alignment figures of each run (as ``vass align`` does).
+    bag_format
+        ROS bag of the camera ground truth: ``"ros2"``, ``"ros1"`` or None.
+    decoder_threads
+        Let each run's decoder use several threads.  Off by default: a campaign runs one worker
+        per core, and threads within a worker would only compete with the other workers.
+    """
+
+    track: dict[str, Any] = field(default_factory=dict)
+    align: dict[str, Any] = field(default_factory=dict)
+    figures: bool = True
+    bag_format: str | None = "ros2"
+    decoder_threads: bool = False
+
+    def for_hash(self) -> dict[str, Any]:
+        """What of these options changes a run's results (all of it)."""
+        return {"track": self.track, "align": self.align, "figures": self.figures,
+                "bag_format": self.bag_format}
+
+
+def pin_threads() -> None:
+    """One OpenCV thread in this process (BLAS and OpenMP are pinned to one by the Dask nanny's
+    ``pre-spawn-environ`` before the worker starts)."""
+    import cv2
+
+    cv2.setNumThreads(1)
+
+
+class FrameCounter:
+    """Tracking's per-frame hook: sends the number of frames done as a Dask event, at most every
+    :data:`FRAMES_EVENT_PERIOD_S`, so the client's progress bar can count frames."""
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+        self.frames = 0
+        self._last = 0.0
+        try:
+            from distributed import get_worker
+
+            self._worker = get_worker()
+        except (ImportError, ValueError):  # not inside a Dask worker
+            self._worker = None
+
+    def add(self, index: int, luma: Any, spot: Any) -> None:
+        self.frames = index + 1
+        now = time.monotonic()
+        if self._worker is not None and now - self._last >= FRAMES_EVENT_PERIOD_S:
+            self._last = now
+            self.flush()
+
+    def flush(self) -> None:
+        if self._worker is not None:
+            with contextlib.suppress(Exception):  # progress is never worth failing a run
+                self._worker.log_event(FRAMES_TOPIC, {"run": self.name, "frames": self.frames})
+
+
+def one_line(exc: BaseException) -> str:
+    """An exception as the one-line reason of a failed run."""
+    text = " ".join(str(exc).split())
+    if isinstance(exc, InputError):
+        return text or "bad input"
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+
+
+def calibrate_grid(source: str, camera: str | None, target: str) -> dict[str, Any]:
+    """Calibrate a lit grid image or video once, into ``target`` (a calib.json).
+
+    Returns
+    -------
+    dict
+        ``{"path": target}``, or ``{"error": one-line reason}`` when the calibration failed.
+    """
+    from vass.calibrate import calibrate_file
+
+    pin_threads()
+    if Path(target).is_file():
+        return {"path": target}
+    try:
+        calibrate_file(source, target, camera=camera, figure="auto")
+    except Exception as exc:  # recorded against every run that needs this calibration
+        return {"error": f"calibration of {Path(source).name!r} failed: {one_line(exc)}"}
+    return {"path": target}
+
+
+def process_run(spec: RunSpec, calibration: str | dict[str, Any], out_root: str,
+                options: RunOptions, run_hash: str) -> dict[str, Any]:
+    """Track and align one run into ``OUT/runs/<name>/``; never raises for a bad run.
+
+    Parameters
+    ----------
+    spec
+        The campaign row.
+    calibration
+        Path of the calib.json, or the result of :func:`calibrate_grid`.
+    out_root
+        The campaign's output folder.
+    options
+        The campaign's options.
+    run_hash
+        The run's input and option hash, kept in its ``run.json`` for resuming.
+
+    Returns
+    -------
+    dict
+        The run's record: ``name``, ``status`` (``ok`` or ``failed``), ``reason``, ``hash``,
+        ``seconds``, ``frames``, ``worker``, ``warnings`` and, when ok, ``headline`` (the
+        summary fields of its alignment.json).
+    """
+    start = time.perf_counter()
+    record: dict[str, Any] = {"name": spec.name, "hash": run_hash, "status": STATUS_FAILED,
+                              "reason": "", "frames": None, "warnings": [],
+                              "worker": f"{socket.gethostname()}:{os.getpid()}"}
+    runs = Path(out_root) / "runs"
+    staging = runs / f".{spec.name}.partial-{os.getpid()}-{uuid.uuid4().hex[:8]}"
+    try:
+        pin_threads()
+        if isinstance(calibration, dict):
+            if "error" in calibration:
+                raise InputError(calibration["error"])
+            calibration = calibration["path"]
+        staging.mkdir(parents=True)
+        _track_and_align(spec, calibration, staging, options, record)
+        record["status"] = STATUS_OK
+        record["seconds"] = round(time.perf_counter() - start, 3)
+        from vass_base.atomic import write_json_atomic
+
+        write_json_atomic(staging / RUN_RECORD, record)
+        _publish(staging, runs / spec.name)
+    except Exception as exc:  # the run fails, the campaign goes on
+        record["status"] = STATUS_FAILED
+        record["reason"] = one_line(exc)
+        record["seconds"] = round(time.perf_counter() - start, 3)
+        shutil.rmtree(staging, ignore_errors=True)
+    return record
+
+
+def _track_and_align(spec: RunSpec, calibration: str, folder: Path, options: RunOptions,
+                     record: dict[str, Any]) -> None:
+    from vass.alignment.pipeline import align_files
+    from vass.campaign.summary import headline
+    from vass.tracking.io import write_track_csv
+    from vass.tracking.pipeline import TrackWarning, track
+
+    counter = FrameCounter(spec.name)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", TrackWarning)
+        table = track(spec.video, calibration, recorder=counter,
+                      threads=options.decoder_threads,
+                      **{**options.track, "marker_height": spec.marker_height})
+    counter.flush()
+    record["warnings"] += [f"track: {w.message}" for w in caught
+                           if issubclass(w.category, TrackWarning)]
+    record["frames"] = int(len(table))
+    flags = table["flag"].value_counts()
+    record["frames_ok"] = int(flags.get("ok", 0))
+    write_track_csv(table, folder / "track.csv")
+    align_options = dict(options.align)
+    if spec.topic is not None:
+        align_options["topic"] = spec.topic
+    if spec.time_offset is not None:
+        align_options["time_offset_s"] = spec.time_offset
+    result = align_files(folder / "track.csv", spec.log, folder, figures=options.figures,
+                         bag_format=options.bag_format, quiet=True, **align_options)
+    record["warnings"] += [f"align: {w}" for w in result.warnings]
+    record["headline"] = headline(result.report)
+
+
+def _publish(staging: Path, final: Path) -> None:
+    """Rename the finished staging folder onto the run's name (an older result moves aside
+    first and is removed after), and remove stale staging folders of the same run."""
+    old = None
+    if final.exists():
+        old = final.with_name(f".{final.name}.old-{uuid.uuid4().hex[:8]}")
+        os.rename(final, old)
+    os.rename(staging, final)
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)
+    for stale in final.parent.glob(f".{final.name}.partial-*"):  # from a worker lost mid-run
+        shutil.rmtree(stale, ignore_errors=True)
