@@ -29,7 +29,8 @@ def align(track: Any, log: Any, **options: Any) -> Any:
 def batch(campaign: Any, output: Any, scheduler: str | None = None, *,
           workers: int | None = None, track_options: dict[str, Any] | None = None,
           align_options: dict[str, Any] | None = None, figures: bool = True,
-          bag_format: str | None = "ros2", progress: bool = False, report: bool = True) -> Any:
+          bag_format: str | None = "ros2", progress: bool = False, report: bool = True,
+          retry_failed: bool = False) -> Any:
     """Track and align every run of a ``CAMPAIGN.csv`` on Dask (an embedded local cluster, or
     the scheduler at ``scheduler``); write ``output``'s runs, summary, statistics and report,
     and return the summary DataFrame (see :mod:`vass.campaign.pipeline`)."""
@@ -37,4 +38,4 @@ def batch(campaign: Any, output: Any, scheduler: str | None = None, *,
 
     return _batch(campaign, output, scheduler, workers=workers, track_options=track_options,
                   align_options=align_options, figures=figures, bag_format=bag_format,
-                  progress=progress, report=report)
+                  progress=progress, report=report, retry_failed=retry_failed)

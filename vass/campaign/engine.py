@@ -99,14 +99,18 @@ def dask_client(scheduler: str | None = None, workers: int | None = None) -> Ite
         cluster.close()
 
 
-def plan(campaign: Campaign, out: Path, options: RunOptions
+def plan(campaign: Campaign, out: Path, options: RunOptions, *, retry_failed: bool = False
          ) -> tuple[dict[str, str], dict[str, dict[str, Any]]]:
     """Each run's hash, and the records of the runs already done with that hash.
+
+    A run is done when ``OUT/runs/<name>/run.json`` holds its hash, or when it failed with
+    that hash for a reason of its own (``OUT/failed/<name>.json``: the same inputs would fail
+    the same way) unless ``retry_failed``.  A run whose worker died is never recorded as done.
 
     Returns
     -------
     hashes, done
-        Run name -> hash; run name -> its ``run.json`` for the runs to skip.
+        Run name -> hash; run name -> its record for the runs to skip.
     """
     fingerprints: dict[str, dict[str, Any]] = {}
 
@@ -121,18 +125,40 @@ def plan(campaign: Campaign, out: Path, options: RunOptions
     for spec in campaign.runs:
         inputs = {"video": spec.video, "log": spec.log, "calibration": spec.calibration}
         hashes[spec.name] = run_hash(inputs, describe(spec), batch_options, fingerprint)
-        record = _read_record(out / "runs" / spec.name)
+        record = _read_record(out / "runs" / spec.name / RUN_RECORD)
         if record is not None and record.get("hash") == hashes[spec.name] \
                 and record.get("status") == STATUS_OK:
             done[spec.name] = record
+            continue
+        failure = _read_record(failed_record(out, spec.name))
+        if not retry_failed and failure is not None \
+                and failure.get("hash") == hashes[spec.name]:
+            done[spec.name] = failure
     return hashes, done
 
 
-def _read_record(folder: Path) -> dict[str, Any] | None:
+def failed_record(out: Path, name: str) -> Path:
+    """Where a run's failure is recorded (never under the run's own name)."""
+    return out / "failed" / f"{name}.json"
+
+
+def _read_record(path: Path) -> dict[str, Any] | None:
     try:
-        return json.loads((folder / RUN_RECORD).read_text(encoding="utf-8"))
+        return json.loads(path.read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return None
+
+
+def _keep(out: Path, record: dict[str, Any]) -> None:
+    """Record a failure of the run's own (not of its worker) so that a resume skips it while
+    its inputs are unchanged; forget an earlier failure once the run succeeds."""
+    from vass_base.atomic import write_json_atomic
+
+    path = failed_record(out, record["name"])
+    if record["status"] == STATUS_OK:
+        path.unlink(missing_ok=True)
+    elif not record.get("transient"):
+        write_json_atomic(path, record)
 
 
 def calibration_target(out: Path, spec: RunSpec) -> Path:
@@ -183,6 +209,7 @@ def run_campaign(client: Any, campaign: Campaign, out: Path, options: RunOptions
                 spec = futures[future]
                 record = _collect(future, spec, hashes[spec.name])
                 records[spec.name] = record
+                _keep(out, record)
                 if record.get("frames") and record["frames"] > counts.get(spec.name, 0):
                     frames_bar.update(record["frames"] - counts.get(spec.name, 0))
                     counts[spec.name] = record["frames"]
@@ -242,4 +269,4 @@ def _collect(future: Any, spec: RunSpec, run_hash_: str) -> dict[str, Any]:
     except Exception as exc:  # the task could not run at all (e.g. vass missing on a worker)
         reason = f"the task did not run: {one_line(exc)}"
     return {"name": spec.name, "hash": run_hash_, "status": STATUS_FAILED, "reason": reason,
-            "frames": None, "warnings": []}
+            "frames": None, "warnings": [], "transient": True}

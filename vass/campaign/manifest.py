@@ -105,6 +105,9 @@ def read_campaign(path: str | os.PathLike[str], *, probe_videos: bool = True) ->
     if missing:
         raise InputError(f"campaign {str(path)!r} lacks the column(s) {', '.join(missing)}; its "
                          f"header must name at least {', '.join(REQUIRED)}")
+    if not rows:
+        raise InputError(f"campaign {str(path)!r} has no run; add one row per run below the "
+                         "header")
     labels = tuple(c for c in header if c not in REQUIRED and c not in OPTIONAL)
     base = path.resolve().parent
     errors: list[str] = []
@@ -168,9 +171,6 @@ def _read_rows(path: Path) -> tuple[list[str], list[tuple[int, dict[str, str]]]]
             rows.append((number, dict(zip(header, (v.strip() for v in values), strict=True))))
     except csv.Error as exc:
         raise InputError(f"campaign file {str(path)!r} is not a CSV file ({exc})") from None
-    if not rows:
-        raise InputError(f"campaign {str(path)!r} has no run; add one row per run below the "
-                         "header")
     return header, rows
 
 

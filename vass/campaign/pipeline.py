@@ -5,6 +5,7 @@ Output folder::
     OUT/runs/<name>/        track.csv and the vass align report of each run (alignment.json,
                             aligned.csv, TUM files, ROS bag, figures) and run.json (its hash,
                             timings, warnings)
+    OUT/failed/<name>.json  the record of a run that failed (its one-line reason, its hash)
     OUT/calibrations/       calib.json of each distinct grid image or video (when the campaign
                             gives grids rather than calib.json files)
     OUT/summary.csv         one row per run (and summary.parquet)
@@ -44,7 +45,7 @@ def batch(campaign: str | os.PathLike[str], output: str | os.PathLike[str],
           track_options: dict[str, Any] | None = None,
           align_options: dict[str, Any] | None = None, figures: bool = True,
           bag_format: str | None = "ros2", progress: bool = False,
-          report: bool = True) -> pd.DataFrame:
+          report: bool = True, retry_failed: bool = False) -> pd.DataFrame:
     """Track and align every run of a campaign on Dask; write the summary, statistics and
     report.
 
@@ -73,6 +74,9 @@ def batch(campaign: str | os.PathLike[str], output: str | os.PathLike[str],
         Progress bars (runs and frames) on stderr.
     report
         Write the statistics, figure and report.html (the summary is always written).
+    retry_failed
+        Run again the runs that failed for a reason of their own with unchanged inputs
+        (default: they keep their recorded failure; runs whose worker died are always retried).
 
     Returns
     -------
@@ -92,7 +96,7 @@ def batch(campaign: str | os.PathLike[str], output: str | os.PathLike[str],
     checked = read_campaign(campaign)
     out = ensure_writable_dir(output)
     _check_output(out, checked)
-    hashes, done = plan(checked, out, options)
+    hashes, done = plan(checked, out, options, retry_failed=retry_failed)
     started = time.perf_counter()
     if len(done) < len(checked.runs):
         _remove_stale(out)

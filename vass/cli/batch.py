@@ -54,6 +54,10 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     engine.add_argument("--workers", type=int, default=None, metavar="N",
                         help="worker processes of the embedded cluster (default: one per "
                              "core)")
+    engine.add_argument("--retry-failed", action="store_true",
+                        help="run again the runs that failed with unchanged inputs (default: "
+                             "their recorded failure stands; a run whose worker died is always "
+                             "retried)")
     runs = parser.add_argument_group("every run")
     runs.add_argument("--threshold", type=float, default=None, metavar="DN",
                       help="fixed luma threshold for tracking (default: from each frame)")
@@ -109,7 +113,7 @@ def run(args: argparse.Namespace) -> int:
                   track_options=_track_options(args), align_options=_align_options(args),
                   figures=not args.no_figures,
                   bag_format=None if args.bag == "none" else args.bag,
-                  progress=not args.quiet)
+                  progress=not args.quiet, retry_failed=args.retry_failed)
     outcome = table.attrs.get("outcome", {})
     failed = table[table["status"] != "ok"]
     if not args.quiet:
