@@ -5,6 +5,7 @@ one by one with ``vass track`` and ``vass align`` (the reference the campaign mu
 from __future__ import annotations
 
 import os
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -13,6 +14,8 @@ import pandas as pd
 import pytest
 
 from vass.cli.main import main
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # compare.py
 
 RUN_SECONDS = "4"
 #: The four runs of the campaign: name -> (clip, labels).
