@@ -94,11 +94,76 @@ def batch_metrics(raw, scenario) -> pd.DataFrame:
     return pd.DataFrame(cols)
 
 
+@dataclass(frozen=True)
+class MonteCarloChunk:
+    """One chunk of a Monte Carlo batch: everything a process needs to step it on its own.
+
+    The chunks of a batch and their seeds are fixed by (``seed``, ``n``, ``batch_size``) alone,
+    so a chunk gives the same runs whichever process or machine steps it.
+    """
+
+    controller: str
+    preset: str
+    gains: dict
+    scenario: str
+    seed: int
+    bound: float
+    duration: float | None
+    config: dict
+    factors: np.ndarray  # (m, 6) cycle-2 parameter factors of the chunk's robots
+    chunk_seed: int  # seed of the chunk's sensor noise
+
+
+def plan_monte_carlo(controller: str, n: int, *, seed: int = 0, scenario: str = "paper",
+                     duration: float | None = None, noise: str = "default",
+                     feedback: str = "odometry", preset: str = "paper",
+                     gains: dict | None = None, bound: float = 0.2, batch_size: int = 1000,
+                     **options) -> list[MonteCarloChunk]:
+    """The chunks of :func:`run_monte_carlo` (parameters drawn, chunk seeds drawn in order),
+    to be stepped by :func:`run_chunk` in any process, in any order."""
+    if int(n) != n or n < 1:
+        raise InputError(f"--monte-carlo needs a positive number of runs (got {n})")
+    if int(batch_size) != batch_size or batch_size < 1:
+        raise InputError(f"batch size must be a positive integer (got {batch_size})")
+    n, batch_size = int(n), int(batch_size)
+    make_controller(controller, preset, **(gains or {}))  # bad gains fail here, before any work
+    config = {"noise": noise, "feedback": feedback, **options}
+    build_config(**config)
+    rng = np.random.default_rng(seed)
+    factors = draw_in_box(rng, n, bound)  # (n, 6)
+    return [MonteCarloChunk(controller=controller, preset=preset, gains=dict(gains or {}),
+                            scenario=scenario, seed=seed, bound=bound, duration=duration,
+                            config=config, factors=factors[start:start + batch_size],
+                            chunk_seed=int(rng.integers(2**31)))
+            for start in range(0, n, batch_size)]
+
+
+def _chunk_world(chunk: MonteCarloChunk):
+    ctrl = make_controller(chunk.controller, chunk.preset, **chunk.gains)
+    scen = make_scenario(chunk.scenario, "none", chunk.seed, chunk.bound)
+    if chunk.duration is not None:
+        scen = with_duration(scen, float(chunk.duration))
+    return ctrl, scen, build_config(**chunk.config)
+
+
+def run_chunk(chunk: MonteCarloChunk, progress: bool = False) -> pd.DataFrame:
+    """Step one chunk's robots together; their per-run metrics (one row per robot)."""
+    ctrl, scen, config = _chunk_world(chunk)
+    m = len(chunk.factors)
+    phase_factors = np.ones((len(scen.phases), 6, m))
+    if len(scen.phases) >= 2:
+        phase_factors[1] = chunk.factors.T
+    raw = run_batch(ctrl, scen, config, n=m, phase_factors=phase_factors,
+                    seed=chunk.chunk_seed, record_truth=False, dtype=np.float32,
+                    progress=progress, full_record=False)
+    return batch_metrics(raw, scen)
+
+
 def run_monte_carlo(controller: str, n: int, *, seed: int = 0, scenario: str = "paper",
                     duration: float | None = None, noise: str = "default",
                     feedback: str = "odometry", preset: str = "paper",
                     gains: dict | None = None, bound: float = 0.2, batch_size: int = 1000,
-                    progress: bool = False, **options) -> MonteCarloResult:
+                    progress: bool = False, map_chunks=None, **options) -> MonteCarloResult:
     """``n`` runs with cycle-2 parameters drawn uniformly in the +-``bound`` box.
 
     Parameters
@@ -109,41 +174,32 @@ def run_monte_carlo(controller: str, n: int, *, seed: int = 0, scenario: str = "
     seed : int
         Seeds the parameter draw and the sensor noise.
     batch_size : int
-        Robots stepped together (memory bound); the whole batch when n <= batch_size.
+        Robots stepped together (memory bound); the whole batch when n <= batch_size.  The
+        runs depend on (seed, n, batch_size), not on where the chunks are stepped.
     progress : bool
-        Progress bar on stderr.
+        Progress bar on stderr (stepping in this process only).
+    map_chunks : callable, optional
+        ``map_chunks(run_chunk, chunks) -> list of DataFrames`` in the chunks' order, to step
+        the chunks elsewhere (e.g. on Dask workers); default: one after the other here.
     Other parameters are those of :func:`sim.simulate`.
     """
-    if int(n) != n or n < 1:
-        raise InputError(f"--monte-carlo needs a positive number of runs (got {n})")
-    if int(batch_size) != batch_size or batch_size < 1:
-        raise InputError(f"batch size must be a positive integer (got {batch_size})")
-    n = int(n)
-    ctrl = make_controller(controller, preset, **(gains or {}))
-    scen = make_scenario(scenario, "none", seed, bound)
-    if duration is not None:
-        scen = with_duration(scen, float(duration))
-    config = build_config(noise=noise, feedback=feedback, **options)
-    rng = np.random.default_rng(seed)
-    factors = draw_in_box(rng, n, bound)  # (n, 6)
-    frames = []
-    for start in range(0, n, int(batch_size)):
-        chunk = factors[start:start + int(batch_size)]
-        m = len(chunk)
-        phase_factors = np.ones((len(scen.phases), 6, m))
-        if len(scen.phases) >= 2:
-            phase_factors[1] = chunk.T
-        raw = run_batch(ctrl, scen, config, n=m, phase_factors=phase_factors,
-                        seed=int(rng.integers(2**31)), record_truth=False, dtype=np.float32,
-                        progress=progress, full_record=False)
-        frames.append(batch_metrics(raw, scen))
+    chunks = plan_monte_carlo(controller, n, seed=seed, scenario=scenario, duration=duration,
+                              noise=noise, feedback=feedback, preset=preset, gains=gains,
+                              bound=bound, batch_size=batch_size, **options)
+    if map_chunks is None:
+        frames = [run_chunk(chunk, progress=progress) for chunk in chunks]
+    else:
+        frames = list(map_chunks(run_chunk, chunks))
     table = pd.concat(frames, ignore_index=True)
+    factors = np.concatenate([chunk.factors for chunk in chunks])
     for i, name in enumerate(PARAMETER_NAMES):
         table.insert(i, f"f_{name}", factors[:, i])
-    table.insert(0, "run", np.arange(n))
+    table.insert(0, "run", np.arange(int(n)))
+    ctrl, scen, config = _chunk_world(chunks[0])
     meta = build_meta(ctrl, scen, config, seed=seed, noise=noise, led_offset=(0.0, 0.0),
                       led_height=0.3)
-    meta["monte_carlo"] = {"runs": n, "bound": bound, "batch_size": int(batch_size),
+    meta["monte_carlo"] = {"runs": int(n), "bound": bound, "batch_size": int(batch_size),
+                           "chunks": len(chunks),
                            "draw": "each c_i uniform in [1 - bound, 1 + bound] c_0i in cycle 2; "
                                    "independent sensor noise per run"}
     return MonteCarloResult(table, meta)

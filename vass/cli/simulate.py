@@ -65,8 +65,17 @@ def register(subparsers) -> argparse.ArgumentParser:
                    help="comma-separated controllers to run side by side, e.g. host,st,pid")
     p.add_argument("--monte-carlo", type=int, metavar="N",
                    help="N runs with cycle-2 parameters drawn in the +-20%% box, one batch")
-    p.add_argument("--batch-size", type=int, default=1000,
-                   help="robots stepped together in a Monte Carlo (memory bound; default 1000)")
+    p.add_argument("--batch-size", type=int, default=None,
+                   help="robots stepped together in a Monte Carlo, the unit of work a Dask "
+                        "worker gets (memory bound; default 1000, or the runs split evenly "
+                        "over the workers with --scheduler/--workers); the runs depend on the "
+                        "seed and the batch size, not on where they are stepped")
+    p.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                   help="step the Monte Carlo's chunks on an existing Dask cluster "
+                        "(tcp://HOST:PORT)")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="step the Monte Carlo's chunks on an embedded local Dask cluster of N "
+                        "worker processes")
     return p
 
 
@@ -202,6 +211,47 @@ def _compare(args, out: Path, names: list[str]) -> int:
     return 0
 
 
+DEFAULT_BATCH_SIZE = 1000
+
+
+def _monte_carlo_on_dask(args, gains: dict):
+    """The Monte Carlo's chunks stepped on Dask workers (the same runs as in one process with
+    the same seed and batch size)."""
+    import math
+
+    import sim
+    from vass.campaign.engine import dask_client
+    from vass_base.errors import InputError
+
+    if args.batch_size is not None and args.batch_size < 1:
+        raise InputError(f"--batch-size must be a positive integer (got {args.batch_size})")
+    if args.monte_carlo < 1:
+        raise InputError(f"--monte-carlo needs a positive number of runs (got {args.monte_carlo})")
+    with dask_client(args.scheduler, args.workers) as client:
+        threads = max(1, sum(client.nthreads().values()))
+        batch_size = args.batch_size if args.batch_size is not None else \
+            min(DEFAULT_BATCH_SIZE, math.ceil(args.monte_carlo / threads))
+
+        def map_chunks(function, chunks):
+            from distributed import progress, wait
+
+            futures = client.map(function, chunks, pure=False,
+                                 key=[f"vass-mc-chunk-{i}" for i in range(len(chunks))])
+            if not args.quiet:
+                progress(futures)
+            wait(futures)
+            return client.gather(futures)
+
+        mc = sim.run_monte_carlo(args.controller, args.monte_carlo, gains=gains,
+                                 batch_size=batch_size, map_chunks=map_chunks,
+                                 **_options(args))
+    _say(args, f"stepped {mc.meta['monte_carlo']['chunks']} chunks of up to {batch_size} robots "
+               f"on {threads} Dask worker threads (vass simulate --monte-carlo "
+               f"{args.monte_carlo} --batch-size {batch_size} gives the same runs in one "
+               "process)")
+    return mc
+
+
 def _monte_carlo(args, out: Path, gains: dict) -> int:
     import sim
     from sim.figures import monte_carlo_figure
@@ -209,9 +259,14 @@ def _monte_carlo(args, out: Path, gains: dict) -> int:
     from sim.metrics import run_metrics
     from vass_base.atomic import write_json_atomic
 
-    mc = sim.run_monte_carlo(args.controller, args.monte_carlo, gains=gains,
-                             batch_size=args.batch_size, progress=not args.quiet,
-                             **_options(args))
+    distributed = args.scheduler is not None or args.workers is not None
+    if not distributed:
+        batch_size = DEFAULT_BATCH_SIZE if args.batch_size is None else args.batch_size
+        mc = sim.run_monte_carlo(args.controller, args.monte_carlo, gains=gains,
+                                 batch_size=batch_size, progress=not args.quiet,
+                                 **_options(args))
+    else:
+        mc = _monte_carlo_on_dask(args, gains)
     write_csv_atomic(mc.table, out / "runs.csv")
     fixed = sim.simulate(args.controller, gains=gains, perturbation="worst-corner",
                          **_options(args))
