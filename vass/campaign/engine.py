@@ -99,6 +99,23 @@ def dask_client(scheduler: str | None = None, workers: int | None = None) -> Ite
         cluster.close()
 
 
+def gather_with_bar(client: Any, function: Any, items: list[Any], keys: list[str], *,
+                    desc: str, unit: str, progress: bool) -> list[Any]:
+    """``client.map`` with a tqdm bar (stderr) counting finished tasks; results in order.
+
+    Raises the first task's exception, as :meth:`distributed.Client.gather` does.
+    """
+    from distributed import as_completed
+    from tqdm import tqdm
+
+    futures = client.map(function, items, pure=False, key=keys)
+    with tqdm(total=len(futures), desc=desc, unit=unit, disable=not progress,
+              file=sys.stderr, dynamic_ncols=True, leave=False) as bar:
+        for _ in as_completed(futures):
+            bar.update(1)
+    return client.gather(futures)
+
+
 def plan(campaign: Campaign, out: Path, options: RunOptions, *, retry_failed: bool = False
          ) -> tuple[dict[str, str], dict[str, dict[str, Any]]]:
     """Each run's hash, and the records of the runs already done with that hash.

@@ -15,7 +15,9 @@ simulator's truth, which the chain never sees."""
 EPILOG = """\
 examples:
   vass demo                 # full runs (75.4 s each), about 9 minutes on 2 cores
-  vass demo --quick -o q/   # the first 8 s of each run, under 2 minutes"""
+  vass demo --quick -o q/   # the first 8 s of each run, under 2 minutes
+  vass demo --quick --repeats 3 -o camp/   # 3 seeds per controller as a campaign (vass batch):
+                                           # camp/campaign/report.html and grouped statistics"""
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -29,6 +31,17 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     parser.add_argument("--controllers", default="host,st,pid", metavar="LIST",
                         help="comma-separated controllers (default: host,st,pid)")
     parser.add_argument("--seed", type=int, default=0, help="noise seed (default: 0)")
+    campaign = parser.add_argument_group("as a campaign")
+    campaign.add_argument("--repeats", type=int, default=None, metavar="K",
+                          help="run K seeds per controller (seed, seed+1, ...) as a campaign "
+                               "through vass batch, filmed and tracked on Dask workers; "
+                               "reports the statistics grouped by controller")
+    campaign.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                          help="with --repeats: an existing Dask scheduler (default: "
+                               "DASK_SCHEDULER_ADDRESS, else an embedded local cluster)")
+    campaign.add_argument("--workers", type=int, default=None, metavar="N",
+                          help="with --repeats: worker processes of the embedded cluster "
+                               "(default: one per core)")
     return parser
 
 
@@ -47,9 +60,31 @@ def run(args: argparse.Namespace) -> int:
     config = replace(DemoConfig(), controllers=controllers, seed=args.seed)
     if args.quick:
         config = quick(config)
+    if args.repeats is not None:
+        return _campaign(args, config)
+    if args.scheduler is not None or args.workers is not None:
+        raise InputError("--scheduler and --workers apply to a campaign; add --repeats K")
     outcome = run_demo(args.output, config, progress=not args.quiet,
                        say=None if args.quiet else print_line)
     if not args.quiet:
         print_line(f"vass demo: report in {outcome.folder / 'report.md'} "
                    f"({outcome.seconds:.0f} s)")
     return 0
+
+
+def _campaign(args: argparse.Namespace, config) -> int:
+    """``--repeats K``: the demo as a campaign; print the grouped statistics."""
+    from vass.demo.campaign import run_demo_campaign, statistics_lines
+    from vass.demo.pipeline import print_line
+
+    say = None if args.quiet else print_line
+    summary = run_demo_campaign(args.output, config, args.repeats, scheduler=args.scheduler,
+                                workers=args.workers, progress=not args.quiet, say=say)
+    failed = summary[summary["status"] != "ok"]
+    if not args.quiet:
+        for line in statistics_lines(summary):
+            print(line)
+        print_line(f"vass demo: campaign report in {args.output}/campaign/report.html")
+    for _, row in failed.iterrows():
+        print_line(f"vass: run {row['name']!r} failed: {row['reason']}")
+    return 1 if len(failed) else 0

@@ -220,7 +220,7 @@ def _monte_carlo_on_dask(args, gains: dict):
     import math
 
     import sim
-    from vass.campaign.engine import dask_client
+    from vass.campaign.engine import dask_client, gather_with_bar
     from vass_base.errors import InputError
 
     if args.batch_size is not None and args.batch_size < 1:
@@ -233,14 +233,9 @@ def _monte_carlo_on_dask(args, gains: dict):
             min(DEFAULT_BATCH_SIZE, math.ceil(args.monte_carlo / threads))
 
         def map_chunks(function, chunks):
-            from distributed import progress, wait
-
-            futures = client.map(function, chunks, pure=False,
-                                 key=[f"vass-mc-chunk-{i}" for i in range(len(chunks))])
-            if not args.quiet:
-                progress(futures)
-            wait(futures)
-            return client.gather(futures)
+            return gather_with_bar(client, function, chunks,
+                                   [f"vass-mc-chunk-{i}" for i in range(len(chunks))],
+                                   desc="Monte Carlo", unit="chunk", progress=not args.quiet)
 
         mc = sim.run_monte_carlo(args.controller, args.monte_carlo, gains=gains,
                                  batch_size=batch_size, map_chunks=map_chunks,
