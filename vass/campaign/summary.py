@@ -2,8 +2,9 @@
 
 Columns: ``name``, the campaign's labels, ``status`` (``ok`` or ``failed``), ``reason`` (the
 one-line cause of a failure), ``frames``, ``frames_ok``, ``seconds`` (the run's processing time
-when it was done) and the headline fields of its ``alignment.json`` (:func:`headline`), all in SI
-units as in alignment.json (m, s, rad, ppm).  Cycle fields are numbered from 1 in the run's
+when it was done), ``peak_rss_mb`` (its worker's largest resident memory meanwhile, MiB) and
+the headline fields of its ``alignment.json`` (:func:`headline`), all in SI units as in
+alignment.json (m, s, rad, ppm).  Cycle fields are numbered from 1 in the run's
 phase order (``cycle2_true_rmse_m`` is the camera-measured tracking error RMS of cycle 2).
 """
 
@@ -27,7 +28,7 @@ SCALAR_FIELDS = ("time_offset_s", "time_offset_sigma_s", "clock_drift_ppm", "rot
 CHATTER_SIGNALS = ("v_r", "omega_r")
 #: Columns before the labels and after them, in the order written.
 LEAD_COLUMNS = ("name",)
-STATUS_COLUMNS = ("status", "reason", "frames", "frames_ok", "seconds")
+STATUS_COLUMNS = ("status", "reason", "frames", "frames_ok", "seconds", "peak_rss_mb")
 
 
 def headline(report: dict[str, Any]) -> dict[str, Any]:
@@ -115,7 +116,8 @@ def summary_table(records: list[dict[str, Any]], labels: dict[str, dict[str, str
         row.update({c: labels[record["name"]].get(c, "") for c in label_columns})
         row.update({"status": record["status"], "reason": record.get("reason", ""),
                     "frames": record.get("frames"), "frames_ok": record.get("frames_ok"),
-                    "seconds": record.get("seconds")})
+                    "seconds": record.get("seconds"),
+                    "peak_rss_mb": record.get("peak_rss_mb")})
         row.update(record.get("headline") or {})
         rows.append(row)
     table = pd.DataFrame(rows)

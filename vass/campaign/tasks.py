@@ -104,6 +104,35 @@ class FrameCounter:
                 self._worker.log_event(FRAMES_TOPIC, {"run": self.name, "frames": self.frames})
 
 
+class PeakMemory:
+    """Samples this process's resident memory while a run works (a context manager); ``peak``
+    is the largest value seen (bytes), so that run.json says what a run needs of a worker."""
+
+    def __init__(self, period_s: float = 0.05) -> None:
+        import threading
+
+        import psutil  # a dependency of distributed
+
+        self._process = psutil.Process()
+        self._period = period_s
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._sample, daemon=True)
+        self.peak = self._process.memory_info().rss
+
+    def _sample(self) -> None:
+        while not self._stop.wait(self._period):
+            self.peak = max(self.peak, self._process.memory_info().rss)
+
+    def __enter__(self) -> PeakMemory:
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+        self._thread.join()
+        self.peak = max(self.peak, self._process.memory_info().rss)
+
+
 def one_line(exc: BaseException) -> str:
     """An exception as the one-line reason of a failed run."""
     text = " ".join(str(exc).split())
@@ -153,8 +182,9 @@ def process_run(spec: RunSpec, calibration: str | dict[str, Any], out_root: str,
     -------
     dict
         The run's record: ``name``, ``status`` (``ok`` or ``failed``), ``reason``, ``hash``,
-        ``seconds``, ``frames``, ``worker``, ``warnings`` and, when ok, ``headline`` (the
-        summary fields of its alignment.json).
+        ``seconds``, ``frames``, ``worker``, ``warnings`` and, when ok, ``peak_rss_mb`` (the
+        worker's largest resident memory during the run, MiB) and ``headline`` (the summary
+        fields of its alignment.json).
     """
     start = time.perf_counter()
     record: dict[str, Any] = {"name": spec.name, "hash": run_hash, "status": STATUS_FAILED,
@@ -169,7 +199,9 @@ def process_run(spec: RunSpec, calibration: str | dict[str, Any], out_root: str,
                 raise InputError(calibration["error"])
             calibration = calibration["path"]
         staging.mkdir(parents=True)
-        _track_and_align(spec, calibration, staging, options, record)
+        with PeakMemory() as memory:
+            _track_and_align(spec, calibration, staging, options, record)
+        record["peak_rss_mb"] = round(memory.peak / 2**20, 1)
         record["status"] = STATUS_OK
         record["seconds"] = round(time.perf_counter() - start, 3)
         from vass_base.atomic import write_json_atomic
