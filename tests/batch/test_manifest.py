@@ -80,6 +80,7 @@ def test_a_calibration_of_another_size_is_refused_before_any_work(tmp_path, foot
     ("name,video,log,calibration\n", "has no run"),
     ("name,video,log,calibration,name\nx,a,b,c,d\n", "repeats the column(s) name"),
     ("name,video,log,calibration\nx,a,b\n", "line 2 has 3 fields but the header has 4"),
+    ("name,video,log,calibration,seconds\nx,a,b,c,1\n", "label column(s) seconds have the name"),
 ])
 def test_malformed_files(tmp_path, text, expected):
     path = tmp_path / "campaign.csv"

@@ -109,6 +109,10 @@ def read_campaign(path: str | os.PathLike[str], *, probe_videos: bool = True) ->
         raise InputError(f"campaign {str(path)!r} has no run; add one row per run below the "
                          "header")
     labels = tuple(c for c in header if c not in REQUIRED and c not in OPTIONAL)
+    clashing = [c for c in labels if _is_summary_column(c)]
+    if clashing:
+        raise InputError(f"campaign {str(path)!r}: label column(s) {', '.join(clashing)} have "
+                         "the name of a summary column; rename them (e.g. add a prefix)")
     base = path.resolve().parent
     errors: list[str] = []
     runs: list[RunSpec] = []
@@ -172,6 +176,15 @@ def _read_rows(path: Path) -> tuple[list[str], list[tuple[int, dict[str, str]]]]
     except csv.Error as exc:
         raise InputError(f"campaign file {str(path)!r} is not a CSV file ({exc})") from None
     return header, rows
+
+
+def _is_summary_column(column: str) -> bool:
+    """True for the names summary.csv gives its own columns."""
+    import re
+
+    from vass.campaign.summary import RESERVED_COLUMNS
+
+    return column in RESERVED_COLUMNS or re.fullmatch(r"cycle\d+_.*", column) is not None
 
 
 def _row_spec(row: dict[str, str], line: int, base: Path, labels: tuple[str, ...],

@@ -93,6 +93,7 @@ def batch(campaign: str | os.PathLike[str], output: str | os.PathLike[str],
     """
     options = RunOptions(track=dict(track_options or {}), align=dict(align_options or {}),
                          figures=figures, bag_format=bag_format)
+    _check_options(options)
     checked = read_campaign(campaign)
     out = ensure_writable_dir(output)
     _check_output(out, checked)
@@ -106,6 +107,37 @@ def batch(campaign: str | os.PathLike[str], output: str | os.PathLike[str],
     else:
         outcome = run_campaign(None, checked, out, options, hashes, done, progress=False)
     return _finish(checked, out, outcome, time.perf_counter() - started, report)
+
+
+#: Keywords of vass.align that read the log rather than configure the fit.
+LOG_READING = ("columns", "units", "meta")
+
+
+def _check_options(options: RunOptions) -> None:
+    """Refuse options that every run would fail on, before any work."""
+    import dataclasses
+
+    from vass.alignment.options import AlignOptions
+    from vass.tracking.pipeline import TrackOptions
+
+    if "threads" in options.track or "marker_height" in options.track:
+        raise InputError("track options may not set threads (one decoder thread per worker) "
+                         "or marker_height (a column of the campaign)")
+    try:
+        TrackOptions.from_keywords(**options.track)
+    except TypeError as exc:
+        raise InputError(f"tracking options: {exc}") from None
+    known = {f.name for f in dataclasses.fields(AlignOptions)} | set(LOG_READING)
+    per_run = sorted({"topic", "time_offset_s"} & set(options.align))
+    if per_run:
+        raise InputError(f"alignment option(s) {', '.join(per_run)} are set per run: use the "
+                         "campaign's topic and time_offset columns")
+    unknown = sorted(set(options.align) - known)
+    if unknown:
+        raise InputError(f"unknown alignment option(s) {', '.join(unknown)}; the options are "
+                         f"those of vass.align: {', '.join(sorted(known))}")
+    if options.bag_format not in (None, "ros1", "ros2"):
+        raise InputError(f"unknown bag format {options.bag_format!r}; use ros2, ros1 or None")
 
 
 def _check_output(out: Path, campaign: Campaign) -> None:

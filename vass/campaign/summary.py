@@ -29,6 +29,11 @@ CHATTER_SIGNALS = ("v_r", "omega_r")
 #: Columns before the labels and after them, in the order written.
 LEAD_COLUMNS = ("name",)
 STATUS_COLUMNS = ("status", "reason", "frames", "frames_ok", "seconds", "peak_rss_mb")
+#: Names a label column may not take (the summary's own columns; cycle<k>_* too).
+RESERVED_COLUMNS = (*LEAD_COLUMNS, *STATUS_COLUMNS, *SCALAR_FIELDS, "translation_x_m",
+                    "translation_y_m", "lever_arm_x_m", "lever_arm_y_m", "odometry_model",
+                    "rows_used", "overlap_s", "v_r_tv_per_s", "v_r_hf_share",
+                    "omega_r_tv_per_s", "omega_r_hf_share")
 
 
 def headline(report: dict[str, Any]) -> dict[str, Any]:
