@@ -174,8 +174,20 @@ def _keep(out: Path, record: dict[str, Any]) -> None:
     path = failed_record(out, record["name"])
     if record["status"] == STATUS_OK:
         path.unlink(missing_ok=True)
-    elif not record.get("transient"):
+        return
+    if not record.get("transient"):
         write_json_atomic(path, record)
+    _retire_superseded(out / "runs" / record["name"], record["hash"])
+
+
+def _retire_superseded(folder: Path, current_hash: str) -> None:
+    """A result of the run's earlier inputs must not stand under its name once the run with the
+    current inputs has failed: it moves to a dot-folder (kept, never taken for a result)."""
+    import uuid
+
+    old = _read_record(folder / RUN_RECORD)
+    if old is not None and old.get("hash") != current_hash:
+        os.rename(folder, folder.with_name(f".{folder.name}.superseded-{uuid.uuid4().hex[:8]}"))
 
 
 def calibration_target(out: Path, spec: RunSpec) -> Path:
