@@ -34,3 +34,30 @@ def test_a_lost_worker_is_not_recorded_as_a_failure_and_success_forgets_one(tmp_
     assert failed_record(tmp_path, "y").exists()
     _keep(tmp_path, {"name": "y", "hash": "same", "status": "ok"})
     assert not failed_record(tmp_path, "y").exists()
+
+
+def test_the_scheduler_comes_from_the_option_then_the_environment(monkeypatch):
+    from vass.campaign.engine import scheduler_address
+
+    monkeypatch.delenv("DASK_SCHEDULER_ADDRESS", raising=False)
+    assert scheduler_address(None) is None  # an embedded local cluster
+    monkeypatch.setenv("DASK_SCHEDULER_ADDRESS", "tcp://10.0.0.5:8786")
+    assert scheduler_address(None) == "tcp://10.0.0.5:8786"
+    assert scheduler_address("tcp://127.0.0.1:9000") == "tcp://127.0.0.1:9000"
+
+
+def test_an_unreachable_scheduler_is_one_line(tmp_path, footage, capsys, monkeypatch):
+    import socket
+
+    from vass.campaign import engine
+    from vass.cli.main import main
+
+    monkeypatch.setattr(engine, "CONNECT_TIMEOUT_S", 2)  # the real wait is 10 s
+    with socket.socket() as probe:  # a port nobody listens on
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    code = main(["batch", str(footage.campaign), "-o", str(tmp_path / "out"), "--quiet",
+                 "--scheduler", f"tcp://127.0.0.1:{port}"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1
+    assert err.startswith(f"vass: error: cannot reach the Dask scheduler at 'tcp://127.0.0.1:{port}'")

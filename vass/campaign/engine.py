@@ -38,7 +38,7 @@ from vass.campaign.tasks import (
 from vass_base.errors import InputError
 
 #: Seconds to wait for an existing scheduler to answer.
-CONNECT_TIMEOUT_S = 20
+CONNECT_TIMEOUT_S = 10
 
 
 @dataclass
