@@ -66,15 +66,19 @@ def campaign_file(path: Path, folders: dict[str, Path]) -> Path:
     return path
 
 
-def one_after_another(folders: dict[str, Path], out: Path, threads: bool) -> float:
-    """Track and align every run in this process, one after the other (s)."""
+def one_after_another(folders: dict[str, Path], out: Path, threads: bool
+                      ) -> tuple[float, dict[str, float]]:
+    """Track and align every run in this process, one after the other: wall time (s) and each
+    run's CPU time (s, all threads)."""
     from vass.alignment.pipeline import align_files
     from vass.tracking.io import write_track_csv
     from vass.tracking.pipeline import track
 
     shutil.rmtree(out, ignore_errors=True)
     start = time.perf_counter()
+    cpu: dict[str, float] = {}
     for name, *_ in RUNS:
+        cpu_start = time.process_time()
         folder = folders[name]
         run_out = out / name
         run_out.mkdir(parents=True)
@@ -82,7 +86,8 @@ def one_after_another(folders: dict[str, Path], out: Path, threads: bool) -> flo
                       threads=threads)
         write_track_csv(table, run_out / "track.csv")
         align_files(run_out / "track.csv", folder / "run" / "log.csv", run_out)
-    return time.perf_counter() - start
+        cpu[name] = time.process_time() - cpu_start
+    return time.perf_counter() - start, cpu
 
 
 def campaign(path: Path, out: Path, workers: int) -> tuple[float, pd.DataFrame]:
@@ -115,12 +120,14 @@ def main() -> None:
     # several is the figure least disturbed by other work
     serial = two = serial_1 = one = float("inf")
     inside_one = 0.0
+    cpu_serial_1: dict[str, float] = {}
     for _ in range(REPEATS):
-        serial = min(serial, one_after_another(folders, BENCH_DIR / "serial", threads=True))
+        serial = min(serial, one_after_another(folders, BENCH_DIR / "serial", threads=True)[0])
         seconds, summary = campaign(path, BENCH_DIR / "out-2", workers=2)
         two = min(two, seconds)
-        serial_1 = min(serial_1, one_after_another(folders, BENCH_DIR / "serial-1",
-                                                   threads=False))
+        seconds, cpu = one_after_another(folders, BENCH_DIR / "serial-1", threads=False)
+        if seconds < serial_1:
+            serial_1, cpu_serial_1 = seconds, cpu
         seconds, summary_1 = campaign(path, BENCH_DIR / "out-1", workers=1)
         if seconds < one:
             one, inside_one = seconds, float(summary_1["seconds"].sum())
@@ -139,11 +146,18 @@ def main() -> None:
     print(f"  of the 1-worker campaign's {one:.1f} s, the runs' own work (track + align, timed "
           f"inside the tasks) took {inside_one:.1f} s: engine time outside the runs "
           f"{(one - inside_one) / n:.2f} s per run = {100 * (one - inside_one) / one:.1f} %")
-    print("\nper run (2-worker campaign): video s, frames, processing s, peak worker RSS")
+    print("\nper run (2-worker campaign): video s, frames, wall s, CPU s (in one process, one "
+          "decoder thread: CPU s), peak worker RSS")
     table = summary.set_index("name")
     for name, _, _, seconds in RUNS:
         print(f"  {name:9s} {seconds:5.0f} s {frames[name]:6d} frames "
-              f"{table.loc[name, 'seconds']:6.1f} s {table.loc[name, 'peak_rss_mb']:7.0f} MiB")
+              f"{table.loc[name, 'seconds']:6.1f} s {table.loc[name, 'cpu_seconds']:6.1f} s "
+              f"({cpu_serial_1[name]:5.1f} s) {table.loc[name, 'peak_rss_mb']:7.0f} MiB")
+    worker_cpu = float(table["cpu_seconds"].sum())
+    print(f"  CPU of the runs in the workers / in one process: "
+          f"{worker_cpu / sum(cpu_serial_1.values()):.2f} (1 = the engine adds no work to a run)")
+    print(f"  wall / CPU of the runs in the workers: "
+          f"{float(table['seconds'].sum()) / worker_cpu:.2f}")
     peaks = table["peak_rss_mb"].astype(float)
     print(f"  peak RSS, 20 s run / 5 s run: "
           f"{peaks['host-20s'] / peaks['host-5s']:.2f} (flat = 1; video 4x longer)")

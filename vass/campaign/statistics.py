@@ -19,7 +19,7 @@ import pandas as pd
 from scipy import stats
 
 #: Columns of the summary that are bookkeeping, not measurements.
-NOT_METRICS = ("frames", "frames_ok", "seconds", "peak_rss_mb", "rows_used")
+NOT_METRICS = ("frames", "frames_ok", "seconds", "cpu_seconds", "peak_rss_mb", "rows_used")
 STAT_COLUMNS = ("count", "mean", "sd", "median", "ci95_low", "ci95_high", "min", "max")
 CONFIDENCE = 0.95
 

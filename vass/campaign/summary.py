@@ -2,10 +2,11 @@
 
 Columns: ``name``, the campaign's labels, ``status`` (``ok`` or ``failed``), ``reason`` (the
 one-line cause of a failure), ``frames``, ``frames_ok``, ``seconds`` (the run's processing time
-when it was done), ``peak_rss_mb`` (its worker's largest resident memory meanwhile, MiB) and
-the headline fields of its ``alignment.json`` (:func:`headline`), all in SI units as in
-alignment.json (m, s, rad, ppm).  Cycle fields are numbered from 1 in the run's
-phase order (``cycle2_true_rmse_m`` is the camera-measured tracking error RMS of cycle 2).
+when it was done), ``cpu_seconds`` (the CPU time its worker spent meanwhile), ``peak_rss_mb``
+(its worker's largest resident memory meanwhile, MiB) and the headline fields of its
+``alignment.json`` (:func:`headline`), all in SI units as in alignment.json (m, s, rad, ppm).
+Cycle fields are numbered from 1 in the run's phase order (``cycle2_true_rmse_m`` is the
+camera-measured tracking error RMS of cycle 2).
 """
 
 from __future__ import annotations
@@ -28,7 +29,8 @@ SCALAR_FIELDS = ("time_offset_s", "time_offset_sigma_s", "clock_drift_ppm", "rot
 CHATTER_SIGNALS = ("v_r", "omega_r")
 #: Columns before the labels and after them, in the order written.
 LEAD_COLUMNS = ("name",)
-STATUS_COLUMNS = ("status", "reason", "frames", "frames_ok", "seconds", "peak_rss_mb")
+STATUS_COLUMNS = ("status", "reason", "frames", "frames_ok", "seconds", "cpu_seconds",
+                  "peak_rss_mb")
 #: Names a label column may not take (the summary's own columns; cycle<k>_* too).
 RESERVED_COLUMNS = (*LEAD_COLUMNS, *STATUS_COLUMNS, *SCALAR_FIELDS, "translation_x_m",
                     "translation_y_m", "lever_arm_x_m", "lever_arm_y_m", "odometry_model",
@@ -121,7 +123,7 @@ def summary_table(records: list[dict[str, Any]], labels: dict[str, dict[str, str
         row.update({c: labels[record["name"]].get(c, "") for c in label_columns})
         row.update({"status": record["status"], "reason": record.get("reason", ""),
                     "frames": record.get("frames"), "frames_ok": record.get("frames_ok"),
-                    "seconds": record.get("seconds"),
+                    "seconds": record.get("seconds"), "cpu_seconds": record.get("cpu_seconds"),
                     "peak_rss_mb": record.get("peak_rss_mb")})
         row.update(record.get("headline") or {})
         rows.append(row)

@@ -182,11 +182,12 @@ def process_run(spec: RunSpec, calibration: str | dict[str, Any], out_root: str,
     -------
     dict
         The run's record: ``name``, ``status`` (``ok`` or ``failed``), ``reason``, ``hash``,
-        ``seconds``, ``frames``, ``worker``, ``warnings`` and, when ok, ``peak_rss_mb`` (the
+        ``seconds``, ``frames``, ``worker``, ``warnings`` and, when ok, ``cpu_seconds`` (CPU
+        time of the worker process meanwhile, all its threads), ``peak_rss_mb`` (the
         worker's largest resident memory during the run, MiB) and ``headline`` (the summary
         fields of its alignment.json).
     """
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     record: dict[str, Any] = {"name": spec.name, "hash": run_hash, "status": STATUS_FAILED,
                               "reason": "", "frames": None, "warnings": [],
                               "worker": f"{socket.gethostname()}:{os.getpid()}"}
@@ -204,6 +205,7 @@ def process_run(spec: RunSpec, calibration: str | dict[str, Any], out_root: str,
         record["peak_rss_mb"] = round(memory.peak / 2**20, 1)
         record["status"] = STATUS_OK
         record["seconds"] = round(time.perf_counter() - start, 3)
+        record["cpu_seconds"] = round(time.process_time() - cpu_start, 3)
         from vass_base.atomic import write_json_atomic
 
         write_json_atomic(staging / RUN_RECORD, record)
