@@ -201,7 +201,9 @@ class VideoSource:
         Index of the video stream to decode; default: the largest video stream that is not a
         cover picture.
     threads
-        Let the decoder use frame and slice threads (``thread_type = "AUTO"``).
+        Let the decoder use frame and slice threads (``thread_type = "AUTO"``); False decodes
+        on one thread (``thread_count = 1``: FFmpeg's default would slice-thread), for a
+        worker that shares the machine with one worker per core.
 
     Raises
     ------
@@ -234,6 +236,8 @@ class VideoSource:
             self._stream = _pick_video_stream(self._container, self.path, stream)
             if threads:
                 self._stream.thread_type = "AUTO"
+            else:  # one thread: FFmpeg's default would still slice-thread over every core
+                self._stream.codec_context.thread_count = 1
             self.info = self._read_info()
         except BaseException:
             self._container.close()
