@@ -25,9 +25,9 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "tests" / "calibration"))
+sys.path.append(str(ROOT / "tests"))
 
-from grid_setups import lattice_floor_points  # noqa: E402
+from helpers.grid_setups import lattice_floor_points  # noqa: E402
 
 from calib.camera import Camera  # noqa: E402
 from calib.grid import FitConfig, calibrate_image  # noqa: E402

@@ -1,15 +1,16 @@
 """VASS: video to trajectory to comparison.
 
 Frame source, LED detection, tracking, action shots, log readers, alignment, metrics, figures,
-reports and the command line.  The contract's entry points (DESIGN section 5):
+reports, campaigns and the command line.  The contract's entry points (DESIGN section 5):
 
 - :func:`vass.calibrate` -- the lit floor grid (image or video) to a :class:`calib.Calibration`;
 - :func:`vass.track` -- a video and a calibration to the ``track.csv`` DataFrame;
 - :func:`vass.align` -- a track and a robot log to an alignment result;
+- :func:`vass.batch` -- a campaign of runs on Dask to its summary (:mod:`vass.campaign`);
 - :func:`vass.simulate` -- the simulator's :func:`sim.simulate`, for synthetic runs.
 
 They are the real functions (their signatures and docstrings), imported when first used
-(PEP 562), so ``import vass`` loads no video, OpenCV or simulator code.
+(PEP 562), so ``import vass`` loads no video, OpenCV, Dask or simulator code.
 """
 
 from __future__ import annotations
@@ -17,11 +18,12 @@ from __future__ import annotations
 from importlib import import_module
 from typing import Any
 
-__all__ = ["align", "calibrate", "simulate", "track"]
+__all__ = ["align", "batch", "calibrate", "simulate", "track"]
 
 #: Where each entry point lives: module and attribute.
 _ENTRY_POINTS = {
     "align": ("vass.alignment.align_log", "align"),
+    "batch": ("vass.campaign.run_batch", "batch"),
     "calibrate": ("vass.grid_calibration.calibrate_grid", "calibrate"),
     "simulate": ("sim.api", "simulate"),
     "track": ("vass.tracking.track_video", "track"),

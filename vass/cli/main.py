@@ -25,7 +25,8 @@ from collections.abc import Iterator, Sequence
 
 from vass_base.errors import InputError
 
-SUBCOMMANDS = ("simulate", "render", "calibrate", "track", "align", "demo", "cameras", "info")
+SUBCOMMANDS = ("simulate", "render", "calibrate", "track", "align", "demo", "batch", "cameras",
+               "info")
 EXIT_INPUT_ERROR = 2
 #: Finished, but some of the input could not be used (a truncated video): the output says how
 #: much was lost.  Scripts test for it; ``--strict`` makes it an error instead.
