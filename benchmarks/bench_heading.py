@@ -3,7 +3,7 @@
 Nine runs (HOST, ST, PID x seeds 0-2, odometry fed back), each aligned from a camera track made
 from the simulator's truth (0.5 mm per axis) without a heading, and with one (2.3 mrad per frame:
 two lights 0.25 m apart measured to 0.4 mm).  Prints the drift error against the truth and the
-reported sigma of each, then the medians.  Run: ``PYTHONPATH=. python benchmarks/bench_heading.py``.
+reported sigma of each, then the medians.  Run: ``python benchmarks/bench_heading.py``.
 """
 
 from __future__ import annotations
@@ -13,7 +13,9 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.append(str(Path(__file__).resolve().parents[1] / "tests"))
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))  # before tests/, whose sim/ folder would otherwise shadow sim
+sys.path.append(str(ROOT / "tests"))
 
 from helpers.sim_tracks import CLOCK_OFFSET_S, LED_OFFSET, track_from_truth  # noqa: E402
 

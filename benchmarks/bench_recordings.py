@@ -52,7 +52,7 @@ ENTRIES = {"29.97": "gopro-hero5black-linear-2704x1520@29970-no-eis",
 def _circle_truth(folder: Path, seconds: float) -> Path:
     spec = importlib.util.spec_from_file_location("video_conftest",
                                                   ROOT / "tests" / "video" / "conftest.py")
-    sys.path.insert(0, str(ROOT / "tests" / "tracking"))
+    sys.path.append(str(ROOT / "tests"))
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module.write_circle_truth(folder, seconds=seconds + 1.0)
