@@ -12,11 +12,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: Speed correlation below which the motions match only roughly.  With the right log the two
-#: speed profiles differ by the camera's ~1 mm/s of smoothed speed noise against speed changes of
-#: ~100 mm/s, and an odometry scale error leaves the correlation unchanged: r > 0.99 on the
-#: simulator's runs.  Below 0.9 a tenth of the speed variance is unexplained.
-MIN_RELIABLE_CORRELATION = 0.9
+#: Speed correlation below which the motions match only roughly.  Not a sharp test: wheel
+#: odometry's speed is not the true speed (slip, the skid-steer's yaw under-read), so the right
+#: log's correlation ranges from 0.89 (the demo's full HOST run) to 0.999, and the log of
+#: another run of the same path can reach 0.90 -- the residual and offset tests below are what
+#: tell those apart.  Below 0.7 half of the speed variance is unexplained: a note, between the
+#: right logs seen and the 0.5 below which the alignment refuses.
+MIN_RELIABLE_CORRELATION = 0.7
 #: Robust residual of the joint fit, in units of the camera's stated noise, above which the log
 #: does not describe the motion the camera saw.  The right log leaves the camera's noise (ratio
 #: ~1; the tracker's stated sigma is conservative, so usually below 1); the log of another run of
