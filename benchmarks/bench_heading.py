@@ -17,7 +17,12 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # before tests/, whose sim/ folder would otherwise shadow sim
 sys.path.append(str(ROOT / "tests"))
 
-from helpers.sim_tracks import CLOCK_OFFSET_S, LED_OFFSET, track_from_truth  # noqa: E402
+from helpers.sim_tracks import (  # noqa: E402
+    CLOCK_OFFSET_S,
+    LED_OFFSET,
+    track_from_truth,
+    with_measured_heading,
+)
 
 import sim  # noqa: E402
 from vass.alignment import align  # noqa: E402
@@ -27,17 +32,6 @@ from vass.alignment.validation import against_truth  # noqa: E402
 HEADING_NOISE_RAD = 2.3e-3
 
 
-def with_heading(track, truth, seed):
-    rng = np.random.default_rng(seed)
-    robot_t = track["t"].to_numpy() - CLOCK_OFFSET_S
-    out = track.copy()
-    out["theta"] = (np.interp(robot_t, truth["t"], np.unwrap(truth["theta"]))
-                    + rng.normal(0, HEADING_NOISE_RAD, len(track)))
-    out["sigma_theta"] = HEADING_NOISE_RAD
-    out.loc[out["flag"] != "ok", "theta"] = np.nan
-    return out
-
-
 def main() -> None:
     errors = {"without": [], "with": []}
     for controller in ("host", "st", "pid"):
@@ -45,8 +39,9 @@ def main() -> None:
             run = sim.simulate(controller, led_offset=LED_OFFSET, seed=seed)
             track = track_from_truth(run.truth, CLOCK_OFFSET_S, seed=seed + 10)
             line = f"{controller:4s} seed {seed}:"
-            for label, tr in (("without", track), ("with", with_heading(track, run.truth,
-                                                                         seed + 20))):
+            heading = with_measured_heading(track, run.truth, CLOCK_OFFSET_S,
+                                            noise_rad=HEADING_NOISE_RAD, seed=seed + 20)
+            for label, tr in (("without", track), ("with", heading)):
                 result = align(tr, run)
                 check = against_truth(result, run.truth, clock_offset_s=CLOCK_OFFSET_S,
                                       led_offset_m=LED_OFFSET)

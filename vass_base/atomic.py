@@ -201,10 +201,8 @@ def staged_folder(target: str | os.PathLike[str], owned: Iterable[str]) -> Itera
         yield stage
         ensure_writable_dir(target)
         written = {entry.name for entry in stage.iterdir()}
-        for name in set(owned) | written:
-            old = target / name
-            if name in written or old.exists():
-                _remove(old)
+        for name in set(owned) | written:  # this run's entries replace, stale ones go
+            _remove(target / name)
         for name in written:
             os.replace(stage / name, target / name)
     finally:

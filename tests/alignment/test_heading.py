@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from helpers.sim_tracks import CLOCK_OFFSET_S, track_from_truth
+from helpers.sim_tracks import CLOCK_OFFSET_S, track_from_truth, with_measured_heading
 
 from vass.alignment import align
 from vass.metrics import wrap_angle
@@ -15,14 +15,8 @@ HEADING_NOISE_RAD = 2.3e-3
 
 
 def _track_with_heading(truth, seed=5):
-    track = track_from_truth(truth, CLOCK_OFFSET_S)
-    robot_t = track["t"].to_numpy() - CLOCK_OFFSET_S
-    rng = np.random.default_rng(seed)
-    theta = np.interp(robot_t, truth["t"], np.unwrap(truth["theta"]))
-    track["theta"] = theta + rng.normal(0, HEADING_NOISE_RAD, len(track))
-    track["sigma_theta"] = HEADING_NOISE_RAD
-    track.loc[track["flag"] != "ok", "theta"] = np.nan
-    return track
+    return with_measured_heading(track_from_truth(truth, CLOCK_OFFSET_S), truth, CLOCK_OFFSET_S,
+                                 noise_rad=HEADING_NOISE_RAD, seed=seed)
 
 
 def test_the_odometry_heading_error_is_measured_within_its_sigma(sim_odometry_run):

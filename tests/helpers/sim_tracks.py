@@ -31,3 +31,18 @@ def track_from_truth(truth: pd.DataFrame, clock_offset_s: float, *, noise_m: flo
     return pd.DataFrame({"frame": frames, "t": video_t, "u": np.nan, "v": np.nan, "x": x,
                          "y": y, "flag": np.where(inside, "ok", "missing"),
                          "sigma_x": noise_m, "sigma_y": noise_m})
+
+
+def with_measured_heading(track: pd.DataFrame, truth: pd.DataFrame, clock_offset_s: float, *,
+                          noise_rad: float, seed: int) -> pd.DataFrame:
+    """``track`` with the columns a two-light marker adds: the true heading at each row's time
+    plus ``noise_rad`` of noise (``theta``, NaN where the row is not ``ok``) and
+    ``sigma_theta``."""
+    rng = np.random.default_rng(seed)
+    robot_t = track["t"].to_numpy() - clock_offset_s
+    out = track.copy()
+    out["theta"] = (np.interp(robot_t, truth["t"], np.unwrap(truth["theta"]))
+                    + rng.normal(0, noise_rad, len(track)))
+    out["sigma_theta"] = noise_rad
+    out.loc[out["flag"] != "ok", "theta"] = np.nan
+    return out

@@ -17,33 +17,8 @@ import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-import pandas as pd
 import pytest
-
-FPS = 30000 / 1001
-#: Clock offset of the camera tracks made from truth (s): video time = robot time + this.
-CLOCK_OFFSET_S = 2.345
-#: Noise of those tracks per axis (m): the tracker's stated sigma on 2.7K footage.
-NOISE_M = 0.5e-3
-#: The LED's offset from the log's point on the simulated robots (m, robot frame).
-LED_OFFSET = (0.05, 0.02)
-
-
-def track_from_truth(truth: pd.DataFrame, *, seed: int = 3) -> pd.DataFrame:
-    """A track.csv of the true LED at each frame time plus the tracker's noise."""
-    rng = np.random.default_rng(seed)
-    frames = np.arange(int((truth["t"].iloc[-1] + CLOCK_OFFSET_S) * FPS))
-    video_t = frames / FPS + 0.004
-    robot_t = video_t - CLOCK_OFFSET_S
-    inside = (robot_t >= truth["t"].iloc[0]) & (robot_t <= truth["t"].iloc[-1])
-    x = np.interp(robot_t, truth["t"], truth["led_x"]) + rng.normal(0, NOISE_M, len(frames))
-    y = np.interp(robot_t, truth["t"], truth["led_y"]) + rng.normal(0, NOISE_M, len(frames))
-    x[~inside] = np.nan
-    y[~inside] = np.nan
-    return pd.DataFrame({"frame": frames, "t": video_t, "u": np.nan, "v": np.nan, "x": x,
-                         "y": y, "flag": np.where(inside, "ok", "missing"),
-                         "sigma_x": NOISE_M, "sigma_y": NOISE_M})
+from helpers.sim_tracks import CLOCK_OFFSET_S, LED_OFFSET, track_from_truth
 
 
 @pytest.fixture(scope="session")
@@ -56,10 +31,11 @@ def world(tmp_path_factory) -> Path:
     for controller in ("host", "pid"):
         run = sim.simulate(controller, led_offset=LED_OFFSET, seed=0)
         sim.write_run(run, root / controller)
-        track_from_truth(run.truth).to_csv(root / controller / "track.csv", index=False)
+        track = track_from_truth(run.truth, CLOCK_OFFSET_S)
+        track.to_csv(root / controller / "track.csv", index=False)
     short = sim.simulate("host", duration=3.0, led_offset=LED_OFFSET, seed=1)
     sim.write_run(short, root / "short")
-    track_from_truth(short.truth).to_csv(root / "short" / "track.csv", index=False)
+    track_from_truth(short.truth, CLOCK_OFFSET_S).to_csv(root / "short" / "track.csv", index=False)
     assert main(["render", str(root / "short"), "-o", str(root / "clip" / "video.mp4"),
                  "--scale", "4", "--duration", "3", "--clock-offset", "0.3", "--quiet"]) == 0
     assert main(["track", str(root / "clip" / "video.mp4"), "--calib",

@@ -22,6 +22,7 @@ import warnings as _warnings
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -295,9 +296,10 @@ def align_steps(track: Any, log: Any, step: Callable[[str], None], *, topic: str
     report = alignment_report(metrics, fit, best, log_model, fit_opts, opts, selection)
     report["offset_search"] = search_summary(search, curve, opts, fit)
     report["uncertainty"] = uncertainty_summary(fit)
+    residual_sigma = robust_sigma(fit.residuals)
     reliable, notes = assess(ReliabilityInputs(
         correlation=search.candidates[0][1] if search is not None else None,
-        residual_sigma_m=robust_sigma(fit.residuals), camera_noise_m=noise_scale,
+        residual_sigma_m=residual_sigma, camera_noise_m=noise_scale,
         offset_sigma_s=fit.sigma.get("log_start_video_s", 0.0),
         frame_period_s=float(np.median(np.diff(table["t"].to_numpy(dtype=float)))),
         scale=length_scale, scale_fitted=fit_opts.fit_scale,
@@ -308,7 +310,7 @@ def align_steps(track: Any, log: Any, step: Callable[[str], None], *, topic: str
         outlier_share=metrics.rows["outliers"] / max(metrics.rows["used"], 1)))
     report["reliable"] = reliable
     report["reliability_notes"] = notes
-    report["fit_residual_sigma_m"] = robust_sigma(fit.residuals)
+    report["fit_residual_sigma_m"] = residual_sigma
     report["camera_noise_m"] = noise_scale
     report["warnings"] = list(dict.fromkeys(warnings))
     report["inputs"] = {"track": str(track) if not isinstance(track, pd.DataFrame)
@@ -362,8 +364,6 @@ def align_files(track_csv: str | os.PathLike[str], log_path: Any, out_dir: str |
     **options
         Options of :func:`align` (log reading and :class:`AlignOptions`).
     """
-    from vass.formats import write_aligned_csv, write_ground_truth_bag, write_tum
-    from vass_base.atomic import staged_folder, write_json_atomic
     from vass_base.paths import check_outputs, files_inside, same_file
 
     if bag_format not in (None, "ros1", "ros2"):
@@ -380,28 +380,56 @@ def align_files(track_csv: str | os.PathLike[str], log_path: Any, out_dir: str |
     steps = ALIGN_STEPS + ("export",) + (("figures",) if figures else ())
     with _step_bar(steps, progress) as step:
         result = align_steps(track_csv, log_path, step, **options)
-        step("export")
-        aligned = result.aligned
-        # the folder is built aside and moved into place whole: a failure (a full disk, Ctrl-C)
-        # leaves the previous report as it was, or no folder, never a mix of the two
-        with staged_folder(out_dir, REPORT_ENTRIES) as out:
-            write_json_atomic(result.report, out / "alignment.json")
-            write_aligned_csv(aligned, out / "aligned.csv")
-            write_tum(aligned["t"].to_numpy(), aligned[["camera_x", "camera_y"]].to_numpy(),
-                      out / "camera.tum")
-            write_tum(aligned["t"].to_numpy(), aligned[["log_led_x", "log_led_y"]].to_numpy(),
-                      out / "log_aligned.tum", yaw=aligned["log_heading"].to_numpy())
-            if bag_format is not None:
-                write_ground_truth_bag(aligned, out / BAG_NAMES[bag_format], fmt=bag_format,
-                                       time_offset_s=result.time_offset_s,
-                                       clock_drift_ppm=result.clock_drift_ppm,
-                                       log_t0=result.log.table["t"].iloc[0])
-            if figures:
-                step("figures")
-                from vass.figures import write_alignment_figures
-
-                write_alignment_figures(result, out)
+        write_report(result, out_dir, figures=figures, bag_format=bag_format, step=step)
     return result
+
+
+def write_report(result: AlignmentResult, out_dir: str | os.PathLike[str], *,
+                 figures: bool = True, bag_format: str | None = "ros2",
+                 step: Callable[[str], None] | None = None) -> Path:
+    """Write an alignment's report folder (see :func:`align_files`), whole or not at all.
+
+    Parameters
+    ----------
+    result
+        What :func:`align` returned.
+    out_dir
+        Report folder (created if needed).
+    figures
+        Draw the figures.
+    bag_format
+        ``"ros2"``, ``"ros1"`` or None.
+    step
+        Called with ``"export"`` and ``"figures"`` as they start (for a progress display).
+    """
+    from vass.formats import write_aligned_csv, write_ground_truth_bag, write_tum
+    from vass_base.atomic import staged_folder, write_json_atomic
+
+    if bag_format not in (None, "ros1", "ros2"):
+        raise InputError(f"unknown bag format {bag_format!r}; use ros2, ros1 or none")
+    step = step or (lambda name: None)
+    step("export")
+    aligned = result.aligned
+    # the folder is built aside and moved into place whole: a failure (a full disk, Ctrl-C)
+    # leaves the previous report as it was, or no folder, never a mix of the two
+    with staged_folder(out_dir, REPORT_ENTRIES) as out:
+        write_json_atomic(result.report, out / "alignment.json")
+        write_aligned_csv(aligned, out / "aligned.csv")
+        write_tum(aligned["t"].to_numpy(), aligned[["camera_x", "camera_y"]].to_numpy(),
+                  out / "camera.tum")
+        write_tum(aligned["t"].to_numpy(), aligned[["log_led_x", "log_led_y"]].to_numpy(),
+                  out / "log_aligned.tum", yaw=aligned["log_heading"].to_numpy())
+        if bag_format is not None:
+            write_ground_truth_bag(aligned, out / BAG_NAMES[bag_format], fmt=bag_format,
+                                   time_offset_s=result.time_offset_s,
+                                   clock_drift_ppm=result.clock_drift_ppm,
+                                   log_t0=result.log.table["t"].iloc[0])
+        if figures:
+            step("figures")
+            from vass.figures import write_alignment_figures
+
+            write_alignment_figures(result, out)
+    return Path(out_dir)
 
 
 
@@ -476,7 +504,6 @@ def heading_agrees(fit: Any, log_model: Any, video_t: np.ndarray, camera_theta: 
     window_s
         Length of the start window (s).
     """
-    from vass.alignment.fit import log_times
     from vass.metrics import heading_offset
 
     tau = log_times(video_t, fit.log_start_video_s, fit.drift_ppm)
@@ -492,4 +519,4 @@ def heading_agrees(fit: Any, log_model: Any, video_t: np.ndarray, camera_theta: 
 
 
 __all__ = ["ALIGN_STEPS", "AlignmentResult", "AlignmentWarning", "align", "align_files",
-           "align_steps", "heading_agrees", "measured_heading"]
+           "align_steps", "heading_agrees", "measured_heading", "write_report"]

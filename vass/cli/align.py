@@ -152,19 +152,16 @@ def _align_several(args: argparse.Namespace, options: dict[str, Any]) -> int:
     """Several robots: match each to its log, then write one report folder per log."""
     import pandas as pd
 
-    from vass.alignment.align_log import align_files
+    from vass.alignment.align_log import write_report
     from vass.alignment.identity import assign_logs
-    from vass.formats.track_csv import read_track
     from vass_base.atomic import ensure_writable_dir, write_json_atomic
 
     logs = _named_logs(args.log)
-    table = pd.read_csv(args.track)
-    assignment = assign_logs(table, logs, **options)
+    assignment = assign_logs(pd.read_csv(args.track), logs, **options)
     out = ensure_writable_dir(args.output)
-    for robot, name in assignment.pairs.items():
-        rows = read_track(table, robot=None if robot == "the LED" else robot)
-        align_files(rows, logs[name], out / name, figures=not args.no_figures,
-                    bag_format=None if args.bag == "none" else args.bag, **options)
+    for name, result in assignment.results.items():  # each assigned pair's own alignment
+        write_report(result, out / name, figures=not args.no_figures,
+                     bag_format=None if args.bag == "none" else args.bag)
     write_json_atomic(assignment.to_json(), out / "assignment.json")
     if not args.quiet:
         margin = "only one log fits" if assignment.margin == float("inf") else \

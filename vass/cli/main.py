@@ -146,7 +146,7 @@ def _one_line_warnings(debug: bool, quiet: bool = False) -> Iterator[None]:
     """Python warnings as ``vass: warning: <message>``, one line each; a file read because it
     lay beside an input as ``vass: note: ...`` (not with ``--quiet``); numerical RuntimeWarnings
     (an empty mean on a short phase, say) only with ``--debug``."""
-    from vass_base.errors import SidecarFileWarning
+    from vass_base.errors import SidecarFileWarning, VassWarning
 
     def show(message, category, filename, lineno, file=None, line=None) -> None:
         text = " ".join(str(message).split())
@@ -157,6 +157,7 @@ def _one_line_warnings(debug: bool, quiet: bool = False) -> Iterator[None]:
 
     with warnings.catch_warnings():
         warnings.showwarning = show
+        warnings.simplefilter("always", VassWarning)  # each said, however often a run repeats
         if not debug:
             warnings.simplefilter("ignore", RuntimeWarning)
         yield

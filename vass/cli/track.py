@@ -198,11 +198,10 @@ def _read_background(path: str | None, size: tuple[int, int]):
 
 
 def run(args: argparse.Namespace) -> int:
-    import warnings
 
     from calib.calibration import Calibration
     from vass.formats.track_csv import write_track_csv, write_track_sidecar
-    from vass.tracking.track_video import TrackingInterrupted, TrackWarning, track
+    from vass.tracking.track_video import TrackingInterrupted, track
     from vass_base.atomic import partial_path
 
     _check_args(args)
@@ -221,20 +220,16 @@ def run(args: argparse.Namespace) -> int:
                                                         calibration.image_size),
                             **_reference(args))
         recorder = TrailRecorder(strobe_every=args.strobe_every if args.strobe else 0)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", TrackWarning)
-        try:
-            table = track(args.video, calibration, progress=not args.quiet, recorder=recorder,
-                          marker_height=args.marker_height, threshold=args.threshold,
-                          method=args.centroid, transfer=args.transfer,
-                          max_speed=args.max_speed,
-                          interpolate_gaps=args.interpolate_gaps, stream=args.stream,
-                          max_frames=args.max_frames, single_file=args.single_file,
-                          exposure_file=args.exposure_file, camera_profile=args.camera)
-        except TrackingInterrupted as exc:
-            return _keep_partial(args, exc)
-    for warning in caught:
-        print(f"vass: warning: {warning.message}", file=sys.stderr)
+    # the library's warnings reach stderr through vass.cli.main's one-line handler
+    try:
+        table = track(args.video, calibration, progress=not args.quiet, recorder=recorder,
+                      marker_height=args.marker_height, threshold=args.threshold,
+                      method=args.centroid, transfer=args.transfer, max_speed=args.max_speed,
+                      interpolate_gaps=args.interpolate_gaps, stream=args.stream,
+                      max_frames=args.max_frames, single_file=args.single_file,
+                      exposure_file=args.exposure_file, camera_profile=args.camera)
+    except TrackingInterrupted as exc:
+        return _keep_partial(args, exc)
     summary = table.attrs.get("summary", {})
     write_track_csv(table, args.output)
     write_track_sidecar(summary, args.output)
