@@ -54,9 +54,15 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                              "camera.json; its image size must be the video's")
     parser.add_argument("-o", "--output", required=True, metavar="TRACK.csv",
                         help="the track, one row per frame (written atomically)")
-    parser.add_argument("--marker-height", type=float, default=LED_HEIGHT_M, metavar="H",
+    parser.add_argument("--marker-height", type=float, default=None, metavar="H",
                         help="height of the LED above the floor in metres (default: "
-                             f"{LED_HEIGHT_M:.2f})")
+                             f"{LED_HEIGHT_M:.2f}; with --marker, each light's z)")
+    parser.add_argument("--marker", metavar="MARKER.json", default=None,
+                        help="the robots and their lights (colour or size, position in the "
+                             "robot's frame, m): every robot's position and heading, one row "
+                             "per frame per robot (columns robot, theta, sigma_theta, "
+                             "heading_flag added); the per-light detections go to lights.csv "
+                             "beside the track (NAME.lights.csv for another name)")
     detect = parser.add_argument_group("detection")
     detect.add_argument("--threshold", type=float, default=None, metavar="DN",
                         help="fixed luma threshold; default: from each frame, the larger of "
@@ -126,6 +132,17 @@ def _check_args(args: argparse.Namespace) -> None:
 
     if args.strobe_every is not None and args.strobe_every < 1:
         raise InputError("--strobe-every must be at least 1 frame")
+    if args.marker is not None and args.marker_height is not None:
+        raise InputError("--marker-height does not apply with --marker: each light's height is "
+                         "its z in the marker file")
+    if args.marker is not None and (args.action_shot or args.strobe):
+        raise InputError("action shots of a marker track are not drawn yet; track without "
+                         "--action-shot/--strobe, or draw one robot's LED without --marker")
+    if args.marker is not None and args.interpolate_gaps:
+        raise InputError("--interpolate-gaps is for a single LED; with --marker a hidden "
+                         "light's robot keeps its position from the other light")
+    if args.marker_height is None:
+        args.marker_height = LED_HEIGHT_M
     # the tracking options (gaps, frames, speed, height, threshold) are checked once, by the
     # library, before the first frame
     for option in ("output", "action_shot", "strobe", "tum"):
@@ -142,14 +159,14 @@ def _check_args(args: argparse.Namespace) -> None:
                              f"{given}; name the output differently")
     if args.log is None and (args.alignment or args.meta):
         raise InputError("--alignment and --meta place a log's reference path; give --log too")
-    for option in ("video", "calib", "background", "log", "meta", "alignment"):
+    for option in ("video", "calib", "background", "log", "meta", "alignment", "marker"):
         value = getattr(args, option)
         if value is not None and Path(value).is_dir():
             raise InputError(f"{_role(option)} {value!r} is a folder; give the file")
 
 
 def _role(option: str) -> str:
-    return {"video": "the video", "calib": "--calib"}.get(option,
+    return {"video": "the video", "calib": "--calib", "marker": "--marker"}.get(option,
                                                           f"--{option.replace('_', '-')}")
 
 
@@ -160,11 +177,16 @@ def _check_paths(args: argparse.Namespace, background: str | None) -> None:
     from vass_base.paths import check_outputs
 
     inputs = {_role(o): getattr(args, o) for o in ("video", "calib", "log", "meta",
-                                                    "alignment")}
+                                                    "alignment", "marker")}
     inputs["the background image"] = background
     outputs = {"-o": args.output, "the track's description": sidecar_path(args.output),
                "the partial track of an interrupted run": partial_path(args.output),
                "--action-shot": args.action_shot, "--strobe": args.strobe, "--tum": args.tum}
+    if args.marker is not None:
+        from vass.formats.track_csv import lights_path
+
+        outputs["the lights' detections"] = lights_path(args.output)
+        outputs["the partial lights' detections"] = partial_path(lights_path(args.output))
     check_outputs(inputs, outputs)
     for value in outputs.values():
         if value is not None:
@@ -201,13 +223,20 @@ def run(args: argparse.Namespace) -> int:
 
     from calib.calibration import Calibration
     from vass.formats.track_csv import write_track_csv, write_track_sidecar
-    from vass.tracking.track_video import TrackingInterrupted, track
+    from vass.tracking.track_video import TrackingInterrupted, track, track_robots
     from vass_base.atomic import partial_path
 
     _check_args(args)
     background_path = _background_path(args)
     _check_paths(args, background_path)
     calibration = Calibration.load(args.calib)
+    markers = None
+    if args.marker is not None:
+        from vass.markers import read_marker_file
+
+        markers = read_marker_file(args.marker)
+        if args.tum and len(markers.robots) > 1:
+            _check_robot_tums(args, markers)
     shots = None
     recorder = None
     if args.action_shot or args.strobe:
@@ -221,17 +250,27 @@ def run(args: argparse.Namespace) -> int:
                             **_reference(args))
         recorder = TrailRecorder(strobe_every=args.strobe_every if args.strobe else 0)
     # the library's warnings reach stderr through vass.cli.main's one-line handler
+    options = dict(threshold=args.threshold, method=args.centroid, transfer=args.transfer,
+                   max_speed=args.max_speed, stream=args.stream, max_frames=args.max_frames,
+                   single_file=args.single_file, exposure_file=args.exposure_file,
+                   camera_profile=args.camera)
+    lights = None
     try:
-        table = track(args.video, calibration, progress=not args.quiet, recorder=recorder,
-                      marker_height=args.marker_height, threshold=args.threshold,
-                      method=args.centroid, transfer=args.transfer, max_speed=args.max_speed,
-                      interpolate_gaps=args.interpolate_gaps, stream=args.stream,
-                      max_frames=args.max_frames, single_file=args.single_file,
-                      exposure_file=args.exposure_file, camera_profile=args.camera)
+        if markers is None:
+            table = track(args.video, calibration, progress=not args.quiet, recorder=recorder,
+                          marker_height=args.marker_height,
+                          interpolate_gaps=args.interpolate_gaps, **options)
+        else:
+            table, lights = track_robots(args.video, calibration, markers,
+                                         progress=not args.quiet, **options)
     except TrackingInterrupted as exc:
         return _keep_partial(args, exc)
     summary = table.attrs.get("summary", {})
     write_track_csv(table, args.output)
+    if lights is not None:
+        from vass.formats.track_csv import lights_path, write_lights_csv
+
+        write_lights_csv(lights, lights_path(args.output))
     write_track_sidecar(summary, args.output)
     partial = partial_path(args.output)
     if partial.exists():  # an earlier interrupted run's rows: this run's are complete
@@ -241,8 +280,11 @@ def run(args: argparse.Namespace) -> int:
         if args.tum:
             from vass.formats import write_tum
 
-            ok = table[table["flag"] == "ok"]
-            write_tum(ok["t"].to_numpy(), ok[["x", "y"]].to_numpy(), args.tum)
+            for robot, path in _tum_paths(args, markers).items():
+                ok = table[(table["flag"] == "ok")
+                           & ((table["robot"] == robot) if robot else True)]
+                yaw = ok["theta"].to_numpy() if "theta" in ok.columns else None
+                write_tum(ok["t"].to_numpy(), ok[["x", "y"]].to_numpy(), path, yaw=yaw)
         if shots is not None and recorder.trail is not None:
             _write_action_shots(args, table, calibration, recorder, shots)
     except OSError as exc:  # a full disk after the track was written: say that it was
@@ -264,6 +306,29 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _tum_paths(args: argparse.Namespace, markers) -> dict[str | None, Path]:
+    """``--tum``'s file per robot: the file itself for one robot (or no marker file),
+    ``NAME.ROBOT.tum`` beside it for each of several robots."""
+    if markers is None:
+        return {None: Path(args.tum)}
+    if len(markers.robots) == 1:
+        return {markers.robots[0].name: Path(args.tum)}
+    path = Path(args.tum)
+    return {robot.name: path.with_name(f"{path.stem}.{robot.name}{path.suffix}")
+            for robot in markers.robots}
+
+
+def _check_robot_tums(args: argparse.Namespace, markers) -> None:
+    from vass_base.atomic import check_writable_location
+    from vass_base.paths import check_outputs
+
+    paths = _tum_paths(args, markers)
+    check_outputs({"the video": args.video, "--calib": args.calib, "--marker": args.marker},
+                  {f"--tum for {name}": path for name, path in paths.items()})
+    for path in paths.values():
+        check_writable_location(path)
+
+
 def _keep_partial(args: argparse.Namespace, exc) -> int:
     """Write an interrupted run's rows under the partial name; the complete name (an earlier
     whole track, say) is left as it was."""
@@ -278,6 +343,10 @@ def _keep_partial(args: argparse.Namespace, exc) -> int:
     signum = getattr(cause, "signum", int(signal.SIGINT))
     if len(table):
         write_track_csv(table, target)
+        if exc.lights is not None:
+            from vass.formats.track_csv import lights_path, write_lights_csv
+
+            write_lights_csv(exc.lights, partial_path(lights_path(args.output)))
         write_track_sidecar(table.attrs.get("summary", {}), target, partial=True)
         print(f"vass: interrupted: the {len(table)} frames tracked so far are in "
               f"{str(target)!r} (marked partial; {args.output!r} was not written)",
@@ -290,6 +359,8 @@ def _keep_partial(args: argparse.Namespace, exc) -> int:
 def _summary_line(table, output: str) -> str:
     import numpy as np
 
+    if "robot" in table.columns:
+        return _marker_summary_line(table, output)
     flags = table.attrs.get("summary", {}).get("flags", {})
     ok = table["flag"] == "ok"
     noise = float(np.nanmedian(np.hypot(table.loc[ok, "sigma_x"], table.loc[ok, "sigma_y"]))
@@ -298,6 +369,21 @@ def _summary_line(table, output: str) -> str:
             + ", ".join(f"{flags.get(k, 0)} {k}" for k in ("ok", "missing", "ambiguous",
                                                             "interpolated") if flags.get(k))
             + f"; median position sigma {noise:.2f} mm")
+
+
+def _marker_summary_line(table, output: str) -> str:
+    import numpy as np
+
+    parts = []
+    for robot, rows in table.groupby("robot", sort=False):
+        ok = rows["flag"] == "ok"
+        heading = rows["heading_flag"] == "ok"
+        sigma = float(np.nanmedian(rows.loc[heading, "sigma_theta"])) * 1e3 \
+            if heading.any() else float("nan")
+        parts.append(f"{robot} {int(ok.sum())} ok, heading measured in {int(heading.sum())} "
+                     f"(median sigma {sigma:.2f} mrad)")
+    frames = table["frame"].nunique()
+    return f"vass track: {frames} frames -> {output}: " + "; ".join(parts)
 
 
 class _ShotInputs:

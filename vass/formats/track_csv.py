@@ -178,7 +178,7 @@ def _numeric(column: pd.Series, name: str, source: str) -> pd.Series:
 #: Decimals kept per column: 0.1 us for times, 0.1 um for positions, 1e-4 px for centres.
 DECIMALS = {"t": 7, "frame_time": 7, "exposure": 8, "u": 4, "v": 4, "x": 7, "y": 7, "sigma_x": 8,
             "sigma_y": 8, "sigma_u": 5, "sigma_v": 5, "flux": 1, "peak": 1, "radius": 3,
-            "background": 2, "threshold": 2}
+            "background": 2, "threshold": 2, "theta": 8, "sigma_theta": 9, "cb": 3, "cr": 3}
 
 
 def write_track_csv(table: pd.DataFrame, path: str | os.PathLike[str]) -> Path:
@@ -193,13 +193,55 @@ def write_track_csv(table: pd.DataFrame, path: str | os.PathLike[str]) -> Path:
     path
         The CSV to write.
     """
+    from vass.tracking.track_markers import MARKER_TRACK_COLUMNS
     from vass.tracking.track_video import EXTRA_COLUMNS, TRACK_COLUMNS
 
-    columns = [c for c in (*TRACK_COLUMNS, *EXTRA_COLUMNS) if c in table.columns]
+    if "robot" in table.columns:  # a marker file's track: one row per frame per robot
+        columns = [*MARKER_TRACK_COLUMNS, "lights_seen"]
+    else:
+        columns = [*TRACK_COLUMNS, *EXTRA_COLUMNS]
+    columns = [c for c in columns if c in table.columns]
     out = table[columns].round({k: v for k, v in DECIMALS.items() if k in columns})
     for name in ("area", "saturated"):
         if name in out.columns:
             out[name] = out[name].astype("Int64")
+    with atomic_path(path) as tmp:
+        out.to_csv(tmp, index=False, na_rep="")
+    return Path(path)
+
+
+def lights_path(track_path: str | os.PathLike[str]) -> Path:
+    """Where a marker track's per-light detections go: ``track.csv`` -> ``lights.csv`` beside
+    it (DESIGN section 4), any other ``NAME.csv`` -> ``NAME.lights.csv`` (two tracks in one
+    folder keep their own).
+
+    Parameters
+    ----------
+    track_path
+        The track's CSV.
+    """
+    path = Path(track_path)
+    if path.name == "track.csv":
+        return path.with_name("lights.csv")
+    return path.with_name(f"{path.stem}.lights.csv")
+
+
+def write_lights_csv(lights: pd.DataFrame, path: str | os.PathLike[str]) -> Path:
+    """Write a marker track's per-light detections (``attrs["lights"]`` of the track) as CSV,
+    atomically: ``frame, t, robot, light, u, v, x, y, flag`` and ``sigma_x, sigma_y, colour,
+    cb, cr, flux, height``.
+
+    Parameters
+    ----------
+    lights
+        The detections.
+    path
+        The CSV to write.
+    """
+    from vass.tracking.track_markers import LIGHT_COLUMNS
+
+    columns = [c for c in (*LIGHT_COLUMNS, "height") if c in lights.columns]
+    out = lights[columns].round({k: v for k, v in DECIMALS.items() if k in columns})
     with atomic_path(path) as tmp:
         out.to_csv(tmp, index=False, na_rep="")
     return Path(path)

@@ -21,9 +21,10 @@ from vass.tracking.track_video import (
     TrackOptions,
     TrackWarning,
     track,
+    track_robots,
 )
 from vass.tracking.tracker import LedTracker, TrackerConfig
 
 __all__ = ["AMBIGUOUS", "FLAGS", "INTERPOLATED", "MISSING", "OK", "TRACK_COLUMNS",
            "LedTracker", "TrackerConfig", "TrackOptions", "TrackWarning", "TrackingInterrupted",
-           "track"]
+           "track", "track_robots"]

@@ -32,12 +32,15 @@ import pandas as pd
 from calib.calibration import Calibration
 from calib.marker import LED_HEIGHT_M
 from vass.detection import DetectionConfig, Spot, find_spots, find_spots_in_window, frame_levels
+from vass.markers.marker_file import MarkerSet, read_marker_file
 from vass.tracking.darkroom import check_dark_room, not_dark_message
 from vass.tracking.exposure import flag_partial_exposures_by_setting
 from vass.tracking.flags import AMBIGUOUS, FLAGS, MISSING, OK
 from vass.tracking.frame_timing import FrameTiming, resolve_timing
 from vass.tracking.interpolate import interpolate_gaps
+from vass.tracking.marker_tracker import MarkerTracker, MarkerTrackerConfig
 from vass.tracking.metric import plane_jacobian, scale_px_per_m, to_metres
+from vass.tracking.track_markers import MarkerRows, marker_tables, track_marker_frames
 from vass.tracking.tracker import LedTracker, TrackerConfig
 from vass.tracking.uncertainty import calibration_sigma, position_sigma
 from vass.video import VideoSource
@@ -55,11 +58,13 @@ class TrackWarning(VassWarning):
 
 
 class TrackingInterrupted(KeyboardInterrupt):
-    """Tracking was interrupted; :attr:`partial` holds the rows tracked until then."""
+    """Tracking was interrupted; :attr:`partial` holds the rows tracked until then (and
+    :attr:`lights` a marker track's per-light detections)."""
 
-    def __init__(self, partial: pd.DataFrame) -> None:
+    def __init__(self, partial: pd.DataFrame, lights: pd.DataFrame | None = None) -> None:
         super().__init__("tracking interrupted")
         self.partial = partial
+        self.lights = lights
 
 
 @dataclass(frozen=True)
@@ -97,6 +102,13 @@ class TrackOptions:
         Detection settings.
     tracker
         Association settings.
+    marker
+        A marker file's robots and lights (:func:`vass.markers.read_marker_file`; a path is
+        read): every robot's pose from its lights, one row per frame per robot, and the lights'
+        detections in ``attrs["lights"]`` (:mod:`vass.tracking.track_markers`).  None: the
+        single LED, with ``marker_height``.
+    marker_tracker
+        Spacing gate and hidden-light settings of the marker tracker.
     """
 
     marker_height: float = LED_HEIGHT_M
@@ -110,6 +122,8 @@ class TrackOptions:
     camera_profile: str | None = None
     detection: DetectionConfig = field(default_factory=DetectionConfig)
     tracker: TrackerConfig = field(default_factory=TrackerConfig)
+    marker: MarkerSet | None = None
+    marker_tracker: MarkerTrackerConfig = field(default_factory=MarkerTrackerConfig)
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.marker_height) and 0.0 <= self.marker_height < 100.0):
@@ -121,6 +135,8 @@ class TrackOptions:
             raise InputError(f"pixel_sigma_floor must be >= 0 px, got {self.pixel_sigma_floor}")
         if self.max_frames is not None and self.max_frames < 1:
             raise InputError(f"max_frames must be at least 1, got {self.max_frames}")
+        if self.marker is not None and not isinstance(self.marker, MarkerSet):
+            object.__setattr__(self, "marker", read_marker_file(self.marker))
 
     @classmethod
     def from_keywords(cls, **options: Any) -> TrackOptions:
@@ -216,6 +232,8 @@ def track(video_path: str | Path, calibration: Calibration | str | Path, *,
         calib.intrinsics.check_image_size(info.width, info.height, f"the video {source.path!r}")
         _check_against_video(opts, calib, info)
         timing = _timing(source, calib, video_path, opts)
+        if opts.marker is not None:
+            return _track_markers(source, calib, timing, opts, progress)[0]
         px_per_m = scale_px_per_m(calib, opts.marker_height)
         tracker = LedTracker(opts.tracker, px_per_m, (info.width, info.height))
         rows = _Rows()
@@ -266,6 +284,116 @@ def track(video_path: str | Path, calibration: Calibration | str | Path, *,
         warnings.warn("no light moved during the video: the brightest steady light was taken "
                       "as the LED and its rows are flagged ambiguous", TrackWarning, stacklevel=2)
     return table
+
+
+def track_robots(video_path: str | Path, calibration: Calibration | str | Path,
+                 marker: MarkerSet | str | Path, *, progress: bool = False,
+                 **options: Any) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Track every robot of a marker file: their poses and their lights' detections.
+
+    Parameters
+    ----------
+    video_path
+        The dark-room video.
+    calibration
+        A :class:`calib.Calibration` or the path of a ``calib.json``.
+    marker
+        The robots and their lights (:class:`vass.markers.MarkerSet` or ``marker.json``).
+    progress
+        Show a progress bar on stderr.
+    **options
+        As :func:`track` (detection, association and timing options).
+
+    Returns
+    -------
+    track : DataFrame
+        ``track.csv`` with a marker file (DESIGN section 4): one row per frame per robot,
+        ``frame, t, u, v, x, y, flag, sigma_x, sigma_y, robot, theta, sigma_theta,
+        heading_flag`` (``x, y`` the robot's reference point, ``theta`` its heading, rad);
+        ``attrs["summary"]`` holds counts and settings.
+    lights : DataFrame
+        ``lights.csv``: ``frame, t, robot, light, u, v, x, y, flag`` and ``sigma_x, sigma_y,
+        colour, cb, cr, flux, height``, one row per frame per light.
+
+    Raises
+    ------
+    InputError
+        As :func:`track`, or no robot found in any frame.
+    TrackingInterrupted
+        On Ctrl-C, with the rows tracked so far (``partial`` and ``lights``).
+    """
+    opts = TrackOptions.from_keywords(marker=marker, **options)
+    calib = _as_calibration(calibration)
+    with open_recording(video_path, stream=opts.stream, threads=opts.threads,
+                        single_file=opts.single_file) as source:
+        info = source.info
+        if (info.width, info.height) != calib.intrinsics.size:
+            check_dark_room(video_path, opts.detection, stream=opts.stream)
+        calib.intrinsics.check_image_size(info.width, info.height, f"the video {source.path!r}")
+        _check_against_video(opts, calib, info)
+        timing = _timing(source, calib, video_path, opts)
+        return _track_markers(source, calib, timing, opts, progress)
+
+
+def _track_markers(source: VideoSource | ChapteredSource, calib: Calibration,
+                   timing: FrameTiming, opts: TrackOptions, progress: bool
+                   ) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Every robot of ``opts.marker`` (see :mod:`vass.tracking.track_markers`)."""
+    markers = opts.marker
+    heights = [light.z for robot in markers.robots for light in robot.lights]
+    camera_height = float(calib.camera.pose.height)
+    if max(heights) >= camera_height:
+        raise InputError(f"a light of the marker file is {max(heights):g} m up, at or above "
+                         f"the camera ({camera_height:.2f} m above the floor); heights are in "
+                         "metres")
+    info = source.info
+    px_per_m = scale_px_per_m(calib, float(np.mean(heights)))
+    tracker = MarkerTracker(markers, calib, opts.tracker, opts.marker_tracker, px_per_m,
+                            (info.width, info.height))
+    rows = MarkerRows()
+    counts = {"lit_frames": 0, "full_frame_searches": 0}
+    interrupted: KeyboardInterrupt | None = None
+    try:
+        track_marker_frames(source, timing, opts, tracker, rows, counts, progress)
+    except KeyboardInterrupt as exc:
+        interrupted = exc
+    table, lights = marker_tables(rows, markers, calib, timing, opts.pixel_sigma_floor)
+    summary = _summary(table, source, counts, opts, px_per_m,
+                       "marker", interrupted is not None)
+    summary["frames"] = len(rows.frame_time)
+    summary["robots"] = {
+        robot.name: {"flags": {f: int(((table["robot"] == robot.name) & (table["flag"] == f))
+                                      .sum()) for f in FLAGS},
+                     "heading_flags": table.loc[table["robot"] == robot.name, "heading_flag"]
+                     .value_counts().to_dict()}
+        for robot in markers.robots}
+    summary["marker"] = {"robots": [robot.name for robot in markers.robots],
+                         "identical_markers": markers.identical_markers}
+    summary["timing"] = timing.describe()
+    table.attrs["summary"] = summary
+    if interrupted is not None:
+        raise TrackingInterrupted(table, lights) from interrupted
+    if not len(rows.frame_time):
+        stop = source.stop
+        raise InputError(f"{source.path!r} has no decodable video frame"
+                         + (f": {stop.reason}" if stop else ""))
+    if not table["flag"].isin((OK, AMBIGUOUS)).any():
+        raise InputError(f"no robot of the marker file was found in any of the "
+                         f"{len(rows.frame_time)} frames of {source.path!r}: check that the "
+                         "lights are on and in view, and that the marker file's colours and "
+                         "spacing are the robots' (lights in metres, x forward)")
+    for robot in markers.robots:
+        mine = table[table["robot"] == robot.name]
+        if not mine["flag"].isin((OK, AMBIGUOUS)).any():
+            warnings.warn(f"robot {robot.name!r} of the marker file was never found: its rows "
+                          "are all missing", TrackWarning, stacklevel=3)
+    if source.stop is not None:
+        warnings.warn(source.stop.message(source.path) + f"; the {len(rows.frame_time)} frames "
+                      "decoded are tracked", TrackWarning, stacklevel=3)
+    if counts["lit_frames"]:
+        warnings.warn(f"{counts['lit_frames']} frames were not dark and are flagged missing",
+                      TrackWarning, stacklevel=3)
+    return table, lights
 
 
 def _timing(source: VideoSource | ChapteredSource, calib: Calibration, video_path: str | Path,

@@ -176,7 +176,7 @@ class ChapteredSource:
             with VideoSource(path, stream=self._stream_index, threads=self._threads) as source:
                 start = source.info.start_time or 0.0
                 for frame in source.frames():
-                    yield LumaFrame(index, offset + frame.time - start, frame.luma)
+                    yield LumaFrame(index, offset + frame.time - start, frame.luma, frame.chroma)
                     index += 1
                 self.skipped_packets += source.skipped_packets
                 self.missing_timestamps += source.missing_timestamps

@@ -111,11 +111,15 @@ class LumaFrame:
     luma
         (height, width) array of luma samples (uint8, or uint16 for >8-bit video).  A view of the
         decoder's buffer: valid until the next frame is requested; copy what must be kept.
+    chroma
+        The (Cb, Cr) planes as views of the decoder's buffers (each (height / 2, width / 2) for
+        4:2:0 video), for planar Y'CbCr formats; None otherwise (a packed or grey format).
     """
 
     index: int
     time: float
     luma: np.ndarray
+    chroma: tuple[np.ndarray, np.ndarray] | None = None
 
 
 @dataclass(frozen=True)
@@ -291,7 +295,7 @@ class VideoSource:
                     continue
                 trailing = False
                 time = self._frame_time(frame, last_time)
-                yield LumaFrame(index, time, self._luma(frame))
+                yield LumaFrame(index, time, self._luma(frame), self._chroma(frame))
                 last_pts, last_time = frame.pts, time
                 index += 1
             short = bool(self.info.frame_count) and \
@@ -345,6 +349,19 @@ class VideoSource:
         stride = plane.line_size // dtype.itemsize
         buffer = np.frombuffer(plane, dtype=dtype)
         return buffer[: frame.height * stride].reshape(frame.height, stride)[:, : frame.width]
+
+    def _chroma(self, frame: av.VideoFrame) -> tuple[np.ndarray, np.ndarray] | None:
+        name = frame.format.name
+        dtype, _ = _luma_dtype(name)
+        if dtype is None or not name.startswith(("yuv", "yuvj")) or len(frame.planes) < 3:
+            return None
+        planes = []
+        for plane in frame.planes[1:3]:
+            stride = plane.line_size // dtype.itemsize
+            buffer = np.frombuffer(plane, dtype=dtype)
+            planes.append(buffer[: plane.height * stride].reshape(plane.height, stride)
+                          [:, : plane.width])
+        return planes[0], planes[1]
 
     # -- lifetime --------------------------------------------------------------------------
     def close(self) -> None:

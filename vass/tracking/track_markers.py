@@ -1,0 +1,269 @@
+"""``track(video, calibration, marker=...)``: every robot's pose in a video, from its marker.
+
+Per frame (the hot loop): the spots in windows around every tracked light's prediction (or in
+the whole frame while a robot is sought), each with its halo's colour
+(:func:`vass.detection.chroma.halo_chroma`), and the marker tracker's decision
+(:class:`vass.tracking.marker_tracker.MarkerTracker`).  Then, vectorised per light: capture
+times (rolling shutter: each light at its own row), metres on the light's own plane (its height
+from the marker file) and their uncertainty; per robot: the lights brought to one instant (each
+moved along its own velocity to the mean of their capture times: two lights 100 rows apart are
+read ~1 ms apart, 0.25 mm at 0.25 m/s) and the rigid pose (:func:`vass.markers.pose.pose_track`:
+position, heading and their sigmas; a hidden light's heading predicted and flagged; a swap
+repaired).
+
+Two tables: the per-robot track (``track.csv``: ``frame, t, u, v, x, y, flag, sigma_x,
+sigma_y, robot, theta, sigma_theta, heading_flag``, one row per frame per robot) and the
+per-light detections (``lights.csv``: ``frame, t, robot, light, u, v, x, y, flag`` and
+``sigma_x, sigma_y, colour, cb, cr, flux``).
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from calib.calibration import Calibration
+from vass.detection import Spot, find_spots, find_spots_in_window, frame_levels
+from vass.detection.chroma import HaloChroma, colour_of, halo_chroma
+from vass.markers.marker_file import MarkerSet
+from vass.markers.pose import HEADING_MISSING, pose_track
+from vass.tracking.flags import AMBIGUOUS, MISSING, OK
+from vass.tracking.frame_timing import FrameTiming
+from vass.tracking.marker_tracker import LightResult, LightSpot, MarkerTracker, light_names
+from vass.tracking.metric import plane_jacobian, to_metres
+from vass.tracking.uncertainty import calibration_sigma, position_sigma
+from vass_base.progress import progress_bar
+
+LIGHT_COLUMNS = ("frame", "t", "robot", "light", "u", "v", "x", "y", "flag", "sigma_x",
+                 "sigma_y", "colour", "cb", "cr", "flux")
+MARKER_TRACK_COLUMNS = ("frame", "t", "u", "v", "x", "y", "flag", "sigma_x", "sigma_y", "robot",
+                        "theta", "sigma_theta", "heading_flag")
+
+
+@dataclass
+class MarkerRows:
+    """Per-frame results of the marker tracker, grown as the video is decoded."""
+
+    frame_time: list[float] = field(default_factory=list)
+    results: list[list[LightResult]] = field(default_factory=list)
+
+    def add(self, time: float, results: list[LightResult]) -> None:
+        self.frame_time.append(time)
+        self.results.append(results)
+
+
+def light_spots(luma: np.ndarray, chroma: tuple[np.ndarray, np.ndarray] | None,
+                spots: list[Spot], colours: tuple[str, ...], scale: float) -> list[LightSpot]:
+    """Each spot with its halo's chroma and the colour it shows among ``colours``."""
+    out = []
+    for spot in spots:
+        measured: HaloChroma | None = None
+        if chroma is not None and colours:
+            core = max(float(np.sqrt(spot.saturated / np.pi)), 1.0)
+            measured = halo_chroma(luma, chroma[0], chroma[1], spot.u, spot.v, core,
+                                   scale=scale)
+        out.append(LightSpot(spot, measured, colour_of(measured, colours)))
+    return out
+
+
+def track_marker_frames(source: Any, timing: FrameTiming, opts: Any, tracker: MarkerTracker,
+                        rows: MarkerRows, counts: dict[str, int], progress: bool) -> None:
+    """The per-frame loop with a marker file (see module docs)."""
+    info = source.info
+    detection = opts.detection
+    scratch = np.empty((info.height, info.width), np.uint8)
+    scale = (info.luma_max + 1) / 256.0
+    total = info.frame_count
+    if opts.max_frames is not None:
+        total = min(total or opts.max_frames, opts.max_frames)
+    bar = progress_bar(total, "tracking", "frame", enabled=progress, dynamic_ncols=True,
+                       leave=False)
+    last_v = info.height / 2.0
+    try:
+        for frame in source.frames():
+            if opts.max_frames is not None and frame.index >= opts.max_frames:
+                break
+            luma = frame.luma
+            levels = frame_levels(luma, detection, info.luma_max, info.full_range)
+            time = frame.time + timing.capture_delay(frame.index, frame.time, last_v)
+            full = tracker.needs_full_frame(frame.index) or levels.lit
+            spots: list[Spot] = []
+            if not full:
+                boxes = tracker.search_boxes(time)
+                if boxes is None:
+                    full = True
+                else:
+                    for box in boxes:
+                        found, cut = find_spots_in_window(luma, levels, detection, box)
+                        if cut:
+                            pad = 2 * max(box[2] - box[0], 32)
+                            found, _ = find_spots_in_window(
+                                luma, levels, detection,
+                                (box[0] - pad, box[1] - pad, box[2] + pad, box[3] + pad))
+                        spots.extend(found)
+                    spots = _unique(spots)
+            if full:
+                counts["full_frame_searches"] += 1
+                spots, lit = find_spots(luma, levels, detection, scratch)
+                counts["lit_frames"] += int(lit)
+            found_lights = light_spots(luma, frame.chroma, spots, tracker.colours, scale)
+            results = tracker.step(frame.index, time, found_lights, full_frame=full)
+            rows.add(frame.time, results)
+            for index, k, result in tracker.take_backfill():
+                rows.results[index][k] = result
+            seen = [r.spot.spot.v for r in results if r.spot is not None]
+            if seen:
+                last_v = float(np.mean(seen))
+            bar.update(1)
+    finally:
+        bar.close()
+
+
+def _unique(spots: list[Spot]) -> list[Spot]:
+    """Spots found twice (in two windows) counted once."""
+    out: list[Spot] = []
+    for spot in spots:
+        if not any(abs(spot.u - s.u) < 0.5 and abs(spot.v - s.v) < 0.5 for s in out):
+            out.append(spot)
+    return out
+
+
+def marker_tables(rows: MarkerRows, markers: MarkerSet, calib: Calibration,
+                  timing: FrameTiming, pixel_sigma_floor: float
+                  ) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """The per-robot track and the per-light detections (see module docs)."""
+    n = len(rows.frame_time)
+    frame_time = np.asarray(rows.frame_time, dtype=float)
+    names = light_names(markers)
+    per_light = []
+    for k, (robot, index, _kind) in enumerate(names):
+        height = markers.robots[[r.name for r in markers.robots].index(robot)].lights[index].z
+        per_light.append(_light_table(rows, k, robot, index, height, frame_time, calib, timing,
+                                      pixel_sigma_floor))
+    lights = (pd.concat(per_light, ignore_index=True) if per_light
+              else pd.DataFrame(columns=LIGHT_COLUMNS))
+    lights = lights.sort_values(["frame", "robot", "light"], kind="stable",
+                                key=_robot_order_key(markers)).reset_index(drop=True)
+    robots = []
+    for robot in markers.robots:
+        robots.append(_robot_table(robot, lights[lights["robot"] == robot.name], n, calib))
+    track = pd.concat(robots, ignore_index=True)
+    track = track.sort_values(["frame", "robot"], kind="stable",
+                              key=_robot_order_key(markers)).reset_index(drop=True)
+    return track, lights
+
+
+def _robot_order_key(markers: MarkerSet):
+    order = {robot.name: i for i, robot in enumerate(markers.robots)}
+
+    def key(column: pd.Series) -> pd.Series:
+        if column.name == "robot":
+            return column.map(order)
+        return column
+    return key
+
+
+def _light_table(rows: MarkerRows, k: int, robot: str, index: int, height: float,
+                 frame_time: np.ndarray, calib: Calibration, timing: FrameTiming,
+                 pixel_sigma_floor: float) -> pd.DataFrame:
+    n = len(frame_time)
+    spots = [r[k].spot for r in rows.results]
+    flags = np.array([r[k].flag for r in rows.results], dtype=object)
+
+    def column(name: str) -> np.ndarray:
+        return np.array([getattr(s.spot, name) if s is not None else np.nan for s in spots],
+                        dtype=float) if n else np.zeros(0)
+
+    uv = np.stack([column("u"), column("v")], axis=1) if n else np.zeros((0, 2))
+    sigma_uv = np.sqrt(np.stack([column("sigma_u"), column("sigma_v")], axis=1) ** 2
+                       + pixel_sigma_floor ** 2) if n else np.zeros((0, 2))
+    t, _exposure = timing.capture_times(frame_time, uv[:, 1])
+    xy = to_metres(calib, uv, height)
+    sigma_x = np.full(n, np.nan)
+    sigma_y = np.full(n, np.nan)
+    finite = np.all(np.isfinite(uv), axis=1)
+    if finite.any():
+        jac = plane_jacobian(calib, uv[finite], height)
+        sx, sy = position_sigma(jac, sigma_uv[finite, 0], sigma_uv[finite, 1],
+                                calibration_sigma(calib, height))
+        sigma_x[finite], sigma_y[finite] = sx, sy
+    chroma = [s.chroma if s is not None else None for s in spots]
+    return pd.DataFrame({
+        "frame": np.arange(n, dtype=np.int64), "t": t, "robot": robot, "light": index,
+        "u": uv[:, 0], "v": uv[:, 1], "x": xy[:, 0], "y": xy[:, 1],
+        "flag": pd.Series(flags, dtype=object).astype(str), "sigma_x": sigma_x,
+        "sigma_y": sigma_y,
+        "colour": [s.colour if s is not None and s.colour else "" for s in spots],
+        "cb": [c.cb if c is not None else np.nan for c in chroma],
+        "cr": [c.cr if c is not None else np.nan for c in chroma],
+        "flux": column("flux"), "height": height})
+
+
+def synchronise(t: np.ndarray, xy: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """A light's positions moved along its own velocity from its capture times ``t`` to
+    ``target`` (s); the velocity by central differences of neighbouring detections (one-sided
+    at a gap).  (N, 2) m; NaN where the light was not seen."""
+    out = xy.copy()
+    seen = np.isfinite(t) & np.all(np.isfinite(xy), axis=1)
+    idx = np.flatnonzero(seen)
+    if len(idx) < 2:
+        return out
+    ts, ps = t[idx], xy[idx]
+    velocity = np.gradient(ps, ts, axis=0)
+    out[idx] = ps + velocity * (target[idx] - ts)[:, None]
+    return out
+
+
+def _robot_table(robot: Any, lights: pd.DataFrame, n: int, calib: Calibration) -> pd.DataFrame:
+    body = np.array([[light.x, light.y] for light in robot.lights])
+    heights = np.array([light.z for light in robot.lights])
+    count = len(robot.lights)
+    t_light = np.full((n, count), np.nan)
+    xy = np.full((n, count, 2), np.nan)
+    sigma = np.full((n, count), np.nan)
+    flags = np.full((n, count), MISSING, dtype=object)
+    for j in range(count):
+        mine = lights[lights["light"] == j].sort_values("frame")
+        frames = mine["frame"].to_numpy()
+        seen = mine["flag"].isin((OK, AMBIGUOUS)).to_numpy()
+        t_light[frames[seen], j] = mine["t"].to_numpy()[seen]
+        xy[frames[seen], j] = mine[["x", "y"]].to_numpy()[seen]
+        sigma[frames[seen], j] = np.hypot(mine["sigma_x"].to_numpy(),
+                                          mine["sigma_y"].to_numpy())[seen] / np.sqrt(2)
+        flags[frames, j] = mine["flag"].to_numpy()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN rows: no light seen
+        t_common = np.nanmean(t_light, axis=1) if n else np.zeros(0)
+    # a frame without any light: the time its lights' rows would have had (the timing's default)
+    default_t = lights.groupby("frame")["t"].mean().reindex(np.arange(n)).to_numpy()
+    t_common = np.where(np.isfinite(t_common), t_common, default_t)
+    for j in range(count):
+        xy[:, j] = synchronise(t_light[:, j], xy[:, j], t_common)
+    if count >= 2:
+        poses = pose_track(np.where(np.isfinite(t_common), t_common, 0.0), body, xy, sigma)
+    else:
+        # one light: its point, no heading (the light is taken to be the robot's point)
+        poses = pd.DataFrame({"x": xy[:, 0, 0], "y": xy[:, 0, 1], "theta": np.nan,
+                              "sigma_x": sigma[:, 0], "sigma_y": sigma[:, 0],
+                              "sigma_theta": np.nan, "heading_flag": HEADING_MISSING})
+    ok = (flags == OK).any(axis=1)
+    ambiguous = (flags == AMBIGUOUS).any(axis=1)
+    flag = np.where(ok & ~ambiguous, OK, np.where(ok | ambiguous, AMBIGUOUS, MISSING))
+    x, y = poses["x"].to_numpy(), poses["y"].to_numpy()
+    flag = np.where(np.isfinite(x), flag, MISSING)
+    uv = np.full((n, 2), np.nan)
+    finite = np.isfinite(x) & np.isfinite(y)
+    if finite.any():
+        points = np.column_stack([x[finite], y[finite], np.full(finite.sum(), heights.mean())])
+        uv[finite] = calib.to_pixel(points)
+    return pd.DataFrame({
+        "frame": np.arange(n, dtype=np.int64), "t": t_common, "u": uv[:, 0], "v": uv[:, 1],
+        "x": x, "y": y, "flag": flag.astype(str), "sigma_x": poses["sigma_x"].to_numpy(),
+        "sigma_y": poses["sigma_y"].to_numpy(), "robot": robot.name,
+        "theta": poses["theta"].to_numpy(), "sigma_theta": poses["sigma_theta"].to_numpy(),
+        "heading_flag": poses["heading_flag"].astype(str).to_numpy(),
+        "lights_seen": np.isfinite(t_light).sum(axis=1)})
