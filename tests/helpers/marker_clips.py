@@ -54,6 +54,27 @@ def circle_pose(centre=(0.0, 0.0), radius: float = 0.45, speed: float = 0.25,
     return pose
 
 
+def line_pose(start=(0.0, 0.0), heading: float = 0.0, speed: float = 0.25) -> PosePath:
+    """Driving straight from ``start`` (m) along ``heading`` (rad) at ``speed`` (m/s)."""
+    def pose(t: np.ndarray) -> np.ndarray:
+        t = np.asarray(t, dtype=float)
+        return np.stack([start[0] + speed * np.cos(heading) * t,
+                         start[1] + speed * np.sin(heading) * t,
+                         np.full(t.shape, heading)], axis=-1)
+    return pose
+
+
+def size_marker(spacing: float = 0.25, height: float = 0.30) -> MarkerSet:
+    """One robot with a large front light and a small rear one (a monochrome set-up)."""
+    return marker_set_from_dict({"robots": [{"name": "solo", "lights": [
+        {"size": "large", "x": spacing / 2, "y": 0.0, "z": height},
+        {"size": "small", "x": -spacing / 2, "y": 0.0, "z": height}]}]})
+
+
+#: A large light's flux and size relative to a small one's (a 20 mm diffuser against 10 mm).
+LARGE_FLUX, LARGE_SIGMA = 4.0, 1.6
+
+
 @dataclass
 class MarkerClip:
     """A clip to render: camera, marker, each robot's pose path, and the sensor."""
@@ -135,7 +156,10 @@ def render_clip(clip: MarkerClip, path: Path) -> tuple[pd.DataFrame, pd.DataFram
                                        int(visible)))
                     times.append(tc)
                     if visible:
-                        _paint(image, rows, cols, uv, RGB[light.colour], clip)
+                        rgb = RGB[light.colour or "white"]
+                        flux, size = (LARGE_FLUX, LARGE_SIGMA) if light.size == "large" \
+                            else (1.0, 1.0)
+                        _paint(image, rows, cols, uv, rgb, clip, flux, size)
                 tm = float(np.mean(times))
                 pose = clip.poses[robot.name](np.array([tm]))[0]
                 pose_rows.append((k, robot.name, tm, pose[0], pose[1], pose[2]))
@@ -152,15 +176,17 @@ def render_clip(clip: MarkerClip, path: Path) -> tuple[pd.DataFrame, pd.DataFram
     return lights, poses
 
 
-def _paint(image, rows, cols, uv, rgb, clip: MarkerClip) -> None:
+def _paint(image, rows, cols, uv, rgb, clip: MarkerClip, flux: float = 1.0,
+           size: float = 1.0) -> None:
     half = int(np.ceil(5 * clip.halo_sigma)) + 2
     u0, u1 = max(0, int(uv[0]) - half), min(image.shape[1], int(uv[0]) + half)
     v0, v1 = max(0, int(uv[1]) - half), min(image.shape[0], int(uv[1]) + half)
     du = cols[:, u0:u1] - uv[0]
     dv = rows[v0:v1] - uv[1]
     r2 = du * du + dv * dv
-    core = np.exp(-r2 / (2 * clip.core_sigma ** 2))
-    halo = clip.halo_fraction * (clip.core_sigma / clip.halo_sigma) ** 2 * np.exp(
+    core_sigma = clip.core_sigma * size
+    core = np.exp(-r2 / (2 * core_sigma ** 2))
+    halo = clip.halo_fraction * (core_sigma / clip.halo_sigma) ** 2 * np.exp(
         -r2 / (2 * clip.halo_sigma ** 2))
-    light = clip.brightness * (core + halo)
+    light = clip.brightness * flux / size ** 2 * (core + halo)
     image[v0:v1, u0:u1] += light[..., None] * np.asarray(rgb)

@@ -381,13 +381,35 @@ class MarkerTracker:
             for r in waiting:
                 self.robots[r].pending = []
             return
-        candidates = []  # (error, robot, [spot index per light])
-        for r in waiting:
-            for error, picks in self._pairs(self.robots[r], spots):
-                candidates.append((error, r, picks))
-        candidates.sort(key=lambda c: c[0])
         taken_spots: set[int] = set()
         found: dict[int, list[int]] = {}
+        # A robot being confirmed continues with the pair nearest its last one (robots with
+        # identical markers would otherwise trade pairs from frame to frame) ...
+        for r in waiting:
+            robot = self.robots[r]
+            if not robot.pending:
+                continue
+            _, last_time, last_uv, _ = robot.pending[-1]
+            reach = self.max_speed_px * max(time - last_time, 0.0) + self.min_gate_px
+            best, best_distance = None, reach
+            for _error, picks in self._pairs(robot, spots):
+                if taken_spots.intersection(picks):
+                    continue
+                distance = max(float(np.hypot(spots[i].spot.u - p[0], spots[i].spot.v - p[1]))
+                               for i, p in zip(picks, last_uv, strict=True))
+                if distance <= best_distance:
+                    best, best_distance = picks, distance
+            if best is not None:
+                found[r] = best
+                taken_spots.update(best)
+        # ... the others take the pairs that fit their marker best, within reach of where
+        # they were last seen
+        candidates = []  # (error, robot, [spot index per light])
+        for r in waiting:
+            if r not in found:
+                for error, picks in self._pairs(self.robots[r], spots):
+                    candidates.append((error, r, picks))
+        candidates.sort(key=lambda c: c[0])
         for _error, r, picks in candidates:
             if r in found or taken_spots.intersection(picks):
                 continue
