@@ -192,7 +192,10 @@ def test_the_cli_writes_track_and_lights_and_refuses_a_height(tmp_path, capsys):
     assert main(["track", *args, "--marker-height", "0.3"]) == 2
     assert "does not apply with --marker" in capsys.readouterr().err
     assert not (tmp_path / "track.csv").exists()
-    assert main(["track", *args, "--quiet", "--tum", str(tmp_path / "t.tum")]) == 0
+    assert main(["track", *args, "--quiet", "--tum", str(tmp_path / "t.tum"), "--action-shot",
+                 str(tmp_path / "shot.png"), "--strobe", str(tmp_path / "strobe.png")]) == 0
+    for picture in ("shot.png", "strobe.png"):
+        assert (tmp_path / picture).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     track = pd.read_csv(tmp_path / "track.csv")
     lights = pd.read_csv(tmp_path / "lights.csv")
     assert set(track["robot"]) == {"alpha", "beta"} and len(lights) == 2 * len(track)

@@ -17,9 +17,10 @@ from vass.actionshot.compose import (
     trail_composite,
 )
 from vass.actionshot.reference import Placement, ReferencePath, read_placement, reference_from_log
+from vass.actionshot.robots import draw_robot_strobe, draw_robot_trails
 from vass.actionshot.trail import StrobeSample, TrailRecorder
 
 __all__ = ["ActionShotStyle", "Placement", "ReferencePath", "StrobeSample", "TrailRecorder",
-           "draw_light_trail", "draw_strobe", "read_background", "read_placement",
-           "reference_from_log",
-           "strobe_composite", "trail_composite"]
+           "draw_light_trail", "draw_robot_strobe", "draw_robot_trails", "draw_strobe",
+           "read_background", "read_placement", "reference_from_log", "strobe_composite",
+           "trail_composite"]

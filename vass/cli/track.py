@@ -135,9 +135,9 @@ def _check_args(args: argparse.Namespace) -> None:
     if args.marker is not None and args.marker_height is not None:
         raise InputError("--marker-height does not apply with --marker: each light's height is "
                          "its z in the marker file")
-    if args.marker is not None and (args.action_shot or args.strobe):
-        raise InputError("action shots of a marker track are not drawn yet; track without "
-                         "--action-shot/--strobe, or draw one robot's LED without --marker")
+    if args.marker is not None and args.log is not None:
+        raise InputError("--log draws one robot's reference path; with --marker the action "
+                         "shots draw every robot's track and heading, without a reference")
     if args.marker is not None and args.interpolate_gaps:
         raise InputError("--interpolate-gaps is for a single LED; with --marker a hidden "
                          "light's robot keeps its position from the other light")
@@ -248,7 +248,8 @@ def run(args: argparse.Namespace) -> int:
         shots = _ShotInputs(background=_read_background(background_path,
                                                         calibration.image_size),
                             **_reference(args))
-        recorder = TrailRecorder(strobe_every=args.strobe_every if args.strobe else 0)
+        recorder = TrailRecorder(strobe_every=args.strobe_every if args.strobe
+                                 and markers is None else 0)
     # the library's warnings reach stderr through vass.cli.main's one-line handler
     options = dict(threshold=args.threshold, method=args.centroid, transfer=args.transfer,
                    max_speed=args.max_speed, stream=args.stream, max_frames=args.max_frames,
@@ -262,7 +263,7 @@ def run(args: argparse.Namespace) -> int:
                           interpolate_gaps=args.interpolate_gaps, **options)
         else:
             table, lights = track_robots(args.video, calibration, markers,
-                                         progress=not args.quiet, **options)
+                                         progress=not args.quiet, recorder=recorder, **options)
     except TrackingInterrupted as exc:
         return _keep_partial(args, exc)
     summary = table.attrs.get("summary", {})
@@ -286,7 +287,10 @@ def run(args: argparse.Namespace) -> int:
                 yaw = ok["theta"].to_numpy() if "theta" in ok.columns else None
                 write_tum(ok["t"].to_numpy(), ok[["x", "y"]].to_numpy(), path, yaw=yaw)
         if shots is not None and recorder.trail is not None:
-            _write_action_shots(args, table, calibration, recorder, shots)
+            if markers is not None:
+                _write_robot_shots(args, table, calibration, recorder, shots, markers)
+            else:
+                _write_action_shots(args, table, calibration, recorder, shots)
     except OSError as exc:  # a full disk after the track was written: say that it was
         from vass_base.errors import InputError
 
@@ -431,6 +435,24 @@ def _controller(meta: str | None) -> str | None:
     except (OSError, ValueError, AttributeError):
         return None
     return value if isinstance(value, str) else None
+
+
+def _write_robot_shots(args: argparse.Namespace, table, calibration, recorder,
+                       shots: _ShotInputs, markers) -> None:
+    import numpy as np
+
+    from vass.actionshot import draw_robot_strobe, draw_robot_trails
+
+    height = float(np.mean([light.z for robot in markers.robots for light in robot.lights]))
+    white = 255.0 if table.attrs.get("summary", {}).get("full_range") else 235.0
+    name = Path(args.video).name
+    if args.action_shot:
+        draw_robot_trails(recorder.trail, calibration, height, args.action_shot, table,
+                          shots.background, title=f"light trails: {name}", white=white)
+    if args.strobe:
+        draw_robot_strobe(recorder.trail, calibration, height, args.strobe, table,
+                          args.strobe_every, shots.background,
+                          title=f"poses every {args.strobe_every} frames: {name}", white=white)
 
 
 def _write_action_shots(args: argparse.Namespace, table, calibration, recorder,

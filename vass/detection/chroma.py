@@ -131,7 +131,8 @@ def halo_chroma(luma: np.ndarray, cb: np.ndarray, cr: np.ndarray, u: float, v: f
     background = (r >= bg_inner) & (r < bg_outer)
     if not ring.any() or not background.any():
         return None
-    cb0, cr0, y0 = (float(np.median(p[background])) for p in (cb_win, cr_win, y_win))
+    cb0, cr0, y0 = np.median(np.stack([cb_win[background], cr_win[background],
+                                       y_win[background]]), axis=1).tolist()
     excess = np.maximum(y_win[ring] - y0, 0.0)
     total = float(excess.sum())
     if total <= 0:

@@ -113,8 +113,11 @@ def innovation(state: MotionState, uv: np.ndarray, measurement_sigma: float
 
 def mahalanobis2(residuals: np.ndarray, s: np.ndarray) -> np.ndarray:
     """Squared Mahalanobis distances ``r^T S^-1 r`` of (N, 2) residuals."""
-    inverse = np.linalg.inv(s)
-    return np.einsum("ni,ij,nj->n", residuals, inverse, residuals)
+    # the closed-form inverse of the 2 x 2 covariance: np.linalg.inv costs ~20x more per call
+    a, b, c, d = s[0, 0], s[0, 1], s[1, 0], s[1, 1]
+    det = a * d - b * c
+    x, y = residuals[:, 0], residuals[:, 1]
+    return (d * x * x - (b + c) * x * y + a * y * y) / det
 
 
 def update(state: MotionState, uv: np.ndarray, measurement_sigma: float) -> MotionState:

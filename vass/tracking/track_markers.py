@@ -71,8 +71,10 @@ def light_spots(luma: np.ndarray, chroma: tuple[np.ndarray, np.ndarray] | None,
 
 
 def track_marker_frames(source: Any, timing: FrameTiming, opts: Any, tracker: MarkerTracker,
-                        rows: MarkerRows, counts: dict[str, int], progress: bool) -> None:
-    """The per-frame loop with a marker file (see module docs)."""
+                        rows: MarkerRows, counts: dict[str, int], progress: bool,
+                        recorder: Any = None) -> None:
+    """The per-frame loop with a marker file (see module docs); ``recorder.add(index, luma,
+    None)`` is called for every frame when given (the light trail of the action shots)."""
     info = source.info
     detection = opts.detection
     scratch = np.empty((info.height, info.width), np.uint8)
@@ -115,6 +117,8 @@ def track_marker_frames(source: Any, timing: FrameTiming, opts: Any, tracker: Ma
             rows.add(frame.time, results)
             for index, k, result in tracker.take_backfill():
                 rows.results[index][k] = result
+            if recorder is not None:
+                recorder.add(frame.index, luma, None)
             seen = [r.spot.spot.v for r in results if r.spot is not None]
             if seen:
                 last_v = float(np.mean(seen))

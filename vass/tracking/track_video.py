@@ -233,7 +233,7 @@ def track(video_path: str | Path, calibration: Calibration | str | Path, *,
         _check_against_video(opts, calib, info)
         timing = _timing(source, calib, video_path, opts)
         if opts.marker is not None:
-            return _track_markers(source, calib, timing, opts, progress)[0]
+            return _track_markers(source, calib, timing, opts, progress, recorder)[0]
         px_per_m = scale_px_per_m(calib, opts.marker_height)
         tracker = LedTracker(opts.tracker, px_per_m, (info.width, info.height))
         rows = _Rows()
@@ -288,7 +288,7 @@ def track(video_path: str | Path, calibration: Calibration | str | Path, *,
 
 def track_robots(video_path: str | Path, calibration: Calibration | str | Path,
                  marker: MarkerSet | str | Path, *, progress: bool = False,
-                 **options: Any) -> tuple[pd.DataFrame, pd.DataFrame]:
+                 recorder: Any = None, **options: Any) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Track every robot of a marker file: their poses and their lights' detections.
 
     Parameters
@@ -301,6 +301,9 @@ def track_robots(video_path: str | Path, calibration: Calibration | str | Path,
         The robots and their lights (:class:`vass.markers.MarkerSet` or ``marker.json``).
     progress
         Show a progress bar on stderr.
+    recorder
+        Optional object with ``add(index, luma, None)`` called for every frame (a
+        :class:`vass.actionshot.TrailRecorder` for the light trail).
     **options
         As :func:`track` (detection, association and timing options).
 
@@ -332,12 +335,12 @@ def track_robots(video_path: str | Path, calibration: Calibration | str | Path,
         calib.intrinsics.check_image_size(info.width, info.height, f"the video {source.path!r}")
         _check_against_video(opts, calib, info)
         timing = _timing(source, calib, video_path, opts)
-        return _track_markers(source, calib, timing, opts, progress)
+        return _track_markers(source, calib, timing, opts, progress, recorder)
 
 
 def _track_markers(source: VideoSource | ChapteredSource, calib: Calibration,
-                   timing: FrameTiming, opts: TrackOptions, progress: bool
-                   ) -> tuple[pd.DataFrame, pd.DataFrame]:
+                   timing: FrameTiming, opts: TrackOptions, progress: bool,
+                   recorder: Any = None) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Every robot of ``opts.marker`` (see :mod:`vass.tracking.track_markers`)."""
     markers = opts.marker
     heights = [light.z for robot in markers.robots for light in robot.lights]
@@ -354,7 +357,7 @@ def _track_markers(source: VideoSource | ChapteredSource, calib: Calibration,
     counts = {"lit_frames": 0, "full_frame_searches": 0}
     interrupted: KeyboardInterrupt | None = None
     try:
-        track_marker_frames(source, timing, opts, tracker, rows, counts, progress)
+        track_marker_frames(source, timing, opts, tracker, rows, counts, progress, recorder)
     except KeyboardInterrupt as exc:
         interrupted = exc
     table, lights = marker_tables(rows, markers, calib, timing, opts.pixel_sigma_floor)
