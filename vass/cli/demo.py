@@ -17,7 +17,9 @@ examples:
   vass demo                 # full runs (75.4 s each), about 9 minutes on 2 cores
   vass demo --quick -o q/   # the first 8 s of each run, under 2 minutes
   vass demo --quick --repeats 3 -o camp/   # 3 seeds per controller as a campaign (vass batch):
-                                           # camp/campaign/report.html and grouped statistics"""
+                                           # camp/campaign/report.html and grouped statistics
+  vass demo --scene two-robots -o two/     # two robots with two-light markers in one video:
+                                           # heading, identity, two/scene_report.md"""
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -31,6 +33,11 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     parser.add_argument("--controllers", default="host,st,pid", metavar="LIST",
                         help="comma-separated controllers (default: host,st,pid)")
     parser.add_argument("--seed", type=int, default=0, help="noise seed (default: 0)")
+    parser.add_argument("--scene", choices=("two-robots", "two-robots-twins"), default=None,
+                        help="instead of the three controllers: several robots with two-light "
+                             "markers in one video (vass simulate --scene), tracked with their "
+                             "marker file, told apart by their logs, aligned with heading; "
+                             "DIR/scene_report.md (twins: identical markers)")
     campaign = parser.add_argument_group("as a campaign")
     campaign.add_argument("--repeats", type=int, default=None, metavar="K",
                           help="run K seeds per controller (seed, seed+1, ...) as a campaign "
@@ -57,6 +64,8 @@ def run(args: argparse.Namespace) -> int:
     config = replace(DemoConfig(), controllers=controllers, seed=args.seed)
     if args.quick:
         config = quick(config)
+    if args.scene is not None:
+        return _scene(args)
     if args.repeats is not None:
         return _campaign(args, config)
     if args.scheduler is not None or args.workers is not None:
@@ -66,6 +75,27 @@ def run(args: argparse.Namespace) -> int:
     if not args.quiet:
         print_line(f"vass demo: report in {outcome.folder / 'report.md'} "
                    f"({outcome.seconds:.0f} s)")
+    return 0
+
+
+def _scene(args: argparse.Namespace) -> int:
+    """``--scene NAME``: several robots in one video; print where the report is."""
+    from vass.demo.run import print_line
+    from vass.demo.scene import run_scene_demo
+    from vass_base.errors import InputError
+
+    if args.repeats is not None or args.controllers != "host,st,pid":
+        raise InputError("--scene runs the scene's own robots; it takes neither --repeats nor "
+                         "--controllers")
+    outcome = run_scene_demo(args.output, args.scene, quick=args.quick, seed=args.seed,
+                             progress=not args.quiet, say=None if args.quiet else print_line)
+    if not args.quiet:
+        for line in (outcome.folder / "scene_report.md").read_text().splitlines():
+            if line.startswith("|") or line.startswith("Identity") or \
+                    line.startswith("Tracking") or line.startswith("Assignment"):
+                print(line)
+        print_line(f"vass demo: report in {outcome.folder / 'scene_report.md'} "
+                   f"({outcome.seconds['total']:.0f} s)")
     return 0
 
 

@@ -21,9 +21,35 @@ def _wrap(angle: np.ndarray) -> np.ndarray:
     return (np.asarray(angle, dtype=float) + np.pi) % (2 * np.pi) - np.pi
 
 
+def truth_in_track_frame(track: pd.DataFrame, truth: pd.DataFrame,
+                         names: dict[str, str] | None = None) -> pd.DataFrame:
+    """The truth moved into the track's floor frame by the rigid motion that fits all robots'
+    ok positions best (one motion for all: one camera).
+
+    A calibration's floor frame has its origin on a grid intersection of its choosing and its
+    x axis along either grid line; the truth is in the simulator's world frame.  The two differ
+    by a rotation and a translation only (no scale, no time shift).
+    """
+    from vass.alignment.geometry import fit_rigid_known_lever
+
+    names = names or {}
+    pairs = []
+    for robot, rows in track[track["flag"] == "ok"].groupby("robot", sort=False):
+        own = truth[truth["robot"] == names.get(robot, robot)]
+        pairs.append(rows.merge(own, on="frame", suffixes=("", "_true")))
+    merged = pd.concat(pairs, ignore_index=True)
+    frame = fit_rigid_known_lever(merged[["x", "y"]].to_numpy(dtype=float),
+                                  merged[["x_true", "y_true"]].to_numpy(dtype=float))
+    moved = truth.copy()
+    moved[["x", "y"]] = frame.apply(truth[["x", "y"]].to_numpy(dtype=float))
+    moved["theta"] = frame.apply_heading(truth["theta"].to_numpy(dtype=float))
+    return moved
+
+
 def pose_errors(track: pd.DataFrame, truth: pd.DataFrame,
                 names: dict[str, str] | None = None) -> dict[str, dict[str, Any]]:
-    """Each robot's position and heading error against its truth.
+    """Each robot's position and heading error against its truth (both in one frame: see
+    :func:`truth_in_track_frame`).
 
     Parameters
     ----------
