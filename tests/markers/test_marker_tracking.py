@@ -69,7 +69,9 @@ def test_every_light_is_named_by_its_halo_colour(two_robots):
     _, lights, _, _ = two_robots
     expected = {("alpha", 0): "red", ("alpha", 1): "blue", ("beta", 0): "green",
                 ("beta", 1): "white"}
-    seen = lights[lights["flag"] == "ok"]
+    # the colour is measured where it decides something (acquisition, contested gates)
+    seen = lights[(lights["flag"] == "ok") & lights["colour"].fillna("").astype(bool)]
+    assert len(seen.groupby(["robot", "light"])) == 4
     for (robot, light), rows in seen.groupby(["robot", "light"]):
         assert (rows["colour"] == expected[(robot, light)]).all(), (robot, light)
 

@@ -30,6 +30,7 @@ Lengths in the configuration are metres on the lights' plane (see :class:`Tracke
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -75,14 +76,52 @@ class MarkerTrackerConfig:
     lost_light_gate: float = 0.10
 
 
-@dataclass(frozen=True)
 class LightSpot:
-    """A spot and its halo's colour."""
+    """A spot and its halo's colour, measured when first asked for.
 
-    spot: Spot
-    chroma: HaloChroma | None
-    colour: str | None
-    floor: np.ndarray | None = None  # per light height, filled by the tracker
+    Parameters
+    ----------
+    spot
+        The spot.
+    measure
+        Computes the halo's chroma and the colour it shows (``() -> (HaloChroma | None,
+        colour | None)``); None: no colour (a size-class marker, a grey video).
+    """
+
+    __slots__ = ("spot", "_measure", "_measured")
+
+    def __init__(self, spot: Spot,
+                 measure: Callable[[], tuple[HaloChroma | None, str | None]] | None = None
+                 ) -> None:
+        self.spot = spot
+        self._measure = measure
+        self._measured: tuple[HaloChroma | None, str | None] | None = None
+
+    def _get(self) -> tuple[HaloChroma | None, str | None]:
+        if self._measured is None:
+            if self._measure is None:
+                return None, None
+            self._measured = self._measure()
+            self._measure = None  # the frame's planes are not kept beyond the measurement
+        return self._measured
+
+    def settle(self) -> None:
+        """No measurement after this (the frame's planes are about to be reused): an
+        unmeasured colour stays unknown."""
+        self._measure = None
+
+    @property
+    def measured(self) -> bool:
+        """Whether the colour has been measured (it is only where it decides something)."""
+        return self._measured is not None
+
+    @property
+    def chroma(self) -> HaloChroma | None:
+        return self._get()[0]
+
+    @property
+    def colour(self) -> str | None:
+        return self._get()[1]
 
 
 @dataclass(frozen=True)
@@ -229,19 +268,28 @@ class MarkerTracker:
         from scipy.optimize import linear_sum_assignment  # ~1 s to import: only when needed
 
         uv = np.array([[s.spot.u, s.spot.v] for s in spots])
-        cost = np.full((len(tracked), len(spots)), _FORBIDDEN)
-        inside_count = np.zeros(len(tracked), int)
+        gates = np.zeros((len(tracked), len(spots)), bool)
+        d2s = np.zeros((len(tracked), len(spots)))
         for row, k in enumerate(tracked):
-            light, state = self.lights[k], predicted[k]
-            residuals, s = innovation(state, uv, self.config.measurement_sigma_px)
-            d2 = mahalanobis2(residuals, s)
+            residuals, s = innovation(predicted[k], uv, self.config.measurement_sigma_px)
+            d2s[row] = mahalanobis2(residuals, s)
             distance = np.hypot(residuals[:, 0], residuals[:, 1])
-            inside = (d2 <= self.config.gate_sigma ** 2) | (distance <= self.min_gate_px)
-            for col in np.flatnonzero(inside):
-                penalty = self._colour_cost(light, spots[col])
+            gates[row] = (d2s[row] <= self.config.gate_sigma ** 2) | (distance <= self.min_gate_px)
+        # A spot's colour is measured where it decides something: a spot in the gates of two
+        # lights, a light with two spots in its gate or coming back after a miss (its gate
+        # grew), and every spot of an acquisition; a lone spot in the lone, tight gate of a
+        # light tracked the frame before is the light's (its colour was checked when acquired).
+        coasting = np.array([self.lights[k].misses > 0 for k in tracked])
+        contested = ((gates.sum(axis=0) > 1)[None, :] | (gates.sum(axis=1) > 1)[:, None]
+                     | coasting[:, None])
+        cost = np.full((len(tracked), len(spots)), _FORBIDDEN)
+        inside_count = gates.sum(axis=1)
+        for row, k in enumerate(tracked):
+            light = self.lights[k]
+            for col in np.flatnonzero(gates[row]):
+                penalty = self._colour_cost(light, spots[col]) if contested[row, col] else 0.0
                 if penalty < _FORBIDDEN:
-                    cost[row, col] = d2[col] + penalty
-                    inside_count[row] += 1
+                    cost[row, col] = d2s[row, col] + penalty
         rows, cols = linear_sum_assignment(cost)
         chosen: dict[int, int] = {}
         for row, col in zip(rows, cols, strict=True):

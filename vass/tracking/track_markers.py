@@ -58,16 +58,20 @@ class MarkerRows:
 
 def light_spots(luma: np.ndarray, chroma: tuple[np.ndarray, np.ndarray] | None,
                 spots: list[Spot], colours: tuple[str, ...], scale: float) -> list[LightSpot]:
-    """Each spot with its halo's chroma and the colour it shows among ``colours``."""
-    out = []
-    for spot in spots:
-        measured: HaloChroma | None = None
-        if chroma is not None and colours:
+    """Each spot, with the measurement of its halo's chroma and colour among ``colours``
+    (made when the tracker first asks for it, within the frame)."""
+    if chroma is None or not colours:
+        return [LightSpot(spot) for spot in spots]
+
+    def measurer(spot: Spot):
+        def measure() -> tuple[HaloChroma | None, str | None]:
             core = max(float(np.sqrt(spot.saturated / np.pi)), 1.0)
             measured = halo_chroma(luma, chroma[0], chroma[1], spot.u, spot.v, core,
                                    scale=scale)
-        out.append(LightSpot(spot, measured, colour_of(measured, colours)))
-    return out
+            return measured, colour_of(measured, colours)
+        return measure
+
+    return [LightSpot(spot, measurer(spot)) for spot in spots]
 
 
 def track_marker_frames(source: Any, timing: FrameTiming, opts: Any, tracker: MarkerTracker,
@@ -114,6 +118,8 @@ def track_marker_frames(source: Any, timing: FrameTiming, opts: Any, tracker: Ma
                 counts["lit_frames"] += int(lit)
             found_lights = light_spots(luma, frame.chroma, spots, tracker.colours, scale)
             results = tracker.step(frame.index, time, found_lights, full_frame=full)
+            for light_spot in found_lights:
+                light_spot.settle()
             rows.add(frame.time, results)
             for index, k, result in tracker.take_backfill():
                 rows.results[index][k] = result
@@ -195,13 +201,14 @@ def _light_table(rows: MarkerRows, k: int, robot: str, index: int, height: float
         sx, sy = position_sigma(jac, sigma_uv[finite, 0], sigma_uv[finite, 1],
                                 calibration_sigma(calib, height))
         sigma_x[finite], sigma_y[finite] = sx, sy
-    chroma = [s.chroma if s is not None else None for s in spots]
+    chroma = [s.chroma if s is not None and s.measured else None for s in spots]
     return pd.DataFrame({
         "frame": np.arange(n, dtype=np.int64), "t": t, "robot": robot, "light": index,
         "u": uv[:, 0], "v": uv[:, 1], "x": xy[:, 0], "y": xy[:, 1],
         "flag": pd.Series(flags, dtype=object).astype(str), "sigma_x": sigma_x,
         "sigma_y": sigma_y,
-        "colour": [s.colour if s is not None and s.colour else "" for s in spots],
+        "colour": [s.colour if s is not None and s.measured and s.colour else ""
+                   for s in spots],
         "cb": [c.cb if c is not None else np.nan for c in chroma],
         "cr": [c.cr if c is not None else np.nan for c in chroma],
         "flux": column("flux"), "height": height})
