@@ -26,7 +26,8 @@ def test_the_simulator_core_takes_only_vass_metrics_from_vass():
     assert not [m for m in loaded if m.split(".")[0] in HEAVY]
 
 
-@pytest.mark.parametrize("module", ["calib.marker", "sim.defaults", "vass_base"])
+@pytest.mark.parametrize("module", ["calib.marker", "sim.defaults", "vass_base",
+                                    "vass_base.marker_file"])
 def test_the_shared_defaults_are_light(module):
     loaded = _loaded_after(f"import {module}")
     assert not [m for m in loaded if m.split(".")[0] in HEAVY + ("numpy",)]

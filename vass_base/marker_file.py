@@ -1,0 +1,230 @@
+"""``marker.json`` (DESIGN section 4): each robot and its lights in the robot's body frame.
+
+    {"robots": [{"name": "alpha",
+                 "lights": [{"colour": "red", "x": 0.12, "y": 0.0, "z": 0.30},
+                            {"colour": "blue", "x": -0.13, "y": 0.0, "z": 0.30}]}]}
+
+Body frame: x forward, y left, z up (m), from the point the robot's log refers to.  A light is
+told apart by ``colour`` (red, green, blue, white) or, for monochrome or infrared set-ups, by
+``size`` (large, small).  :func:`read_marker_file` checks everything a tracker relies on and
+says what is wrong in one line; :func:`marker_set_to_dict` writes one.
+
+The reader is standard library only and lives in the shared base package because both the
+tracker (``vass.markers`` re-exports these names) and the renderer (``sim.render``, which may not
+import ``vass``) read marker files.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from vass_base.errors import InputError
+
+COLOURS = ("red", "green", "blue", "white")
+SIZES = ("large", "small")
+#: Least distance between two lights of one robot (m): closer, an overhead camera 3 m up
+#: (~2 mm per pixel) sees their halos merge and the heading's noise grows as 1 / spacing.
+MIN_LIGHT_SPACING_M = 0.05
+#: Highest a light may sit above the floor (m): a robot's mast, not a camera's height.
+MAX_LIGHT_HEIGHT_M = 2.0
+
+
+@dataclass(frozen=True)
+class Light:
+    """One light of a marker.
+
+    Parameters
+    ----------
+    x, y, z
+        Position in the robot's body frame (m; x forward, y left, z up from the floor plane
+        under the log's point).
+    colour
+        ``red``, ``green``, ``blue`` or ``white``; None when told apart by size.
+    size
+        ``large`` or ``small``; None when told apart by colour.
+    """
+
+    x: float
+    y: float
+    z: float
+    colour: str | None = None
+    size: str | None = None
+
+    @property
+    def kind(self) -> str:
+        """What tells this light apart: its colour or its size class."""
+        return self.colour if self.colour is not None else f"{self.size} light"
+
+
+@dataclass(frozen=True)
+class RobotMarker:
+    """A robot's name and its lights (two or more for a heading, one for a point).
+
+    Parameters
+    ----------
+    name
+        The robot's name (``track.csv``'s ``robot`` column).
+    lights
+        Its lights.
+    """
+
+    name: str
+    lights: tuple[Light, ...]
+
+    @property
+    def has_heading(self) -> bool:
+        """Whether the lights give a heading (at least two)."""
+        return len(self.lights) >= 2
+
+
+@dataclass(frozen=True)
+class MarkerSet:
+    """Every robot of ``marker.json``.
+
+    Parameters
+    ----------
+    robots
+        The robots, in the file's order.
+    """
+
+    robots: tuple[RobotMarker, ...]
+
+    @property
+    def identical_markers(self) -> bool:
+        """Whether two robots carry lights no image can tell apart (same kinds in the same
+        places): then only their logs tell them apart."""
+        signatures = [tuple(sorted((light.kind, light.x, light.y, light.z)
+                                   for light in robot.lights)) for robot in self.robots]
+        return len(set(signatures)) < len(signatures)
+
+
+def read_marker_file(path: str | os.PathLike[str]) -> MarkerSet:
+    """Read and check ``marker.json``.
+
+    Parameters
+    ----------
+    path
+        The marker file.
+
+    Raises
+    ------
+    InputError
+        Unreadable, not JSON, or a robot or light that a tracker could not use (see
+        :func:`marker_set_from_dict`).
+    """
+    path = Path(path)
+    source = f"marker file {str(path)!r}"
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise InputError(f"{source} does not exist") from None
+    except IsADirectoryError:
+        raise InputError(f"{source} is a folder; give the marker.json") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"cannot read {source}: {exc}") from None
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{source} is not valid JSON (line {exc.lineno}: {exc.msg})") from None
+    return marker_set_from_dict(data, source)
+
+
+def marker_set_from_dict(data: Any, source: str = "the marker file") -> MarkerSet:
+    """A :class:`MarkerSet` from ``marker.json``'s content, checked.
+
+    Parameters
+    ----------
+    data
+        The parsed JSON.
+    source
+        Name of the file, for messages.
+
+    Raises
+    ------
+    InputError
+        No robots; a robot without a name, with a repeated name or without lights; a light
+        without a colour or size (or with both, or an unknown one), with a non-finite or
+        negative-height position, two lights of one robot of the same kind (they could not be
+        told apart) or closer than :data:`MIN_LIGHT_SPACING_M`.
+    """
+    robots = data.get("robots") if isinstance(data, dict) else None
+    if not isinstance(robots, list) or not robots:
+        raise InputError(f"{source} has no 'robots' list; write "
+                         '{"robots": [{"name": ..., "lights": [...]}]}')
+    out = []
+    names: set[str] = set()
+    for i, robot in enumerate(robots):
+        where = f"{source}: robot {i + 1}"
+        if not isinstance(robot, dict) or not isinstance(robot.get("name"), str) \
+                or not robot["name"].strip():
+            raise InputError(f"{where} has no name")
+        name = robot["name"].strip()
+        if name in names:
+            raise InputError(f"{source}: two robots are named {name!r}; give each its own name")
+        names.add(name)
+        lights = robot.get("lights")
+        if not isinstance(lights, list) or not lights:
+            raise InputError(f"{where} ({name}) has no lights")
+        parsed = tuple(_light(item, f"{where} ({name}) light {j + 1}")
+                       for j, item in enumerate(lights))
+        _check_lights_apart(parsed, f"{where} ({name})")
+        out.append(RobotMarker(name, parsed))
+    return MarkerSet(tuple(out))
+
+
+def _light(item: Any, where: str) -> Light:
+    if not isinstance(item, dict):
+        raise InputError(f"{where} is not an object with colour or size and x, y, z")
+    colour, size = item.get("colour"), item.get("size")
+    if (colour is None) == (size is None):
+        raise InputError(f"{where} needs exactly one of colour ({', '.join(COLOURS)}) or size "
+                         f"({', '.join(SIZES)})")
+    if colour is not None and colour not in COLOURS:
+        raise InputError(f"{where}: colour {colour!r} is not one of {', '.join(COLOURS)}")
+    if size is not None and size not in SIZES:
+        raise InputError(f"{where}: size {size!r} is not one of {', '.join(SIZES)}")
+    try:
+        x, y, z = (float(item[k]) for k in ("x", "y", "z"))
+    except (KeyError, TypeError, ValueError):
+        raise InputError(f"{where} needs numbers x, y, z (m, robot frame)") from None
+    if not all(math.isfinite(v) for v in (x, y, z)):
+        raise InputError(f"{where}: x, y, z must be finite (m)")
+    if not 0.0 <= z <= MAX_LIGHT_HEIGHT_M:
+        raise InputError(f"{where}: z = {z:g} m is not a height above the floor (0 to "
+                         f"{MAX_LIGHT_HEIGHT_M:g} m; 30 cm is 0.30)")
+    return Light(x, y, z, colour, size)
+
+
+def _check_lights_apart(lights: tuple[Light, ...], where: str) -> None:
+    kinds = [light.kind for light in lights]
+    repeated = sorted({k for k in kinds if kinds.count(k) > 1})
+    if repeated:
+        raise InputError(f"{where} has two {repeated[0]} lights: lights of one robot must "
+                         "differ in colour or size to be told apart")
+    for i, a in enumerate(lights):
+        for b in lights[i + 1:]:
+            if math.hypot(a.x - b.x, a.y - b.y) < MIN_LIGHT_SPACING_M:
+                raise InputError(f"{where}: lights {a.kind} and {b.kind} are "
+                                 f"{100 * math.hypot(a.x - b.x, a.y - b.y):.1f} cm apart, less "
+                                 f"than {100 * MIN_LIGHT_SPACING_M:.0f} cm: an overhead camera "
+                                 "cannot separate them")
+
+
+def marker_set_to_dict(markers: MarkerSet) -> dict[str, Any]:
+    """``marker.json``'s content of a :class:`MarkerSet` (the inverse of
+    :func:`marker_set_from_dict`).
+
+    Parameters
+    ----------
+    markers
+        The robots and their lights (m, body frame).
+    """
+    def light(item: Light) -> dict[str, Any]:
+        kind = {"colour": item.colour} if item.colour is not None else {"size": item.size}
+        return {**kind, "x": item.x, "y": item.y, "z": item.z}
+
+    return {"robots": [{"name": robot.name, "lights": [light(item) for item in robot.lights]}
+                       for robot in markers.robots]}
