@@ -14,7 +14,7 @@ from sim.loop import LoopConfig, run_batch
 from sim.meta import build_meta
 from sim.model.parameters import NOMINAL
 from sim.result import SimulationResult, build_frames
-from sim.scenario import make_scenario, with_duration
+from sim.scenario import Scenario, make_scenario, with_duration
 from sim.sensors import SensorModel
 from vass_base.errors import InputError
 
@@ -44,7 +44,7 @@ def build_config(noise: str = "default", feedback: str = "odometry", d: float | 
                       error_derivative=error_derivative)
 
 
-def simulate(controller: str = "host", scenario: str = "paper", *, duration: float | None = None,
+def simulate(controller: str = "host", scenario: str | Scenario = "paper", *, duration: float | None = None,
              seed: int = 0, noise: str = "default", feedback: str = "odometry",
              preset: str = "paper", gains: dict[str, Any] | None = None,
              perturbation: str = "worst-corner", led_offset: tuple[float, float] = (0.0, 0.0),
@@ -54,7 +54,9 @@ def simulate(controller: str = "host", scenario: str = "paper", *, duration: flo
     Parameters
     ----------
     controller : {"host", "st", "pid"}
-    scenario : {"paper", "figure-eight", "rounded-square"}
+    scenario : {"paper", "figure-eight", "rounded-square"} or Scenario
+        A named scenario, or a :class:`sim.scenario.Scenario` built by the caller (a robot of a
+        scene, :mod:`sim.scene`); ``perturbation`` then does not apply (its phases carry it).
     duration : float, optional
         Seconds to simulate (default: the scenario's three cycles, 24 pi s = 75.4 s for ``paper``).
     seed : int
@@ -79,7 +81,8 @@ def simulate(controller: str = "host", scenario: str = "paper", *, duration: flo
         ``sample_time_s``, ``substeps``.
     """
     ctrl = make_controller(controller, preset, **(gains or {}))
-    scen = make_scenario(scenario, perturbation, seed)
+    scen = (scenario if isinstance(scenario, Scenario)
+            else make_scenario(scenario, perturbation, seed))
     if duration is not None:
         scen = with_duration(scen, float(duration))
     if not (math.isfinite(led_height) and led_height >= 0):

@@ -23,26 +23,36 @@ def _check(name: str, value: float) -> None:
 
 @dataclass(frozen=True)
 class Circle:
-    """x = cx + R cos(w t), y = cy + R sin(w t): the paper's reference (R = 1 m, w = 0.25 rad/s)."""
+    """x = cx + R cos(phi + s w t), y = cy + R sin(phi + s w t), s = -1 when clockwise: the
+    paper's reference (R = 1 m, w = 0.25 rad/s, phi = 0, counter-clockwise).
+
+    ``phase`` (rad, the angle at t = 0) and ``clockwise`` place a second robot's circle in a
+    scene (:mod:`sim.scene`) so that it meets the first at chosen times.
+    """
 
     radius: float = 1.0
     rate: float = 0.25
     centre: tuple[float, float] = (0.0, 0.0)
+    phase: float = 0.0
+    clockwise: bool = False
 
     def __post_init__(self) -> None:
         _check("radius", self.radius)
         _check("rate", self.rate)
+        if not math.isfinite(self.phase):
+            raise InputError(f"reference phase must be a finite angle (got {self.phase})")
 
     @property
     def period(self) -> float:
         return 2 * math.pi / self.rate
 
     def evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        a = self.rate * np.asarray(t, dtype=float)
+        sense = -1.0 if self.clockwise else 1.0
+        a = self.phase + sense * self.rate * np.asarray(t, dtype=float)
         c, s = np.cos(a), np.sin(a)
         r, w = self.radius, self.rate
         pos = np.stack((self.centre[0] + r * c, self.centre[1] + r * s), axis=-1)
-        vel = np.stack((-r * w * s, r * w * c), axis=-1)
+        vel = np.stack((-sense * r * w * s, sense * r * w * c), axis=-1)
         acc = np.stack((-r * w * w * c, -r * w * w * s), axis=-1)
         return pos, vel, acc
 

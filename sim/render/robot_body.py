@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from calib.camera import Camera
+from sim.model.body import P3AT_HEIGHT_M, P3AT_LENGTH_M, P3AT_WIDTH_M
 
 
 @dataclass(frozen=True)
@@ -31,9 +32,9 @@ class RobotBox:
     x: float = 0.0
     y: float = 0.0
     theta: float = 0.0
-    length: float = 0.508
-    width: float = 0.497
-    height: float = 0.28
+    length: float = P3AT_LENGTH_M
+    width: float = P3AT_WIDTH_M
+    height: float = P3AT_HEIGHT_M
     top_albedo: tuple[float, float, float] = (0.42, 0.05, 0.04)
     side_albedo: tuple[float, float, float] = (0.20, 0.025, 0.02)
 
