@@ -1,10 +1,14 @@
-"""One video frame at a time: the static background, fresh noise, and the LED's neighbourhood.
+"""One video frame at a time: the static background, fresh noise, and the lights' neighbourhoods.
 
 Per frame only what changes is computed: the noise (shifted views of pre-drawn fields, see
-:mod:`sim.render.noise`) over the whole frame, and the LED's light over the small window it
-touches during the frame (:func:`sim.render.led.led_patch`), where the physical noise of the
-brighter signal is drawn afresh.  The result is a 4:2:0 Y'CbCr buffer of shape (1.5 H, W), the
-layout PyAV's ``yuv420p`` frames take.
+:mod:`sim.render.noise`) over the whole frame, and each light's linear light over the small
+window it touches during the frame (:func:`sim.render.led.led_patch`), where the physical noise
+of the brighter signal is drawn afresh.  Several lights (a scene's markers,
+:class:`LightSource`, each with its own path, optics, colour and events) are painted together:
+windows that overlap are merged, and over a merged window the lights' linear RGB is summed on
+the background *before* the one noise draw and the transfer curve, as charge adds up in a pixel
+before it is read.  The result is a 4:2:0 Y'CbCr buffer of shape (1.5 H, W), the layout PyAV's
+``yuv420p`` frames take.
 """
 
 from __future__ import annotations
@@ -80,6 +84,46 @@ class LedEvents:
         return np.where(self.hidden(robot_time), 0.0, factor)
 
 
+@dataclass(frozen=True)
+class LightSource:
+    """One light the camera films: where it goes, its optics and colour, what happens to it.
+
+    Parameters
+    ----------
+    path
+        Its true path (robot clock; ``path.led`` is this light's position).
+    model
+        Its optics and colour (:func:`sim.render.led.marker_light_model`).
+    events
+        Its occlusions and flicker.
+    """
+
+    path: LedPath
+    model: LedModel
+    events: LedEvents = LedEvents()
+
+
+def merged_windows(boxes: list[tuple[int, int, int, int]]) -> list[tuple[list[int], tuple]]:
+    """Group overlapping windows ``(u0, v0, u1, v1)`` (end exclusive): each group's members and
+    its bounding window, merged until no two groups overlap."""
+    groups = [([i], box) for i, box in enumerate(boxes)]
+    merged = True
+    while merged:
+        merged = False
+        for a in range(len(groups)):
+            for b in range(a + 1, len(groups)):
+                (ia, ba), (ib, bb) = groups[a], groups[b]
+                if ba[0] < bb[2] and bb[0] < ba[2] and ba[1] < bb[3] and bb[1] < ba[3]:
+                    groups[a] = (ia + ib, (min(ba[0], bb[0]), min(ba[1], bb[1]),
+                                           max(ba[2], bb[2]), max(ba[3], bb[3])))
+                    del groups[b]
+                    merged = True
+                    break
+            if merged:
+                break
+    return groups
+
+
 # Static frames kept for as many exposure values (each ~90 MB at 2.7K; a schedule that
 # returns to a value beyond these recomputes it, ~1 s).
 _KEPT_STATICS = 4
@@ -117,7 +161,14 @@ class FrameComposer:
 
     def __init__(self, camera: Camera, background: Background, room: DarkRoom, led: LedModel,
                  path: LedPath, clock: VideoClock, events: LedEvents, seed: int,
-                 exposure: ExposureSchedule | None = None) -> None:
+                 exposure: ExposureSchedule | None = None,
+                 lights: tuple[LightSource, ...] | None = None) -> None:
+        """``led``, ``path`` and ``events`` are the one LED of a run; ``lights``, when given,
+        are every light of a scene instead (``led``, ``path``, ``events`` then name the first)."""
+        self.lights = (LightSource(path, led, events),) if lights is None else tuple(lights)
+        if not self.lights:
+            raise InputError("a frame needs at least one light")
+        led, path, events = self.lights[0].model, self.lights[0].path, self.lights[0].events
         self.camera = camera
         self.exposure = exposure
         self.background = background
@@ -174,15 +225,45 @@ class FrameComposer:
             cr_plane[:] = static.quiet[h + h // 4:].reshape(cr_plane.shape)
         intr = camera.intrinsics
         span = intr.readout_time + intr.exposure_time
-        samples = self.events.time_samples(float(self.clock.to_robot(start)),
-                                           float(self.clock.to_robot(start + span)),
-                                           intr.exposure_time)
-        patch = led_patch(camera, self.led_at, start, self.led, self.flux_at,
-                          min_samples=samples)
+        patches = []
+        for light in self.lights:
+            patch = self._light_patch(light, camera, start, span, gain)
+            if patch is not None:
+                patches.append((patch, light.model.colour))
+        if len(patches) == 1:
+            self._paint_patch(patches[0][0], bg, rng, y_plane, cb_plane, cr_plane,
+                              patches[0][1])
+        elif patches:
+            boxes = [(p.u0, p.v0, p.u0 + p.light.shape[1], p.v0 + p.light.shape[0])
+                     for p, _ in patches]
+            for members, (u0, v0, u1, v1) in merged_windows(boxes):
+                light = np.zeros((v1 - v0, u1 - u0, 3))
+                for k in members:
+                    p, colour = patches[k]
+                    ph, pw = p.light.shape
+                    light[p.v0 - v0:p.v0 - v0 + ph, p.u0 - u0:p.u0 - u0 + pw] += (
+                        p.light[..., None] * np.asarray(colour))
+                self._paint_patch(SpotPatch(u0=u0, v0=v0, light=light), bg, rng, y_plane,
+                                  cb_plane, cr_plane, None)
+
+    def _light_patch(self, light: LightSource, camera: Camera, start: float, span: float,
+                     gain: float) -> SpotPatch | None:
+        """One light's linear light over its window in the frame stamped ``start``."""
+        clock = self.clock
+        samples = light.events.time_samples(float(clock.to_robot(start)),
+                                            float(clock.to_robot(start + span)),
+                                            camera.intrinsics.exposure_time)
+
+        def led_at(video_time: np.ndarray) -> np.ndarray:
+            return light.path.led_at(clock.to_robot(video_time))
+
+        def flux_at(video_time: np.ndarray) -> np.ndarray:
+            return light.events.flux_factor(video_time, clock.to_robot(video_time))
+
+        patch = led_patch(camera, led_at, start, light.model, flux_at, min_samples=samples)
         if patch is not None and gain != 1.0:
             patch = SpotPatch(u0=patch.u0, v0=patch.v0, light=patch.light * gain)
-        if patch is not None:
-            self._paint_patch(patch, bg, rng, y_plane, cb_plane, cr_plane)
+        return patch
 
     def _static(self, gain: float) -> _Static:
         """The static frame with its light scaled by ``gain`` (every light of the room is
@@ -209,11 +290,13 @@ class FrameComposer:
 
     def _paint_patch(self, patch: SpotPatch, background: Background,
                      rng: np.random.Generator, y_plane: np.ndarray, cb_plane: np.ndarray,
-                     cr_plane: np.ndarray) -> None:
-        ph, pw = patch.light.shape
+                     cr_plane: np.ndarray, colour: tuple[float, float, float] | None) -> None:
+        """Paint a window: background + light, one noise draw, transfer, 4:2:0.  ``colour``
+        multiplies a (h, w) patch; None: the patch is already linear RGB (h, w, 3)."""
+        ph, pw = patch.light.shape[:2]
         v0, u0 = patch.v0, patch.u0
-        linear = (background.linear[v0:v0 + ph, u0:u0 + pw].astype(float)
-                  + patch.light[..., None] * np.asarray(self.led.colour))
+        added = patch.light if colour is None else patch.light[..., None] * np.asarray(colour)
+        linear = background.linear[v0:v0 + ph, u0:u0 + pw].astype(float) + added
         if self.room.noise:
             fw, rn = self.room.full_well, self.room.read_noise
             sigma = np.sqrt(np.maximum(linear, 0.0) * fw + rn * rn) / fw

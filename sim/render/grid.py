@@ -16,7 +16,7 @@ frame (the simulator's world frame and ``truth.csv``'s) moved by ``offset`` and 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from matplotlib.path import Path as PolygonPath
@@ -181,7 +181,8 @@ _BAND_ROWS = 64
 
 
 def render_grid_image(camera: Camera, scene: GridScene,
-                      floor: FloorMap | None = None) -> np.ndarray:
+                      floor: FloorMap | None = None,
+                      extra_robots: tuple[RobotBox, ...] = ()) -> np.ndarray:
     """The lit grid photographed by ``camera``.
 
     Parameters
@@ -192,6 +193,8 @@ def render_grid_image(camera: Camera, scene: GridScene,
         The floor, its grid, lights and what stands on it.
     floor
         A precomputed :func:`floor_map` of the same camera and scene (optional).
+    extra_robots
+        Further robots standing on the grid (a scene's), drawn after ``scene.robot``.
 
     Returns
     -------
@@ -199,6 +202,8 @@ def render_grid_image(camera: Camera, scene: GridScene,
         sRGB image, rows top to bottom.
     """
     linear = render_grid_linear(camera, scene, floor)
+    for robot in extra_robots:
+        _draw_robot(linear, camera, replace(scene, robot=robot))
     if scene.noise:
         rng = np.random.default_rng([scene.seed, 1])
         linear = add_sensor_noise(linear, rng, scene.full_well, scene.read_noise)

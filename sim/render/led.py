@@ -19,6 +19,21 @@ Model (linear light, fraction of the sensor's full well per pixel):
   over its square (differences of error functions), so the centroid is not aliased.
 - **Flicker and occlusion.**  The flux is multiplied by a flicker factor and set to zero while
   the LED is hidden, sample by sample, so both act within an exposure as they would.
+- **Colour** (:func:`marker_light_model`).  ``colour`` is the LED's relative linear RGB after
+  the camera's white balance.  A narrow-band LED still reaches the other two channels through
+  the overlap of the Bayer filters' pass bands and demosaicing: a red LED (~625 nm) gives
+  (1, 0.18, 0.10), a green one (~525 nm) (0.20, 1, 0.30) -- green's band sits between the
+  others, so it leaks both ways --, a blue one (~465 nm) (0.12, 0.25, 1), and a white
+  (phosphor) LED is neutral after white balance (1, 1, 1).  A coloured LED's flux is set so its
+  *weakest* channel peaks like the white LED's channels (``brightness`` x full well, 10 by
+  default): the strongest channel then collects ten times more (a red LED's R is 100 x
+  saturation at the centre), so the core clips in all three channels and is white in the video,
+  as real footage of bright coloured LEDs shows, while the core's rim (where the weak channels
+  fall below saturation first) and the bloom halo, far below saturation, carry the colour.
+  4:2:0 chroma then spreads the colour over 2 x 2 pixels.
+- **Size.**  A ``large`` light is a 20 mm diffuser emitting 4 x the flux of the ``small``
+  (default, 10 mm) one -- the area ratio of the two diffusers at the same surface brightness --
+  for monochrome or infrared markers told apart by size.
 """
 
 from __future__ import annotations
@@ -49,6 +64,9 @@ class LedModel:
         Share of the flux in the glare halo, and the halo's standard deviation (px).
     colour
         Relative linear RGB of the LED after white balance ((1, 1, 1): a white LED).
+    flux_scale
+        Flux relative to what ``brightness`` gives this diameter (4 for a ``large`` marker
+        light: a bigger diffuser at the same surface brightness, :func:`marker_light_model`).
     """
 
     diameter: float = 0.010
@@ -57,12 +75,15 @@ class LedModel:
     bloom_fraction: float = 0.06
     bloom_sigma: float = 6.0
     colour: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    flux_scale: float = 1.0
 
     def __post_init__(self) -> None:
         if not (self.diameter >= 0 and self.psf_sigma > 0 and self.brightness >= 0
-                and 0 <= self.bloom_fraction < 1 and self.bloom_sigma > 0):
+                and 0 <= self.bloom_fraction < 1 and self.bloom_sigma > 0
+                and self.flux_scale > 0):
             raise InputError("LED model: diameter >= 0, psf_sigma > 0, brightness >= 0, "
-                             "0 <= bloom_fraction < 1 and bloom_sigma > 0 are required")
+                             "0 <= bloom_fraction < 1, bloom_sigma > 0 and flux_scale > 0 are "
+                             "required")
 
     def spot_sigma(self, focal_px: float, distance: np.ndarray) -> np.ndarray:
         """Standard deviation (px) of the spot's core at ``distance`` (m)."""
@@ -72,6 +93,59 @@ class LedModel:
     def reach(self) -> float:
         """Half-size (px) of the neighbourhood that holds the spot and its halo."""
         return 4.0 * self.bloom_sigma + 4.0
+
+
+#: Relative linear RGB after white balance of the marker colours (see the module's notes).
+LIGHT_COLOURS: dict[str, tuple[float, float, float]] = {
+    "red": (1.0, 0.18, 0.10), "green": (0.20, 1.0, 0.30), "blue": (0.12, 0.25, 1.0),
+    "white": (1.0, 1.0, 1.0)}
+#: Diffuser diameter (m) and flux relative to the small light, by size class.
+LIGHT_SIZES: dict[str, tuple[float, float]] = {"small": (0.010, 1.0), "large": (0.020, 4.0)}
+
+
+def marker_light_model(colour: str | None = None, size: str | None = None,
+                       base: LedModel | None = None, focal_px: float = 1465.57) -> LedModel:
+    """The optics of one light of a marker (``marker.json``'s ``colour`` or ``size``).
+
+    Parameters
+    ----------
+    colour
+        ``red``, ``green``, ``blue`` or ``white`` (:data:`LIGHT_COLOURS`), or None.
+    size
+        ``small`` or ``large`` (:data:`LIGHT_SIZES`), or None (small).
+    base
+        The white, small light the others are derived from (default :class:`LedModel`): a
+        coloured light's brightness is ``base.brightness / min(colour)`` so that its weakest
+        channel saturates like the white light's; a large light has twice the diameter and 4 x
+        the flux of ``base`` (``flux_scale``; its still peak changes with its wider spot).
+    focal_px
+        The camera's focal length (px), at which the large light's flux is 4 x the small's
+        (``brightness`` is a still peak, and a wider spot of the same peak holds more flux).
+
+    Raises
+    ------
+    InputError
+        An unknown colour or size.
+    """
+    from dataclasses import replace
+
+    base = base if base is not None else LedModel()
+    model = base
+    if colour is not None:
+        if colour not in LIGHT_COLOURS:
+            raise InputError(f"light colour {colour!r} is not one of {', '.join(LIGHT_COLOURS)}")
+        rgb = LIGHT_COLOURS[colour]
+        model = replace(model, colour=rgb, brightness=base.brightness / min(rgb))
+    if size is not None:
+        if size not in LIGHT_SIZES:
+            raise InputError(f"light size {size!r} is not one of {', '.join(LIGHT_SIZES)}")
+        small_diameter, small_flux = LIGHT_SIZES["small"]
+        diameter, flux = LIGHT_SIZES[size]
+        large = replace(model, diameter=diameter * base.diameter / small_diameter)
+        at_3m = np.array(3.0)
+        spread = (model.spot_sigma(focal_px, at_3m) / large.spot_sigma(focal_px, at_3m)) ** 2
+        model = replace(large, flux_scale=float(model.flux_scale * flux / small_flux * spread))
+    return model
 
 
 def _pixel_gauss(edges: np.ndarray, centre: np.ndarray, sigma: np.ndarray) -> np.ndarray:
@@ -180,7 +254,7 @@ def led_patch(camera: Camera, led_at: Callable[[np.ndarray], np.ndarray], frame_
         nominal_sigma = model.spot_sigma(intr.fx, np.array(3.0))
         # flux such that a still core at 3 m on the axis peaks at `brightness` (continuous peak)
         flux = (model.brightness * 2 * np.pi * nominal_sigma**2 * (3.0 / distance) ** 2
-                * cos_lens * cos_led * flux_at(times) * share)
+                * cos_lens * cos_led * flux_at(times) * share * model.flux_scale)
         good = np.isfinite(uv).all(axis=-1)
         flux = np.where(good, flux, 0.0)
         uv = np.where(good[..., None], uv, 0.0)

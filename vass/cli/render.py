@@ -24,8 +24,12 @@ def register(subparsers) -> argparse.ArgumentParser:
                     "camera.json and render.json.",
         epilog="Examples:  vass render run/ -o run/video.mp4;  "
                "vass render run/ --duration 10 --scale 2 -o preview/video.mp4;  "
-               "vass render run/ --occlude 20:21.5 --second-light -o hard/video.mp4")
-    p.add_argument("run", metavar="RUNDIR", help="run folder of vass simulate (holds truth.csv)")
+               "vass render run/ --occlude 20:21.5 --second-light -o hard/video.mp4;  "
+               "vass render scene/ -o scene/video.mp4 (a vass simulate --scene folder)")
+    p.add_argument("run", metavar="RUNDIR", help="run folder of vass simulate (holds truth.csv), "
+                   "or a scene folder of vass simulate --scene (holds scene.json): then every "
+                   "robot's marker lights are filmed, truth_px.csv has a row per frame per "
+                   "light, truth_pose.csv one per frame per robot, and marker.json is copied")
     p.add_argument("-o", "--output", required=True, metavar="VIDEO.mp4",
                    help="output video; the other files go beside it")
     cam = p.add_argument_group("camera")
@@ -219,8 +223,11 @@ def run(args: argparse.Namespace) -> int:
                             encoder=encoder, duration=args.duration, seed=args.seed,
                             exposure=exposure)
     argv = {k: v for k, v in vars(args).items() if not k.startswith("_")}
-    result = render_run(args.run, args.output, camera, options, progress=not args.quiet,
-                        extra=argv)
+    from sim.render.scene_footage import is_scene_folder, render_scene
+
+    render = render_scene if is_scene_folder(args.run) else render_run
+    result = render(args.run, args.output, camera, options, progress=not args.quiet,
+                    extra=argv)
     chapters = _split(args, result.video) if args.chapter_size else []
     if not args.quiet:
         if chapters:
@@ -241,8 +248,15 @@ def _check_paths(args: argparse.Namespace) -> None:
     video = Path(args.output)
     camera = args.camera if args.camera and Path(args.camera).is_file() else None
     inputs = {f"the run's {name}": run / name for name in ("log.csv", "truth.csv", "meta.json")}
+    beside = ["grid.png", "truth_px.csv", "camera.json", "render.json"]
+    if (run / "scene.json").is_file():
+        inputs = {f"the scene's {name}": run / name for name in ("scene.json", "marker.json")}
+        for folder in sorted(p for p in run.iterdir() if (p / "truth.csv").is_file()):
+            inputs.update({f"{folder.name}'s {name}": folder / name
+                           for name in ("log.csv", "truth.csv", "meta.json")})
+        beside += ["truth_pose.csv"]
     inputs["--camera"] = camera
     outputs = {"-o": video}
     outputs.update({f"the {name} written beside the video": video.parent / name
-                    for name in ("grid.png", "truth_px.csv", "camera.json", "render.json")})
+                    for name in beside})
     check_outputs(inputs, outputs)

@@ -3,7 +3,9 @@
 One run writes ``DIR/log.csv``, ``DIR/truth.csv`` and ``DIR/meta.json`` (``--plot`` adds
 ``figure.png`` and ``metrics.json``); ``--compare host,st,pid`` writes one run folder per
 controller, the paper-style comparison figures and a metrics table; ``--monte-carlo N`` steps N
-robots as one batch and writes per-run metrics and a summary figure.
+robots as one batch and writes per-run metrics and a summary figure; ``--scene two-robots``
+writes a scene folder (``scene.json``, ``marker.json`` and one run folder per robot, each its
+own controller, reference, start and seed; :mod:`sim.scene`) for ``vass render``.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from calib.marker import LED_HEIGHT_M
 
 CONTROLLER_CHOICES = ("host", "st", "pid")
 SCENARIO_CHOICES = ("paper", "figure-eight", "rounded-square")
+SCENE_CHOICES = ("two-robots", "two-robots-twins")
 
 
 def register(subparsers) -> argparse.ArgumentParser:
@@ -27,10 +30,20 @@ def register(subparsers) -> argparse.ArgumentParser:
                     "clock), truth.csv (1 kHz, with the LED position) and meta.json.",
         epilog="Examples:  vass simulate --controller host -o run/ --plot;  "
                "vass simulate --compare host,st,pid -o cmp/;  "
-               "vass simulate --monte-carlo 1000 --controller st -o mc/")
+               "vass simulate --monte-carlo 1000 --controller st -o mc/;  "
+               "vass simulate --scene two-robots -o scene/ (then vass render scene/ -o "
+               "scene/video.mp4)")
     p.add_argument("-o", "--output", required=True, metavar="DIR", help="output folder")
-    p.add_argument("--controller", choices=CONTROLLER_CHOICES, default="host",
+    p.add_argument("--controller", choices=CONTROLLER_CHOICES, default=None,
                    help="controller of a single run or a Monte Carlo batch (default: host)")
+    p.add_argument("--scene", choices=SCENE_CHOICES, default=None,
+                   help="several robots in one scene, each its own run: two-robots (alpha "
+                        "HOST on the paper's circle with a red front / blue rear light, beta "
+                        "PID on a crossing 0.7 m circle with green / white; lights 0.25 m "
+                        "apart, 0.30 m high), two-robots-twins (the same, both red / blue); "
+                        "writes scene.json, marker.json and alpha/, beta/.  --duration, "
+                        "--seed (alpha's; beta takes seed + 1), --noise, --feedback, --preset, "
+                        "--perturbation, --d and --delay apply to both robots")
     p.add_argument("--scenario", choices=SCENARIO_CHOICES, default="paper",
                    help="reference and phases (default: paper, the three-cycle circle)")
     p.add_argument("--duration", type=float, metavar="S",
@@ -120,6 +133,9 @@ def run(args) -> int:
     # the duration is checked once, by the simulator (sim.scenario.with_duration)
     if args.compare and args.monte_carlo:
         raise InputError("choose one of --compare and --monte-carlo")
+    if args.scene:
+        _check_scene_options(args)
+    args.controller = args.controller or "host"
     gains = _gains(args.gain)
     with removed_if_left_empty(args.output) as out:
         return _run(args, out, gains)
@@ -131,6 +147,8 @@ def _run(args, out: Path, gains: dict) -> int:
     from vass_base.atomic import write_json_atomic, write_text_atomic
     from vass_base.errors import InputError
 
+    if args.scene:
+        return _scene(args, out)
     if args.monte_carlo is not None:
         return _monte_carlo(args, out, gains)
     if args.compare:
@@ -157,6 +175,45 @@ def _run(args, out: Path, gains: dict) -> int:
     _say(args, f"wrote {out}/log.csv, truth.csv, meta.json" + (", figure.png" if args.plot
                                                                else ""))
     _say(args, _table({args.controller: metrics}))
+    return 0
+
+
+def _check_scene_options(args) -> None:
+    """Refuse the options a scene fixes itself (each robot has its own controller, reference,
+    lights and gains)."""
+    from vass_base.errors import InputError
+
+    fixed = [("--controller", args.controller is not None), ("--compare", bool(args.compare)),
+             ("--monte-carlo", args.monte_carlo is not None),
+             ("--scenario", args.scenario != "paper"), ("--gain", bool(args.gain)),
+             ("--led-offset", tuple(args.led_offset) != (0.0, 0.0)),
+             ("--led-height", args.led_height != LED_HEIGHT_M), ("--plot", args.plot),
+             ("--error-derivative", args.error_derivative != "measured")]
+    given = [name for name, used in fixed if used]
+    if given:
+        raise InputError(f"--scene {args.scene} sets each robot's controller, reference, "
+                         f"lights and gains itself; drop {', '.join(given)}")
+
+
+def _scene(args, out: Path) -> int:
+    from sim.scene import make_scene, simulate_scene, write_scene
+
+    scene = make_scene(args.scene, seed=args.seed, perturbation=args.perturbation)
+    options = {"noise": args.noise, "feedback": args.feedback, "preset": args.preset,
+               "d": args.d}
+    if args.delay is not None:
+        options["delay_s"] = args.delay
+    result = simulate_scene(scene, duration=args.duration, **options)
+    write_scene(result, out, options={"duration": args.duration, "seed": args.seed,
+                                      "perturbation": args.perturbation, **options})
+    _say(args, f"wrote {out}/scene.json, marker.json, " + ", ".join(
+        f"{name}/" for name in result.runs))
+    for pair in result.approach:
+        a, b = pair["robots"]
+        _say(args, f"{a}-{b}: lights at least {100 * pair['light_distance_m']:.1f} cm apart "
+                   f"(t = {pair['light_distance_t_s']:.1f} s), bodies at least "
+                   f"{100 * pair['body_gap_m']:.1f} cm apart; {len(pair['passes'])} passes "
+                   f"with lights within {100 * pair['near_m']:.0f} cm")
     return 0
 
 
