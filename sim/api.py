@@ -44,7 +44,8 @@ def build_config(noise: str = "default", feedback: str = "odometry", d: float | 
                       error_derivative=error_derivative)
 
 
-def simulate(controller: str = "host", scenario: str | Scenario = "paper", *, duration: float | None = None,
+def simulate(controller: str = "host", scenario: str | Scenario = "paper", *,
+             duration: float | None = None,
              seed: int = 0, noise: str = "default", feedback: str = "odometry",
              preset: str = "paper", gains: dict[str, Any] | None = None,
              perturbation: str = "worst-corner", led_offset: tuple[float, float] = (0.0, 0.0),

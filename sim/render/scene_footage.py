@@ -174,7 +174,7 @@ def start_bodies(paths: dict[str, LedPath], offsets: dict[str, float]) -> list[R
 
 
 def render_scene(scene: str | Path, video: str | Path, camera: Camera,
-                 options: RenderOptions = RenderOptions(), progress: bool = False,
+                 options: RenderOptions | None = None, progress: bool = False,
                  extra: dict[str, Any] | None = None,
                  floor: FloorMap | None = None) -> RenderResult:
     """A scene's footage and its truth (the files listed in the module).
@@ -188,8 +188,9 @@ def render_scene(scene: str | Path, video: str | Path, camera: Camera,
     camera
         The true camera.
     options
-        See :class:`sim.render.footage.RenderOptions`; ``options.led`` is the white, small
-        light every marker light is derived from, ``options.events`` apply to every light.
+        See :class:`sim.render.footage.RenderOptions` (None: its defaults); ``options.led``
+        is the white, small light every marker light is derived from, ``options.events``
+        apply to every light.
     progress
         Progress bars on stderr.
     extra
@@ -197,6 +198,7 @@ def render_scene(scene: str | Path, video: str | Path, camera: Camera,
     floor
         A precomputed :func:`sim.render.grid.floor_map` of this camera and ``options.floor``.
     """
+    options = options if options is not None else RenderOptions()
     video = Path(video)
     if video.suffix.lower() != ".mp4":
         raise InputError(f"output {str(video)!r} must end in .mp4")
