@@ -53,8 +53,10 @@ def main() -> None:
     single, scene = (statistics.median(rates[k]) for k in ("single", "scene"))
     ratios = [b / a for a, b in zip(rates["single"], rates["scene"], strict=True)]
     print(f"2.7K, {args.frames} frames, {args.repeats} alternating repeats")
-    print(f"single LED run   : {single:6.1f} frames/s  ({', '.join(f'{r:.1f}' for r in rates['single'])})")
-    print(f"two-robot scene  : {scene:6.1f} frames/s  ({', '.join(f'{r:.1f}' for r in rates['scene'])})")
+    for label, key, value in (("single LED run", "single", single),
+                              ("two-robot scene", "scene", scene)):
+        each = ", ".join(f"{r:.1f}" for r in rates[key])
+        print(f"{label:17s}: {value:6.1f} frames/s  ({each})")
     print(f"scene / single   : {statistics.median(ratios):.2f}x (median of pairs; "
           f"{min(ratios):.2f}-{max(ratios):.2f})")
 

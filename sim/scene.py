@@ -9,20 +9,25 @@ A scene is what ``vass simulate --scene NAME -o DIR`` writes (the scene folder):
 
 ``two-robots``: alpha runs HOST on the paper's scenario (circle of 1 m about the origin,
 counter-clockwise, start (0.2, 0, 0)); beta runs PID on a smaller circle (0.7 m) whose centre
-sits 0.32 m left of alpha's, at the same angular rate and sense, a little behind alpha.  The two
-circles cross twice near alpha's leftmost point (-1, 0), at a small angle: there beta runs up
-behind alpha's tail, at most a few centimetres from its bumper, once per cycle, and falls back as
-the paths part (beta's circle is the shorter, so beta is the slower).  On the far side the paths
-are 0.6 m apart.  Both scenarios have the paper's phases (cycle 2 perturbed parameters, cycle 3
-centre shifted by (-0.2, -0.2) m), so each cycle has one such pass: cycles 1, 2 and 3, 12.6 s into
-each.  Both robots stay in the default camera's view.
+sits 0.32 m left of alpha's, at the same angular rate and sense, 1.2 rad behind, starting 0.2 m
+outside its circle.  The circles cross twice near alpha's leftmost point (-0.96, +-0.29).  Both
+scenarios have the paper's phases (cycle 2 perturbed parameters, cycle 3 centre shifted by
+(-0.2, -0.2) m), so the robots meet once per cycle, 9.6 s into it: beta's front light comes
+within 0.45 m (cycles 1 and 3) and 0.49 m (cycle 2) of alpha's rear light, with beta's nose 4 to
+8 cm from alpha's body, their headings 69 degrees apart (the truth's figures, in
+``scene.json``; :func:`closest_approach`).  Elsewhere their bodies stay at least 3.6 cm apart.
+Both robots stay in the default camera's view.
 
-Why the passes are nose to tail: every light rides on its robot's centre line and the bodies
-are ~0.5 m wide, so two robots passing side by side keep their lights at least a body width
-(0.5 m) apart.  Lights come within 0.3 m of each other only when one robot's front is close to
-the other's front or back; with lights 0.25 m apart about the controlled point (0.15 m ahead
-of the body's centre), one robot's front light and the other's rear light are 0.258 m plus the
-bumper gap apart, front to front 0.04 m plus the gap.
+What is not reached, and why: lights within 0.3 m of each other.  Every light rides on its
+robot's centre line and the P3-AT is ~0.5 m square, so robots passing side by side keep their
+lights a body width (0.5 m) apart, and lights come within 0.3 m only when a bumper is within a
+few centimetres of the other body: one robot's front light and the other's rear light are
+0.258 m plus the bumper gap apart when they follow in line, a front light and the side of the
+other 0.23 m plus the gap.  Searches over crossing circles (equal and unequal radii, both
+senses, 0.5 degree steps of phase; reference paths, the P3-AT footprint about the no-slip point)
+found no collision-free scene with a gap of 3 cm closer than 0.42 m between lights, because the
+robots meet again at the circles' other crossing; the phase above was then chosen on the
+simulated truth as the closest whose bodies never come within 3 cm.
 
 ``two-robots-twins``: the same runs with identical markers (red front, blue rear on both), where
 only the logs tell the robots apart.
@@ -172,7 +177,8 @@ def make_scene(name: str, seed: int = 0, perturbation: str = "worst-corner",
               SceneRobot("beta", "pid", beta, seed + 1,
                          _pair("red", "blue") if twins else _pair("green", "white")))
     text = ("alpha (HOST, the paper's circle) and beta (PID, a 0.7 m circle crossing it) pass "
-            "nose to tail once per cycle" + ("; identical markers" if twins else ""))
+            "within 0.45-0.49 m of each other's lights once per cycle, bodies never closer than "
+            "3.6 cm" + ("; identical markers" if twins else ""))
     return Scene(name, robots, text)
 
 
@@ -197,7 +203,8 @@ def closest_approach(a: SimulationResult, b: SimulationResult, lights_a: tuple[L
         Their lights (body frame, m).
     near_m
         A *pass* is a stretch of time during which some light of one robot is closer than this
-        to some light of the other (m, on the floor plane).
+        to some light of the other (m, on the floor plane); 0.5 m, a body width, by default
+        (see the module on why 0.3 m is not reached).
     step
         Truth rows between samples (10: every 10 ms).
 
