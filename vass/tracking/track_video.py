@@ -146,12 +146,19 @@ class TrackOptions:
 
 @dataclass
 class _Rows:
-    """Per-frame results, grown as the video is decoded (a few numbers per frame)."""
+    """Per-frame results, grown as the video is decoded (a few numbers per frame).
+
+    ``offset`` is the recording's index of the first row (a chunk of a recording starts
+    later than 0); a decision about an earlier frame (an acquisition's backfill reaching back
+    before the chunk) goes to ``before``.
+    """
 
     frame_time: list[float] = field(default_factory=list)
     spot: list[Spot | None] = field(default_factory=list)
     flag: list[str] = field(default_factory=list)
     threshold: list[float] = field(default_factory=list)
+    offset: int = 0
+    before: list[tuple[int, Spot | None, str]] = field(default_factory=list)
 
     def add(self, time: float, threshold: float) -> None:
         self.frame_time.append(time)
@@ -160,8 +167,11 @@ class _Rows:
         self.threshold.append(threshold)
 
     def set(self, index: int, spot: Spot | None, flag: str) -> None:
-        self.spot[index] = spot
-        self.flag[index] = flag
+        if index < self.offset:
+            self.before.append((index, spot, flag))
+            return
+        self.spot[index - self.offset] = spot
+        self.flag[index - self.offset] = flag
 
 
 def _as_calibration(calibration: Calibration | str | Path) -> Calibration:
@@ -227,7 +237,6 @@ def track(video_path: str | Path, calibration: Calibration | str | Path, *,
             interrupted = exc
         for index, spot, flag in tracker.finish():
             rows.set(index, spot, flag)
-        stop = source.stop
         table = _table(rows, calib, timing, opts)
         summary = _summary(table, source, counts, opts, px_per_m, tracker.acquisition,
                            interrupted is not None)
@@ -235,6 +244,15 @@ def track(video_path: str | Path, calibration: Calibration | str | Path, *,
         table.attrs["summary"] = summary
     if interrupted is not None:
         raise TrackingInterrupted(table) from interrupted
+    _check_and_warn(table, source, counts, summary, opts)
+    return table
+
+
+def _check_and_warn(table: pd.DataFrame, source: VideoSource | ChapteredSource,
+                    counts: dict[str, int], summary: dict[str, Any], opts: TrackOptions) -> None:
+    """Refuse a track without a frame or an LED; warn about what the user should know (the
+    warnings point at the caller of :func:`track`)."""
+    info, stop = source.info, source.stop
     n_frames = len(table)
     if n_frames == 0:
         reason = f": {stop.reason}" if stop else ""
@@ -250,22 +268,21 @@ def track(video_path: str | Path, calibration: Calibration | str | Path, *,
             "moved; check that the LED is on and in view, or set the detection threshold")
     if stop is not None:
         warnings.warn(stop.message(source.path) + f"; the {n_frames} frames decoded are tracked",
-                      TrackWarning, stacklevel=2)
+                      TrackWarning, stacklevel=3)
     elif source.skipped_packets:
         warnings.warn(f"{source.path}: {source.skipped_packets} undecodable packets were "
-                      "skipped; their frames are not in the track", TrackWarning, stacklevel=2)
+                      "skipped; their frames are not in the track", TrackWarning, stacklevel=3)
     if counts["lit_frames"]:
         warnings.warn(f"{counts['lit_frames']} frames were not dark (lights on, or more than "
                       f"{opts.detection.max_bright_fraction:.0%} of the view lit) and are "
-                      "flagged missing", TrackWarning, stacklevel=2)
+                      "flagged missing", TrackWarning, stacklevel=3)
     if summary["acquisition"] == "moving, among several":
         warnings.warn("more than one light moved when the LED was first sought: the brightest "
                       "was taken, and its rows up to then are flagged ambiguous", TrackWarning,
-                      stacklevel=2)
+                      stacklevel=3)
     if summary["acquisition"] == "steady":
         warnings.warn("no light moved during the video: the brightest steady light was taken "
-                      "as the LED and its rows are flagged ambiguous", TrackWarning, stacklevel=2)
-    return table
+                      "as the LED and its rows are flagged ambiguous", TrackWarning, stacklevel=3)
 
 
 def _timing(source: VideoSource | ChapteredSource, calib: Calibration, video_path: str | Path,
@@ -290,8 +307,9 @@ def _timing(source: VideoSource | ChapteredSource, calib: Calibration, video_pat
 def _track_frames(source: VideoSource | ChapteredSource, timing: FrameTiming,
                   opts: TrackOptions,
                   tracker: LedTracker, rows: _Rows, counts: dict[str, int], recorder: Any,
-                  progress: bool) -> None:
-    """The per-frame loop (see module docs)."""
+                  progress: bool, start_v: float | None = None) -> float:
+    """The per-frame loop (see module docs).  ``start_v`` is the row of the last detection
+    before the first frame (a chunk continuing a tracker); returns the last detection's row."""
     from vass_base.progress import progress_bar
 
     info = source.info
@@ -300,7 +318,7 @@ def _track_frames(source: VideoSource | ChapteredSource, timing: FrameTiming,
     total = info.frame_count
     if opts.max_frames is not None:
         total = min(total or opts.max_frames, opts.max_frames)
-    last_v = info.height / 2.0
+    last_v = info.height / 2.0 if start_v is None else start_v
     bar = progress_bar(total, "tracking", "frame", enabled=progress, dynamic_ncols=True,
                        leave=False)
     try:
@@ -339,6 +357,7 @@ def _track_frames(source: VideoSource | ChapteredSource, timing: FrameTiming,
             bar.update(1)
     finally:
         bar.close()
+    return last_v
 
 
 def _table(rows: _Rows, calib: Calibration, timing: FrameTiming,

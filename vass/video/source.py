@@ -346,6 +346,63 @@ class VideoSource:
         buffer = np.frombuffer(plane, dtype=dtype)
         return buffer[: frame.height * stride].reshape(frame.height, stride)[:, : frame.width]
 
+    # -- key frames and seeking (for tracking a recording in chunks) ---------------------------
+    def packet_timestamps(self) -> tuple[np.ndarray, np.ndarray]:
+        """The stream's packets read without decoding: presentation timestamps (in
+        :attr:`VideoInfo.time_base` units) in presentation order, and which are key frames.
+
+        Reads the whole file (demuxing only); leaves the stream at its end, so decode with
+        :meth:`frames_from` afterwards, not :meth:`frames`.
+
+        Raises
+        ------
+        InputError
+            A packet has no timestamp, or the file cannot be read to its end.
+        """
+        pts, keys = [], []
+        try:
+            for packet in self._container.demux(self._stream):
+                if not packet.size:  # the demuxer's final empty packet
+                    continue
+                if packet.pts is None:
+                    raise InputError(f"{self.path}: a video packet has no timestamp; the "
+                                     "recording cannot be split at key frames (track it in "
+                                     "one pass)")
+                pts.append(int(packet.pts))
+                keys.append(bool(packet.is_keyframe))
+        except av.error.FFmpegError as exc:
+            raise InputError(f"{self.path}: cannot read its packets ({_ffmpeg_reason(exc)}); "
+                             "track it in one pass") from None
+        order = np.argsort(np.asarray(pts, dtype=np.int64), kind="stable")
+        return np.asarray(pts, dtype=np.int64)[order], np.asarray(keys, dtype=bool)[order]
+
+    def frames_from(self, pts: int | None, first_index: int = 0) -> Iterator[LumaFrame]:
+        """Decode from the key frame whose presentation timestamp is ``pts`` (None: the start),
+        numbering frames from ``first_index``; times as :meth:`frames` gives them.
+
+        Undecodable packets, and a read error that ends the iteration, are counted in
+        :attr:`skipped_packets`; the caller checks that the frames are the ones it expected.
+        """
+        if pts is not None:
+            try:
+                self._container.seek(int(pts), stream=self._stream, backward=True,
+                                     any_frame=False)
+            except av.error.FFmpegError as exc:
+                self.stop = DecodeStop(0, None, self.info.frame_count, _ffmpeg_reason(exc))
+                return
+        index = first_index
+        last_time: float | None = None
+        for frame, _error in _decode(self._container, self._stream):
+            if frame is None:
+                self.skipped_packets += 1
+                continue
+            if pts is not None and frame.pts is not None and frame.pts < pts:
+                continue  # decoded from an earlier key frame than asked for
+            time = self._frame_time(frame, last_time)
+            yield LumaFrame(index, time, self._luma(frame))
+            last_time = time
+            index += 1
+
     # -- lifetime --------------------------------------------------------------------------
     def close(self) -> None:
         """Release the file and the decoder."""
