@@ -219,14 +219,15 @@ def run_campaign(client: Any, campaign: Campaign, out: Path, options: RunOptions
     frame_total = sum(spec.frames or 0 for spec in todo)
     frames_bar = tqdm(total=frame_total or None, unit="frame", desc="frames", disable=not progress,
                       file=sys.stderr, position=1, dynamic_ncols=True, unit_scale=True)
-    counts: dict[str, int] = {}
+    # Frames counted per (run, chunk); a run tracked in one pass has the chunk None.
+    counts: dict[tuple[str, Any], int] = {}
 
     def on_frames(event: tuple[float, dict[str, Any]]) -> None:
         message = event[1]
-        name, frames = message.get("run"), int(message.get("frames", 0))
-        if frames > counts.get(name, 0):  # a run retried elsewhere counts from 0 again
-            frames_bar.update(frames - counts.get(name, 0))
-            counts[name] = frames
+        key, frames = (message.get("run"), message.get("part")), int(message.get("frames", 0))
+        if frames > counts.get(key, 0):  # a run retried elsewhere counts from 0 again
+            frames_bar.update(frames - counts.get(key, 0))
+            counts[key] = frames
 
     interrupted = False
     if todo:
@@ -239,9 +240,10 @@ def run_campaign(client: Any, campaign: Campaign, out: Path, options: RunOptions
                 record = _collect(future, spec, hashes[spec.name])
                 records[spec.name] = record
                 _keep(out, record)
-                if record.get("frames") and record["frames"] > counts.get(spec.name, 0):
-                    frames_bar.update(record["frames"] - counts.get(spec.name, 0))
-                    counts[spec.name] = record["frames"]
+                counted = sum(n for (run, _), n in counts.items() if run == spec.name)
+                if record.get("frames") and record["frames"] > counted:
+                    frames_bar.update(record["frames"] - counted)
+                    counts[(spec.name, "rest")] = record["frames"] - counted
                 runs_bar.update(1)
                 if record["status"] == STATUS_FAILED:
                     runs_bar.write(f"vass: run {spec.name!r} failed: {record['reason']}",

@@ -30,7 +30,7 @@ import pandas as pd
 
 from vass.campaign.engine import Outcome, dask_client, plan, run_campaign
 from vass.campaign.manifest import Campaign, read_campaign
-from vass.campaign.tasks import RunOptions
+from vass.campaign.tasks import DEFAULT_SPLIT_MINUTES, RunOptions
 from vass_base.atomic import ensure_writable_dir
 from vass_base.errors import InputError
 
@@ -45,7 +45,8 @@ def batch(campaign: str | os.PathLike[str], output: str | os.PathLike[str],
           track_options: dict[str, Any] | None = None,
           align_options: dict[str, Any] | None = None, figures: bool = True,
           bag_format: str | None = "ros2", progress: bool = False,
-          report: bool = True, retry_failed: bool = False) -> pd.DataFrame:
+          report: bool = True, retry_failed: bool = False,
+          split_minutes: float | None = DEFAULT_SPLIT_MINUTES) -> pd.DataFrame:
     """Track and align every run of a campaign on Dask; write the summary, statistics and
     report.
 
@@ -77,6 +78,10 @@ def batch(campaign: str | os.PathLike[str], output: str | os.PathLike[str],
     retry_failed
         Run again the runs that failed for a reason of their own with unchanged inputs
         (default: they keep their recorded failure; runs whose worker died are always retried).
+    split_minutes
+        Track a run whose video is longer than this (minutes) as chunks of at most this length
+        on several workers, stitched into the one-pass track (:mod:`vass.tracking.chunked`);
+        None or 0 never splits.
 
     Returns
     -------
@@ -92,7 +97,7 @@ def batch(campaign: str | os.PathLike[str], output: str | os.PathLike[str],
         Interrupted; the runs finished are kept and ``summary.partial.csv`` lists them.
     """
     options = RunOptions(track=dict(track_options or {}), align=dict(align_options or {}),
-                         figures=figures, bag_format=bag_format)
+                         figures=figures, bag_format=bag_format, split_minutes=split_minutes)
     _check_options(options)
     checked = read_campaign(campaign)
     out = ensure_writable_dir(output)

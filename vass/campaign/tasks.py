@@ -13,6 +13,7 @@ on another worker.
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import shutil
 import socket
@@ -31,6 +32,9 @@ FRAMES_TOPIC = "vass-batch-frames"
 #: Seconds between two frame-count events from one run.
 FRAMES_EVENT_PERIOD_S = 0.5
 RUN_RECORD = "run.json"
+#: Default of ``--split-minutes``: an hour's session is six chunks, three per worker on a
+#: 2-core machine, each with a 10 s warm-up (1.7 % of the chunk decoded twice).
+DEFAULT_SPLIT_MINUTES = 10.0
 STATUS_OK = "ok"
 STATUS_FAILED = "failed"
 
@@ -54,6 +58,11 @@ class RunOptions:
     decoder_threads
         Let each run's decoder use several threads.  Off by default: a campaign runs one worker
         per core, and threads within a worker would only compete with the other workers.
+    split_minutes
+        A run whose video is longer than this (minutes) is tracked in chunks of at most this
+        length, one task each, and stitched into its one-pass track
+        (:mod:`vass.tracking.chunked`); None or 0 never splits.  Not part of a run's hash: the
+        stitched track equals the one-pass track.
     """
 
     track: dict[str, Any] = field(default_factory=dict)
@@ -61,6 +70,13 @@ class RunOptions:
     figures: bool = True
     bag_format: str | None = "ros2"
     decoder_threads: bool = False
+    split_minutes: float | None = DEFAULT_SPLIT_MINUTES
+
+    def __post_init__(self) -> None:
+        if self.split_minutes is not None and not (self.split_minutes >= 0
+                                                   and math.isfinite(self.split_minutes)):
+            raise InputError(f"--split-minutes must be >= 0 minutes (0: never split), got "
+                             f"{self.split_minutes}")
 
     def for_hash(self) -> dict[str, Any]:
         """What of these options changes a run's results (all of it)."""
@@ -80,8 +96,9 @@ class FrameCounter:
     """Tracking's per-frame hook: sends the number of frames done as a Dask event, at most every
     :data:`FRAMES_EVENT_PERIOD_S`, so the client's progress bar can count frames."""
 
-    def __init__(self, name: str) -> None:
+    def __init__(self, name: str, part: int | None = None) -> None:
         self.name = name
+        self.part = part
         self.frames = 0
         self._last = 0.0
         try:
@@ -101,7 +118,8 @@ class FrameCounter:
     def flush(self) -> None:
         if self._worker is not None:
             with contextlib.suppress(Exception):  # progress is never worth failing a run
-                self._worker.log_event(FRAMES_TOPIC, {"run": self.name, "frames": self.frames})
+                self._worker.log_event(FRAMES_TOPIC, {"run": self.name, "part": self.part,
+                                                      "frames": self.frames})
 
 
 class PeakMemory:
@@ -226,11 +244,17 @@ def _track_and_align(spec: RunSpec, calibration: str, folder: Path, options: Run
     from vass.tracking.track_video import TrackWarning, track
 
     counter = FrameCounter(spec.name)
+    track_options = {**options.track, "marker_height": spec.marker_height}
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", TrackWarning)
-        table = track(spec.video, calibration, recorder=counter,
-                      threads=options.decoder_threads,
-                      **{**options.track, "marker_height": spec.marker_height})
+        if _split(spec, options):
+            table = _track_in_chunks(spec, calibration, options, track_options)
+            record["chunks"] = len(table.attrs["summary"]["chunks"])
+            record["repaired_frames"] = sum(s["repaired_frames"]
+                                            for s in table.attrs["summary"]["seams"])
+        else:
+            table = track(spec.video, calibration, recorder=counter,
+                          threads=options.decoder_threads, **track_options)
     counter.flush()
     record["warnings"] += [f"track: {w.message}" for w in caught
                            if issubclass(w.category, TrackWarning)]
@@ -247,6 +271,48 @@ def _track_and_align(spec: RunSpec, calibration: str, folder: Path, options: Run
                          bag_format=options.bag_format, progress=False, **align_options)
     record["warnings"] += [f"align: {w}" for w in result.warnings]
     record["headline"] = headline(result.report)
+
+
+def _split(spec: RunSpec, options: RunOptions) -> bool:
+    """True if the run's video is longer than ``split_minutes`` (by its container's count)."""
+    if not options.split_minutes or not spec.frames:
+        return False
+    from vass.video.chapters import open_recording
+
+    with open_recording(spec.video, threads=False) as source:
+        fps = source.info.fps or 30000 / 1001
+    return spec.frames / fps > 60.0 * options.split_minutes
+
+
+class ChunkCounter:
+    """Prepares the worker a chunk task runs on (one OpenCV thread) and builds the chunk's
+    progress hook there (picklable: it travels with the task)."""
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+
+    def __call__(self, chunk: Any) -> FrameCounter:
+        pin_threads()
+        return FrameCounter(self.name, part=chunk.number)
+
+
+def _track_in_chunks(spec: RunSpec, calibration: str, options: RunOptions,
+                     track_options: dict[str, Any]) -> Any:
+    """The run's track from chunk tasks submitted from this task (Dask's tasks-from-tasks:
+    this task leaves its worker's slot while it waits); in turn here outside a worker."""
+    from vass.tracking.chunked import ChunkOptions, track_chunked
+
+    chunks = ChunkOptions(chunk_seconds=60.0 * float(options.split_minutes or 0))
+    keywords = {**track_options, "threads": options.decoder_threads}
+    try:
+        from distributed import get_worker, worker_client
+
+        get_worker()
+    except (ImportError, ValueError):
+        return track_chunked(spec.video, calibration, chunks=chunks, **keywords)
+    with worker_client() as client:
+        return track_chunked(spec.video, calibration, chunks=chunks, client=client,
+                             counter=ChunkCounter(spec.name), **keywords)
 
 
 def _publish(staging: Path, final: Path) -> None:

@@ -54,6 +54,10 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     engine.add_argument("--workers", type=int, default=None, metavar="N",
                         help="worker processes of the embedded cluster (default: one per "
                              "core)")
+    engine.add_argument("--split-minutes", type=float, default=None, metavar="M",
+                        help="track a run whose video is longer than M minutes in chunks of at "
+                             "most M minutes on several workers, stitched into the one-pass "
+                             "track (default: 10; 0: never split)")
     engine.add_argument("--retry-failed", action="store_true",
                         help="run again the runs that failed with unchanged inputs (default: "
                              "their recorded failure stands; a run whose worker died is always "
@@ -113,7 +117,8 @@ def run(args: argparse.Namespace) -> int:
                   track_options=_track_options(args), align_options=_align_options(args),
                   figures=not args.no_figures,
                   bag_format=None if args.bag == "none" else args.bag,
-                  progress=not args.quiet, retry_failed=args.retry_failed)
+                  progress=not args.quiet, retry_failed=args.retry_failed,
+                  **({} if args.split_minutes is None else {"split_minutes": args.split_minutes}))
     outcome = table.attrs.get("outcome", {})
     failed = table[table["status"] != "ok"]
     if not args.quiet:

@@ -421,8 +421,8 @@ def track_chunk(video: str | Path, calibration: Calibration | str | Path, chunk:
     options
         Keywords of :func:`vass.track`.
     counter
-        Optional progress hook with ``add(i, luma, spot)``, called for the chunk's own frames
-        (``i`` from 0).
+        Optional factory, ``counter(chunk)`` -> a hook with ``add(i, luma, spot)`` called for the
+        chunk's own frames (``i`` from 0) and ``flush()`` at the end.
 
     Returns
     -------
@@ -440,10 +440,13 @@ def track_chunk(video: str | Path, calibration: Calibration | str | Path, chunk:
     tracker = LedTracker(opts.tracker, px_per_m, (info.width, info.height))
     rows = _Rows(offset=chunk.warmup_start)
     counts = {"lit_frames": 0, "full_frame_searches": 0}
-    hook = _Snapshots(tracker, counts, chunk.snapshots, chunk.start, info.height, counter)
+    progress = counter(chunk) if counter is not None else None
+    hook = _Snapshots(tracker, counts, chunk.snapshots, chunk.start, info.height, progress)
     frames = _segment_frames(chunk.segments, opts.stream, opts.threads)
     _track_frames(_Window(info, frames, chunk.end), timing, opts, tracker, rows, counts, hook,
                   False)
+    if progress is not None and hasattr(progress, "flush"):
+        progress.flush()
     if len(rows.flag) != chunk.end - chunk.warmup_start:
         raise ChunkingUnsafe(f"chunk {chunk.number} gave {len(rows.flag)} rows for frames "
                              f"{chunk.warmup_start}-{chunk.end - 1}")
@@ -650,7 +653,7 @@ def stitch(results: list[ChunkResult], video: str | Path, calibration: Calibrati
 # -- the whole recording -------------------------------------------------------------------
 def track_chunked(video_path: str | Path, calibration: Calibration | str | Path, *,
                   chunks: ChunkOptions | None = None, client: Any = None,
-                  progress: bool = False, **options: Any) -> pd.DataFrame:
+                  progress: bool = False, counter: Any = None, **options: Any) -> pd.DataFrame:
     """Track a recording in chunks, in parallel on a Dask ``client`` (or one after the other in
     this process), stitched into the one-pass track (module docs).
 
@@ -665,7 +668,10 @@ def track_chunked(video_path: str | Path, calibration: Calibration | str | Path,
     client
         A :class:`distributed.Client`; None tracks the chunks here, in turn.
     progress
-        A progress bar of chunks done on stderr.
+        A progress bar of frames (counted per chunk done) on stderr.
+    counter
+        Optional picklable factory, ``counter(chunk_plan)`` -> a progress hook for
+        :func:`track_chunk`, built where the chunk is tracked.
     **options
         Keywords of :func:`vass.track` (not ``recorder``: no action shot from chunks).
 
@@ -685,7 +691,8 @@ def track_chunked(video_path: str | Path, calibration: Calibration | str | Path,
     try:
         plan = plan_recording(video_path, chunks=chunks, stream=opts.stream,
                               single_file=opts.single_file, max_frames=opts.max_frames)
-        results = _run_chunks(plan, video_path, calibration, options, client, progress)
+        results = _run_chunks(plan, video_path, calibration, options, client, progress,
+                              counter)
     except ChunkingUnsafe as exc:
         warnings.warn(f"{exc}; the recording is tracked in one pass", TrackWarning, stacklevel=2)
         return track(video_path, calibration, progress=progress, **options)
@@ -714,7 +721,8 @@ class _Interrupted(Exception):
 
 
 def _run_chunks(plan: RecordingPlan, video: str | Path, calibration: Calibration | str | Path,
-                options: dict[str, Any], client: Any, progress: bool) -> list[ChunkResult]:
+                options: dict[str, Any], client: Any, progress: bool, counter: Any
+                ) -> list[ChunkResult]:
     """Every chunk's result, in order; on Ctrl-C, :class:`_Interrupted` with the finished
     chunks from the first on."""
     from vass_base.progress import progress_bar
@@ -725,13 +733,13 @@ def _run_chunks(plan: RecordingPlan, video: str | Path, calibration: Calibration
     try:
         if client is None:
             for chunk in plan.chunks:
-                done[chunk.number] = track_chunk(video, calibration, chunk, options)
+                done[chunk.number] = track_chunk(video, calibration, chunk, options, counter)
                 bar.update(chunk.frames)
         else:
             from distributed import as_completed
 
             futures = [client.submit(track_chunk, str(video), calibration, chunk, options,
-                                     pure=False, key=f"vass-chunk-{chunk.number}-"
+                                     counter, pure=False, key=f"vass-chunk-{chunk.number}-"
                                      f"{Path(video).name}-{time.time_ns()}",
                                      retries=2)
                        for chunk in plan.chunks]
