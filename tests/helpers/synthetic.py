@@ -159,12 +159,13 @@ def static(u: float, v: float) -> Callable[[np.ndarray], np.ndarray]:
 def encode(frames: Sequence[np.ndarray], path: Path, frame_times: np.ndarray | None = None,
            time_base: Fraction = Fraction(1, 30000), first_pts: int = 0, crf: int = 12,
            audio: bool = False, data: bool = False, faststart: bool = True,
-           preset: str = "veryfast") -> Path:
+           preset: str = "veryfast", gop: int | None = None) -> Path:
     """Encode grey frames as H.264 (yuv420p) in an MP4.
 
     ``frame_times`` (s) become the PTS (in ``time_base``) after ``first_pts``; default 29.97 fps.
     ``audio`` adds a silent AAC track before the video (so the video is not stream 0), ``data``
-    a timecode track and a binary data track, as GoPro files have.
+    a timecode track and a binary data track, as GoPro files have.  ``gop``: a key frame every
+    ``gop`` frames exactly (default: the encoder's choice).
     """
     height, width = frames[0].shape
     if frame_times is None:
@@ -177,6 +178,9 @@ def encode(frames: Sequence[np.ndarray], path: Path, frame_times: np.ndarray | N
         video.width, video.height, video.pix_fmt = width, height, "yuv420p"
         video.codec_context.time_base = time_base
         video.options = {"crf": str(crf), "preset": preset}
+        if gop is not None:
+            video.options = {**video.options, "g": str(gop), "keyint_min": str(gop),
+                             "sc_threshold": "0"}
         if data:
             video.metadata["timecode"] = "01:00:00:00"
             binary = out.add_data_stream("bin_data")

@@ -38,7 +38,7 @@ import math
 import pickle
 import time
 import warnings
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -281,7 +281,8 @@ def _segments(files: list[_File], begin: int, end: int) -> tuple[Segment, ...]:
 
 def plan_recording(video: str | Path, fps: float | None = None,
                    chunks: ChunkOptions | None = None, *, stream: int | None = None,
-                   single_file: bool = False, max_frames: int | None = None) -> RecordingPlan:
+                   single_file: bool = False, max_frames: int | None = None,
+                   starts: Sequence[int] | None = None) -> RecordingPlan:
     """Split a recording at key frames into chunks (see module docs).
 
     Parameters
@@ -294,6 +295,9 @@ def plan_recording(video: str | Path, fps: float | None = None,
         Chunk, warm-up and snapshot lengths.
     stream, single_file, max_frames
         As for :func:`vass.track`.
+    starts
+        Split at the key frames at or before these frames instead of into equal parts (e.g. at
+        chapter joins).
 
     Returns
     -------
@@ -312,16 +316,18 @@ def plan_recording(video: str | Path, fps: float | None = None,
     if max_frames is not None:
         total = min(total, int(max_frames))
     keys = _key_indices(files)
-    count = max(1, math.ceil(total / (chunks.chunk_seconds * rate)))
-    starts = [0]
-    for k in range(1, count):
-        start = _key_at_or_before(keys, round(k * total / count))
-        if start > starts[-1]:
-            starts.append(start)
+    if starts is None:
+        count = max(1, math.ceil(total / (chunks.chunk_seconds * rate)))
+        starts = [round(k * total / count) for k in range(1, count)]
+    firsts = [0]
+    for wanted in sorted(s for s in starts if 0 < s < total):
+        start = _key_at_or_before(keys, wanted)
+        if start > firsts[-1]:
+            firsts.append(start)
     warmup = max(1, round(chunks.warmup_seconds * rate))
     every = max(1, round(chunks.snapshot_seconds * rate))
     plans = []
-    for number, (start, end) in enumerate(zip(starts, [*starts[1:], total], strict=True)):
+    for number, (start, end) in enumerate(zip(firsts, [*firsts[1:], total], strict=True)):
         begin = 0 if start == 0 else _key_at_or_before(keys, max(0, start - warmup))
         marks = sorted({start - 1, *range(start - 1 + every, end - 1, every), end - 1} - {-1})
         plans.append(ChunkPlan(number, begin, start, end, _segments(files, begin, end),
@@ -653,7 +659,8 @@ def stitch(results: list[ChunkResult], video: str | Path, calibration: Calibrati
 # -- the whole recording -------------------------------------------------------------------
 def track_chunked(video_path: str | Path, calibration: Calibration | str | Path, *,
                   chunks: ChunkOptions | None = None, client: Any = None,
-                  progress: bool = False, counter: Any = None, **options: Any) -> pd.DataFrame:
+                  progress: bool = False, counter: Any = None, plan: RecordingPlan | None = None,
+                  **options: Any) -> pd.DataFrame:
     """Track a recording in chunks, in parallel on a Dask ``client`` (or one after the other in
     this process), stitched into the one-pass track (module docs).
 
@@ -672,6 +679,8 @@ def track_chunked(video_path: str | Path, calibration: Calibration | str | Path,
     counter
         Optional picklable factory, ``counter(chunk_plan)`` -> a progress hook for
         :func:`track_chunk`, built where the chunk is tracked.
+    plan
+        The chunks (default: :func:`plan_recording` with ``chunks``).
     **options
         Keywords of :func:`vass.track` (not ``recorder``: no action shot from chunks).
 
@@ -689,8 +698,9 @@ def track_chunked(video_path: str | Path, calibration: Calibration | str | Path,
     """
     opts = TrackOptions.from_keywords(**options)
     try:
-        plan = plan_recording(video_path, chunks=chunks, stream=opts.stream,
-                              single_file=opts.single_file, max_frames=opts.max_frames)
+        if plan is None:
+            plan = plan_recording(video_path, chunks=chunks, stream=opts.stream,
+                                  single_file=opts.single_file, max_frames=opts.max_frames)
         results = _run_chunks(plan, video_path, calibration, options, client, progress,
                               counter)
     except ChunkingUnsafe as exc:
