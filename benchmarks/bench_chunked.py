@@ -102,7 +102,10 @@ def main() -> None:
     times = ", ".join(f"{c['seconds']:.1f}" for c in summary["chunks"])
     print(f"chunk task times (s):              {times}")
     print(f"seams: {summary['seams']}")
-    print(f"stitched track equals one pass:    {same_track(one, table)}")
+    worst = max(float(np.nanmax(np.abs(one[c].to_numpy() - table[c].to_numpy())))
+                for c in ("t", "u", "v", "x", "y", "sigma_x", "sigma_y"))
+    print(f"stitched track equals one pass:    {same_track(one, table)} "
+          f"(largest difference {worst:.3g})")
     print(f"load average after: {os.getloadavg()}")
 
 

@@ -167,3 +167,14 @@ def test_a_chunk_whose_frames_are_not_the_packets_is_refused(clip, one_pass, mon
     with pytest.warns(TrackWarning, match="tracked in one pass"):
         table = track_chunked(video, calib, plan=tampered, **options)
     assert_same_track(one_pass, table)
+
+
+def test_vass_track_workers_refuses_action_shots(clip, tmp_path, capsys):
+    from vass.cli.main import main
+
+    video, calib, _ = clip
+    code = main(["track", str(video), "--calib", str(calib), "-o", str(tmp_path / "t.csv"),
+                 "--workers", "2", "--action-shot", str(tmp_path / "shot.png"), "--quiet"])
+    assert code == 2
+    assert "--workers" in capsys.readouterr().err
+    assert not (tmp_path / "t.csv").exists()

@@ -81,6 +81,10 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                         help="video stream index (default: the video stream)")
     detect.add_argument("--max-frames", type=int, default=None, metavar="N",
                         help="track only the first N frames")
+    detect.add_argument("--workers", type=int, default=1, metavar="N",
+                        help="track the recording in N chunks on N local Dask worker processes "
+                             "(at least a minute each), stitched into the one-pass track "
+                             "(default: 1, one pass; not with action shots)")
     timing = parser.add_argument_group("recording and timing")
     timing.add_argument("--single-file", action="store_true",
                         help="track only VIDEO, not every chapter of its GoPro recording")
@@ -126,6 +130,11 @@ def _check_args(args: argparse.Namespace) -> None:
 
     if args.strobe_every is not None and args.strobe_every < 1:
         raise InputError("--strobe-every must be at least 1 frame")
+    if args.workers < 1:
+        raise InputError(f"--workers must be at least 1 (got {args.workers})")
+    if args.workers > 1 and (args.action_shot or args.strobe):
+        raise InputError("--action-shot and --strobe need every frame in one process: leave "
+                         "out --workers (or make the shots in a second, one-pass run)")
     # the tracking options (gaps, frames, speed, height, threshold) are checked once, by the
     # library, before the first frame
     for option in ("output", "action_shot", "strobe", "tum"):
@@ -221,13 +230,17 @@ def run(args: argparse.Namespace) -> int:
                             **_reference(args))
         recorder = TrailRecorder(strobe_every=args.strobe_every if args.strobe else 0)
     # the library's warnings reach stderr through vass.cli.main's one-line handler
+    options = dict(marker_height=args.marker_height, threshold=args.threshold,
+                   method=args.centroid, transfer=args.transfer, max_speed=args.max_speed,
+                   interpolate_gaps=args.interpolate_gaps, stream=args.stream,
+                   max_frames=args.max_frames, single_file=args.single_file,
+                   exposure_file=args.exposure_file, camera_profile=args.camera)
     try:
-        table = track(args.video, calibration, progress=not args.quiet, recorder=recorder,
-                      marker_height=args.marker_height, threshold=args.threshold,
-                      method=args.centroid, transfer=args.transfer, max_speed=args.max_speed,
-                      interpolate_gaps=args.interpolate_gaps, stream=args.stream,
-                      max_frames=args.max_frames, single_file=args.single_file,
-                      exposure_file=args.exposure_file, camera_profile=args.camera)
+        if args.workers > 1:
+            table = _track_on_workers(args, calibration, options)
+        else:
+            table = track(args.video, calibration, progress=not args.quiet, recorder=recorder,
+                          **options)
     except TrackingInterrupted as exc:
         return _keep_partial(args, exc)
     summary = table.attrs.get("summary", {})
@@ -262,6 +275,22 @@ def run(args: argparse.Namespace) -> int:
               file=sys.stderr)
         return EXIT_DATA_LOST
     return 0
+
+
+def _track_on_workers(args: argparse.Namespace, calibration, options: dict):
+    """The track from ``--workers`` chunks on an embedded Dask cluster (one decoder thread per
+    worker), one chunk per worker (at least a minute each)."""
+    from vass.campaign.engine import dask_client
+    from vass.tracking.chunked import ChunkOptions, track_chunked
+    from vass.video.chapters import open_recording
+
+    with open_recording(args.video, stream=args.stream, threads=False,
+                        single_file=args.single_file) as source:
+        duration = float(source.info.duration or 0.0)
+    chunks = ChunkOptions(chunk_seconds=max(60.0, duration / args.workers))
+    with dask_client(None, args.workers) as client:
+        return track_chunked(args.video, calibration, chunks=chunks, client=client,
+                             progress=not args.quiet, threads=False, **options)
 
 
 def _keep_partial(args: argparse.Namespace, exc) -> int:
