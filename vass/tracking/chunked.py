@@ -748,10 +748,11 @@ def _run_chunks(plan: RecordingPlan, video: str | Path, calibration: Calibration
         else:
             from distributed import as_completed
 
+            # A lost worker's chunk is run again by the scheduler (allowed-failures); an error
+            # of the chunk's own (ChunkingUnsafe) is not worth a retry.
             futures = [client.submit(track_chunk, str(video), calibration, chunk, options,
                                      counter, pure=False, key=f"vass-chunk-{chunk.number}-"
-                                     f"{Path(video).name}-{time.time_ns()}",
-                                     retries=2)
+                                     f"{Path(video).name}-{time.time_ns()}")
                        for chunk in plan.chunks]
             try:
                 for future in as_completed(futures):
