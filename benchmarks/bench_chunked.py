@@ -11,8 +11,9 @@ Printed, in the same run, each timed ``$VASS_BENCH_REPEATS`` times (default 2, t
    tracks);
 2. chunked: :func:`vass.tracking.chunked.track_chunked` on an embedded cluster of 2
    single-threaded workers (started before the clock, as ``vass batch`` has it running for the
-   whole campaign), chunks of ``$VASS_BENCH_CHUNK_S`` s (default 15: four chunks, two per
-   worker) with the default 10 s warm-up;
+   whole campaign), chunks of ``$VASS_BENCH_CHUNK_S`` s (default 32: two chunks, one per
+   worker) with the default 10 s warm-up (on this short clip +16 % of the frames decoded twice;
+   on an hour in 10-minute chunks, +1.7 %);
 3. the wall-time ratio, the frames decoded twice (warm-ups, repairs), whether the stitched
    track equals the one pass (flags identical, values within 1e-9) and how the seams joined.
 
@@ -36,7 +37,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 BENCH_DIR = Path(os.environ.get("VASS_BENCH_DIR", "/tmp/vass-bench-chunked"))
 REPEATS = int(os.environ.get("VASS_BENCH_REPEATS", "2"))
-CHUNK_S = float(os.environ.get("VASS_BENCH_CHUNK_S", "15"))
+CHUNK_S = float(os.environ.get("VASS_BENCH_CHUNK_S", "32"))
 SECONDS = 60
 
 
@@ -73,7 +74,7 @@ def same_track(one, chunks) -> bool:
 def main() -> None:
     sys.path.insert(0, str(ROOT))
     from vass.campaign.engine import dask_client
-    from vass.tracking.chunked import ChunkOptions, plan_recording, track_chunked
+    from vass.tracking.chunked import ChunkOptions, plan_recording, stitch, track_chunk
     from vass.tracking.track_video import track
 
     video = film(BENCH_DIR)
@@ -86,15 +87,34 @@ def main() -> None:
     one_s, one = best_of(REPEATS, lambda: track(video, calib, threads=False))
     print(f"one pass, one decoder thread:      {one_s:7.2f} s  "
           f"({plan.frames / one_s:6.1f} frames/s)")
+    phases: dict[str, float] = {}
+
+    def chunked(client):
+        # What track_chunked does, with its three phases timed.
+        options = {"threads": False}
+        start = time.perf_counter()
+        plan = plan_recording(video, chunks=chunks)
+        planned = time.perf_counter()
+        futures = client.map(track_chunk, [str(video)] * len(plan.chunks),
+                             [str(calib)] * len(plan.chunks), plan.chunks,
+                             [options] * len(plan.chunks), pure=False)
+        results = client.gather(futures)
+        tracked = time.perf_counter()
+        table = stitch(results, video, calib, options)
+        phases.update(plan=planned - start, chunks=tracked - planned,
+                      stitch=time.perf_counter() - tracked)
+        return table
+
     with dask_client(None, 2) as client:
         client.run(lambda: None)  # workers up before the clock
-        chunk_s, table = best_of(REPEATS, lambda: track_chunked(
-            video, calib, chunks=chunks, client=client, threads=False))
+        chunk_s, table = best_of(REPEATS, lambda: chunked(client))
     summary = table.attrs["summary"]
     decoded = sum(c["end"] - c["warmup_start"] for c in summary["chunks"])
     repaired = sum(s["repaired_frames"] for s in summary["seams"])
     print(f"chunked on 2 workers:              {chunk_s:7.2f} s  "
           f"({plan.frames / chunk_s:6.1f} frames/s)")
+    print(f"  of which: key frames listed {phases['plan']:.2f} s, chunk tasks "
+          f"{phases['chunks']:.2f} s, stitching {phases['stitch']:.2f} s (last repeat)")
     print(f"speed-up (one pass / chunked):     {one_s / chunk_s:7.2f} x")
     print(f"frames decoded by the chunks:      {decoded} of {plan.frames} "
           f"(+{100 * (decoded - plan.frames) / plan.frames:.1f} % warm-up), "
