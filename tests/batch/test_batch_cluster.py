@@ -120,3 +120,59 @@ def test_a_lost_worker_is_retried_and_a_resume_does_nothing(cluster, footage, on
     assert {p: p.stat().st_mtime_ns for p in stamps} == stamps
     pd.testing.assert_frame_equal(pd.read_csv(out / "summary.csv", dtype={"repetition": str}),
                                   summary)
+
+
+@pytest.mark.slow
+def test_a_chunk_on_a_lost_worker_is_retried_and_the_track_equals_one_pass(cluster, footage,
+                                                                            tmp_path):
+    """A run split into chunks (``--split-minutes``): the worker tracking one of its chunks (not
+    the one running the run's own task) is killed; the chunk is run again on the other worker
+    and the stitched track is still the one-pass track."""
+    import numpy as np
+    from distributed import Client
+
+    import vass
+
+    address, processes = cluster
+    clip = footage.clips["st"]
+    campaign = tmp_path / "campaign.csv"
+    campaign.write_text("name,video,log,calibration\n"
+                        f"st-1,{clip}/footage/video.mp4,{clip}/run/log.csv,"
+                        f"{clip}/footage/camera.json\n", encoding="utf-8")
+    out = tmp_path / "out"
+    command = [VASS, "batch", str(campaign), "-o", str(out), "--scheduler", address,
+               "--split-minutes", "0.04", "--no-figures", "--bag", "none", "--quiet"]
+    batch = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        with Client(address, timeout="30s") as client:
+            def chunk_on_another_worker():
+                parents = {int(f.name.rsplit(".partial-", 1)[1].split("-")[0])
+                           for f in (out / "runs").glob(".*.partial-*")}
+                workers = client.scheduler_info()["workers"]
+                for worker, keys in client.processing().items():
+                    pid = workers.get(worker, {}).get("pid")
+                    if pid not in parents and any(str(k).startswith("vass-chunk") for k in keys):
+                        return pid
+                return None
+
+            victim = _wait_for(chunk_on_another_worker, CAMPAIGN_TIMEOUT_S,
+                               "a chunk on the worker without the run's task", poll=0.01)
+        os.kill(victim, signal.SIGKILL)
+        _, err = batch.communicate(timeout=CAMPAIGN_TIMEOUT_S)
+    finally:
+        if batch.poll() is None:
+            batch.kill()
+            batch.wait(timeout=10)
+    assert batch.returncode == 0, err
+    record = json.loads((out / "runs" / "st-1" / "run.json").read_text())
+    assert record["status"] == "ok" and record["chunks"] > 1
+    from vass.formats.track_csv import write_track_csv
+
+    one = vass.track(clip / "footage" / "video.mp4", clip / "footage" / "camera.json",
+                     threads=False)
+    expected = pd.read_csv(write_track_csv(one, tmp_path / "one-pass.csv"))
+    stitched = pd.read_csv(out / "runs" / "st-1" / "track.csv")
+    assert (stitched["flag"] == expected["flag"]).all()
+    for column in ("frame", "t", "u", "v", "x", "y", "sigma_x", "sigma_y"):
+        np.testing.assert_allclose(stitched[column], expected[column], rtol=0, atol=1e-9,
+                                   err_msg=column)
