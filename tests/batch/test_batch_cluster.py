@@ -145,12 +145,13 @@ def test_a_chunk_on_a_lost_worker_is_retried_and_the_track_equals_one_pass(clust
     batch = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         with Client(address, timeout="30s") as client:
+            pids = client.run(os.getpid)  # worker address -> process id
+
             def chunk_on_another_worker():
                 parents = {int(f.name.rsplit(".partial-", 1)[1].split("-")[0])
                            for f in (out / "runs").glob(".*.partial-*")}
-                workers = client.scheduler_info()["workers"]
                 for worker, keys in client.processing().items():
-                    pid = workers.get(worker, {}).get("pid")
+                    pid = pids.get(worker)
                     if pid not in parents and any(str(k).startswith("vass-chunk") for k in keys):
                         return pid
                 return None
