@@ -87,6 +87,10 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                         help="video stream index (default: the video stream)")
     detect.add_argument("--max-frames", type=int, default=None, metavar="N",
                         help="track only the first N frames")
+    detect.add_argument("--workers", type=int, default=1, metavar="N",
+                        help="track the recording in N chunks on N local Dask worker processes "
+                             "(at least a minute each), stitched into the one-pass track "
+                             "(default: 1, one pass; not with action shots)")
     timing = parser.add_argument_group("recording and timing")
     timing.add_argument("--single-file", action="store_true",
                         help="track only VIDEO, not every chapter of its GoPro recording")
@@ -143,6 +147,14 @@ def _check_args(args: argparse.Namespace) -> None:
                          "light's robot keeps its position from the other light")
     if args.marker_height is None:
         args.marker_height = LED_HEIGHT_M
+    if args.workers < 1:
+        raise InputError(f"--workers must be at least 1 (got {args.workers})")
+    if args.workers > 1 and (args.action_shot or args.strobe):
+        raise InputError("--action-shot and --strobe need every frame in one process: leave "
+                         "out --workers (or make the shots in a second, one-pass run)")
+    if args.workers > 1 and args.marker is not None:
+        raise InputError("--workers splits a single LED's recording; track a marker file in "
+                         "one pass (leave out --workers)")
     # the tracking options (gaps, frames, speed, height, threshold) are checked once, by the
     # library, before the first frame
     for option in ("output", "action_shot", "strobe", "tum"):
@@ -257,13 +269,17 @@ def run(args: argparse.Namespace) -> int:
                    camera_profile=args.camera)
     lights = None
     try:
-        if markers is None:
+        if markers is not None:
+            table, lights = track_robots(args.video, calibration, markers,
+                                         progress=not args.quiet, recorder=recorder, **options)
+        elif args.workers > 1:
+            table = _track_on_workers(args, calibration, dict(
+                options, marker_height=args.marker_height,
+                interpolate_gaps=args.interpolate_gaps))
+        else:
             table = track(args.video, calibration, progress=not args.quiet, recorder=recorder,
                           marker_height=args.marker_height,
                           interpolate_gaps=args.interpolate_gaps, **options)
-        else:
-            table, lights = track_robots(args.video, calibration, markers,
-                                         progress=not args.quiet, recorder=recorder, **options)
     except TrackingInterrupted as exc:
         return _keep_partial(args, exc)
     summary = table.attrs.get("summary", {})
@@ -331,6 +347,22 @@ def _check_robot_tums(args: argparse.Namespace, markers) -> None:
                   {f"--tum for {name}": path for name, path in paths.items()})
     for path in paths.values():
         check_writable_location(path)
+
+
+def _track_on_workers(args: argparse.Namespace, calibration, options: dict):
+    """The track from ``--workers`` chunks on an embedded Dask cluster (one decoder thread per
+    worker), one chunk per worker (at least a minute each)."""
+    from vass.campaign.engine import dask_client
+    from vass.tracking.chunked import ChunkOptions, track_chunked
+    from vass.video.chapters import open_recording
+
+    with open_recording(args.video, stream=args.stream, threads=False,
+                        single_file=args.single_file) as source:
+        duration = float(source.info.duration or 0.0)
+    chunks = ChunkOptions(chunk_seconds=max(60.0, duration / args.workers))
+    with dask_client(None, args.workers) as client:
+        return track_chunked(args.video, calibration, chunks=chunks, client=client,
+                             progress=not args.quiet, threads=False, **options)
 
 
 def _keep_partial(args: argparse.Namespace, exc) -> int:
