@@ -83,6 +83,7 @@ def run_scene_demo(folder: str | Path, scene: str = "two-robots", *, quick: bool
         calibration = _calibrate(outcome, say)
         track = _track(outcome, calibration, progress, say)
         _align(outcome, track, say)
+        _accuracy(outcome, track)
         _strobe(outcome, calibration, track)
     finally:
         outcome.seconds["total"] = time.perf_counter() - start
@@ -160,7 +161,6 @@ def _track(outcome: SceneOutcome, calibration, progress: bool, say) -> pd.DataFr
         write_track_csv,
         write_track_sidecar,
     )
-    from vass.metrics.identity import identity_swaps, pose_errors, truth_in_track_frame
     from vass.tracking.track_video import TrackWarning, track_robots
     from vass.video import VideoSource
 
@@ -189,11 +189,19 @@ def _track(outcome: SceneOutcome, calibration, progress: bool, say) -> pd.DataFr
         "frames": frames, "track_fps": frames / max(outcome.seconds["track"], 1e-9),
         "decode_fps": frames / max(decode, 1e-9),
         "track_vs_decode": decode / max(outcome.seconds["track"], 1e-9)}
-    truth = pd.read_csv(outcome.folder / "footage" / "truth_pose.csv")
-    moved = truth_in_track_frame(table, truth)
-    outcome.numbers["pose_vs_truth"] = pose_errors(table, moved)
-    outcome.numbers["identity_vs_truth"] = identity_swaps(table, moved)
     return table
+
+
+def _accuracy(outcome: SceneOutcome, track: pd.DataFrame) -> None:
+    """The track against the truth, each track robot taken as the robot whose log it fits
+    (identical markers: the tracker's names are arbitrary, the logs tell)."""
+    from vass.metrics.identity import identity_swaps, pose_errors, truth_in_track_frame
+
+    names = outcome.numbers.get("identity", {}).get("pairs") or {}
+    truth = pd.read_csv(outcome.folder / "footage" / "truth_pose.csv")
+    moved = truth_in_track_frame(track, truth, names)
+    outcome.numbers["pose_vs_truth"] = pose_errors(track, moved, names)
+    outcome.numbers["identity_vs_truth"] = identity_swaps(track, moved, names)
 
 
 def _align(outcome: SceneOutcome, track: pd.DataFrame, say) -> None:
