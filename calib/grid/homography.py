@@ -48,6 +48,26 @@ def fit_homography(source: np.ndarray, target: np.ndarray,
     return h / h[2, 2]
 
 
+def fit_affine(source: np.ndarray, target: np.ndarray,
+               weights: np.ndarray | None = None) -> np.ndarray:
+    """3x3 affine map A (last row 0, 0, 1) with ``target ~ A source`` by (weighted) least squares.
+
+    Parameters
+    ----------
+    source, target : (N, 2) arrays, N >= 3, not all on one line
+    weights : (N,) array, optional
+        Non-negative weight of each correspondence.
+    """
+    source = np.asarray(source, dtype=float)
+    target = np.asarray(target, dtype=float)
+    design = np.column_stack([source, np.ones(len(source))])
+    if weights is not None:
+        w = np.sqrt(np.asarray(weights, dtype=float))[:, None]
+        design, target = design * w, target * w
+    solution, *_ = np.linalg.lstsq(design, target, rcond=None)
+    return np.vstack([solution.T, [0.0, 0.0, 1.0]])
+
+
 def apply_homography(h: np.ndarray, points: np.ndarray) -> np.ndarray:
     """Map (N, 2) points through the 3x3 homography ``h``."""
     points = np.asarray(points, dtype=float).reshape(-1, 2)
@@ -56,13 +76,19 @@ def apply_homography(h: np.ndarray, points: np.ndarray) -> np.ndarray:
 
 
 def fit_homography_robust(source: np.ndarray, target: np.ndarray, scale: float,
-                          iterations: int = 5) -> tuple[np.ndarray, np.ndarray]:
+                          iterations: int = 5, affine: bool = False
+                          ) -> tuple[np.ndarray, np.ndarray]:
     """Homography by iteratively reweighted DLT with Tukey's biweight.
 
     Parameters
     ----------
     scale
         Residual (target units) beyond which a correspondence gets no weight.
+    iterations
+        Reweighting passes.
+    affine
+        Fit an affine map instead (no perspective terms), for a patch too small to determine
+        them.
 
     Returns
     -------
@@ -70,13 +96,14 @@ def fit_homography_robust(source: np.ndarray, target: np.ndarray, scale: float,
     residuals : (N,) array
         Distance of each target from its prediction.
     """
-    weights = np.ones(len(source))
-    h = fit_homography(source, target)
+    fit = fit_affine if affine else fit_homography
+    fewest = 3 if affine else 4
+    h = fit(source, target)
     for _ in range(iterations):
         residuals = np.linalg.norm(apply_homography(h, source) - target, axis=1)
         weights = np.clip(1.0 - (residuals / scale) ** 2, 0.0, None) ** 2
-        if np.count_nonzero(weights) < 4:
+        if np.count_nonzero(weights) < fewest:
             break
-        h = fit_homography(source, target, weights)
+        h = fit(source, target, weights)
     residuals = np.linalg.norm(apply_homography(h, source) - target, axis=1)
     return h, residuals

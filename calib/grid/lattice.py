@@ -1,12 +1,18 @@
 """Lattice indexing: give each candidate crossing its integer grid index.
 
 Works in undistorted pixel coordinates (the camera profile's lens removed), where the floor
-lattice is a homography of Z^2.  From a seed crossing near the image centre whose four
-neighbours are where the dominant lattice vectors put them, the lattice grows ring by ring:
-a homography fitted (robustly) to the crossings indexed so far predicts the sites around them,
-and the nearest candidate within a fraction of a cell is taken.  Candidates off the lattice
-(robot corners, cable crossings) are never predicted, so they are never taken.  A last pass
-predicts every site in the image, which bridges occluded parts of the grid.
+lattice is a homography of Z^2.  The seed is the crossing nearest the image centre whose whole
+3x3 neighbourhood is there and regular: its eight neighbours where the dominant lattice vectors
+put them and all nine on one affine map to 6 % of a cell.  Next to an object standing on
+the grid (a robot) a crossing is hidden and the candidate found there lies on the object's edge,
+a fifth of a cell or so off; a seed taking it would fit a skewed map and grow a wrong lattice,
+so such neighbourhoods are passed over.  From the seed the lattice grows ring by ring: a map
+fitted (robustly) to the crossings indexed so far predicts the sites around them, and the
+nearest candidate within a fraction of a cell is taken.  The map is affine while the indexed
+patch spans fewer than :data:`MIN_PERSPECTIVE_SPAN` cells either way (its perspective terms
+would be fitted to the candidates' noise and extrapolated), a homography after.  Candidates off
+the lattice (robot corners, cable crossings) are never predicted, so they are never taken.  A
+last pass predicts every site in the image, which bridges occluded parts of the grid.
 
 Index convention after :func:`orient_lattice`: ``i`` grows along the grid-line family closest
 to the image's +u direction, ``j`` along the other family towards the top of the image; seen
@@ -21,11 +27,20 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from calib.grid.homography import apply_homography, fit_homography_robust
+from calib.grid.homography import apply_homography, fit_affine, fit_homography_robust
 from vass_base.errors import InputError
 
 # Largest distance (fraction of a cell) between a predicted site and the candidate taken.
 MATCH_TOLERANCE = 0.3
+# Largest distance (fraction of a cell) of a seed block's crossing from the block's affine fit.
+# The coarse candidates lie on a pixel grid ~700 px across (~20-25 coarse px per cell at 3 m),
+# and perspective bends a 3x3 block by far less: on the rendered 2.7k grids the clean blocks'
+# largest residual is 0.023 cell in the median and 0.034 at the 95th percentile.  A candidate
+# on the edge of an object hiding its crossing is 0.1-0.3 cell off (and drags the fit with it).
+SEED_TOLERANCE = 0.06
+# The indexed patch must span this many cells along both index directions before the map
+# predicting new sites gets perspective terms.
+MIN_PERSPECTIVE_SPAN = 4
 
 
 @dataclass(frozen=True)
@@ -88,22 +103,65 @@ def lattice_basis(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return vectors[0], vectors[1]
 
 
+def _seed_block(points: np.ndarray, tree: cKDTree, index: int, a: np.ndarray, b: np.ndarray,
+                tolerance: float) -> np.ndarray | None:
+    """Candidate rows of the 3x3 block of sites around candidate ``index`` (in the order of
+    :data:`_BLOCK`), or None where a site has no candidate within ``tolerance`` (px)."""
+    rows = np.full(len(_BLOCK), -1, dtype=int)
+    rows[4] = index
+    # The four direct neighbours from the global lattice vectors, then the diagonals from the
+    # local ones those neighbours give (perspective makes the cell vary across the image).
+    for k in (1, 3, 5, 7):
+        di, dj = _BLOCK[k]
+        dist, nearest = tree.query(points[index] + di * a + dj * b)
+        if dist > tolerance:
+            return None
+        rows[k] = nearest
+    local_a = 0.5 * (points[rows[5]] - points[rows[3]])
+    local_b = 0.5 * (points[rows[7]] - points[rows[1]])
+    for k in (0, 2, 6, 8):
+        di, dj = _BLOCK[k]
+        dist, nearest = tree.query(points[index] + di * local_a + dj * local_b)
+        if dist > tolerance:
+            return None
+        rows[k] = nearest
+    if len(set(rows.tolist())) < len(_BLOCK):
+        return None
+    return rows
+
+
+# The seed block's sites (i, j), row by row; its centre is entry 4.
+_BLOCK = np.array([(di, dj) for dj in (-1, 0, 1) for di in (-1, 0, 1)])
+
+
 def _find_seed(points: np.ndarray, tree: cKDTree, a: np.ndarray, b: np.ndarray,
                centre: np.ndarray, tolerance: float) -> list[tuple[int, tuple[int, int]]]:
+    """The complete, regular 3x3 block nearest ``centre`` as (candidate row, site) pairs.
+
+    Regular: every crossing within :data:`SEED_TOLERANCE` cells of the block's affine fit.  If
+    no block is, the most regular one (an image where every crossing is displaced alike, e.g.
+    a coarse view of a grid a few cells across).
+    """
     order = np.argsort(np.linalg.norm(points - centre, axis=1))
-    steps = ((1, 0), (-1, 0), (0, 1), (0, -1))
-    for index in order[:200]:
-        found = [(int(index), (0, 0))]
-        for di, dj in steps:
-            predicted = points[index] + di * a + dj * b
-            dist, nearest = tree.query(predicted)
-            if dist > tolerance:
-                break
-            found.append((int(nearest), (di, dj)))
-        else:
-            return found
-    raise InputError("no part of the image shows a regular grid of crossing tape lines; "
-                     "check that the lit floor grid is in view")
+    keys = _BLOCK.astype(float)
+    best: tuple[float, np.ndarray] | None = None
+    for index in order:
+        rows = _seed_block(points, tree, int(index), a, b, tolerance)
+        if rows is None:
+            continue
+        values = points[rows]
+        affine = fit_affine(keys, values)
+        residual = np.linalg.norm(apply_homography(affine, keys) - values, axis=1)
+        cell = min(np.linalg.norm(affine[:2, 0]), np.linalg.norm(affine[:2, 1]))
+        irregularity = float(residual.max() / cell)
+        if best is None or irregularity < best[0]:
+            best = (irregularity, rows)
+        if irregularity < SEED_TOLERANCE:
+            break
+    if best is None:
+        raise InputError("no part of the image shows a regular grid of crossing tape lines; "
+                         "check that the lit floor grid is in view")
+    return [(int(k), (int(i), int(j))) for k, (i, j) in zip(best[1], _BLOCK, strict=True)]
 
 
 def index_lattice(points: np.ndarray, image_box: tuple[float, float, float, float],
@@ -136,7 +194,9 @@ def index_lattice(points: np.ndarray, image_box: tuple[float, float, float, floa
     for iteration in range(max_iterations):
         keys = np.array(list(assigned.keys()), dtype=float)
         values = points[list(assigned.values())]
-        h, _ = fit_homography_robust(keys, values, scale=MATCH_TOLERANCE * cell)
+        span = keys.max(axis=0) - keys.min(axis=0)
+        h, _ = fit_homography_robust(keys, values, scale=MATCH_TOLERANCE * cell,
+                                     affine=bool(np.any(span < MIN_PERSPECTIVE_SPAN)))
         final = iteration > 0 and grow_radius == 0
         if final:
             lo, hi = keys.min(axis=0) - 40, keys.max(axis=0) + 40
