@@ -39,7 +39,10 @@ MATCH_TOLERANCE = 0.3
 # on the edge of an object hiding its crossing is 0.1-0.3 cell off (and drags the fit with it).
 SEED_TOLERANCE = 0.06
 # The indexed patch must span this many cells along both index directions before the map
-# predicting new sites gets perspective terms.
+# predicting new sites gets perspective terms.  From the 3x3 seed (candidates within +-2 px) the
+# first ring reaches 3 cells out: there a homography of the nine errs by 11 px in the median
+# and 18 px at the 95th percentile on the default camera's ~97 px cells, an affine map by 5 and
+# 7 px (perspective itself bends it by 3 px).
 MIN_PERSPECTIVE_SPAN = 4
 
 
@@ -139,8 +142,7 @@ def _find_seed(points: np.ndarray, tree: cKDTree, a: np.ndarray, b: np.ndarray,
     """The complete, regular 3x3 block nearest ``centre`` as (candidate row, site) pairs.
 
     Regular: every crossing within :data:`SEED_TOLERANCE` cells of the block's affine fit.  If
-    no block is, the most regular one (an image where every crossing is displaced alike, e.g.
-    a coarse view of a grid a few cells across).
+    no block is (a noisy image, or cells of only a few coarse pixels), the most regular one.
     """
     order = np.argsort(np.linalg.norm(points - centre, axis=1))
     keys = _BLOCK.astype(float)
