@@ -192,6 +192,25 @@ def test_overlapping_lights_sum_their_light_before_the_transfer_curve():
     assert (both[:128] > np.maximum(alone_red[:128], alone_blue[:128])).sum() > 100
 
 
+def test_the_twins_scene_has_the_same_runs_with_identical_markers(tmp_path):
+    out = tmp_path / "twins"
+    assert main(["simulate", "--scene", "two-robots-twins", "--duration", "2", "-o", str(out),
+                 "--quiet"]) == 0
+    markers = read_marker_file(out / "marker.json")
+    assert markers.identical_markers
+    assert [[li.colour for li in r.lights] for r in markers.robots] == [["red", "blue"]] * 2
+    record = json.loads((out / "scene.json").read_text())
+    assert record["scene"] == "two-robots-twins" and record["identical_markers"]
+    # a robot's run folder of a scene renders alone, as any run (its front light as the LED)
+    video = tmp_path / "alone" / "video.mp4"
+    assert main(["render", str(out / "beta"), "-o", str(video), "--scale", "4",
+                 "--clock-offset", "0", "--duration", "0.2", "--quiet"]) == 0
+    alone = pd.read_csv(video.parent / "truth_px.csv")
+    # single-run columns; 5 frames end their exposure within 0.2 s
+    assert list(alone.columns) == ["frame", "t", "u", "v", "visible", "robot_t", "led_x",
+                                   "led_y", "led_z"] and len(alone) == 5
+
+
 def test_options_a_scene_sets_itself_are_refused(tmp_path, capsys):
     out = tmp_path / "s"
     assert main(["simulate", "--scene", "two-robots", "--controller", "st", "-o", str(out)]) == 2
