@@ -35,7 +35,7 @@ only the logs tell the robots apart.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -313,9 +313,3 @@ def write_scene(result: SceneResult, directory: str | Path,
     write_json_atomic(scene_record(result, options), folder / "scene.json")
     return folder
 
-
-def with_beta_phase(scene: Scene, phase: float) -> Scene:
-    """The scene with beta's circle started at another angle (for exploring the pass)."""
-    alpha, beta = scene.robots
-    return replace(scene, robots=(alpha, replace(beta, scenario=_beta_scenario(
-        alpha.scenario, phase=phase))))
