@@ -217,3 +217,27 @@ def test_options_a_scene_sets_itself_are_refused(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--controller" in err[0] and err[0].startswith("vass: error: ")
     assert not out.exists()
+
+
+def test_a_large_light_is_a_wider_spot_with_four_times_the_flux():
+    from sim.render.led import led_patch
+
+    camera = default_camera()
+    origin, direction = camera.unproject(np.array([[1352.0, 760.0]]))
+    p = origin + (0.3 - origin[2]) / direction[0, 2] * direction[0]
+
+    def patch(model):
+        return led_patch(camera, lambda t: np.broadcast_to(p, (*np.shape(t), 3)), 0.0, model,
+                         lambda t: np.ones(np.shape(t)))
+
+    small, large = patch(marker_light_model(size="small")), patch(marker_light_model(
+        size="large"))
+    assert large.light.sum() / small.light.sum() == pytest.approx(4.0, rel=1e-6)
+    # the 20 mm diffuser's image is wider: second moment of the core (bloom is 6 % of flux)
+    def spread(light):
+        v, u = np.mgrid[0:light.shape[0], 0:light.shape[1]]
+        core = np.where(light > 0.05 * light.max(), light, 0.0)
+        cu = (core * u).sum() / core.sum()
+        return (core * (u - cu) ** 2).sum() / core.sum()
+
+    assert spread(large.light) > 2.0 * spread(small.light)
