@@ -192,9 +192,52 @@ def test_overlapping_lights_sum_their_light_before_the_transfer_curve():
     assert (both[:128] > np.maximum(alone_red[:128], alone_blue[:128])).sum() > 100
 
 
+def test_the_twins_scene_has_the_same_runs_with_identical_markers(tmp_path):
+    out = tmp_path / "twins"
+    assert main(["simulate", "--scene", "two-robots-twins", "--duration", "2", "-o", str(out),
+                 "--quiet"]) == 0
+    markers = read_marker_file(out / "marker.json")
+    assert markers.identical_markers
+    assert [[li.colour for li in r.lights] for r in markers.robots] == [["red", "blue"]] * 2
+    record = json.loads((out / "scene.json").read_text())
+    assert record["scene"] == "two-robots-twins" and record["identical_markers"]
+    # a robot's run folder of a scene renders alone, as any run (its front light as the LED)
+    video = tmp_path / "alone" / "video.mp4"
+    assert main(["render", str(out / "beta"), "-o", str(video), "--scale", "4",
+                 "--clock-offset", "0", "--duration", "0.2", "--quiet"]) == 0
+    alone = pd.read_csv(video.parent / "truth_px.csv")
+    # single-run columns; 5 frames end their exposure within 0.2 s
+    assert list(alone.columns) == ["frame", "t", "u", "v", "visible", "robot_t", "led_x",
+                                   "led_y", "led_z"] and len(alone) == 5
+
+
 def test_options_a_scene_sets_itself_are_refused(tmp_path, capsys):
     out = tmp_path / "s"
     assert main(["simulate", "--scene", "two-robots", "--controller", "st", "-o", str(out)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--controller" in err[0] and err[0].startswith("vass: error: ")
     assert not out.exists()
+
+
+def test_a_large_light_is_a_wider_spot_with_four_times_the_flux():
+    from sim.render.led import led_patch
+
+    camera = default_camera()
+    origin, direction = camera.unproject(np.array([[1352.0, 760.0]]))
+    p = origin + (0.3 - origin[2]) / direction[0, 2] * direction[0]
+
+    def patch(model):
+        return led_patch(camera, lambda t: np.broadcast_to(p, (*np.shape(t), 3)), 0.0, model,
+                         lambda t: np.ones(np.shape(t)))
+
+    small, large = patch(marker_light_model(size="small")), patch(marker_light_model(
+        size="large"))
+    assert large.light.sum() / small.light.sum() == pytest.approx(4.0, rel=1e-6)
+    # the 20 mm diffuser's image is wider: second moment of the core (bloom is 6 % of flux)
+    def spread(light):
+        v, u = np.mgrid[0:light.shape[0], 0:light.shape[1]]
+        core = np.where(light > 0.05 * light.max(), light, 0.0)
+        cu = (core * u).sum() / core.sum()
+        return (core * (u - cu) ** 2).sum() / core.sum()
+
+    assert spread(large.light) > 2.0 * spread(small.light)
