@@ -195,12 +195,15 @@ def _light_table(rows: MarkerRows, k: int, robot: str, index: int, height: float
     xy = to_metres(calib, uv, height)
     sigma_x = np.full(n, np.nan)
     sigma_y = np.full(n, np.nan)
+    pixel_sigma = np.full(n, np.nan)
     finite = np.all(np.isfinite(uv), axis=1)
+    common = calibration_sigma(calib, height)
     if finite.any():
         jac = plane_jacobian(calib, uv[finite], height)
-        sx, sy = position_sigma(jac, sigma_uv[finite, 0], sigma_uv[finite, 1],
-                                calibration_sigma(calib, height))
-        sigma_x[finite], sigma_y[finite] = sx, sy
+        sx, sy = position_sigma(jac, sigma_uv[finite, 0], sigma_uv[finite, 1])
+        pixel_sigma[finite] = np.hypot(sx, sy) / np.sqrt(2)
+        sigma_x[finite] = np.hypot(sx, common)
+        sigma_y[finite] = np.hypot(sy, common)
     chroma = [s.chroma if s is not None and s.measured else None for s in spots]
     return pd.DataFrame({
         "frame": np.arange(n, dtype=np.int64), "t": t, "robot": robot, "light": index,
@@ -211,7 +214,8 @@ def _light_table(rows: MarkerRows, k: int, robot: str, index: int, height: float
                    for s in spots],
         "cb": [c.cb if c is not None else np.nan for c in chroma],
         "cr": [c.cr if c is not None else np.nan for c in chroma],
-        "flux": column("flux"), "height": height})
+        "flux": column("flux"), "height": height, "pixel_sigma": pixel_sigma,
+        "calibration_sigma": common})
 
 
 def synchronise(t: np.ndarray, xy: np.ndarray, target: np.ndarray) -> np.ndarray:
@@ -243,8 +247,7 @@ def _robot_table(robot: Any, lights: pd.DataFrame, n: int, calib: Calibration) -
         seen = mine["flag"].isin((OK, AMBIGUOUS)).to_numpy()
         t_light[frames[seen], j] = mine["t"].to_numpy()[seen]
         xy[frames[seen], j] = mine[["x", "y"]].to_numpy()[seen]
-        sigma[frames[seen], j] = np.hypot(mine["sigma_x"].to_numpy(),
-                                          mine["sigma_y"].to_numpy())[seen] / np.sqrt(2)
+        sigma[frames[seen], j] = mine["pixel_sigma"].to_numpy()[seen]
         flags[frames, j] = mine["flag"].to_numpy()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN rows: no light seen
@@ -261,6 +264,12 @@ def _robot_table(robot: Any, lights: pd.DataFrame, n: int, calib: Calibration) -
         poses = pd.DataFrame({"x": xy[:, 0, 0], "y": xy[:, 0, 1], "theta": np.nan,
                               "sigma_x": sigma[:, 0], "sigma_y": sigma[:, 0],
                               "sigma_theta": np.nan, "heading_flag": HEADING_MISSING})
+    # The calibration's error is a smooth field over the floor: lights 0.25 m apart share it
+    # (it moves the robot, it hardly turns it), so the rigid fit and its heading sigma take the
+    # lights' own (pixel) noise, and the position's sigma adds the calibration's in quadrature.
+    common = float(np.nanmax(lights["calibration_sigma"])) if len(lights) else 0.0
+    poses["sigma_x"] = np.hypot(poses["sigma_x"].to_numpy(dtype=float), common)
+    poses["sigma_y"] = np.hypot(poses["sigma_y"].to_numpy(dtype=float), common)
     ok = (flags == OK).any(axis=1)
     ambiguous = (flags == AMBIGUOUS).any(axis=1)
     flag = np.where(ok & ~ambiguous, OK, np.where(ok | ambiguous, AMBIGUOUS, MISSING))
