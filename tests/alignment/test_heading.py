@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from helpers.sim_tracks import CLOCK_OFFSET_S, track_from_truth, with_measured_heading
+from helpers.sim_tracks import CLOCK_OFFSET_S, marker_track_from_truth, track_from_truth
 
 from vass.alignment import align
 from vass.metrics import wrap_angle
@@ -15,8 +15,8 @@ HEADING_NOISE_RAD = 2.3e-3
 
 
 def _track_with_heading(truth, seed=5):
-    return with_measured_heading(track_from_truth(truth, CLOCK_OFFSET_S), truth, CLOCK_OFFSET_S,
-                                 noise_rad=HEADING_NOISE_RAD, seed=seed)
+    return marker_track_from_truth(truth, CLOCK_OFFSET_S, light_noise_m=0.5e-3,
+                                   heading_noise_rad=HEADING_NOISE_RAD, seed=seed)
 
 
 def test_the_odometry_heading_error_is_measured_within_its_sigma(sim_odometry_run):
@@ -64,8 +64,7 @@ def test_the_measured_heading_pins_the_odometry_frame_and_the_drift(sim_odometry
     truth = sim_odometry_run.truth
     without = align(track_from_truth(truth, CLOCK_OFFSET_S), sim_odometry_run)
     with_heading = align(_track_with_heading(truth), sim_odometry_run)
-    checked = against_truth(with_heading, truth, clock_offset_s=CLOCK_OFFSET_S,
-                            led_offset_m=(0.05, 0.02))
+    checked = against_truth(with_heading, truth, clock_offset_s=CLOCK_OFFSET_S)
     sigma_with = with_heading.report["odometry_drift_end_sigma_m"]
     sigma_without = without.report["odometry_drift_end_sigma_m"]
     # positions alone leave the starting frame uncertain by a few mrad: a heading measured to

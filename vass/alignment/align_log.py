@@ -44,7 +44,7 @@ from vass.alignment.selection import (
     spatial_residual_curve,
 )
 from vass.alignment.time_offset import OffsetSearch
-from vass.formats.track_csv import read_track
+from vass.formats.track_csv import has_heading, measured_heading_rows, read_track
 from vass.logs import RobotLog, as_robot_log
 from vass.logs.heading_units import heading_consistency
 from vass_base.errors import InputError, VassWarning
@@ -133,8 +133,8 @@ ALIGN_STEPS = ("read", "search", "fit", "metrics")
 
 def align(track: Any, log: Any, *, topic: str | None = None,
           columns: dict[str, str] | str | None = None, units: str = "m",
-          angle_units: str = "auto", meta: Any = None, progress: bool = False,
-          **options: Any) -> AlignmentResult:
+          angle_units: str = "auto", meta: Any = None, robot: str | None = None,
+          progress: bool = False, **options: Any) -> AlignmentResult:
     """Align a camera track with a robot log (the contract's ``vass.align``).
 
     Parameters
@@ -145,10 +145,18 @@ def align(track: Any, log: Any, *, topic: str | None = None,
         Log path (csv, mat, bag), DataFrame, simulator result or :class:`RobotLog`.
     topic, columns, units, angle_units, meta
         How to read the log (see :func:`vass.logs.read_log`).
+    robot
+        For a track of several robots (a marker file's ``robot`` column): the robot whose rows
+        to align; None for a track of one robot.
     progress
         Show a progress bar of the steps on stderr (when it is a terminal).
     **options
         Fields of :class:`vass.alignment.options.AlignOptions`.
+
+    A marker track (``theta``: the robot's heading) gives ``x, y`` at the log's own point: the
+    lever arm is zero by construction and is not estimated (unless ``lever_arm`` is given), and
+    the headings it measured (``heading_flag`` ok or swap_repaired, with their
+    ``sigma_theta``) enter the fit.
 
     Raises
     ------
@@ -157,7 +165,7 @@ def align(track: Any, log: Any, *, topic: str | None = None,
     """
     with _step_bar(ALIGN_STEPS, progress) as step:
         return align_steps(track, log, step, topic=topic, columns=columns, units=units,
-                           angle_units=angle_units, meta=meta, **options)
+                           angle_units=angle_units, meta=meta, robot=robot, **options)
 
 
 @contextmanager
@@ -178,7 +186,8 @@ def _step_bar(steps: tuple[str, ...], progress: bool) -> Iterator[Callable[[str]
 
 def align_steps(track: Any, log: Any, step: Callable[[str], None], *, topic: str | None = None,
                 columns: dict[str, str] | str | None = None, units: str = "m",
-                angle_units: str = "auto", meta: Any = None, **options: Any) -> AlignmentResult:
+                angle_units: str = "auto", meta: Any = None, robot: str | None = None,
+                **options: Any) -> AlignmentResult:
     """:func:`align`, calling ``step(name)`` as each of :data:`ALIGN_STEPS` starts (for a
     caller's own progress display).
 
@@ -190,12 +199,15 @@ def align_steps(track: Any, log: Any, step: Callable[[str], None], *, topic: str
         Called with the name of each step as it starts.
     topic, columns, units, angle_units, meta
         How to read the log (see :func:`vass.logs.read_log`).
+    robot
+        The robot of a track of several (see :func:`align`).
     **options
         Fields of :class:`vass.alignment.options.AlignOptions`.
     """
     opts = AlignOptions.from_kwargs(options)
     step("read")
-    table = read_track(track)
+    table = read_track(track, robot=robot)
+    marker_track = has_heading(table)
     robot_log = as_robot_log(log, topic=topic, columns=columns, units=units, meta=meta,
                              angle_units=angle_units)
     warnings = list(robot_log.warnings)
@@ -221,10 +233,13 @@ def align_steps(track: Any, log: Any, step: Callable[[str], None], *, topic: str
 
     step("search")
     search: OffsetSearch | None = None
+    # a marker track's x, y is the log's own point: no lever arm to estimate (a free one would
+    # only trade against the translation and the heading model)
     fit_opts = JointFitOptions(fit_drift=opts.fit_drift, fit_scale=opts.fit_scale,
-                          fit_lever=opts.estimate_lever_arm and opts.lever_arm is None,
-                          lever_arm=opts.lever_arm or (0.0, 0.0),
-                          fit_time=opts.time_offset_s is None, robust=opts.robust)
+                               fit_lever=(opts.estimate_lever_arm and opts.lever_arm is None
+                                          and not marker_track),
+                               lever_arm=opts.lever_arm or (0.0, 0.0),
+                               fit_time=opts.time_offset_s is None, robust=opts.robust)
     if opts.time_offset_s is not None:
         start = float(opts.time_offset_s) + trajectory.t0
         covered = trajectory.covered(log_times(cam_t, start, 0.0))
@@ -243,7 +258,7 @@ def align_steps(track: Any, log: Any, step: Callable[[str], None], *, topic: str
                                 start, fit_opts, opts, warnings)
     if fit_opts.fit_lever and trajectory.heading is None:
         fit_opts = JointFitOptions(**{**fit_opts.__dict__, "fit_lever": False})
-    if fit_opts.fit_lever:
+    if fit_opts.fit_lever:  # (never for a marker track)
         _, theta = trajectory.at(log_times(cam_t[covered], start, 0.0))
         if np.ptp(theta) < opts.min_heading_span_rad:
             warnings.append(f"the robot turns by only {np.degrees(np.ptp(theta)):.0f} deg in the "
@@ -415,8 +430,10 @@ def write_report(result: AlignmentResult, out_dir: str | os.PathLike[str], *,
     with staged_folder(out_dir, REPORT_ENTRIES) as out:
         write_json_atomic(result.report, out / "alignment.json")
         write_aligned_csv(aligned, out / "aligned.csv")
+        # a marker track's heading is the camera's orientation (identity for a single LED)
         write_tum(aligned["t"].to_numpy(), aligned[["camera_x", "camera_y"]].to_numpy(),
-                  out / "camera.tum")
+                  out / "camera.tum", yaw=aligned["camera_theta"].to_numpy()
+                  if "camera_theta" in aligned.columns else None)
         write_tum(aligned["t"].to_numpy(), aligned[["log_led_x", "log_led_y"]].to_numpy(),
                   out / "log_aligned.tum", yaw=aligned["log_heading"].to_numpy())
         if bag_format is not None:
@@ -432,32 +449,6 @@ def write_report(result: AlignmentResult, out_dir: str | os.PathLike[str], *,
     return Path(out_dir)
 
 
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
 #: Heading disagreement at the start (rad) beyond which the marker's heading is not trusted to
 #: be the robot's, as a multiple of its standard deviation.
 HEADING_AGREEMENT_SIGMAS = 3.0
@@ -465,8 +456,9 @@ HEADING_AGREEMENT_SIGMAS = 3.0
 
 def measured_heading(table: pd.DataFrame, rows: np.ndarray, covered: np.ndarray
                      ) -> tuple[np.ndarray, np.ndarray] | None:
-    """The camera's heading and its sigma (rad) of the covered rows, when the track measures
-    one (a two-light marker); None otherwise.
+    """The camera's measured heading and its sigma (rad) of the covered rows, when the track
+    measures one (a two-light marker; only ``heading_flag`` ok or swap_repaired, see
+    :func:`vass.formats.track_csv.measured_heading_rows`); None otherwise.
 
     Parameters
     ----------
@@ -477,13 +469,10 @@ def measured_heading(table: pd.DataFrame, rows: np.ndarray, covered: np.ndarray
     covered
         Which of those the log covers.
     """
-    if "theta" not in table.columns:
-        return None
-    theta = table["theta"].to_numpy(dtype=float)[rows][covered]
+    theta, sigma = measured_heading_rows(table)
+    theta, sigma = theta[rows][covered], sigma[rows][covered]
     if not np.isfinite(theta).any():
         return None
-    sigma = (table["sigma_theta"].to_numpy(dtype=float)[rows][covered]
-             if "sigma_theta" in table.columns else np.full(len(theta), np.nan))
     return theta, sigma
 
 

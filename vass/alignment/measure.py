@@ -16,6 +16,7 @@ from vass.alignment.fit import JointFit, JointFitOptions
 from vass.alignment.geometry import rotate
 from vass.alignment.odometry_model import RigidLog, SkidSteerOdometry
 from vass.alignment.options import AlignOptions
+from vass.formats.track_csv import has_heading
 from vass.logs import RobotLog
 from vass.metrics import (
     chattering,
@@ -24,6 +25,8 @@ from vass.metrics import (
     error_statistics,
     heading_error_statistics,
     heading_offset,
+    pose_error_statistics,
+    rotation_rpe_statistics,
     rpe_statistics,
     travelled_distance,
     wrap_angle,
@@ -45,25 +48,47 @@ class HeadingErrors:
     Attributes
     ----------
     camera_theta
-        (N,) the camera's heading of each row used (floor frame).
+        (N,) the camera's heading of each row used (floor frame): the measured one, or the
+        track's prediction where it measured none (NaN where it has none at all); what
+        ``camera.tum`` and the ROS bag carry.
+    camera_sigma_theta
+        (N,) its standard deviation (rad; NaN where the track gives none).
+    measured
+        (N,) whether the row's heading was measured (``heading_flag`` ok or swap_repaired).
     error
-        (N,) the log's heading in the odometry's own frame minus the camera's (wrapped): how
-        far the odometry's heading has drifted.
+        (N,) the log's heading in the odometry's own frame minus the camera's measured one
+        (wrapped; NaN where none was measured): how far the odometry's heading has drifted.
     offset_rad, offset_sigma_rad
-        The error over the first drift window, before the odometry has drifted: the marker's
-        own angle on the robot (or the log's heading convention), and its standard deviation.
+        The error at the first row, before the odometry has drifted (straight-line fit over
+        the first drift window): the marker's own angle on the robot (or the log's heading
+        convention), and its standard deviation.
     end_rad, end_sigma_rad
         The error at the end of the overlap (straight-line fit over the drift window) and its
         standard deviation (the camera's heading noise averaged over the window, with the
         odometry frame's rotation uncertainty).
+    best_fit
+        Statistics of the log's heading in the best-fit (ATE) frame minus the camera's measured
+        one (rad): the heading part of the ATE.
+    rpe_distance, rpe_time
+        The RPE in rotation over each distance and time window (see
+        :func:`vass.metrics.rotation_rpe_statistics`), on the measured headings.
+    pose_ape
+        evo's APE of ``log_aligned.tum`` against ``camera.tum`` (best-fit frame, every row
+        with a heading; see :func:`vass.metrics.pose_error_statistics`).
     """
 
     camera_theta: np.ndarray
+    camera_sigma_theta: np.ndarray
+    measured: np.ndarray
     error: np.ndarray
     offset_rad: float
     offset_sigma_rad: float
     end_rad: float
     end_sigma_rad: float
+    best_fit: dict[str, float]
+    rpe_distance: list[dict[str, Any]]
+    rpe_time: list[dict[str, Any]]
+    pose_ape: dict[str, float]
 
 
 @dataclass(frozen=True)
@@ -190,8 +215,9 @@ def measure(table: pd.DataFrame, rows: np.ndarray, t: np.ndarray, c: np.ndarray,
         ref_cam = np.full_like(c, np.nan)
         err_true = err_logged = np.full_like(c, np.nan)
 
-    heading_errors = _heading_errors(table, rows, theta, odo.rotation, fit, log_clock,
-                                     opts.drift_end_window_s)
+    heading = np.full(len(t), np.nan) if theta is None else tr.apply_heading(theta)
+    heading_errors = _heading_errors(table, rows, theta, odo.rotation, fit, log_clock, opts,
+                                     HeadingRows(c, q, heading, t))
 
     phases = _phase_windows(robot_log, log_clock, warnings)
     phase_of = np.full(len(t), "", dtype=object)
@@ -215,10 +241,13 @@ def measure(table: pd.DataFrame, rows: np.ndarray, t: np.ndarray, c: np.ndarray,
             entry["odometry_drift_end_xy_m"] = [float(v) for v in end]
             if has_ref:
                 entry["tracking_error"] = compare_tracking(err_true[sel], err_logged[sel])
-            if heading_errors is not None:
+            measured_in = sel & np.isfinite(heading_errors.error) \
+                if heading_errors is not None else np.zeros(0, dtype=bool)
+            if measured_in.sum() >= 3:
                 entry["odometry_heading_error"] = {
-                    **heading_error_statistics(heading_errors.error[sel]),
-                    "end_rad": float(end_value(log_clock[sel], heading_errors.error[sel],
+                    **heading_error_statistics(heading_errors.error[measured_in]),
+                    "end_rad": float(end_value(log_clock[measured_in],
+                                               heading_errors.error[measured_in],
                                                opts.drift_end_window_s))}
         in_log = (log_t >= lo) & (log_t < hi)
         entry["chattering"] = {col: chattering(log_t[in_log], data[col].to_numpy()[in_log],
@@ -226,7 +255,6 @@ def measure(table: pd.DataFrame, rows: np.ndarray, t: np.ndarray, c: np.ndarray,
                                for col in CHATTER_COLUMNS if col in data.columns}
         cycles.append(entry)
 
-    heading = np.full(len(t), np.nan) if theta is None else tr.apply_heading(theta)
     aligned = pd.DataFrame({
         "frame": table["frame"].to_numpy()[rows], "t": t, "t_log": log_clock,
         "phase": phase_of, "camera_x": c[:, 0], "camera_y": c[:, 1],
@@ -247,6 +275,8 @@ def measure(table: pd.DataFrame, rows: np.ndarray, t: np.ndarray, c: np.ndarray,
     })
     if heading_errors is not None:
         aligned["camera_theta"] = heading_errors.camera_theta
+        aligned["camera_sigma_theta"] = heading_errors.camera_sigma_theta
+        aligned["heading_measured"] = heading_errors.measured
         aligned["odometry_heading_error"] = heading_errors.error
     return AlignmentMetrics(
         ate=ate, rpe_headline=headline, rpe_distance=rpe_dist, rpe_time=rpe_time,
@@ -308,31 +338,74 @@ def _phase_windows(robot_log: RobotLog, log_clock: np.ndarray, warnings: list[st
     return out
 
 
+@dataclass(frozen=True)
+class HeadingRows:
+    """The rows' positions and headings that the heading metrics compare (best-fit frame).
+
+    Attributes
+    ----------
+    camera_xy, log_xy
+        (N, 2) the camera's position and the log's (its LED), best-fit frame (m).
+    log_heading
+        (N,) the log's heading in the best-fit frame (rad).
+    video_t
+        (N,) the rows' video times (s).
+    """
+
+    camera_xy: np.ndarray
+    log_xy: np.ndarray
+    log_heading: np.ndarray
+    video_t: np.ndarray
+
+
 def _heading_errors(table: pd.DataFrame, rows: np.ndarray, log_theta: np.ndarray | None,
-                    odometry_rotation: float, fit: JointFit,
-                    log_clock: np.ndarray, window_s: float) -> HeadingErrors | None:
-    """The odometry's heading error, when both the track (``theta``) and the log have
-    headings."""
-    if log_theta is None or "theta" not in table.columns:
+                    odometry_rotation: float, fit: JointFit, log_clock: np.ndarray,
+                    opts: AlignOptions, best: HeadingRows) -> HeadingErrors | None:
+    """The odometry's heading error, its RPE in rotation and the pose APE of the exports, when
+    both the track (``theta``) and the log have headings; only measured headings count (see
+    :func:`vass.formats.track_csv.measured_heading_rows`)."""
+    from vass.formats.track_csv import measured_heading_rows
+
+    if log_theta is None or not has_heading(table):
         return None
-    camera = table["theta"].to_numpy(dtype=float)[rows]
+    measured_all, sigma_all = measured_heading_rows(table)
+    camera = measured_all[rows]
     if not np.isfinite(camera).any():
         return None
+    window_s = opts.drift_end_window_s
+    track_theta = table["theta"].to_numpy(dtype=float)[rows]
+    track_sigma = (table["sigma_theta"].to_numpy(dtype=float)[rows]
+                   if "sigma_theta" in table.columns else np.full(len(rows), np.nan))
+    measured = np.isfinite(camera)
     error = wrap_angle(log_theta + odometry_rotation - camera)
     finite = np.isfinite(error)
     end = float(end_value(log_clock[finite], error[finite], window_s))
-    sigma_cam = (table["sigma_theta"].to_numpy(dtype=float)[rows]
-                 if "sigma_theta" in table.columns else np.full(len(rows), np.nan))
+    sigma_cam = sigma_all[rows]
     in_window = finite & (log_clock >= log_clock[finite][-1] - window_s)
-    noise = float(np.nanmedian(sigma_cam[in_window])) if np.isfinite(sigma_cam).any() else 0.0
+    noise = float(np.nanmedian(sigma_cam[in_window])) if np.isfinite(
+        sigma_cam[in_window]).any() else 0.0
     # intercept of a straight line at the window's end: variance 4 sigma^2 / n
     end_var = 4.0 * noise ** 2 / max(int(in_window.sum()), 1) \
         + fit.sigma.get("rotation_rad", 0.0) ** 2
-    # at the start the odometry has not drifted yet: what error there is then is the marker's
-    # own angle on the robot (or the log's heading convention)
+    # at the first row the odometry has not drifted yet: what error there is then is the
+    # marker's own angle on the robot (or the log's heading convention); a straight line over
+    # the first window, taken at its start, as the end's (the heading error grows from the
+    # first row: a mean over the window would count a second of its drift)
     start = finite & (log_clock <= log_clock[finite][0] + window_s)
-    offset = heading_offset(camera[start], (log_theta + odometry_rotation)[start])
-    offset_var = noise ** 2 / max(int(start.sum()), 1) + fit.sigma.get("rotation_rad", 0.0) ** 2
-    return HeadingErrors(camera_theta=camera, error=error, offset_rad=offset,
-                         offset_sigma_rad=float(np.sqrt(offset_var)), end_rad=end,
-                         end_sigma_rad=float(np.sqrt(end_var)))
+    centre = heading_offset(camera[start], (log_theta + odometry_rotation)[start])
+    offset = float(centre + end_value(-log_clock[start][::-1],
+                                      wrap_angle(error[start] - centre)[::-1], window_s))
+    offset_var = 4.0 * noise ** 2 / max(int(start.sum()), 1) \
+        + fit.sigma.get("rotation_rad", 0.0) ** 2
+    distance = travelled_distance(best.camera_xy)
+    return HeadingErrors(
+        camera_theta=track_theta, camera_sigma_theta=track_sigma, measured=measured,
+        error=error, offset_rad=offset, offset_sigma_rad=float(np.sqrt(offset_var)),
+        end_rad=end, end_sigma_rad=float(np.sqrt(end_var)),
+        best_fit=heading_error_statistics(wrap_angle(best.log_heading - camera)),
+        rpe_distance=rotation_rpe_statistics(camera, best.log_heading, distance,
+                                             opts.rpe_distances_m),
+        rpe_time=rotation_rpe_statistics(camera, best.log_heading, best.video_t,
+                                         opts.rpe_times_s),
+        pose_ape=pose_error_statistics(best.camera_xy, track_theta, best.log_xy,
+                                       best.log_heading))

@@ -96,11 +96,25 @@ def _heading_fields(metrics: AlignmentMetrics) -> dict[str, Any]:
         return {}
     return {"heading_offset_rad": heading.offset_rad,
             "heading_offset_sigma_rad": heading.offset_sigma_rad,
+            "heading_rows": {"measured": int(heading.measured.sum()),
+                             "not_measured": int((~heading.measured).sum())},
             "odometry_heading_error": {**heading_error_statistics(heading.error),
                                        "end_rad": heading.end_rad,
                                        "end_sigma_rad": heading.end_sigma_rad,
                                        "frame": "log heading in the odometry's own frame minus "
-                                                "the camera's (rad)"}}
+                                                "the camera's (rad)"},
+            "heading_ate": {**heading.best_fit,
+                            "rmse_deg": float(np.degrees(heading.best_fit["rmse_rad"])),
+                            "frame": "log heading in the best-fit (ATE) frame minus the "
+                                     "camera's measured one (rad)"},
+            "rpe_rotation": {"distance_m": heading.rpe_distance, "time_s": heading.rpe_time,
+                             "definition": "log heading change minus the camera's over each "
+                                           "window (rad, wrapped; measured headings)"},
+            "pose_ape": {**heading.pose_ape,
+                         "definition": "evo's APE of log_aligned.tum against camera.tum with no "
+                                       "alignment: E = inv(camera) log; translation |t_E| (m), "
+                                       "angle of R_E (rad, angle_rad), ||R_E - I|| "
+                                       "(rotation_part), ||E - I|| (full)"}}
 
 
 def search_summary(search: OffsetSearch | None, curve: pd.DataFrame, opts: AlignOptions,

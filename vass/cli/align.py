@@ -40,7 +40,8 @@ examples:
   vass align run/track.csv run/log.csv -o run/report
   vass align track.csv robot.bag --topic /odom -o report
   vass align track.csv log.csv --columns t=stamp,x=px,y=py,theta=yaw --units mm -o report
-  vass align track.csv log.csv --time-offset 2.345 --odometry-model rigid -o report"""
+  vass align track.csv log.csv --time-offset 2.345 --odometry-model rigid -o report
+  vass align track.csv alpha.csv --robot alpha -o report/alpha"""
 
 
 def register(subparsers: Any) -> argparse.ArgumentParser:
@@ -57,6 +58,9 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
                              "DIR/assignment.json)")
     parser.add_argument("-o", "--output", required=True, metavar="DIR",
                         help="report folder (created if needed)")
+    parser.add_argument("--robot", metavar="NAME",
+                        help="for a track of several robots (from a marker file): the robot "
+                             "whose rows to align with LOG")
     read = parser.add_argument_group("reading the log")
     read.add_argument("--topic", help="bag topic (default: the bag's only pose topic)")
     read.add_argument("--columns", metavar="MAP",
@@ -120,7 +124,13 @@ def run(args: argparse.Namespace) -> int:
     if args.no_lever_arm:
         options["lever_arm"] = (0.0, 0.0)
     if len(args.log) > 1 or "=" in args.log[0] and not Path(args.log[0]).exists():
+        if args.robot is not None:
+            from vass_base.errors import InputError
+
+            raise InputError("--robot NAME aligns one robot with one LOG; with NAME=LOG pairs "
+                             "every robot is matched to a log (leave out --robot)")
         return _align_several(args, options)
+    options["robot"] = args.robot
     result = align_files(args.track, args.log[0], args.output, figures=not args.no_figures,
                          bag_format=None if args.bag == "none" else args.bag,
                          progress=not args.quiet, **options)
@@ -180,6 +190,13 @@ def _mm(value: Any, digits: int = 2) -> str:
     return f"{1000.0 * value:.{digits}f}"
 
 
+def _mrad(value: Any) -> str:
+    """An angle in mrad, or n/a where the report has none."""
+    if value is None or not math.isfinite(value):
+        return "n/a"
+    return f"{1000.0 * value:.2f}"
+
+
 def summary(report: dict[str, Any], out_dir: str) -> str:
     """A few lines a researcher reads first."""
     mm = 1000.0
@@ -207,6 +224,15 @@ def summary(report: dict[str, Any], out_dir: str) -> str:
         + (" (the run is shorter than that)" if _mm(report['rpe_rmse_m']) == "n/a" else ""),
         f"odometry drift {_mm(report['odometry_drift_end_m'], 1)} mm at the end",
     ]
+    if "odometry_heading_error" in report:
+        he, rpe = report["odometry_heading_error"], report["rpe_rotation"]["distance_m"]
+        window = next((w for w in rpe if w["window"] == report["rpe_window"]["size_m"]), None)
+        lines.append(f"heading        odometry error {_mrad(he['end_rad'])} +- "
+                     f"{_mrad(he['end_sigma_rad'])} mrad at the end (RMS "
+                     f"{_mrad(he['rmse_rad'])}); marker offset "
+                     f"{_mrad(report['heading_offset_rad'])} mrad"
+                     + (f"; RPE {_mrad(window['rmse_rad'])} mrad RMS over "
+                        f"{window['window']:g} m" if window else ""))
     cycles = [c for c in report.get("cycles", []) if c.get("tracking_error")]
     if cycles:
         lines.append("tracking error |p_r - p| RMS (mm):  true (camera)   logged")

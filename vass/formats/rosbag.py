@@ -1,8 +1,10 @@
 """ROS bags, both ways, via ``rosbags``: robot logs read from ROS 1 ``.bag`` and ROS 2 bags
 (``nav_msgs/Odometry``, ``geometry_msgs/PoseStamped``), and the camera's ground truth written as a
-bag (one topic, ``/vass/ground_truth``, ``nav_msgs/Odometry``: the LED's position in the
-camera's floor frame, ``frame_id`` ``vass_floor``, its covariance from the track's sigma,
-orientation unknown with a covariance of 1e6 rad^2, as ROS does for unmeasured axes).  Written
+bag (one topic, ``/vass/ground_truth``, ``nav_msgs/Odometry``: the LED's position -- a marker
+track's reference point -- in the camera's floor frame, ``frame_id`` ``vass_floor``, its
+covariance from the track's sigma; the orientation a marker track's heading as a rotation about
+z with its ``sigma_theta``, or, unmeasured, the identity with a covariance of 1e6 rad^2, as ROS
+does for unmeasured axes; roll and pitch are always unmeasured).  Written
 stamps are on the robot log's clock (video time mapped back through the alignment), so the bag
 plays next to the robot's own recording."""
 
@@ -183,7 +185,8 @@ def write_ground_truth_bag(aligned: pd.DataFrame, path: str | os.PathLike[str], 
     ----------
     aligned
         The alignment's table (columns ``t``, ``camera_x``, ``camera_y``, optionally
-        ``sigma_x``, ``sigma_y``).
+        ``sigma_x``, ``sigma_y`` and, from a marker track, ``camera_theta`` (rad) and
+        ``camera_sigma_theta``).
     path
         ``.bag`` file (ROS 1) or bag folder (ROS 2).
     fmt
@@ -207,6 +210,10 @@ def write_ground_truth_bag(aligned: pd.DataFrame, path: str | os.PathLike[str], 
             sigma = aligned[["sigma_x", "sigma_y"]].to_numpy(dtype=float)
         else:
             sigma = np.full_like(xy, np.nan)
+    yaw = aligned["camera_theta"].to_numpy(dtype=float) if "camera_theta" in aligned.columns \
+        else np.full(len(xy), np.nan)
+    sigma_yaw = aligned["camera_sigma_theta"].to_numpy(dtype=float) \
+        if "camera_sigma_theta" in aligned.columns else np.full(len(xy), np.nan)
     store = get_typestore(Stores.ROS1_NOETIC if fmt == "ros1" else Stores.ROS2_HUMBLE)
     Odometry = store.types["nav_msgs/msg/Odometry"]
     Header = store.types["std_msgs/msg/Header"]
@@ -228,6 +235,9 @@ def write_ground_truth_bag(aligned: pd.DataFrame, path: str | os.PathLike[str], 
         cov[0] = sx * sx if np.isfinite(sx) else UNKNOWN_VARIANCE
         cov[7] = sy * sy if np.isfinite(sy) else UNKNOWN_VARIANCE
         cov[14] = cov[21] = cov[28] = cov[35] = UNKNOWN_VARIANCE
+        half = 0.5 * yaw[i] if np.isfinite(yaw[i]) else 0.0
+        if np.isfinite(yaw[i]) and np.isfinite(sigma_yaw[i]):
+            cov[35] = sigma_yaw[i] ** 2
         header_kwargs = {"stamp": Time(sec=stamp_ns // 1_000_000_000,
                                        nanosec=stamp_ns % 1_000_000_000),
                          "frame_id": FRAME_ID}
@@ -236,7 +246,9 @@ def write_ground_truth_bag(aligned: pd.DataFrame, path: str | os.PathLike[str], 
         return Odometry(header=Header(**header_kwargs), child_frame_id=CHILD_FRAME_ID,
                         pose=PoseWithCovariance(
                             pose=Pose(position=Point(x=float(xy[i, 0]), y=float(xy[i, 1]), z=0.0),
-                                      orientation=Quaternion(x=0.0, y=0.0, z=0.0, w=1.0)),
+                                      orientation=Quaternion(x=0.0, y=0.0,
+                                                             z=float(np.sin(half)),
+                                                             w=float(np.cos(half)))),
                             covariance=cov),
                         twist=zero_twist)
 

@@ -17,6 +17,9 @@ from vass_base.errors import InputError
 TRACK_COLUMNS = ("frame", "t", "u", "v", "x", "y", "flag", "sigma_x", "sigma_y")
 #: Rows with these flags are measurements; ``interpolated`` rows are not, and are not used.
 MEASURED_FLAGS = ("ok",)
+#: Heading flags (marker tracks) of a measured heading; ``predicted`` (one light hidden: the
+#: heading carried over from earlier frames) and ``missing`` are not measurements.
+MEASURED_HEADING_FLAGS = ("ok", "swap_repaired")
 MIN_TRACK_ROWS = 10
 
 
@@ -66,6 +69,9 @@ def read_track(track: str | os.PathLike[str] | pd.DataFrame,
             table[name] = np.nan
     for name in ("t", "x", "y", "sigma_x", "sigma_y"):
         table[name] = _numeric(table[name], name, source)
+    for name in ("theta", "sigma_theta"):
+        if name in table.columns:
+            table[name] = _numeric(table[name], name, source)
     table["flag"] = table["flag"].astype(str).str.strip()
     t = table["t"].to_numpy(dtype=float)
     if len(t) == 0:
@@ -91,6 +97,52 @@ def read_track(track: str | os.PathLike[str] | pd.DataFrame,
     return table
 
 
+def has_heading(table: pd.DataFrame) -> bool:
+    """Whether a track measures the robot's heading (a marker track: ``theta`` with at least one
+    finite value).
+
+    Parameters
+    ----------
+    table
+        A track table (as :func:`read_track` returns it).
+    """
+    return "theta" in table.columns and bool(np.isfinite(
+        pd.to_numeric(table["theta"], errors="coerce").to_numpy(dtype=float)).any())
+
+
+def measured_heading_rows(table: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
+    """The heading a marker track measured in each row and its sigma (rad, floor frame), NaN
+    where it measured none: rows that are not usable, and rows whose ``heading_flag`` is not one
+    of :data:`MEASURED_HEADING_FLAGS` (a heading ``predicted`` from earlier frames is not a
+    measurement).  A track without ``heading_flag`` counts every finite ``theta``; without
+    ``sigma_theta`` the sigma is NaN.
+
+    Parameters
+    ----------
+    table
+        A track table (as :func:`read_track` returns it, with ``usable``).
+
+    Returns
+    -------
+    theta, sigma
+        (N,) arrays (rad).
+    """
+    n = len(table)
+    if "theta" not in table.columns:
+        return np.full(n, np.nan), np.full(n, np.nan)
+    theta = table["theta"].to_numpy(dtype=float).copy()
+    sigma = table["sigma_theta"].to_numpy(dtype=float).copy() if "sigma_theta" in table.columns \
+        else np.full(n, np.nan)
+    measured = table["usable"].to_numpy(dtype=bool).copy() if "usable" in table.columns \
+        else np.ones(n, dtype=bool)
+    if "heading_flag" in table.columns:
+        flags = table["heading_flag"].astype(str).str.strip()
+        measured &= flags.isin(MEASURED_HEADING_FLAGS).to_numpy()
+    theta[~measured] = np.nan
+    sigma[~measured] = np.nan
+    return theta, sigma
+
+
 #: Columns of a robot log that a track never has: a file holding them was given as the track.
 _LOG_ONLY_COLUMNS = ("theta", "v_r", "omega_r", "x_r", "y_r", "omega")
 
@@ -112,8 +164,9 @@ def _one_robot(table: pd.DataFrame, robot: str | None, source: str) -> pd.DataFr
     names = track_robots(table)
     if robot is None:
         if len(names) > 1:
-            raise InputError(f"{source} holds several robots ({', '.join(names)}); name one, or "
-                             "give each robot's log as NAME=LOG to match them")
+            raise InputError(f"{source} holds several robots ({', '.join(names)}); choose one "
+                             "with --robot NAME (robot= from Python), or give each robot's log "
+                             "as NAME=LOG to match them")
         return table
     if robot not in names:
         raise InputError(f"{source} has no robot {robot!r} (it has: "

@@ -21,18 +21,17 @@ def tum_lines(t: np.ndarray, xy: np.ndarray, yaw: np.ndarray | None = None,
     xy
         (N, 2) positions (m).
     yaw
-        (N,) headings (rad), written as a rotation about z; identity when None (the camera sees
-        a point, not an orientation).
+        (N,) headings (rad), written as a rotation about z; the identity when None (a single
+        LED: the camera sees a point, not an orientation) and in rows where it is NaN.
     z
         Height written for every row (m); 0 so that evo's distances are planar.
     """
     t = np.asarray(t, dtype=float)
     xy = np.asarray(xy, dtype=float)
     n = len(t)
-    if yaw is None or not np.isfinite(yaw).all():
-        qz, qw = np.zeros(n), np.ones(n)
-    else:
-        qz, qw = np.sin(0.5 * np.asarray(yaw)), np.cos(0.5 * np.asarray(yaw))
+    half = np.zeros(n) if yaw is None else 0.5 * np.asarray(yaw, dtype=float)
+    half = np.where(np.isfinite(half), half, 0.0)
+    qz, qw = np.sin(half), np.cos(half)
     table = np.column_stack([t, xy[:, 0], xy[:, 1], np.full(n, z), np.zeros(n), np.zeros(n),
                              qz, qw])
     body = "\n".join(" ".join(f"{v:.9f}" for v in row) for row in table)
@@ -52,7 +51,7 @@ def write_tum(t: np.ndarray, xy: np.ndarray, path: str | os.PathLike[str],
     path
         The file to write.
     yaw
-        (N,) headings (rad), or None for the identity orientation.
+        (N,) headings (rad), or None for the identity orientation (also in NaN rows).
     z
         Height of every pose (m).
     """

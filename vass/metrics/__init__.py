@@ -7,11 +7,21 @@ No I/O; the alignment pipeline composes them into alignment.json.
 from vass.metrics.ate import error_statistics
 from vass.metrics.chattering import chattering, high_frequency_share, total_variation_rate
 from vass.metrics.drift import drift_series, end_value
-from vass.metrics.heading import heading_error_statistics, heading_offset, wrap_angle
+from vass.metrics.heading import (
+    heading_error_statistics,
+    heading_offset,
+    pose_error_statistics,
+    pose_errors,
+    relative_rotation_errors,
+    rotation_rpe_statistics,
+    wrap_angle,
+)
 from vass.metrics.rpe import relative_errors, rpe_statistics, travelled_distance, window_pairs
 from vass.metrics.tracking import compare_tracking, tracking_errors
 
 __all__ = ["chattering", "compare_tracking", "drift_series", "end_value", "error_statistics",
            "heading_error_statistics", "heading_offset", "high_frequency_share",
-           "relative_errors", "rpe_statistics", "total_variation_rate",
+           "pose_error_statistics", "pose_errors", "relative_errors",
+           "relative_rotation_errors", "rotation_rpe_statistics", "rpe_statistics",
+           "total_variation_rate",
            "tracking_errors", "travelled_distance", "window_pairs", "wrap_angle"]
