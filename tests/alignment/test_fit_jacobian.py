@@ -60,14 +60,18 @@ def _camera_rows(trajectory: LogTrajectory) -> tuple[np.ndarray, np.ndarray, np.
 def _log_model(kind: str, trajectory: LogTrajectory) -> RigidLog | SkidSteerOdometry:
     if kind == "rigid":
         return RigidLog(trajectory)
+    if kind == "skid-distance":  # with the distance random walk's knots too
+        return SkidSteerOdometry(trajectory, point_offset_m=0.12, heading_knot_s=5.0,
+                                 distance_knot_s=4.0)
     return SkidSteerOdometry(trajectory, point_offset_m=0.12, heading_knot_s=5.0)
 
 
 def _point(model: JointModel) -> np.ndarray:
     """A generic parameter vector (not a solution: every term is away from zero)."""
     n_k = len(model.log_model.names)
-    odometry = np.array([0.01, -0.02, 0.05, 0.003, -0.002, 0.004, 0.001])[:n_k] if n_k else \
-        np.zeros(0)
+    # the skid constants and heading knots (rad), then any distance knots (m)
+    odometry = np.concatenate([[0.01, -0.02, 0.05, 0.003, -0.002, 0.004, 0.001],
+                               0.002 * np.cos(np.arange(n_k))])[:n_k]
     params = JointParameters(START_S + 0.002, DRIFT_PPM, 0.3, np.array([0.4, -0.3]), 1.02,
                              np.array([0.06, -0.03]), odometry)
     return model.pack(params)
@@ -95,8 +99,8 @@ def _assert_columns_match(analytic: np.ndarray, numeric: np.ndarray, names: tupl
 COMBINATIONS = [
     (kind, fit_time, fit_drift, fit_scale, fit_lever)
     for kind, fit_time, fit_drift, fit_scale, fit_lever
-    in itertools.product(("rigid", "skid"), (True, False), (True, False), (True, False),
-                         (True, False))
+    in itertools.product(("rigid", "skid", "skid-distance"), (True, False), (True, False),
+                         (True, False), (True, False))
     if fit_time or not fit_drift
 ]
 

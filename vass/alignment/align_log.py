@@ -17,6 +17,7 @@ pose the two agree.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import warnings as _warnings
 from collections.abc import Callable, Iterator
@@ -31,7 +32,7 @@ import pandas as pd
 from vass.alignment.fit import JointFitOptions, fit_joint, log_times
 from vass.alignment.interpolation import LogTrajectory
 from vass.alignment.measure import DEFAULT_NOISE_M, measure
-from vass.alignment.odometry_model import RigidLog
+from vass.alignment.odometry_model import RigidLog, SkidSteerOdometry
 from vass.alignment.options import AlignOptions
 from vass.alignment.reliability import ReliabilityInputs, assess, robust_sigma
 from vass.alignment.report import alignment_report, search_summary, uncertainty_summary
@@ -278,6 +279,7 @@ def align_steps(track: Any, log: Any, step: Callable[[str], None], *, topic: str
         agrees, offset = heading_agrees(fit, log_model, cam_t[covered], *measured,
                                         opts.drift_end_window_s)
         if agrees:  # the marker's heading pins the odometry's frame and its heading model
+            log_model = with_measured_heading(log_model, opts)
             fit = fit_joint(cam_t[covered], cam_xy[covered], weights[covered], log_model, start,
                             fit_opts, noise_scale_m=noise_scale, camera_theta=measured[0],
                             theta_sigma=measured[1])
@@ -474,6 +476,18 @@ def measured_heading(table: pd.DataFrame, rows: np.ndarray, covered: np.ndarray
     if not np.isfinite(theta).any():
         return None
     return theta, sigma
+
+
+def with_measured_heading(log_model: RigidLog | SkidSteerOdometry, opts: AlignOptions
+                          ) -> RigidLog | SkidSteerOdometry:
+    """The skid model for a fit with a measured heading: heading knots every
+    ``opts.measured_heading_knot_s`` and the distance random walk's every
+    ``opts.distance_knot_s`` (see :class:`AlignOptions`); the rigid model as it is."""
+    if not isinstance(log_model, SkidSteerOdometry):
+        return log_model
+    return dataclasses.replace(log_model, heading_knot_s=opts.measured_heading_knot_s,
+                               distance_knot_s=opts.distance_knot_s,
+                               distance_walk_m_per_sqrt_s=opts.distance_walk_m_per_sqrt_s)
 
 
 def heading_agrees(fit: Any, log_model: Any, video_t: np.ndarray, camera_theta: np.ndarray,

@@ -260,7 +260,7 @@ class JointModel:
         prior = getattr(log_model, "prior", None)
         self._prior = prior
         self.n_prior = 0 if prior is None else len(prior(np.zeros(n_k))[0])
-        self._cache: dict[bytes, _Evaluation] = {}
+        self._cache: dict[bytes, tuple[_Evaluation, bool]] = {}
         self.heading_rows = np.zeros(len(self.video_t), dtype=bool)
         if camera_theta is not None and has_heading:
             camera_theta = np.asarray(camera_theta, dtype=float)
@@ -333,15 +333,18 @@ class JointModel:
                                  np.zeros(len(self.log_model.names)))
         return self.pack(params)
 
-    def evaluate(self, x: np.ndarray) -> _Evaluation:
+    def evaluate(self, x: np.ndarray, derivatives: bool = True) -> _Evaluation:
         """The model at ``x`` (the last evaluation is cached: the solver asks for the residual
-        and the Jacobian at the same point)."""
+        and the Jacobian at the same point); without ``derivatives`` the log model's parameter
+        derivatives may be left out (the residual needs none, and for a skid model with many
+        knots they are most of the work)."""
         key = np.asarray(x).tobytes()
-        if key in self._cache:
-            return self._cache[key]
+        cached = self._cache.get(key)
+        if cached is not None and (cached[1] or not derivatives):
+            return cached[0]
         params = self.unpack(x)
         tau = log_times(self.video_t, params.log_start_video_s, params.drift_ppm)
-        state = self.log_model.evaluate(tau, params.odometry)
+        state = self.log_model.evaluate(tau, params.odometry, derivatives=derivatives)
         body = params.scale * state.p
         arm_world = None
         if state.theta is not None:
@@ -350,12 +353,12 @@ class JointModel:
         prediction = params.translation_m + rotate(params.rotation_rad, body)
         evaluation = _Evaluation(params, tau, state, body, arm_world, prediction)
         self._cache.clear()
-        self._cache[key] = evaluation
+        self._cache[key] = (evaluation, derivatives)
         return evaluation
 
     def residual(self, x: np.ndarray) -> np.ndarray:
         """(2N,) weighted camera minus model (m x sqrt(weight)): all x components, then all y."""
-        pred = self.evaluate(x).prediction
+        pred = self.evaluate(x, derivatives=False).prediction
         return ((self.camera_xy - pred) * self.sqrt_weights[:, None]).ravel(order="F")
 
     def jacobian(self, x: np.ndarray) -> np.ndarray:
@@ -405,6 +408,15 @@ class JointModel:
         jac[:, self.odometry_slice] = self.noise_scale_m * j_k
         return self.noise_scale_m * r, jac
 
+    def heading_residual(self, x: np.ndarray) -> np.ndarray:
+        """The measured-heading rows (see the class's parameters), in the data's units."""
+        if not self.n_heading:
+            return np.zeros(0)
+        ev = self.evaluate(x, derivatives=False)
+        rows = self.heading_rows
+        diff = self.camera_theta[rows] - (ev.params.rotation_rad + ev.state.theta[rows])
+        return self.heading_scale[rows] * ((diff + np.pi) % (2.0 * np.pi) - np.pi)
+
     def heading(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The measured-heading rows (see the class's parameters), in the data's units, and
         their (n_heading, P) Jacobian."""
@@ -414,9 +426,7 @@ class JointModel:
         ev = self.evaluate(x)
         rows = self.heading_rows
         c = self.heading_scale[rows]
-        model_theta = ev.params.rotation_rad + ev.state.theta[rows]
-        diff = self.camera_theta[rows] - model_theta
-        r = c * ((diff + np.pi) % (2.0 * np.pi) - np.pi)
+        r = self.heading_residual(x)
         jac[:, self.index["rotation_rad"]] = -c
         if self.options.fit_time:
             one_k = 1.0 + 1e-6 * ev.params.drift_ppm
@@ -434,7 +444,7 @@ class JointModel:
         heading's rows and the prior's."""
         r = self.residual(x) * np.sqrt(row_weights)
         if self.n_heading:
-            r = np.concatenate([r, self.heading(x)[0]])
+            r = np.concatenate([r, self.heading_residual(x)])
         if self.n_prior:
             r = np.concatenate([r, self.prior(x)[0]])
         return r
@@ -631,7 +641,7 @@ def autocorrelation_time(series: np.ndarray, max_lag: int | None = None) -> floa
 
 
 def _typical_scale(name: str) -> float:
-    if name.startswith("heading_knot_"):
+    if name.startswith(("heading_knot_", "distance_knot_")):
         return 1e-3
     return {"log_start_video_s": 1e-3, "clock_drift_ppm": 10.0, "rotation_rad": 1e-3,
             "tx_m": 1e-3, "ty_m": 1e-3, "log_scale": 1e-3, "lever_x_m": 1e-3,

@@ -10,7 +10,13 @@ its floor (Martinez et al. 2005; Mandow et al. 2007; Wang et al. 2015), and in a
   a sideways velocity ``k_lat v^2 omega`` of the no-slip point;
 - a random walk of the heading (wheel micro-slip, tyre compliance, encoder quantisation), which
   no constant can describe: modelled as a piecewise-linear heading correction ``w(t)`` with
-  knots every ``heading_knot_s`` seconds and ``w = 0`` at the log's first row.
+  knots every ``heading_knot_s`` seconds and ``w = 0`` at the log's first row;
+- the same micro-slip's random walk of the distance travelled (the two wheels' mean where the
+  heading's is their difference; for independent wheels the two are uncorrelated), optional:
+  a piecewise-linear extra distance ``D(t)`` along the heading, knots every
+  ``distance_knot_s`` seconds, ``D = 0`` at the first row.  Along the path it looks like a
+  time shift, so it is only worth its knots where something else pins the time and the heading
+  (a measured heading, see :mod:`vass.alignment.align_log`).
 
 The ``skid`` model re-integrates the log's own increments with these corrections from the log's
 first row, where the corrected and the logged path coincide.  A fit of the corrected path to the
@@ -105,46 +111,77 @@ class SkidSteerOdometry:
         Scale of the prior on the knots' steps: a random walk of this intensity.  It keeps the
         knots to what a random walk does and leaves a steady trend to the yaw-rate scale (with
         which a steady circle would otherwise confound them).
+    distance_knot_s
+        Spacing of the distance random-walk knots (s); 0 (default) for none.
+    distance_walk_m_per_sqrt_s
+        Scale of the prior on their steps (m/sqrt(s)).
     """
 
     trajectory: LogTrajectory
     point_offset_m: float = 0.0
     heading_knot_s: float = 5.0
     heading_walk_rad_per_sqrt_s: float = 3e-3
+    distance_knot_s: float = 0.0
+    distance_walk_m_per_sqrt_s: float = 1e-3
     knots: np.ndarray = field(init=False, repr=False)
+    distance_knots: np.ndarray = field(init=False, repr=False)
     names: tuple[str, ...] = field(init=False)
 
     def __post_init__(self) -> None:
         duration = self.trajectory.duration
-        if self.heading_knot_s > 0 and duration > self.heading_knot_s:
-            count = int(np.ceil(duration / self.heading_knot_s))
-            knots = np.linspace(0.0, duration, count + 1)
-        else:
-            knots = np.array([0.0, max(duration, 1e-9)])
+        knots = _knot_times(duration, self.heading_knot_s)
+        distance_knots = _knot_times(duration, self.distance_knot_s)
         object.__setattr__(self, "knots", knots)
+        object.__setattr__(self, "distance_knots", distance_knots)
         # the first knot is fixed at zero: there the odometry is what it says
         heading = tuple(f"heading_knot_{i}" for i in range(1, len(knots))) \
             if self.heading_knot_s > 0 else ()
-        object.__setattr__(self, "names", SKID_PARAMETERS + heading)
+        distance = tuple(f"distance_knot_{i}" for i in range(1, len(distance_knots))) \
+            if self.distance_knot_s > 0 else ()
+        object.__setattr__(self, "names", SKID_PARAMETERS + heading + distance)
 
     @property
     def n_knots(self) -> int:
         """Number of free heading knots."""
-        return len(self.names) - len(SKID_PARAMETERS)
+        return len(self.knots) - 1 if self.heading_knot_s > 0 else 0
+
+    @property
+    def n_distance_knots(self) -> int:
+        """Number of free distance knots."""
+        return len(self.distance_knots) - 1 if self.distance_knot_s > 0 else 0
+
+    def _split(self, k: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Heading and distance knot values, each with its fixed zero first (``[0, 0]`` when
+        there are none)."""
+        k = np.asarray(k, dtype=float)
+        n3, nh = len(SKID_PARAMETERS), self.n_knots
+        heading = np.concatenate([[0.0], k[n3:n3 + nh]]) if nh else np.zeros(2)
+        nd = self.n_distance_knots
+        distance = np.concatenate([[0.0], k[n3 + nh:n3 + nh + nd]]) if nd else np.zeros(2)
+        return heading, distance
 
     def prior(self, k: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Prior residuals on the knots' steps (in standard deviations) and their Jacobian
-        (n_knots, K)."""
-        n = self.n_knots
-        jac = np.zeros((n, len(self.names)))
-        if n == 0:
-            return np.zeros(0), jac
-        scale = self.heading_walk_rad_per_sqrt_s * np.sqrt(np.diff(self.knots))
-        w = np.concatenate([[0.0], np.asarray(k, dtype=float)[3:]])
-        rows = np.arange(n)
-        jac[rows, 3 + rows] = 1.0 / scale
-        jac[rows[1:], 2 + rows[1:]] = -1.0 / scale[1:]
-        return np.diff(w) / scale, jac
+        (n_knots + n_distance_knots, K)."""
+        heading, distance = self._split(k)
+        blocks = [(self.n_knots, len(SKID_PARAMETERS), self.knots,
+                   self.heading_walk_rad_per_sqrt_s, heading),
+                  (self.n_distance_knots, len(SKID_PARAMETERS) + self.n_knots,
+                   self.distance_knots, self.distance_walk_m_per_sqrt_s, distance)]
+        residuals, jacobians = [], []
+        for n, first, knots, walk, values in blocks:
+            if n == 0:
+                continue
+            jac = np.zeros((n, len(self.names)))
+            scale = walk * np.sqrt(np.diff(knots))
+            rows = np.arange(n)
+            jac[rows, first + rows] = 1.0 / scale
+            jac[rows[1:], first - 1 + rows[1:]] = -1.0 / scale[1:]
+            residuals.append(np.diff(values) / scale)
+            jacobians.append(jac)
+        if not residuals:
+            return np.zeros(0), np.zeros((0, len(self.names)))
+        return np.concatenate(residuals), np.concatenate(jacobians)
 
     def corrected_rows(self, k: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Corrected positions (M, 2) and headings (M,) at the log's rows."""
@@ -155,7 +192,7 @@ class SkidSteerOdometry:
         """Columns at the log's rows: p' (2), theta' (1) and, with ``derivatives``, dp'/dk
         (2 K, parameter-major) and dtheta'/dk (K)."""
         ks, kth, klat = k[:3]
-        knot_values = np.concatenate([[0.0], k[3:]]) if self.n_knots else np.zeros(2)
+        knot_values, distance_values = self._split(k)
         traj = self.trajectory
         t, p, th = traj.t, traj.xy, traj.theta
         d = self.point_offset_m
@@ -175,6 +212,12 @@ class SkidSteerOdometry:
         v2 = np.sum(dc * dc, axis=1) / (dt * dt)
         slip = v2 * np.diff(th)  # v^2 omega dt
         inc = (1.0 + ks) * rot_dc + klat * slip[:, None] * lateral_dir
+        heading_dir = np.stack([np.cos(th_new_mid), np.sin(th_new_mid)], axis=1)
+        if self.n_distance_knots:  # the extra distance of each step, along the heading
+            hat_distance = np.diff(hat_weights(t - t[0], self.distance_knots), axis=0)
+            inc = inc + (hat_distance @ distance_values)[:, None] * heading_dir
+        else:
+            hat_distance = np.zeros((len(t_mid), 1))
         hat_rows = hat_weights(t, self.knots)
         rel = th - th[0]
         theta_new = th + kth * rel + hat_rows @ knot_values
@@ -190,12 +233,15 @@ class SkidSteerOdometry:
         perp_u = d * np.stack([-u_new[:, 1], u_new[:, 0]], axis=1)  # d (d u') / d theta'
         # derivatives of the increments (M-1, 2, K) and of the heading (M, K), parameter-last
         knot_cols = hat_mid[:, 1:] if self.n_knots else np.zeros((len(t_mid), 0))
+        distance_cols = hat_distance[:, 1:] if self.n_distance_knots \
+            else np.zeros((len(t_mid), 0))
         d_inc = np.concatenate([rot_dc[:, :, None], (rel_mid[:, None] * perp_inc)[:, :, None],
                                 (slip[:, None] * lateral_dir)[:, :, None],
-                                perp_inc[:, :, None] * knot_cols[:, None, :]], axis=2)
+                                perp_inc[:, :, None] * knot_cols[:, None, :],
+                                heading_dir[:, :, None] * distance_cols[:, None, :]], axis=2)
         d_theta = np.concatenate([np.zeros((len(t), 1)), rel[:, None], np.zeros((len(t), 1)),
-                                  hat_rows[:, 1:] if self.n_knots else np.zeros((len(t), 0))],
-                                 axis=1)
+                                  hat_rows[:, 1:] if self.n_knots else np.zeros((len(t), 0)),
+                                  np.zeros((len(t), self.n_distance_knots))], axis=1)
         d_p = np.empty((len(t), 2, d_inc.shape[2]))
         d_p[0] = 0.0
         np.cumsum(d_inc, axis=0, out=d_p[1:])
@@ -224,3 +270,11 @@ class SkidSteerOdometry:
         dp_dk = val[:, 3:3 + 2 * n_par].reshape(n, n_par, 2).transpose(0, 2, 1)
         dtheta_dk = val[:, 3 + 2 * n_par:]
         return LogState(val[:, 0:2], val[:, 2], rate[:, 0:2], rate[:, 2], dp_dk, dtheta_dk)
+
+
+def _knot_times(duration: float, spacing: float) -> np.ndarray:
+    """Knot times (s from the log's first row) every ``spacing`` over ``duration`` (two knots,
+    start and end, when the spacing is 0 or longer than the log)."""
+    if spacing > 0 and duration > spacing:
+        return np.linspace(0.0, duration, int(np.ceil(duration / spacing)) + 1)
+    return np.array([0.0, max(duration, 1e-9)])

@@ -71,6 +71,25 @@ class AlignOptions:
     heading_walk_rad_per_sqrt_s
         Scale of the prior on the knots (rad/sqrt(s)): weak on purpose (a few times the
         ~1 mrad/sqrt(s) that wheel micro-slip of a twentieth of a millimetre per 10 ms gives).
+    measured_heading_knot_s
+        With a measured heading (a marker track), the spacing of the heading knots (s) in the
+        fit that uses it.  Each second of frames measures the heading to ~0.4 mrad (2.3 mrad per
+        frame at 29.97 fps), about what a ~1.2 mrad/sqrt(s) walk departs from a straight line
+        over a second (q sqrt(T / 6) = 0.5 mrad): finer knots would fit noise, coarser ones
+        leave the walk's bends to the positions, which are precise enough (0.3 mm) to pull the
+        frame the odometry started in by mrad to absorb them.
+    distance_knot_s
+        With a measured heading (a marker track), spacing of the skid model's knots of the
+        distance random walk (s; 0: none), as the heading's (1 s by default).  The wheels'
+        micro-slip that makes the heading walk makes the distance walk too (their mean where
+        the heading's is their difference, ~0.35 mm/sqrt(s) for 0.05 mm per wheel per 10 ms);
+        left out, the few millimetres it adds up to over a run bend the fitted path, and
+        through it the frame the odometry started in.
+        Along the path it is a time shift: with positions alone it would trade against the time
+        offset, so it is only modelled where the heading is measured.
+    distance_walk_m_per_sqrt_s
+        Scale of the prior on the distance knots' steps (m/sqrt(s)): weak on purpose, as the
+        heading's is (a few times the 0.35 mm/sqrt(s) above).
     rpe_distances_m, rpe_times_s
         Windows of the relative error (m of travel, s).
     rpe_window_m
@@ -99,6 +118,9 @@ class AlignOptions:
     odometry_point_offset_m: float | None = None
     heading_knot_s: float = 5.0
     heading_walk_rad_per_sqrt_s: float = 3e-3
+    measured_heading_knot_s: float = 1.0
+    distance_knot_s: float = 1.0
+    distance_walk_m_per_sqrt_s: float = 1e-3
     rpe_distances_m: tuple[float, ...] = (0.25, 0.5, 1.0, 2.0)
     rpe_times_s: tuple[float, ...] = (1.0, 5.0, 10.0)
     rpe_window_m: float = 1.0
@@ -118,9 +140,10 @@ class AlignOptions:
             object.__setattr__(self, "lever_arm", arm)
         for name in ("search_step_s", "smoothing_s", "rpe_window_m", "chattering_cutoff_hz",
                      "drift_end_window_s", "curve_halfwidth_s", "heading_walk_rad_per_sqrt_s",
-                     "max_relative_residual"):
+                     "max_relative_residual", "distance_walk_m_per_sqrt_s"):
             _check_positive(name, getattr(self, name))
-        for name in ("heading_knot_s", "min_heading_span_rad"):
+        for name in ("heading_knot_s", "min_heading_span_rad", "distance_knot_s",
+                     "measured_heading_knot_s"):
             _check_positive(name, getattr(self, name), allow_zero=True)
         if self.min_overlap_s is not None and not (
                 isinstance(self.min_overlap_s, (int, float)) and math.isfinite(self.min_overlap_s)
