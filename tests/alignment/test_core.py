@@ -115,3 +115,31 @@ def test_autocorrelation_time_of_white_and_ar1_noise():
         ar[i] = rho * ar[i - 1] + rng.normal()
     # (1 + rho) / (1 - rho) = 19 for AR(1); the estimate's spread is ~10 % at this length
     assert autocorrelation_time(ar) == pytest.approx(19.0, rel=0.2)
+
+
+def test_skid_model_undoes_a_distance_random_walk():
+    # odometry whose distance, step by step, misses a random walk D(t) that is piecewise linear
+    # between the knots (so the model can hold it exactly): re-integrating with D at the knots
+    # gives the true path back to rounding error, and a model without distance knots cannot
+    t = 0.01 * np.arange(2001)
+    theta = 0.3 * t + 0.5 * np.sin(0.4 * t)
+    dist = 0.01 * (0.25 + 0.1 * np.sin(0.9 * t[1:]) ** 2)
+    knots = np.linspace(0.0, t[-1], 5)
+    walk = np.concatenate([[0.0], np.cumsum(np.random.default_rng(3).normal(0, 1e-3, 4))])
+    extra = np.diff(np.interp(t, knots, walk))  # D's increment over each step (m)
+
+    def integrate(step):
+        mid = 0.5 * (theta[1:] + theta[:-1])
+        steps = np.stack([step * np.cos(mid), step * np.sin(mid)], axis=1)
+        return np.concatenate([np.zeros((1, 2)), np.cumsum(steps, axis=0)])
+
+    truth, odo = integrate(dist + extra), integrate(dist)
+    trajectory = LogTrajectory.from_arrays(t, odo, theta)
+    model = SkidSteerOdometry(trajectory, heading_knot_s=0.0, distance_knot_s=5.0)
+    assert model.n_distance_knots == 4
+    k = np.zeros(len(model.names))
+    k[[model.names.index(f"distance_knot_{i}") for i in range(1, 5)]] = walk[1:]
+    p, th = model.corrected_rows(k)
+    np.testing.assert_allclose(p, truth, atol=1e-9)
+    np.testing.assert_allclose(th, theta, atol=1e-12)
+    assert np.max(np.hypot(*(odo - truth).T)) > 1e-3  # the walk is millimetres

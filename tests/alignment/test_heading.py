@@ -19,9 +19,16 @@ def _track_with_heading(truth, seed=5):
                                    heading_noise_rad=HEADING_NOISE_RAD, seed=seed)
 
 
-def test_the_odometry_heading_error_is_measured_within_its_sigma(sim_odometry_run):
+@pytest.fixture(scope="module")
+def with_heading(sim_odometry_run):
+    """The odometry run aligned with a marker track (2.3 mrad per frame)."""
+    return align(_track_with_heading(sim_odometry_run.truth), sim_odometry_run)
+
+
+def test_the_odometry_heading_error_is_measured_within_its_sigma(sim_odometry_run,
+                                                                 with_heading):
     truth, log = sim_odometry_run.truth, sim_odometry_run.log
-    result = align(_track_with_heading(truth), sim_odometry_run)
+    result = with_heading
     report = result.report
     measured = report["odometry_heading_error"]
     # the truth: the log's heading minus the true one at the log's last row
@@ -58,12 +65,12 @@ def test_a_marker_mounted_at_an_angle_shows_as_the_heading_offset(sim_odometry_r
                                                          abs=3 * report["heading_offset_sigma_rad"])
 
 
-def test_the_measured_heading_pins_the_odometry_frame_and_the_drift(sim_odometry_run):
+def test_the_measured_heading_pins_the_odometry_frame_and_the_drift(sim_odometry_run,
+                                                                    with_heading):
     from vass.alignment.validation import against_truth
 
     truth = sim_odometry_run.truth
     without = align(track_from_truth(truth, CLOCK_OFFSET_S), sim_odometry_run)
-    with_heading = align(_track_with_heading(truth), sim_odometry_run)
     checked = against_truth(with_heading, truth, clock_offset_s=CLOCK_OFFSET_S)
     sigma_with = with_heading.report["odometry_drift_end_sigma_m"]
     sigma_without = without.report["odometry_drift_end_sigma_m"]

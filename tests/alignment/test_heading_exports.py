@@ -167,8 +167,9 @@ def test_only_measured_headings_enter_the_fit(marker_track, sim_odometry_run):
     predicted.loc[block, "theta"] += 0.3  # a prediction gone wrong: must not be used
     without = marker_track.copy()
     without.loc[block, "theta"] = np.nan
-    a = align(predicted, sim_odometry_run)
-    b = align(without, sim_odometry_run)
+    # the rigid model (fast): its fit takes the measured headings as the skid model's does
+    a = align(predicted, sim_odometry_run, odometry_model="rigid")
+    b = align(without, sim_odometry_run, odometry_model="rigid")
     assert a.report["heading_rows"]["not_measured"] == int(block.sum())
     assert a.report["odometry_frame"]["rotation_rad"] == pytest.approx(
         b.report["odometry_frame"]["rotation_rad"], abs=1e-9)
@@ -193,7 +194,8 @@ def test_several_robots_need_one_named(tmp_path, odometry_folder, marker_track):
     assert main(["align", str(tmp_path / "track.csv"), str(log), "-o", str(out), "--quiet",
                  "--no-figures", "--bag", "none"]) == 2
     assert main(["align", str(tmp_path / "track.csv"), str(log), "-o", str(out), "--quiet",
-                 "--no-figures", "--bag", "none", "--robot", "alpha"]) == 0
+                 "--no-figures", "--bag", "none", "--robot", "alpha",
+                 "--odometry-model", "rigid"]) == 0
     report = json.loads((out / "alignment.json").read_text())
     assert report["heading_rows"]["measured"] > 2000
 
