@@ -195,10 +195,14 @@ def measure(table: pd.DataFrame, rows: np.ndarray, t: np.ndarray, c: np.ndarray,
     cam_ref = c - (rotate(heading_cam, np.broadcast_to(arm, c.shape))
                    if heading_cam is not None else 0.0)  # the camera's reference point
     odo_ref = odo.apply(p)
-    drift_cam = odo_ref - cam_ref
-    drift_log = rotate(-odo.rotation, drift_cam)  # in the log's frame, metres
+    # the drift in the log's frame (m), in two parts: the log against the model's corrected
+    # path (smooth, exact at any row) and the camera against that path (the fit's residual:
+    # noise and what the model misses)
+    drift_model = odo.scale * (p - state.p)
+    drift_residual = rotate(-odo.rotation, odo.apply(state.p) - cam_ref)
+    drift_log = drift_model + drift_residual
     log_clock = trajectory.t0 + tau
-    drift_end = end_value(log_clock, drift_log, opts.drift_end_window_s)
+    drift_end = drift_end_value(log_clock, drift_model, drift_residual, opts.drift_end_window_s)
     drift_sigma = _drift_end_sigma(fit, t[-1], c[-1], log_clock, opts.drift_end_window_s,
                                    float(np.nanmedian(table["sigma_x"])) if
                                    np.isfinite(table["sigma_x"]).any() else DEFAULT_NOISE_M)
@@ -236,7 +240,8 @@ def measure(table: pd.DataFrame, rows: np.ndarray, t: np.ndarray, c: np.ndarray,
         if sel.sum() >= 3:
             entry["ate"] = error_statistics(ate_err[sel])
             entry["ate_rmse_m"] = entry["ate"]["rmse_m"]
-            end = end_value(log_clock[sel], drift_log[sel], opts.drift_end_window_s)
+            end = drift_end_value(log_clock[sel], drift_model[sel], drift_residual[sel],
+                                  opts.drift_end_window_s)
             entry["odometry_drift_end_m"] = float(np.hypot(*end))
             entry["odometry_drift_end_xy_m"] = [float(v) for v in end]
             if has_ref:
@@ -292,6 +297,32 @@ def measure(table: pd.DataFrame, rows: np.ndarray, t: np.ndarray, c: np.ndarray,
                  "log_start_s": float(log_clock[0]), "log_end_s": float(log_clock[-1]),
                  "duration_s": float(t[-1] - t[0])},
         aligned=aligned, heading=heading_errors)
+
+
+def drift_end_value(log_clock: np.ndarray, drift_model: np.ndarray, drift_residual: np.ndarray,
+                    window_s: float) -> np.ndarray:
+    """The odometry's drift at the last row (m, log frame): the model part there, plus the
+    residual part by a straight line over the last ``window_s`` (which averages the camera's
+    noise down).
+
+    A straight line through the whole drift would be biased: the drift vector turns with the
+    robot (a heading error of 0.2 rad makes a drift of ~170 mm on a 1 m circle, which turns at
+    the robot's 0.25 rad/s), and a line over the last second misses its curvature by
+    ``|d| omega^2 / 12``, ~0.9 mm.  The model part is exact at any row; only the camera's
+    residual needs the averaging, and it has no such curvature.
+
+    Parameters
+    ----------
+    log_clock
+        (N,) the rows' log times (s).
+    drift_model, drift_residual
+        (N, 2) the log against the model's corrected path, and the camera's residual against
+        that path, both in the log's frame (m).
+    window_s
+        Window of the straight-line fit (s).
+    """
+    return np.asarray(drift_model[-1], dtype=float) + end_value(log_clock, drift_residual,
+                                                                window_s)
 
 
 def _drift_end_sigma(fit: JointFit, video_t_end: float, camera_end: np.ndarray,
