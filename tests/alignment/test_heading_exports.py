@@ -31,7 +31,7 @@ def marker_report(tmp_path_factory, odometry_folder, marker_track):
     marker_track.to_csv(folder / "track.csv", index=False)
     out = folder / "report"
     result = align_files(folder / "track.csv", odometry_folder / "log.csv", out,
-                         meta=odometry_folder / "meta.json", figures=False)
+                         meta=odometry_folder / "meta.json")
     return out, result
 
 
@@ -114,6 +114,11 @@ def test_the_ground_truth_bag_carries_the_orientation(marker_report):
     np.testing.assert_allclose(wrap_angle(np.array(yaw) - aligned["camera_theta"]), 0.0,
                                atol=1e-12)
     np.testing.assert_allclose(variance, aligned["camera_sigma_theta"] ** 2, rtol=1e-12)
+
+
+def test_the_heading_figure_comes_with_a_measured_heading(marker_report, odometry_report):
+    assert (marker_report[0] / "heading.png").stat().st_size > 10_000
+    assert not (odometry_report[0] / "heading.png").exists()
 
 
 def test_a_single_led_track_exports_the_identity_orientation(odometry_report):

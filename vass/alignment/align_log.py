@@ -62,7 +62,7 @@ BAG_NAMES = {"ros2": "camera_ground_truth", "ros1": "camera_ground_truth.bag"}
 #: run is not left beside new numbers).
 REPORT_ENTRIES = ("alignment.json", "aligned.csv", "camera.tum", "log_aligned.tum",
                   *BAG_NAMES.values(), "xy.png", "errors.png", "offset_search.png",
-                  "histograms.png")
+                  "histograms.png", "heading.png")
 
 
 @dataclass(frozen=True)

@@ -5,7 +5,9 @@
   the run's phases marked;
 - ``offset_search.png``: the speed correlation over every overlap, and the spatial residual
   around the chosen offset;
-- ``histograms.png``: distributions of the ATE error and of the tracking-error difference.
+- ``histograms.png``: distributions of the ATE error and of the tracking-error difference;
+- ``heading.png`` (a track that measures the heading): the odometry's heading error against
+  time, with its value at the end, and the RPE in rotation over each window.
 """
 
 from __future__ import annotations
@@ -19,6 +21,8 @@ import numpy as np
 from vass_base.atomic import atomic_path, ensure_writable_dir
 
 FIGURE_NAMES = ("xy.png", "errors.png", "offset_search.png", "histograms.png")
+#: The heading figure, written only for a track with a measured heading.
+HEADING_FIGURE = "heading.png"
 _MM = 1000.0
 _COLOURS = {"camera": "#1b1b1b", "odometry": "#d95f02", "reference": "#1f78b4",
             "logged": "#d95f02", "fit": "#7570b3"}
@@ -242,8 +246,56 @@ def plot_histograms(result: Any, path: str | os.PathLike[str]) -> Path:
     return _save(fig, Path(path))
 
 
+def plot_heading(result: Any, path: str | os.PathLike[str]) -> Path:
+    """The odometry's heading error (its heading in its own frame minus the camera's measured
+    one) against time, phases marked, with the value at the end and its sigma; below, the RPE
+    in rotation over each distance and time window.
+
+    Parameters
+    ----------
+    result
+        What :func:`vass.align` returned, from a track with a measured heading.
+    path
+        The PNG to write (atomically).
+    """
+    a = result.aligned
+    report = result.report
+    t_zero = float(result.log.table["t"].iloc[0])
+    t = a["t_log"].to_numpy() - t_zero
+    error = a["odometry_heading_error"].to_numpy() * _MM
+    fig = _figure(figsize=(9.0, 6.0), layout="constrained")
+    top, bottom = fig.subplots(2, 1, height_ratios=(3, 2))
+    _phase_marks(top, result, t_zero)
+    top.plot(t, error, color=_COLOURS["odometry"], lw=0.6, label="per frame (measured rows)")
+    he = report["odometry_heading_error"]
+    end, sigma = he["end_rad"] * _MM, he["end_sigma_rad"] * _MM
+    if np.isfinite(end):
+        top.errorbar([t[np.isfinite(error)][-1]], [end], yerr=[sigma], fmt="o", color="k",
+                     ms=4, capsize=3, label=f"at the end: {end:.1f} +- {sigma:.1f} mrad")
+    top.axhline(0.0, color="0.5", lw=0.6)
+    _phase_labels(top, result, t_zero)
+    top.set_xlabel("log time (s)")
+    top.set_ylabel("heading error (mrad)")
+    top.set_title("Odometry's heading minus the camera's, in the frame the odometry started in",
+                  fontsize=9, loc="left")
+    top.legend(fontsize=8, loc="lower left")
+    top.grid(True, lw=0.4, alpha=0.5)
+    windows = [(f"{w['window']:g} m", w) for w in report["rpe_rotation"]["distance_m"]] + \
+        [(f"{w['window']:g} s", w) for w in report["rpe_rotation"]["time_s"]]
+    rmse = [w["rmse_rad"] * _MM if w["rmse_rad"] is not None else np.nan for _, w in windows]
+    bottom.bar(range(len(windows)), rmse, color=_COLOURS["fit"])
+    bottom.set_xticks(range(len(windows)), [name for name, _ in windows])
+    bottom.set_ylabel("RMS (mrad)")
+    bottom.set_xlabel("window (travel or time)")
+    bottom.set_title("RPE in rotation: the log's heading change minus the camera's over each "
+                     "window", fontsize=9, loc="left")
+    bottom.grid(True, axis="y", lw=0.4, alpha=0.5)
+    return _save(fig, Path(path))
+
+
 def write_alignment_figures(result: Any, out_dir: str | os.PathLike[str]) -> list[Path]:
-    """Write the four figures of :data:`FIGURE_NAMES` into ``out_dir``.
+    """Write the four figures of :data:`FIGURE_NAMES` into ``out_dir``, and ``heading.png``
+    when the track measured the heading.
 
     Parameters
     ----------
@@ -253,6 +305,9 @@ def write_alignment_figures(result: Any, out_dir: str | os.PathLike[str]) -> lis
         Folder to write into (made if missing).
     """
     out = ensure_writable_dir(out_dir)
-    return [plot_xy(result, out / "xy.png"), plot_errors(result, out / "errors.png"),
-            plot_offset_search(result, out / "offset_search.png"),
-            plot_histograms(result, out / "histograms.png")]
+    written = [plot_xy(result, out / "xy.png"), plot_errors(result, out / "errors.png"),
+               plot_offset_search(result, out / "offset_search.png"),
+               plot_histograms(result, out / "histograms.png")]
+    if "odometry_heading_error" in result.report:
+        written.append(plot_heading(result, out / HEADING_FIGURE))
+    return written
