@@ -30,8 +30,12 @@ def marker_report(tmp_path_factory, odometry_folder, marker_track):
     folder = tmp_path_factory.mktemp("marker_report")
     marker_track.to_csv(folder / "track.csv", index=False)
     out = folder / "report"
+    # the exports do not depend on the knots of the fit that uses the heading: coarse ones
+    # (the positions-only fit's) keep this fixture at a few seconds (test_heading.py and
+    # benchmarks/bench_heading.py measure the default's accuracy)
     result = align_files(folder / "track.csv", odometry_folder / "log.csv", out,
-                         meta=odometry_folder / "meta.json")
+                         meta=odometry_folder / "meta.json", measured_heading_knot_s=5.0,
+                         distance_knot_s=0.0)
     return out, result
 
 
