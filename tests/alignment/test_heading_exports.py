@@ -190,7 +190,7 @@ def test_only_measured_headings_enter_the_fit(marker_track, sim_odometry_run):
     assert not a.aligned.loc[rows, "heading_measured"].any()
 
 
-def test_several_robots_need_one_named(tmp_path, odometry_folder, marker_track):
+def test_several_robots_need_one_named(tmp_path, odometry_folder, marker_track, capsys):
     from vass.cli.main import main
 
     beta = marker_track.copy()
@@ -202,6 +202,10 @@ def test_several_robots_need_one_named(tmp_path, odometry_folder, marker_track):
     out = tmp_path / "report"
     assert main(["align", str(tmp_path / "track.csv"), str(log), "-o", str(out), "--quiet",
                  "--no-figures", "--bag", "none"]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("vass: error: "), lines
+    assert "alpha, beta" in lines[0] and "--robot NAME" in lines[0] and "NAME=LOG" in lines[0]
+    assert not out.exists()
     assert main(["align", str(tmp_path / "track.csv"), str(log), "-o", str(out), "--quiet",
                  "--no-figures", "--bag", "none", "--robot", "alpha",
                  "--odometry-model", "rigid"]) == 0
@@ -209,14 +213,25 @@ def test_several_robots_need_one_named(tmp_path, odometry_folder, marker_track):
     assert report["heading_rows"]["measured"] > 2000
 
 
-def test_several_robots_error_names_them_and_the_way_out(tmp_path, marker_track,
-                                                          sim_odometry_run):
+def test_several_robots_error_names_them_and_the_way_out(marker_track, sim_odometry_run):
     from vass_base.errors import InputError
 
     beta = marker_track.assign(robot="beta")
     two = pd.concat([marker_track, beta]).sort_values(["t", "robot"], kind="stable")
     with pytest.raises(InputError) as info:
         align(two, sim_odometry_run)
-    message = str(info.value)
-    assert "alpha, beta" in message and "--robot NAME" in message and "NAME=LOG" in message
-    assert "\n" not in message
+    message = str(info.value)  # the library names its parameter, not the command's flag
+    assert "alpha, beta" in message and "robot=NAME" in message and "assign_logs" in message
+    assert "--" not in message and "\n" not in message
+
+
+def test_the_command_line_summary_says_the_heading_error(marker_report, odometry_report):
+    from vass.cli.align import summary
+
+    _, result = marker_report
+    he = result.report["odometry_heading_error"]
+    line = next(line for line in summary(result.report, "out").splitlines()
+                if line.startswith("heading"))
+    assert f"{1000 * he['end_rad']:.2f}" in line and "RPE" in line
+    assert not any(line.startswith("heading")
+                   for line in summary(odometry_report[1].report, "out").splitlines())

@@ -154,15 +154,17 @@ def align(track: Any, log: Any, *, topic: str | None = None,
     **options
         Fields of :class:`vass.alignment.options.AlignOptions`.
 
-    A marker track (``theta``: the robot's heading) gives ``x, y`` at the log's own point: the
-    lever arm is zero by construction and is not estimated (unless ``lever_arm`` is given), and
-    the headings it measured (``heading_flag`` ok or swap_repaired, with their
-    ``sigma_theta``) enter the fit.
-
     Raises
     ------
     InputError
         Unreadable inputs, no overlap, no match between the motions, a unit mistake.
+
+    Notes
+    -----
+    A marker track (``theta``: the robot's heading) gives ``x, y`` at the log's own point: the
+    lever arm is zero by construction and is not estimated (unless ``lever_arm`` is given), and
+    the headings it measured (``heading_flag`` ok or swap_repaired, with their
+    ``sigma_theta``) enter the fit.
     """
     with _step_bar(ALIGN_STEPS, progress) as step:
         return align_steps(track, log, step, topic=topic, columns=columns, units=units,

@@ -130,6 +130,13 @@ def run(args: argparse.Namespace) -> int:
             raise InputError("--robot NAME aligns one robot with one LOG; with NAME=LOG pairs "
                              "every robot is matched to a log (leave out --robot)")
         return _align_several(args, options)
+    robots = _robots_in(args.track)
+    if len(robots) > 1 and args.robot is None:
+        from vass_base.errors import InputError
+
+        raise InputError(f"track {args.track!r} holds several robots ({', '.join(robots)}); "
+                         "choose one with --robot NAME, or give each robot's log as NAME=LOG "
+                         "to match them all")
     options["robot"] = args.robot
     result = align_files(args.track, args.log[0], args.output, figures=not args.no_figures,
                          bag_format=None if args.bag == "none" else args.bag,
@@ -140,6 +147,22 @@ def run(args: argparse.Namespace) -> int:
     if not args.quiet:
         print(summary(result.report, args.output))
     return 0
+
+
+def _robots_in(track: str) -> list[str]:
+    """The robots a track file names (its ``robot`` column), empty when it has none or cannot
+    be read here (reading it for the alignment then says what is wrong)."""
+    import pandas as pd
+
+    from vass.formats.track_csv import track_robots
+
+    try:
+        names = pd.read_csv(track, skipinitialspace=True,
+                            usecols=lambda column: str(column).strip() == "robot")
+    except (OSError, ValueError, pd.errors.ParserError, UnicodeDecodeError):
+        return []
+    names.columns = [str(c).strip() for c in names.columns]
+    return track_robots(names)
 
 
 def _named_logs(items: list[str]) -> dict[str, str]:

@@ -165,8 +165,8 @@ def _one_robot(table: pd.DataFrame, robot: str | None, source: str) -> pd.DataFr
     if robot is None:
         if len(names) > 1:
             raise InputError(f"{source} holds several robots ({', '.join(names)}); choose one "
-                             "with --robot NAME (robot= from Python), or give each robot's log "
-                             "as NAME=LOG to match them")
+                             "(robot=NAME), or match each to its log (vass.alignment.identity."
+                             "assign_logs)")
         return table
     if robot not in names:
         raise InputError(f"{source} has no robot {robot!r} (it has: "

@@ -109,10 +109,14 @@ def pose_errors(camera_xy: np.ndarray, camera_theta: np.ndarray, log_xy: np.ndar
 
     Parameters
     ----------
-    camera_xy, log_xy
-        (N, 2) positions (m).
-    camera_theta, log_theta
-        (N,) headings (rad).
+    camera_xy
+        (N, 2) the camera's positions (m).
+    camera_theta
+        (N,) its headings (rad).
+    log_xy
+        (N, 2) the log's positions (m).
+    log_theta
+        (N,) its headings (rad).
     """
     d = np.asarray(log_xy, dtype=float) - np.asarray(camera_xy, dtype=float)
     translation = np.hypot(d[:, 0], d[:, 1])
