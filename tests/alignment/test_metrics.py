@@ -110,3 +110,20 @@ def test_the_simulator_measures_chattering_with_the_same_definition():
     # (summed in another order: equal to rounding)
     np.testing.assert_allclose(total_variation_rate(t, u),
                                [total_variation_rate(t, column) for column in u.T], rtol=1e-14)
+
+
+def test_rotation_rpe_of_a_steady_heading_drift_and_across_the_wrap():
+    from vass.metrics import relative_rotation_errors, rotation_rpe_statistics
+
+    t = 0.125 * np.arange(160)  # exact in binary: each window is exactly 16 rows
+    camera = np.pi - 0.01 + 0.5 * t  # crosses +-pi again and again
+    log = camera + 1e-3 * t + 0.3  # a constant offset cancels; 1 mrad/s of drift does not
+    e = relative_rotation_errors(camera, log, t, 2.0)
+    np.testing.assert_allclose(e, 2e-3, atol=1e-9)
+    stats = rotation_rpe_statistics(camera, log, t, (2.0,))[0]
+    assert stats["rmse_rad"] == pytest.approx(2e-3, abs=1e-9)
+    assert stats["rmse_deg"] == pytest.approx(np.degrees(2e-3))
+    assert stats["pairs"] == len(e)
+    with_gap = camera.copy()
+    with_gap[50] = np.nan  # a row without a measured heading drops the pairs that use it
+    assert len(relative_rotation_errors(with_gap, log, t, 2.0)) == len(e) - 2
