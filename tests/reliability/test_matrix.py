@@ -220,6 +220,11 @@ CALIBRATE = ["calibrate", "grid/grid.png"]
 #: The files of a report folder written with --no-figures and --bag none.
 REPORT = ("rep/alignment.json", "rep/aligned.csv", "rep/camera.tum", "rep/log_aligned.tum")
 Q = ["--quiet"]
+#: A two-light marker file, and the same with the heights typed in cm.
+MARKER = json.dumps({"robots": [{"name": "alpha", "lights": [
+    {"colour": "red", "x": 0.125, "y": 0.0, "z": 0.3},
+    {"colour": "blue", "x": -0.125, "y": 0.0, "z": 0.3}]}]})
+MARKER_CM = MARKER.replace('"z": 0.3', '"z": 30')
 
 CASES = [
     # track
@@ -257,6 +262,20 @@ CASES = [
          "background image.*destroy", uses=("clip",)),
     Case("track: --tum and -o the same file", [*TRACK, "-o", "t.csv", "--tum", "t.csv", *Q], 2,
          "both 't.csv'", uses=("clip",)),
+    Case("track: --marker is not JSON", [*TRACK, "-o", "t.csv", "--marker", "m.json", *Q], 2,
+         "not valid JSON", uses=("clip",), setup=_write("m.json", "{robots: alpha\n")),
+    Case("track: --marker lights at z = 30 (cm for m)",
+         [*TRACK, "-o", "t.csv", "--marker", "m.json", *Q], 2, "is not a height",
+         uses=("clip",), setup=_write("m.json", MARKER_CM)),
+    Case("track: --marker with --marker-height",
+         [*TRACK, "-o", "t.csv", "--marker", "m.json", "--marker-height", "0.3", *Q], 2,
+         "does not apply with --marker", uses=("clip",), setup=_write("m.json", MARKER)),
+    Case("track: --marker of a two-light robot on a one-LED clip",
+         [*TRACK, "-o", "t.csv", "--marker", "m.json", *Q], 2,
+         "no robot of the marker file was found", uses=("clip",),
+         setup=_write("m.json", MARKER)),
+    Case("track: -o is the marker file", [*TRACK, "-o", "m.json", "--marker", "m.json", *Q], 2,
+         uses=("clip",), setup=_write("m.json", MARKER)),
     Case("track: the video does not exist", ["track", "none.mp4", "--calib", "clip/camera.json",
                                              "-o", "t.csv", *Q], 2, "does not exist",
          uses=("clip",)),

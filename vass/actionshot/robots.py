@@ -119,10 +119,12 @@ def draw_robot_strobe(trail: np.ndarray, calibration: Calibration, height: float
 
     Parameters
     ----------
-    trail, calibration, height, path, track, background, title, style, white
+    trail, calibration, height, path, track
         As :func:`draw_robot_trails`.
     every
         Frames between two arrows of a robot.
+    background, title, style, white
+        As :func:`draw_robot_trails`.
     """
     check_target(path, "draw_robot_strobe")
     style = style or ActionShotStyle()
