@@ -81,13 +81,20 @@ def bandpass_centre(luma: np.ndarray, u: float, v: float, noise: float,
     axis = np.arange(2 * half + 1, dtype=np.float64)
     xx, yy = np.meshgrid(axis, axis)
     start_u, start_v = cu, cv = u - (iu - half), v - (iv - half)
+    size = 2 * half + 1
     for _ in range(max(1, iterations)):
-        mask = np.clip(radius + 0.5 - np.hypot(xx - cu, yy - cv), 0.0, 1.0)
-        weights = filtered * mask
+        # the disc's weights vanish beyond radius + 0.5 of the centre: sum over its box only
+        r0 = max(0, int(np.floor(cv - radius - 1.5)))
+        r1 = min(size, int(np.ceil(cv + radius + 1.5)) + 1)
+        c0 = max(0, int(np.floor(cu - radius - 1.5)))
+        c1 = min(size, int(np.ceil(cu + radius + 1.5)) + 1)
+        bx, by = xx[r0:r1, c0:c1], yy[r0:r1, c0:c1]
+        box_mask = np.clip(radius + 0.5 - np.hypot(bx - cu, by - cv), 0.0, 1.0)
+        weights = filtered[r0:r1, c0:c1] * box_mask
         flux = float(weights.sum())
         if not flux > 0:
             return None
-        nu, nv = float((weights * xx).sum() / flux), float((weights * yy).sum() / flux)
+        nu, nv = float((weights * bx).sum() / flux), float((weights * by).sum() / flux)
         step = np.hypot(nu - cu, nv - cv)
         cu, cv = nu, nv
         if step < tolerance:
@@ -95,6 +102,8 @@ def bandpass_centre(luma: np.ndarray, u: float, v: float, noise: float,
     if np.hypot(cu - start_u, cv - start_v) > radius:
         return None
     # the last step's mask and flux: the derivative at the fixed point
+    mask = np.zeros_like(filtered, dtype=np.float64)
+    mask[r0:r1, c0:c1] = box_mask
     active = (mask * (filtered > 0)).astype(np.float32)
     pixel_noise = np.where(raw >= saturation, 0.0, noise)
     sigmas = []
