@@ -201,6 +201,7 @@ class MarkerTracker:
         #: Earlier frames' lights resolved at an acquisition: ``(frame index, light, result)``;
         #: the caller takes them with :meth:`take_backfill`.
         self.backfill: list[tuple[int, int, LightResult]] = []
+        self._predicted: tuple[float, list[MotionState | None]] | None = None
 
     def take_backfill(self) -> list[tuple[int, int, LightResult]]:
         """The earlier frames resolved since the last call (and forget them)."""
@@ -218,10 +219,9 @@ class MarkerTracker:
         """Windows ``(u0, v0, u1, v1)`` around every tracked light's prediction, overlapping
         ones merged; None when the whole frame must be searched."""
         boxes = []
-        for light in self.lights:
-            if light.state is None:
+        for light, state in zip(self.lights, self._predictions(time), strict=True):
+            if state is None:
                 continue
-            state = predict(light.state, time, self.accel_px)
             radius = self._gate_radius(light, state) + self.config.window_margin_px
             if radius > max(self.frame_size):
                 return None
@@ -229,6 +229,15 @@ class MarkerTracker:
             boxes.append([int(np.floor(u - radius)), int(np.floor(v - radius)),
                           int(np.ceil(u + radius)) + 1, int(np.ceil(v + radius)) + 1])
         return _merge_boxes(boxes)
+
+    def _predictions(self, time: float) -> list[MotionState | None]:
+        """Every light's filter predicted to ``time`` (None for a light not tracked); the
+        search windows and the decision of one frame share them."""
+        if self._predicted is None or self._predicted[0] != time:
+            self._predicted = (time, [None if light.state is None else
+                                      predict(light.state, time, self.accel_px)
+                                      for light in self.lights])
+        return self._predicted[1]
 
     def _gate_radius(self, light: _LightState, state: MotionState) -> float:
         _, s = innovation(state, state.position[None, :], self.config.measurement_sigma_px)
@@ -243,10 +252,9 @@ class MarkerTracker:
         Returns one :class:`LightResult` per light, in marker order (robot by robot).
         """
         results = [LightResult(None, MISSING) for _ in self.lights]
-        predicted = {}
-        for k, light in enumerate(self.lights):
-            if light.state is not None:
-                predicted[k] = predict(light.state, time, self.accel_px)
+        predicted = {k: state for k, state in enumerate(self._predictions(time))
+                     if state is not None}
+        self._predicted = None  # the states change below
         self._predict_hidden(predicted, time)
         tracked = sorted(predicted)
         used: set[int] = set()
