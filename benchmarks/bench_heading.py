@@ -7,7 +7,9 @@ from the simulator's truth (``tests/helpers/sim_tracks.py``):
 - ``led``: one LED 54 mm from the log's point, 0.5 mm per axis (the lever arm is estimated);
 - ``marker 2.3 mrad``: a two-light marker, lights 0.25 m apart, each measured to 0.41 mm per
   axis: 2.3 mrad of heading noise per frame, 0.29 mm on the reference point;
-- ``marker 0.5 mrad``: the tracker's target for the heading, lights measured to 0.088 mm.
+- ``marker 0.5 mrad``: the tracker's target for the heading, lights measured to 0.088 mm;
+- ``marker 0.2 mrad``: what the marker tracker measures on rendered 2.7K footage (lights to
+  0.035 mm).
 
 Per run and track: the end drift's error (mm, |reported - true| of the vector) and its reported
 sigma; with a heading, the odometry's heading error at the end against the truth (mrad, with the
@@ -43,8 +45,10 @@ from vass.alignment import align  # noqa: E402
 from vass.alignment.validation import against_truth  # noqa: E402
 from vass.metrics import wrap_angle  # noqa: E402
 
-#: Heading noise per frame of the two marker cases (rad).
-HEADING_NOISES_RAD = (2.3e-3, 0.5e-3)
+#: Heading noise per frame of the marker cases (rad): 2.3 mrad (lights to 0.41 mm), the issue's
+#: 0.5 mrad target, and 0.2 mrad, what the marker tracker measured on rendered 2.7K footage
+#: (0.16-0.20 mrad RMS against the truth, ``benchmarks/bench_markers.py``).
+HEADING_NOISES_RAD = (2.3e-3, 0.5e-3, 0.2e-3)
 DRIFT_TARGET_MM = 2.0
 HEADING_TARGET_MRAD = 1.0
 
