@@ -53,7 +53,8 @@ class SceneOutcome:
 
 def run_scene_demo(folder: str | Path, scene: str = "two-robots", *, quick: bool = False,
                    seed: int = 0, progress: bool = False,
-                   say: Callable[[str], None] | None = None) -> SceneOutcome:
+                   say: Callable[[str], None] | None = None,
+                   duration: float | None = None) -> SceneOutcome:
     """Run the chain on a several-robot scene and write ``scene_report.md``.
 
     Parameters
@@ -70,6 +71,8 @@ def run_scene_demo(folder: str | Path, scene: str = "two-robots", *, quick: bool
         Progress bars on stderr.
     say
         Called with one line per finished stage.
+    duration
+        Seconds of the scene (overrides ``quick``; None: the scene's own, 75.4 s).
     """
     if scene not in SCENES:
         raise InputError(f"unknown scene {scene!r}; choose one of {', '.join(SCENES)}")
@@ -78,7 +81,8 @@ def run_scene_demo(folder: str | Path, scene: str = "two-robots", *, quick: bool
     outcome = SceneOutcome(out, scene)
     start = time.perf_counter()
     try:
-        _simulate(outcome, quick, seed, say)
+        _simulate(outcome, QUICK_SCENE_DURATION if quick and duration is None else duration,
+                  seed, say)
         _render(outcome, seed, progress, say)
         calibration = _calibrate(outcome, say)
         track = _track(outcome, calibration, progress, say)
@@ -109,11 +113,11 @@ def _cli(words: list[str]) -> None:
         raise InputError(f"'vass {' '.join(words)}' ended with status {status}")
 
 
-def _simulate(outcome: SceneOutcome, quick: bool, seed: int, say) -> None:
+def _simulate(outcome: SceneOutcome, duration: float | None, seed: int, say) -> None:
     words = ["simulate", "--scene", outcome.scene, "--seed", str(seed), "-o",
              str(outcome.folder / "scene"), "--quiet"]
-    if quick:
-        words += ["--duration", str(QUICK_SCENE_DURATION)]
+    if duration is not None:
+        words += ["--duration", str(duration)]
     _timed(outcome, "simulate", say, str(outcome.folder / "scene"), lambda: _cli(words))
     description = json.loads((outcome.folder / "scene" / "scene.json").read_text())
     outcome.numbers["scene"] = description
@@ -232,19 +236,28 @@ def _align(outcome: SceneOutcome, track: pd.DataFrame, say) -> None:
         truth = pd.read_csv(runs[log_name] / "truth.csv")
         checked = against_truth(result, truth, clock_offset_s=clock_offset)
         report = result.report
+        heading = report.get("odometry_heading_error") or {}
+        heading_error_mrad = None
+        if heading.get("end_rad") is not None:
+            from vass.metrics import wrap_angle
+
+            t_end = float(result.aligned["t_log"].iloc[-1])
+            log = result.log.table
+            true_end = float(wrap_angle(
+                np.interp(t_end, log["t"], log["theta"])
+                - np.interp(t_end, truth["t"], np.unwrap(truth["theta"]))))
+            heading_error_mrad = 1e3 * abs(heading["end_rad"] - true_end)
         per_robot[log_name] = {
             "track_robot": robot, "reliable": report.get("reliable"),
             "reliability_notes": list(report.get("reliability_notes", [])),
             "time_offset_error_ms": checked.get("time_offset_error_ms"),
             "ate_rmse_m": report.get("ate_rmse_m"),
             "drift_end_mm": checked.get("drift_end_mm"),
-            "heading": {k: v for k, v in report.items() if "heading" in k},
-            "heading_vs_truth": checked.get("odometry_heading_error_end_mrad"),
+            "odometry_heading_error_end_rad": heading.get("end_rad"),
+            "odometry_heading_error_end_sigma_rad": heading.get("end_sigma_rad"),
+            "heading_end_error_mrad": heading_error_mrad,
         }
-    outcome.numbers["identity"] = {
-        "pairs": assignment.pairs, "margin": assignment.margin,
-        "right": all(robot == log for robot, log in assignment.pairs.items())
-        or outcome.scene.endswith("twins")}
+    outcome.numbers["identity"] = {"pairs": assignment.pairs, "margin": assignment.margin}
     outcome.numbers["alignment"] = per_robot
 
 
@@ -257,8 +270,7 @@ def _strobe(outcome: SceneOutcome, calibration, track: pd.DataFrame) -> None:
     background = read_background(outcome.folder / "footage" / "grid.png",
                                  calibration.image_size)
     trail = np.full(tuple(reversed(calibration.image_size)), 16, np.uint8)
-    fps = outcome.numbers.get("render", {}).get("frames") or 0
-    every = 30 if fps else 30
+    every = 30  # frames: a second at 29.97 fps
     draw_robot_strobe(trail, calibration, height, outcome.folder / "strobe.png", track, every,
                       background, title=f"{outcome.scene}: every robot's pose each second "
                                         "(the camera's measurement)")
@@ -299,14 +311,18 @@ def _write_report(outcome: SceneOutcome) -> None:
     alignment = numbers.get("alignment", {})
     if alignment:
         lines += ["## Alignment with heading (per log)", "",
-                  "| log | reliable | offset error (ms) | ATE (mm) | end drift error (mm) |",
-                  "| --- | --- | --- | --- | --- |"]
+                  "| log | reliable | offset error (ms) | odometry ATE (mm) | end drift error "
+                  "(mm) | odometry heading error at the end (mrad) | its error (mrad) |",
+                  "| --- | --- | --- | --- | --- | --- | --- |"]
         for name, row in alignment.items():
             drift = row.get("drift_end_mm") or {}
             lines.append(f"| {name} | {row['reliable']} | "
                          f"{_fmt(row.get('time_offset_error_ms'), 1, 2)} | "
                          f"{_fmt(row.get('ate_rmse_m'), 1e3, 2)} | "
-                         f"{_fmt(drift.get('error'), 1, 2)} |")
+                         f"{_fmt(drift.get('error'), 1, 2)} | "
+                         f"{_fmt(row.get('odometry_heading_error_end_rad'), 1e3, 1)} ± "
+                         f"{_fmt(row.get('odometry_heading_error_end_sigma_rad'), 1e3, 2)} | "
+                         f"{_fmt(row.get('heading_end_error_mrad'), 1, 2)} |")
         lines.append("")
     lines += ["Stage times (s): " + ", ".join(f"{k} {v:.0f}" for k, v in
                                               outcome.seconds.items()), ""]
