@@ -20,8 +20,10 @@ the rows decoded so far and a :class:`TrackWarning`; an interrupted run raises
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import warnings
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -234,14 +236,8 @@ def track(video_path: str | Path, calibration: Calibration | str | Path, *,
     """
     opts = TrackOptions.from_keywords(**options)
     calib = _as_calibration(calibration)
-    with open_recording(video_path, stream=opts.stream, threads=opts.threads,
-                        single_file=opts.single_file) as source:
+    with _checked_recording(video_path, calib, opts) as (source, timing):
         info = source.info
-        if (info.width, info.height) != calib.intrinsics.size:
-            check_dark_room(video_path, opts.detection, stream=opts.stream)
-        calib.intrinsics.check_image_size(info.width, info.height, f"the video {source.path!r}")
-        _check_against_video(opts, calib, info)
-        timing = _timing(source, calib, video_path, opts)
         if opts.marker is not None:
             return _track_markers(source, calib, timing, opts, progress, recorder)[0]
         px_per_m = scale_px_per_m(calib, opts.marker_height)
@@ -344,6 +340,15 @@ def track_robots(video_path: str | Path, calibration: Calibration | str | Path,
     """
     opts = TrackOptions.from_keywords(marker=marker, **options)
     calib = _as_calibration(calibration)
+    with _checked_recording(video_path, calib, opts) as (source, timing):
+        return _track_markers(source, calib, timing, opts, progress, recorder)
+
+
+@contextlib.contextmanager
+def _checked_recording(video_path: str | Path, calib: Calibration, opts: TrackOptions
+                       ) -> Iterator[tuple[VideoSource | ChapteredSource, FrameTiming]]:
+    """The recording opened and checked against the calibration and the options (a lit or
+    foreign-size video refused before any work), with its frames' timing."""
     with open_recording(video_path, stream=opts.stream, threads=opts.threads,
                         single_file=opts.single_file) as source:
         info = source.info
@@ -351,8 +356,7 @@ def track_robots(video_path: str | Path, calibration: Calibration | str | Path,
             check_dark_room(video_path, opts.detection, stream=opts.stream)
         calib.intrinsics.check_image_size(info.width, info.height, f"the video {source.path!r}")
         _check_against_video(opts, calib, info)
-        timing = _timing(source, calib, video_path, opts)
-        return _track_markers(source, calib, timing, opts, progress, recorder)
+        yield source, _timing(source, calib, video_path, opts)
 
 
 def _track_markers(source: VideoSource | ChapteredSource, calib: Calibration,
