@@ -109,3 +109,33 @@ def test_an_output_holding_the_inputs_is_refused(tmp_path, footage, capsys):
                     f"a,{base}/footage/video.mp4,{base}/run/log.csv,{base}/footage/camera.json\n")
     assert main(["batch", str(path), "-o", str(tmp_path / "out"), "--quiet"]) == 2
     assert "is inside the campaign's output" in capsys.readouterr().err
+
+
+def _marker(path, robots):
+    path.write_text(json.dumps({"robots": [
+        {"name": name, "lights": [{"colour": front, "x": 0.125, "y": 0.0, "z": 0.3},
+                                  {"colour": "blue", "x": -0.125, "y": 0.0, "z": 0.3}]}
+        for name, front in robots]}), encoding="utf-8")
+    return path
+
+
+def test_a_marker_column_is_checked_with_the_row(tmp_path, footage):
+    one = _marker(tmp_path / "one.json", [("alpha", "red")])
+    two = _marker(tmp_path / "two.json", [("alpha", "red"), ("beta", "green")])
+    (tmp_path / "bad.json").write_text("{robots", encoding="utf-8")
+    path = _campaign(tmp_path, footage, [
+        f"a,{{v}},{{log}},{{cal}},x,{one},",
+        f"b,{{v}},{{log}},{{cal}},x,{two},",      # line 3: two robots, one log
+        f"c,{{v}},{{log}},{{cal}},x,{one},0.3",   # line 4: a height beside the marker
+        f"d,{{v}},{{log}},{{cal}},x,{tmp_path / 'bad.json'},",  # line 5: not JSON
+    ], header="name,video,log,calibration,label,marker,marker_height")
+    with pytest.raises(InputError) as info:
+        read_campaign(path)
+    message = str(info.value)
+    assert "line 2" not in message
+    assert "line 3 (b): marker file 'two.json' names 2 robots (alpha, beta)" in message
+    assert "line 4 (c): marker_height does not apply with a marker file" in message
+    assert "line 5 (d): marker: " in message and "not valid JSON" in message
+    good = _campaign(tmp_path, footage, [f"a,{{v}},{{log}},{{cal}},x,{one},"],
+                     header="name,video,log,calibration,label,marker,marker_height")
+    assert read_campaign(good).runs[0].marker == str(one.resolve())

@@ -141,6 +141,8 @@ def plan(campaign: Campaign, out: Path, options: RunOptions, *, retry_failed: bo
     batch_options = options.for_hash()
     for spec in campaign.runs:
         inputs = {"video": spec.video, "log": spec.log, "calibration": spec.calibration}
+        if spec.marker is not None:
+            inputs["marker"] = spec.marker
         hashes[spec.name] = run_hash(inputs, describe(spec), batch_options, fingerprint)
         record = _read_record(out / "runs" / spec.name / RUN_RECORD)
         if record is not None and record.get("hash") == hashes[spec.name] \

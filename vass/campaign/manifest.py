@@ -50,6 +50,9 @@ class RunSpec:
         Starting lens profile for a grid calibration (None: the default GoPro profile).
     marker_height
         Height of the LED above the floor (m).
+    marker
+        A marker file with the run's robot and its lights (absolute path), tracked with
+        :func:`vass.track_robots` (pose and heading); None: the single LED at ``marker_height``.
     topic
         Bag topic of the log (None: the bag's only pose topic).
     time_offset
@@ -68,6 +71,7 @@ class RunSpec:
     calibration_is_grid: bool = False
     camera: str | None = None
     marker_height: float = DEFAULT_MARKER_HEIGHT
+    marker: str | None = None
     topic: str | None = None
     time_offset: float | None = None
     labels: dict[str, str] = field(default_factory=dict)
@@ -203,9 +207,14 @@ def _row_spec(row: dict[str, str], line: int, base: Path, labels: tuple[str, ...
                             "the calibration is a calib.json; leave camera empty")
         else:
             camera = _camera(camera, base, problems)
+    marker = None
     if row.get("marker"):
-        problems.append("a multi-light marker file is not supported by this version's vass "
-                        "track; leave the marker column empty for a single LED")
+        marker = _existing(row["marker"], base, "marker", problems, folder_ok=False)
+        if marker is not None:
+            _check_marker(marker, problems)
+        if row.get("marker_height"):
+            problems.append("marker_height does not apply with a marker file (each light's "
+                            "height is its z there); leave one of them empty")
     height = _number(row.get("marker_height", ""), "marker_height", problems,
                      DEFAULT_MARKER_HEIGHT)
     if height is not None and not 0.0 <= height < 100.0:
@@ -216,8 +225,26 @@ def _row_spec(row: dict[str, str], line: int, base: Path, labels: tuple[str, ...
         return None
     return RunSpec(name=name, line=line, video=video, log=log, calibration=calibration,
                    calibration_is_grid=is_grid, camera=camera,
-                   marker_height=float(height), topic=row.get("topic") or None,
+                   marker_height=float(height), marker=marker,
+                   topic=row.get("topic") or None,
                    time_offset=offset, labels={c: row[c] for c in labels})
+
+
+def _check_marker(path: str, problems: list[str]) -> None:
+    """A campaign row aligns one log: its marker file must name one robot."""
+    from vass.markers import read_marker_file
+
+    try:
+        markers = read_marker_file(path)
+    except InputError as exc:
+        problems.append(f"marker: {exc}")
+        return
+    if len(markers.robots) != 1:
+        names = ", ".join(robot.name for robot in markers.robots)
+        problems.append(f"marker file {Path(path).name!r} names {len(markers.robots)} robots "
+                        f"({names}) but a row aligns one log: give each robot its own row with "
+                        "a marker file of that robot only (or align them together with vass "
+                        "align TRACK NAME=LOG ...)")
 
 
 def _check_name(name: str, problems: list[str]) -> None:
@@ -312,4 +339,5 @@ def _calibration_size(path: str, problems: list[str]) -> tuple[int, int] | None:
 def describe(spec: RunSpec) -> dict[str, Any]:
     """The row's options as plain values (for hashing and the run's record)."""
     return {"camera": spec.camera, "marker_height": spec.marker_height, "topic": spec.topic,
-            "time_offset": spec.time_offset, "calibration_is_grid": spec.calibration_is_grid}
+            "time_offset": spec.time_offset, "calibration_is_grid": spec.calibration_is_grid,
+            "marker": spec.marker is not None}

@@ -240,14 +240,21 @@ def _track_and_align(spec: RunSpec, calibration: str, folder: Path, options: Run
                      record: dict[str, Any]) -> None:
     from vass.alignment.align_log import align_files
     from vass.campaign.summary import headline
-    from vass.formats.track_csv import write_track_csv
-    from vass.tracking.track_video import TrackWarning, track
+    from vass.formats.track_csv import lights_path, write_lights_csv, write_track_csv
+    from vass.tracking.track_video import TrackWarning, track, track_robots
 
     counter = FrameCounter(spec.name)
     track_options = {**options.track, "marker_height": spec.marker_height}
+    lights = None
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", TrackWarning)
-        if _split(spec, options):
+        if spec.marker is not None:  # the robot's pose from its marker, in one pass
+            marker_options = {k: v for k, v in options.track.items()
+                              if k not in ("marker_height", "interpolate_gaps")}
+            table, lights = track_robots(spec.video, calibration, spec.marker,
+                                         recorder=counter, threads=options.decoder_threads,
+                                         **marker_options)
+        elif _split(spec, options):
             table = _track_in_chunks(spec, calibration, options, track_options)
             record["chunks"] = len(table.attrs["summary"]["chunks"])
             record["repaired_frames"] = sum(s["repaired_frames"]
@@ -262,6 +269,8 @@ def _track_and_align(spec: RunSpec, calibration: str, folder: Path, options: Run
     flags = table["flag"].value_counts()
     record["frames_ok"] = int(flags.get("ok", 0))
     write_track_csv(table, folder / "track.csv")
+    if lights is not None:
+        write_lights_csv(lights, lights_path(folder / "track.csv"))
     align_options = dict(options.align)
     if spec.topic is not None:
         align_options["topic"] = spec.topic

@@ -1,0 +1,40 @@
+"""A campaign row with a marker file: the robot's pose tracked from its lights, aligned with its
+heading, the heading figures in the summary."""
+
+from __future__ import annotations
+
+import json
+
+import pandas as pd
+import pytest
+
+import vass
+from vass.cli.main import main
+
+
+@pytest.mark.slow
+def test_a_marker_run_is_tracked_with_its_lights_and_aligned_with_its_heading(tmp_path):
+    scene, video = tmp_path / "scene", tmp_path / "footage" / "video.mp4"
+    assert main(["simulate", "--scene", "two-robots", "--duration", "6", "-o", str(scene),
+                 "--quiet"]) == 0
+    assert main(["render", str(scene), "-o", str(video), "--quiet"]) == 0
+    markers = json.loads((scene / "marker.json").read_text())
+    alpha = {"robots": [r for r in markers["robots"] if r["name"] == "alpha"]}
+    (tmp_path / "alpha.json").write_text(json.dumps(alpha))
+    campaign = tmp_path / "campaign.csv"
+    campaign.write_text("name,video,log,calibration,marker,robot\n"
+                        f"alpha,{video},{scene / 'alpha' / 'log.csv'},"
+                        f"{video.parent / 'camera.json'},{tmp_path / 'alpha.json'},alpha\n")
+    summary = vass.batch(campaign, tmp_path / "out", workers=1, figures=False, bag_format=None,
+                         report=False)
+    row = summary.iloc[0]
+    assert row["status"] == "ok", row.get("reason")
+    run = tmp_path / "out" / "runs" / "alpha"
+    track = pd.read_csv(run / "track.csv")
+    assert set(track["robot"]) == {"alpha"}  # beta's green and white lights are not alpha's
+    assert (track["heading_flag"] == "ok").mean() > 0.95
+    assert (run / "lights.csv").is_file()
+    report = json.loads((run / "alignment.json").read_text())
+    assert report["reliable"] is True, report["reliability_notes"]
+    assert "odometry_heading_error" in report
+    assert any("heading" in column for column in summary.columns)
