@@ -182,8 +182,9 @@ def _role(option: str) -> str:
                                                           f"--{option.replace('_', '-')}")
 
 
-def _check_paths(args: argparse.Namespace, background: str | None) -> None:
-    """No output over an input, no two outputs on one path (refused before any work)."""
+def _check_paths(args: argparse.Namespace, background: str | None, markers=None) -> None:
+    """No output over an input, no two outputs on one path (refused before any work);
+    ``markers``: the marker file read, whose robots name the TUM files."""
     from vass.formats.track_csv import sidecar_path
     from vass_base.atomic import check_writable_location, partial_path
     from vass_base.paths import check_outputs
@@ -193,7 +194,11 @@ def _check_paths(args: argparse.Namespace, background: str | None) -> None:
     inputs["the background image"] = background
     outputs = {"-o": args.output, "the track's description": sidecar_path(args.output),
                "the partial track of an interrupted run": partial_path(args.output),
-               "--action-shot": args.action_shot, "--strobe": args.strobe, "--tum": args.tum}
+               "--action-shot": args.action_shot, "--strobe": args.strobe}
+    if args.tum:
+        for robot, path in _tum_paths(args, markers).items():
+            outputs["--tum" if robot is None or len(markers.robots) == 1
+                    else f"--tum for {robot}"] = path
     if args.marker is not None:
         from vass.formats.track_csv import lights_path
 
@@ -240,15 +245,13 @@ def run(args: argparse.Namespace) -> int:
 
     _check_args(args)
     background_path = _background_path(args)
-    _check_paths(args, background_path)
-    calibration = Calibration.load(args.calib)
     markers = None
     if args.marker is not None:
         from vass.markers import read_marker_file
 
         markers = read_marker_file(args.marker)
-        if args.tum and len(markers.robots) > 1:
-            _check_robot_tums(args, markers)
+    _check_paths(args, background_path, markers)
+    calibration = Calibration.load(args.calib)
     shots = None
     recorder = None
     if args.action_shot or args.strobe:
@@ -336,17 +339,6 @@ def _tum_paths(args: argparse.Namespace, markers) -> dict[str | None, Path]:
     path = Path(args.tum)
     return {robot.name: path.with_name(f"{path.stem}.{robot.name}{path.suffix}")
             for robot in markers.robots}
-
-
-def _check_robot_tums(args: argparse.Namespace, markers) -> None:
-    from vass_base.atomic import check_writable_location
-    from vass_base.paths import check_outputs
-
-    paths = _tum_paths(args, markers)
-    check_outputs({"the video": args.video, "--calib": args.calib, "--marker": args.marker},
-                  {f"--tum for {name}": path for name, path in paths.items()})
-    for path in paths.values():
-        check_writable_location(path)
 
 
 def _track_on_workers(args: argparse.Namespace, calibration, options: dict):

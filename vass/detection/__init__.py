@@ -17,11 +17,13 @@ from vass.detection.spots import (
            DetectionConfig,
            FrameLevels,
            find_spots,
+           find_spots_around,
            find_spots_in_window,
            frame_levels,
 )
 from vass.detection.threshold import DarkLevel, auto_threshold, dark_level
 
 __all__ = ["CENTROID_METHODS", "DarkLevel", "DetectionConfig", "FrameLevels", "Spot",
-           "SpotPixels", "auto_threshold", "dark_level", "find_spots", "find_spots_in_window",
+           "SpotPixels", "auto_threshold", "dark_level", "find_spots", "find_spots_around",
+           "find_spots_in_window",
            "frame_levels", "gaussian_fit", "measure", "weighted_centroid"]

@@ -245,6 +245,33 @@ def find_spots_in_window(luma: np.ndarray, levels: FrameLevels, config: Detectio
     return spots, cut
 
 
+def find_spots_around(luma: np.ndarray, levels: FrameLevels, config: DetectionConfig,
+                      box: tuple[int, int, int, int]) -> tuple[list[Spot], bool]:
+    """Spots in ``box``, a spot that runs out of it measured again with room around it.
+
+    Parameters
+    ----------
+    luma, levels, config
+        As :func:`find_spots_in_window`.
+    box
+        ``(u0, v0, u1, v1)``, a search window around a prediction.
+
+    Returns
+    -------
+    spots : list of Spot
+        The spots found, brightest first.
+    cut : bool
+        True if a spot still runs out of the wider window (search the whole frame).
+    """
+    spots, cut = find_spots_in_window(luma, levels, config, box)
+    if not cut:
+        return spots, False
+    half = (box[2] - box[0]) // 2 + 2 * max(box[2] - box[0], 32)
+    cu, cv = (box[0] + box[2]) // 2, (box[1] + box[3]) // 2
+    return find_spots_in_window(luma, levels, config, (cu - half, cv - half, cu + half,
+                                                       cv + half))
+
+
 def find_spots(luma: np.ndarray, levels: FrameLevels, config: DetectionConfig,
                scratch: np.ndarray | None = None) -> tuple[list[Spot], bool]:
     """Spots anywhere in the frame.

@@ -29,7 +29,6 @@ Lengths in the configuration are metres on the lights' plane (see :class:`Tracke
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -134,8 +133,6 @@ class LightResult:
 
 @dataclass
 class _LightState:
-    robot: int
-    index: int
     kind: str
     body: np.ndarray  # (2,) body-frame x, y (m)
     height: float
@@ -188,11 +185,11 @@ class MarkerTracker:
         self.max_speed_px = config.max_speed * px_per_m
         self.lights: list[_LightState] = []
         self.robots: list[_RobotState] = []
-        for r, robot in enumerate(markers.robots):
+        for robot in markers.robots:
             indices = []
-            for j, light in enumerate(robot.lights):
+            for light in robot.lights:
                 indices.append(len(self.lights))
-                self.lights.append(_LightState(r, j, light.kind, np.array([light.x, light.y]),
+                self.lights.append(_LightState(light.kind, np.array([light.x, light.y]),
                                                light.z))
             self.robots.append(_RobotState(robot.name, indices))
         self.colours = tuple(sorted({light.colour for robot in markers.robots
@@ -573,18 +570,3 @@ def _merge_boxes(boxes: list[list[int]]) -> list[tuple[int, int, int, int]]:
                 break
     return [tuple(b) for b in boxes]
 
-
-def light_names(markers: MarkerSet) -> list[tuple[str, int, str]]:
-    """``(robot, light index, kind)`` of every light, in the tracker's order."""
-    return [(robot.name, j, light.kind) for robot in markers.robots
-            for j, light in enumerate(robot.lights)]
-
-
-def spacing(markers: MarkerSet) -> float:
-    """Smallest distance (m) between two lights of one robot."""
-    best = math.inf
-    for robot in markers.robots:
-        for i, a in enumerate(robot.lights):
-            for b in robot.lights[i + 1:]:
-                best = min(best, math.hypot(a.x - b.x, a.y - b.y))
-    return best

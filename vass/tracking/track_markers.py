@@ -27,13 +27,13 @@ import numpy as np
 import pandas as pd
 
 from calib.calibration import Calibration
-from vass.detection import Spot, find_spots, find_spots_in_window, frame_levels
+from vass.detection import Spot, find_spots, find_spots_around, frame_levels
 from vass.detection.chroma import HaloChroma, colour_of, halo_chroma
 from vass.markers.marker_file import MarkerSet
 from vass.markers.pose import HEADING_MISSING, pose_track
 from vass.tracking.flags import AMBIGUOUS, MISSING, OK
 from vass.tracking.frame_timing import FrameTiming
-from vass.tracking.marker_tracker import LightResult, LightSpot, MarkerTracker, light_names
+from vass.tracking.marker_tracker import LightResult, LightSpot, MarkerTracker
 from vass.tracking.metric import plane_jacobian, to_metres
 from vass.tracking.uncertainty import calibration_sigma, position_sigma
 from vass_base.progress import progress_bar
@@ -104,13 +104,7 @@ def track_marker_frames(source: Any, timing: FrameTiming, opts: Any, tracker: Ma
                     full = True
                 else:
                     for box in boxes:
-                        found, cut = find_spots_in_window(luma, levels, detection, box)
-                        if cut:
-                            pad = 2 * max(box[2] - box[0], 32)
-                            found, _ = find_spots_in_window(
-                                luma, levels, detection,
-                                (box[0] - pad, box[1] - pad, box[2] + pad, box[3] + pad))
-                        spots.extend(found)
+                        spots.extend(find_spots_around(luma, levels, detection, box)[0])
                     spots = _unique(spots)
             if full:
                 counts["full_frame_searches"] += 1
@@ -148,12 +142,11 @@ def marker_tables(rows: MarkerRows, markers: MarkerSet, calib: Calibration,
     """The per-robot track and the per-light detections (see module docs)."""
     n = len(rows.frame_time)
     frame_time = np.asarray(rows.frame_time, dtype=float)
-    names = light_names(markers)
     per_light = []
-    for k, (robot, index, _kind) in enumerate(names):
-        height = markers.robots[[r.name for r in markers.robots].index(robot)].lights[index].z
-        per_light.append(_light_table(rows, k, robot, index, height, frame_time, calib, timing,
-                                      pixel_sigma_floor))
+    for robot in markers.robots:  # the tracker's light order: robot by robot
+        for index, light in enumerate(robot.lights):
+            per_light.append(_light_table(rows, len(per_light), robot.name, index, light.z,
+                                          frame_time, calib, timing, pixel_sigma_floor))
     lights = (pd.concat(per_light, ignore_index=True) if per_light
               else pd.DataFrame(columns=LIGHT_COLUMNS))
     lights = lights.sort_values(["frame", "robot", "light"], kind="stable",

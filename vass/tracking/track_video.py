@@ -33,7 +33,7 @@ import pandas as pd
 
 from calib.calibration import Calibration
 from calib.marker import LED_HEIGHT_M
-from vass.detection import DetectionConfig, Spot, find_spots, find_spots_in_window, frame_levels
+from vass.detection import DetectionConfig, Spot, find_spots, find_spots_around, frame_levels
 from vass.markers.marker_file import MarkerSet, read_marker_file
 from vass.tracking.darkroom import check_dark_room, not_dark_message
 from vass.tracking.exposure import flag_partial_exposures_by_setting
@@ -469,14 +469,8 @@ def _track_frames(source: VideoSource | ChapteredSource, timing: FrameTiming,
             full = tracker.needs_full_frame(frame.index) or levels.lit
             spots: list[Spot] = []
             if not full:
-                box = tracker.search_box(time)
-                spots, cut = find_spots_in_window(luma, levels, detection, box)
-                if cut:  # a spot runs out of the window: measure it with room around it
-                    half = (box[2] - box[0]) // 2 + 2 * max(box[2] - box[0], 32)
-                    cu, cv = (box[0] + box[2]) // 2, (box[1] + box[3]) // 2
-                    spots, cut = find_spots_in_window(
-                        luma, levels, detection, (cu - half, cv - half, cu + half, cv + half))
-                    full = cut
+                spots, full = find_spots_around(luma, levels, detection,
+                                                tracker.search_box(time))
             if full:
                 counts["full_frame_searches"] += 1
                 spots, lit = find_spots(luma, levels, detection, scratch)
