@@ -9,53 +9,36 @@ for its own outcome.  ``VASS_RELIABILITY_TABLE=rows.jsonl`` records each case's 
 
 from __future__ import annotations
 
-import errno
 import json
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
-
-
-@dataclass
-class Case:
-    """One row of the matrix (see ``run_matrix_case`` in conftest.py for how it is checked)."""
-
-    id: str
-    argv: list[str]
-    status: int
-    message: str | None = None
-    creates: tuple[str, ...] = ()
-    uses: tuple[str, ...] = ("host",)
-    setup: Callable[[Path], None] | None = None
-    check: Callable[[Path, object], None] | None = None
-    patch: Callable[[object], None] | None = None
-    replaces: tuple[str, ...] = ()
-    doc: str = ""
-
+from helpers.matrix import (
+    ALIGN,
+    CALIBRATE,
+    MARKER,
+    MARKER_CM,
+    REPORT,
+    TRACK,
+    Case,
+    Q,
+    copy_file,
+    edit_csv,
+    full_disk,
+    in_turn,
+    read_report,
+    reliable,
+    write_text,
+)
 
 # --- inputs made in the workspace -----------------------------------------------------------
 
 
-def _edit_csv(source: str, target: str, edit: Callable[[pd.DataFrame], pd.DataFrame],
-              **to_csv) -> Callable[[Path], None]:
-    def setup(ws: Path) -> None:
-        edit(pd.read_csv(ws / source)).to_csv(ws / target, index=False, **to_csv)
-    return setup
-
-
 def _degrees(log: pd.DataFrame) -> pd.DataFrame:
     return log.assign(theta=np.degrees(log["theta"]))
-
-
-def _write(name: str, text: str) -> Callable[[Path], None]:
-    def setup(ws: Path) -> None:
-        (ws / name).parent.mkdir(parents=True, exist_ok=True)
-        (ws / name).write_text(text)
-    return setup
 
 
 def _beside_log(meta_text: str) -> Callable[[Path], None]:
@@ -90,20 +73,6 @@ def _text_in_x(track: pd.DataFrame) -> pd.DataFrame:
     return track
 
 
-def _copy(source: str, target: str) -> Callable[[Path], None]:
-    def setup(ws: Path) -> None:
-        (ws / target).parent.mkdir(parents=True, exist_ok=True)
-        (ws / target).write_bytes((ws / source).read_bytes())
-    return setup
-
-
-def _both(*steps: Callable[[Path], None]) -> Callable[[Path], None]:
-    def setup(ws: Path) -> None:
-        for step in steps:
-            step(ws)
-    return setup
-
-
 def _truncated_video(ws: Path) -> None:
     """The clip as a camera writes it (index first: "faststart"), cut off half-way."""
     import av
@@ -127,41 +96,7 @@ def _calib_with_string_size(ws: Path) -> None:
     (ws / "camera_str.json").write_text(json.dumps(data))
 
 
-def _full_disk(target: str, name: str) -> Callable[[object], None]:
-    """Make writes of ``name`` fail as on a full disk (ENOSPC), after part of the output."""
-    def patch(monkeypatch) -> None:
-        import importlib
-
-        module, attribute = target.rsplit(".", 1)
-        owner = importlib.import_module(module)
-        original = getattr(owner, attribute)
-
-        def failing(*args, **kwargs):
-            path = next((a for a in (*args, *kwargs.values()) if isinstance(a, (str, Path))),
-                        None)
-            if path is not None and name in str(path):
-                raise OSError(errno.ENOSPC, "No space left on device", str(path))
-            return original(*args, **kwargs)
-
-        monkeypatch.setattr(owner, attribute, failing)
-    return patch
-
-
 # --- checks of what a case left --------------------------------------------------------------
-
-
-def _report(ws: Path, folder: str = "rep") -> dict:
-    return json.loads((ws / folder / "alignment.json").read_text())
-
-
-def _reliable(expected: bool, note: str | None = None):
-    def check(ws: Path, result) -> None:
-        report = _report(ws)
-        assert report["reliable"] is expected, report["reliability_notes"]
-        if note:
-            assert any(note in n for n in report["reliability_notes"]), \
-                report["reliability_notes"]
-    return check
 
 
 def _degrees_aligns_as_radians(ws: Path, result) -> None:
@@ -169,7 +104,7 @@ def _degrees_aligns_as_radians(ws: Path, result) -> None:
     back lose ~1e-16 rad)."""
     from vass.alignment import align
 
-    report = _report(ws)
+    report = read_report(ws)
     right = align(ws / "host" / "track.csv", ws / "host" / "log.csv")
     assert report["reliable"] is True, report["reliability_notes"]
     assert abs(report["time_offset_s"] - right.time_offset_s) < 1e-6
@@ -178,7 +113,7 @@ def _degrees_aligns_as_radians(ws: Path, result) -> None:
 
 
 def _short_run_rpe_is_null(ws: Path, result) -> None:
-    report = _report(ws)
+    report = read_report(ws)
     assert report["rpe_rmse_m"] is None
 
 
@@ -209,22 +144,10 @@ def _stale_figures_removed(ws: Path, result) -> None:
 
 
 def _previous_report_intact(ws: Path, result) -> None:
-    assert _report(ws)["schema"] == "vass-alignment"
+    assert read_report(ws)["schema"] == "vass-alignment"
 
 
 # --- the cases --------------------------------------------------------------------------------
-
-TRACK = ["track", "clip/video.mp4", "--calib", "clip/camera.json"]
-ALIGN = ["align", "host/track.csv", "host/log.csv", "--no-figures", "--bag", "none"]
-CALIBRATE = ["calibrate", "grid/grid.png"]
-#: The files of a report folder written with --no-figures and --bag none.
-REPORT = ("rep/alignment.json", "rep/aligned.csv", "rep/camera.tum", "rep/log_aligned.tum")
-Q = ["--quiet"]
-#: A two-light marker file, and the same with the heights typed in cm.
-MARKER = json.dumps({"robots": [{"name": "alpha", "lights": [
-    {"colour": "red", "x": 0.125, "y": 0.0, "z": 0.3},
-    {"colour": "blue", "x": -0.125, "y": 0.0, "z": 0.3}]}]})
-MARKER_CM = MARKER.replace('"z": 0.3', '"z": 30')
 
 CASES = [
     # track
@@ -263,19 +186,19 @@ CASES = [
     Case("track: --tum and -o the same file", [*TRACK, "-o", "t.csv", "--tum", "t.csv", *Q], 2,
          "both 't.csv'", uses=("clip",)),
     Case("track: --marker is not JSON", [*TRACK, "-o", "t.csv", "--marker", "m.json", *Q], 2,
-         "not valid JSON", uses=("clip",), setup=_write("m.json", "{robots: alpha\n")),
+         "not valid JSON", uses=("clip",), setup=write_text("m.json", "{robots: alpha\n")),
     Case("track: --marker lights at z = 30 (cm for m)",
          [*TRACK, "-o", "t.csv", "--marker", "m.json", *Q], 2, "is not a height",
-         uses=("clip",), setup=_write("m.json", MARKER_CM)),
+         uses=("clip",), setup=write_text("m.json", MARKER_CM)),
     Case("track: --marker with --marker-height",
          [*TRACK, "-o", "t.csv", "--marker", "m.json", "--marker-height", "0.3", *Q], 2,
-         "does not apply with --marker", uses=("clip",), setup=_write("m.json", MARKER)),
+         "does not apply with --marker", uses=("clip",), setup=write_text("m.json", MARKER)),
     Case("track: --marker of a two-light robot on a one-LED clip",
          [*TRACK, "-o", "t.csv", "--marker", "m.json", *Q], 2,
          "no robot of the marker file was found", uses=("clip",),
-         setup=_write("m.json", MARKER)),
+         setup=write_text("m.json", MARKER)),
     Case("track: -o is the marker file", [*TRACK, "-o", "m.json", "--marker", "m.json", *Q], 2,
-         uses=("clip",), setup=_write("m.json", MARKER)),
+         uses=("clip",), setup=write_text("m.json", MARKER)),
     Case("track: the video does not exist", ["track", "none.mp4", "--calib", "clip/camera.json",
                                              "-o", "t.csv", *Q], 2, "does not exist",
          uses=("clip",)),
@@ -284,13 +207,13 @@ CASES = [
     Case("track: the video is a text file", ["track", "notes.mp4", "--calib",
                                              "clip/camera.json", "-o", "t.csv", *Q], 2,
          "cannot read 'notes.mp4' as a video", uses=("clip",),
-         setup=_write("notes.mp4", "not a video\n")),
+         setup=write_text("notes.mp4", "not a video\n")),
     Case("track: the calibration does not exist", ["track", "clip/video.mp4", "--calib",
                                                    "none.json", "-o", "t.csv", *Q], 2,
          "does not exist", uses=("clip",)),
     Case("track: the calibration is not JSON", ["track", "clip/video.mp4", "--calib", "bad.json",
                                                 "-o", "t.csv", *Q], 2, "not valid JSON",
-         uses=("clip",), setup=_write("bad.json", "{image_size: 2704x1520")),
+         uses=("clip",), setup=write_text("bad.json", "{image_size: 2704x1520")),
     Case("track: image_size written as \"2704x1520\"", ["track", "clip/video.mp4", "--calib",
                                                         "camera_str.json", "-o", "t.csv", *Q],
          2, "676x380 but the camera .* is 2704x1520", uses=("clip",),
@@ -307,7 +230,7 @@ CASES = [
     Case("track: --alignment not JSON (checked before tracking)",
          [*TRACK, "-o", "t.csv", "--action-shot", "shot.png", "--log", "short/log.csv",
           "--alignment", "bad.json", *Q], 2, "bad.json", uses=("clip", "short"),
-         setup=_write("bad.json", "{")),
+         setup=write_text("bad.json", "{")),
     Case("track: --alignment without --log", [*TRACK, "-o", "t.csv", "--alignment", "a.json",
                                               *Q], 2, "give --log too", uses=("clip",)),
     Case("track: the lit grid as the video", ["track", "clip/grid.png", "--calib",
@@ -321,7 +244,7 @@ CASES = [
          "max.frames", uses=("clip",)),
     Case("track: a full disk while writing track.csv", [*TRACK, "-o", "t.csv", *Q], 2,
          "No space left on device", uses=("clip",),
-         patch=_full_disk("vass.formats.track_csv.atomic_path", "t.csv")),
+         patch=full_disk("vass.formats.track_csv.atomic_path", "t.csv")),
     Case("track: the track of a clip where it was tracked before (re-run)",
          [*TRACK, "-o", "clip/track.csv", *Q], 0, replaces=("clip/track.csv", "clip/track.json"),
          uses=("clip",),
@@ -329,7 +252,7 @@ CASES = [
     # calibrate
     Case("calibrate: the photo is named calib.png (the figure's default name)",
          ["calibrate", "calib.png", *Q], 2, "diagnostic figure.*'calib.png' is the grid image",
-         uses=("grid",), setup=_copy("grid/grid.png", "calib.png")),
+         uses=("grid",), setup=copy_file("grid/grid.png", "calib.png")),
     Case("calibrate: -o is the grid image", [*CALIBRATE, "-o", "grid/grid.png", *Q], 2,
          "destroy an input", uses=("grid",)),
     Case("calibrate: -o calib.png collides with its figure", [*CALIBRATE, "-o", "calib.png",
@@ -354,29 +277,29 @@ CASES = [
          uses=("grid",), setup=lambda ws: (ws / "cut.png").write_bytes(
              (ws / "grid" / "grid.png").read_bytes()[:200_000])),
     Case("calibrate: a text file named .png", ["calibrate", "text.png", "-o", "c.json", *Q], 2,
-         "cannot read 'text.png' as an image", uses=("grid",), setup=_write("text.png", "hi")),
+         "cannot read 'text.png' as an image", uses=("grid",), setup=write_text("text.png", "hi")),
     Case("calibrate: the image does not exist", ["calibrate", "none.png", "-o", "c.json", *Q],
          2, "does not exist", uses=()),
     Case("calibrate: a full disk while writing calib.json", [*CALIBRATE, "-o", "c.json",
                                                              "--no-plot", *Q], 2,
          "No space left", uses=("grid",),
-         patch=_full_disk("calib.calibration.write_json_atomic", "c.json")),
+         patch=full_disk("calib.calibration.write_json_atomic", "c.json")),
     Case("calibrate: the lit grid", [*CALIBRATE, "-o", "c.json", "--camera-height", "3.0", *Q],
          0, creates=("c.json", "c.png"), uses=("grid",)),
     # align
     Case("align: a run's track and its log", [*ALIGN, "-o", "rep", *Q], 0,
-         creates=REPORT, check=_reliable(True)),
+         creates=REPORT, check=reliable(True)),
     Case("align: theta in degrees (detected, converted)",
          ["align", "host/track.csv", "host/deg.csv", "--no-figures", "--bag", "none", "-o", "rep",
           *Q], 0, "heading theta is in degrees",
-         setup=_edit_csv("host/log.csv", "host/deg.csv", _degrees),
+         setup=edit_csv("host/log.csv", "host/deg.csv", _degrees),
          creates=REPORT, check=_degrees_aligns_as_radians),
     Case("align: theta in degrees, --angle-units rad forced (unreliable)",
          ["align", "host/track.csv", "host/deg.csv", "--no-figures", "--bag", "none", "-o", "rep",
           "--angle-units", "rad", *Q], 0, "unreliable",
-         setup=_edit_csv("host/log.csv", "host/deg.csv", _degrees),
+         setup=edit_csv("host/log.csv", "host/deg.csv", _degrees),
          creates=REPORT,
-         check=_reliable(False, "heading does not follow")),
+         check=reliable(False, "heading does not follow")),
     Case("align: LOG TRACK (arguments swapped)", ["align", "host/log.csv", "host/track.csv",
                                                   "-o", "rep", *Q], 2,
          "looks like a robot log.*vass align TRACK LOG"),
@@ -384,14 +307,14 @@ CASES = [
          ["align", "host/track.csv", "pid/log.csv", "--no-figures", "--bag", "none", "-o",
           "rep", *Q], 0, "unreliable.*residual", uses=("host", "pid"),
          creates=REPORT,
-         check=_reliable(False, "times the camera's noise")),
+         check=reliable(False, "times the camera's noise")),
     Case("align: --min-overlap 0", [*ALIGN, "-o", "rep", "--min-overlap", "0", *Q], 2,
          "at least 1 s"),
     Case("align: --min-overlap inf", [*ALIGN, "-o", "rep", "--min-overlap", "inf", *Q], 2,
          "at least 1 s"),
     Case("align: a log clock 1000x too short", ["align", "host/track.csv", "ks.csv", "-o",
                                                 "rep", *Q], 2, "not in seconds",
-         setup=_edit_csv("host/log.csv", "ks.csv", lambda log: log.assign(t=log["t"] / 1000))),
+         setup=edit_csv("host/log.csv", "ks.csv", lambda log: log.assign(t=log["t"] / 1000))),
     Case("align: an invalid meta.json beside the log (not named by the user)",
          ["align", "host/track.csv", "other/log.csv", "--no-figures", "--bag", "none", "-o",
           "rep", *Q], 0, "ignored 'other/meta.json'", setup=_beside_log("{ not json"),
@@ -403,20 +326,20 @@ CASES = [
          creates=REPORT),
     Case("align: --meta names an invalid file", [*ALIGN, "-o", "rep", "--meta", "bad.json",
                                                  *Q], 2, "not valid JSON",
-         setup=_write("bad.json", "{")),
+         setup=write_text("bad.json", "{")),
     Case("align: the track is a folder", ["align", "host", "host/log.csv", "-o", "rep", *Q], 2,
          "is a folder"),
     Case("align: the track is a partial (interrupted) track",
          ["align", "host/track.partial.csv", "host/log.csv", "-o", "rep", *Q], 2,
          "partial result of an interrupted",
-         setup=_copy("host/track.csv", "host/track.partial.csv")),
+         setup=copy_file("host/track.csv", "host/track.partial.csv")),
     Case("align: a track whose track.json says it is partial",
          ["align", "host/track.csv", "host/log.csv", "-o", "rep", *Q], 2,
          "partial result of an interrupted",
-         setup=_write("host/track.json", '{"schema": "vass-track", "status": "partial"}')),
+         setup=write_text("host/track.json", '{"schema": "vass-track", "status": "partial"}')),
     Case("align: a text file named .mat", ["align", "host/track.csv", "fake.mat", "-o", "rep",
                                            *Q], 2, "not a readable MAT file",
-         setup=_write("fake.mat", "t,x,y\n" * 500)),
+         setup=write_text("fake.mat", "t,x,y\n" * 500)),
     Case("align: a MAT file with other variable names", ["align", "host/track.csv", "odd.mat",
                                                          "-o", "rep", *Q], 2,
          "holds the vectors px, py, time.*--columns", setup=_mat_other_names),
@@ -430,20 +353,20 @@ CASES = [
          uses=("short",), check=_short_run_rpe_is_null),
     Case("align: -o holds the log under a report name", ["align", "host/track.csv",
                                                          "rep/aligned.csv", "-o", "rep", *Q],
-         2, "report's aligned.csv.*is the log", setup=_copy("host/log.csv", "rep/aligned.csv")),
+         2, "report's aligned.csv.*is the log", setup=copy_file("host/log.csv", "rep/aligned.csv")),
     Case("align: a re-run with --no-figures removes the old figures",
          [*ALIGN, "-o", "rep", *Q], 0,
-         setup=_both(_write("rep/xy.png", "old"), _write("rep/errors.png", "old"),
-                     _write("rep/notes.txt", "mine")),
+         setup=in_turn(write_text("rep/xy.png", "old"), write_text("rep/errors.png", "old"),
+                     write_text("rep/notes.txt", "mine")),
          replaces=("rep/xy.png", "rep/errors.png"),
          creates=REPORT, check=_stale_figures_removed,
          doc="report folder replaced whole; the user's own notes.txt kept"),
     Case("align: a full disk while writing the report", [*ALIGN, "-o", "rep", *Q], 2,
-         "No space left", patch=_full_disk("vass.formats.write_aligned_csv", "aligned.csv"),
+         "No space left", patch=full_disk("vass.formats.write_aligned_csv", "aligned.csv"),
          doc="no folder at all: nothing half-written"),
     Case("align: a full disk over an earlier report", [*ALIGN, "-o", "old", *Q], 2,
-         "No space left", patch=_full_disk("vass.formats.write_aligned_csv", "aligned.csv"),
-         setup=_write("old/alignment.json", '{"schema": "vass-alignment"}'),
+         "No space left", patch=full_disk("vass.formats.write_aligned_csv", "aligned.csv"),
+         setup=write_text("old/alignment.json", '{"schema": "vass-alignment"}'),
          check=lambda ws, r: json.loads((ws / "old" / "alignment.json").read_text()),
          doc="the earlier report is left as it was"),
     Case("align: the ROS 2 bag keeps its name when copied",
@@ -453,14 +376,14 @@ CASES = [
     Case("align: a track whose x column holds text",
          ["align", "bad_track.csv", "host/log.csv", "-o", "rep", *Q], 2,
          "column x holds text \\('abc' in row 202\\)",
-         setup=_edit_csv("host/track.csv", "bad_track.csv", _text_in_x)),
+         setup=edit_csv("host/track.csv", "bad_track.csv", _text_in_x)),
     Case("align: a log with a repeated time", ["align", "host/track.csv", "rep_t.csv", "-o",
                                                "rep", *Q], 2, "duplicate times.*remove",
-         setup=_edit_csv("host/log.csv", "rep_t.csv", _repeat_row)),
+         setup=edit_csv("host/log.csv", "rep_t.csv", _repeat_row)),
     Case("align: a semicolon CSV with decimal commas (read as such)",
          ["align", "host/track.csv", "semicolon.csv", "--no-figures", "--bag", "none", "-o",
           "rep", *Q], 0, setup=_semicolons,
-         creates=REPORT, check=_reliable(True)),
+         creates=REPORT, check=reliable(True)),
     Case("align: --units mm on a log in metres", [*ALIGN, "-o", "rep", "--units", "mm", *Q], 2,
          "in metres already"),
     Case("align: a log with no pose topic in the bag", ["align", "host/track.csv", "strings",
