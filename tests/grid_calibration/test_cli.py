@@ -50,7 +50,7 @@ def test_image_to_calib_json_and_figure(capsys, tmp_path, small_grid, small_grid
     code, stdout, _ = _calibrate(capsys, small_grid_png, "--camera", small_profile, "-o", out,
                                  "--camera-height", camera.pose.height)
     assert code == 0
-    assert "intersections" in stdout and "calib.png" in stdout
+    assert "intersections" in stdout and "calib.residuals.png" in stdout
     cal = Calibration.load(out)
     fit = cal.fit
     for key in ("rms_px", "max_px", "rms_mm", "max_mm", "n_points", "n_rejected", "refined",
@@ -61,7 +61,7 @@ def test_image_to_calib_json_and_figure(capsys, tmp_path, small_grid, small_grid
     acc = accuracy_against_camera(cal, camera, lattice_floor_points(scene), LED_HEIGHT)
     # A 960x720 window holds ~70 intersections: the floor bound still holds.
     assert acc.floor_rms < 0.5e-3
-    png = cv2.imread(str(tmp_path / "calib.png"))
+    png = cv2.imread(str(tmp_path / "calib.residuals.png"))
     assert png is not None and png.shape[:2] == (1250, 1600)
 
 

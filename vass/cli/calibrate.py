@@ -85,7 +85,8 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                           "exceeds this (mm, default: 1.0, the project's target)")
     out = parser.add_argument_group("figure")
     out.add_argument("--plot", default=None, metavar="PNG",
-                     help="diagnostic figure (default: the output's name with .png)")
+                     help="diagnostic figure (default: the output's name with .residuals.png, "
+                          "e.g. calib.residuals.png)")
     out.add_argument("--no-plot", action="store_true", help="do not draw the figure")
     return parser
 
@@ -149,6 +150,6 @@ def _check_paths(args: argparse.Namespace, figure: str | None) -> None:
     figure_path = default_figure_path(Path(args.output)) if figure == "auto" else figure
     check_outputs({"the grid image or video": args.source, "--camera": camera},
                   {"-o": args.output,
-                   "the diagnostic figure" + (" (-o with .png; choose it with --plot)"
+                   "the diagnostic figure" + (" (-o with .residuals.png; choose it with --plot)"
                                               if figure == "auto" else " (--plot)"):
                    figure_path})

@@ -99,7 +99,7 @@ def _markdown(outcome, rows: list[dict[str, Any]], figure: Path | None) -> str:
             f"reprojection RMS {_fmt(cal.get('rms_px'), 3)} px; camera height measured by tape "
             f"{cal['measured_camera_height_m']:.3f} m (true {cal['true_camera_height_m']:.3f} m), "
             f"fitted {cal['fitted_camera_height_m']:.4f} m. Files: `calib/calib.json`, "
-            "`calib/calib.png`.",
+            "`calib/calib.residuals.png`.",
             "",
         ]
         for warning in cal.get("warnings") or []:

@@ -100,10 +100,16 @@ def resolve_camera(camera: str | Path | None, source: str | Path,
     return auto.entry, f"camera auto: {auto.entry} ({auto.reason})"
 
 
+#: The diagnostic figure's default name: ``calib.json`` -> ``calib.residuals.png`` beside it.  A
+#: plain ``.png`` would be the grid photo itself for ``vass calibrate grid.png -o grid.json``.
+FIGURE_SUFFIX = ".residuals.png"
+
+
 def default_figure_path(output: str | Path) -> Path:
-    """``calib.json`` -> ``calib.png`` beside it."""
+    """``calib.json`` -> ``calib.residuals.png`` beside it (see ``FIGURE_SUFFIX``)."""
     output = Path(output)
-    return output.with_suffix(".png") if output.suffix else output.with_name(output.name + ".png")
+    stem = output.stem if output.suffix else output.name
+    return output.with_name(stem + FIGURE_SUFFIX)
 
 
 def calibrate(image_or_video: str | Path | np.ndarray, spacing: float = 0.20,
