@@ -14,7 +14,7 @@ import base64
 import html
 import math
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import pandas as pd
@@ -87,7 +87,7 @@ def data_uri(png: str | os.PathLike[str]) -> str:
     return f"data:image/png;base64,{encoded}"
 
 
-def write_report(path: str | os.PathLike[str], *, title: str, summary: pd.DataFrame,
+def write_report_html(path: str | os.PathLike[str], *, title: str, summary: pd.DataFrame,
                  label_columns: Sequence[str], statistics: pd.DataFrame,
                  cycles: pd.DataFrame | None, figure: str | os.PathLike[str] | None,
                  runs_folder: str | os.PathLike[str], note: str = "") -> Path:
@@ -130,8 +130,8 @@ def write_report(path: str | os.PathLike[str], *, title: str, summary: pd.DataFr
     if not shown.empty:
         parts.append("<h2>Grouped statistics</h2><p class=\"note\">mean, sample sd, median and "
                      "the 95 % confidence interval of the mean (Student's t); every metric is "
-                     "in statistics.csv. Units: m, s.</p>")
-        parts.append(_table_html(shown, numeric_format="{:.6g}"))
+                     "in statistics.csv (in m and s there).</p>")
+        parts.append(_table_html(_in_display_units(shown), number=three_significant))
     parts.append("<h2>Campaign</h2>")
     parts.append(_campaign_html(summary, label_columns))
     parts.append("<h2>Runs</h2>")
@@ -140,20 +140,58 @@ def write_report(path: str | os.PathLike[str], *, title: str, summary: pd.DataFr
     return write_text_atomic("\n".join(parts), path)
 
 
+#: A metric's SI suffix -> (scale, the unit shown): lengths in mm, uncertainties of times in ms;
+#: other times (offsets, durations) stay in s.
+DISPLAY_UNITS = {"_m": (1000.0, "mm"), "_sigma_s": (1000.0, "ms"), "_s": (1.0, "s")}
+
+
+def three_significant(value: float) -> str:
+    """A figure as the page shows it: three significant digits (``0.339``, ``23.1``), whole
+    numbers from 1000 on (``2317``, not ``2.32e+03``)."""
+    if math.isfinite(value) and abs(value) >= 1000:
+        return f"{value:.0f}"
+    return f"{value:.3g}"
+
+
+def _display_unit(name: str) -> tuple[str, float, str] | None:
+    """``ate_rmse_m`` -> (``ate_rmse``, 1000, ``mm``); None for a unitless name."""
+    for suffix, (scale, unit) in DISPLAY_UNITS.items():
+        if name.endswith(suffix):
+            return name.removesuffix(suffix), scale, unit
+    return None
+
+
+def _in_display_units(statistics: pd.DataFrame) -> pd.DataFrame:
+    """The grouped statistics (one row per group and metric) with each metric's numbers in mm
+    or ms and the unit in its name."""
+    table = statistics.copy()
+    numbers = [c for c in table.columns
+               if c != "metric" and pd.api.types.is_float_dtype(table[c])]
+    for index, metric in table["metric"].items():
+        unit = _display_unit(str(metric))
+        if unit is None:
+            continue
+        base, scale, shown = unit
+        table.loc[index, numbers] = table.loc[index, numbers].astype(float) * scale
+        table.loc[index, "metric"] = f"{base} ({shown})"
+    return table
+
+
 def _e(value: object) -> str:
     return html.escape(str(value), quote=True)
 
 
-def _cell(value: object, fmt: str, scale: float | None = None) -> tuple[str, bool]:
+def _cell(value: object, number: Callable[[float], str],
+          scale: float | None = None) -> tuple[str, bool]:
     """Cell text and whether it is text (left-aligned)."""
     if value is None or (isinstance(value, float) and math.isnan(value)) or value is pd.NA:
         return "", False
     if isinstance(value, (int, float)) and not isinstance(value, bool):
-        return fmt.format(value * (scale or 1.0)), False
+        return number(value * (scale or 1.0)), False
     return str(value), True
 
 
-def _table_html(table: pd.DataFrame, numeric_format: str = "{:.4g}",
+def _table_html(table: pd.DataFrame, number: Callable[[float], str] = three_significant,
                 row_class: Sequence[str] | None = None,
                 scales: dict[str, float] | None = None,
                 headers: dict[str, str] | None = None) -> str:
@@ -164,7 +202,7 @@ def _table_html(table: pd.DataFrame, numeric_format: str = "{:.4g}",
     for i, (_, row) in enumerate(table.iterrows()):
         cells = []
         for column in table.columns:
-            text, is_text = _cell(row[column], numeric_format, scales.get(column))
+            text, is_text = _cell(row[column], number, scales.get(column))
             cells.append(f"<td class=\"text\">{_e(text)}</td>" if is_text else
                          f"<td>{_e(text)}</td>")
         css = f" class=\"{row_class[i]}\"" if row_class and row_class[i] else ""
@@ -176,7 +214,7 @@ def _table_html(table: pd.DataFrame, numeric_format: str = "{:.4g}",
 def _cycle_html(cycles: pd.DataFrame) -> str:
     scales = {c: 1000.0 for c in cycles.columns if c.endswith("_m")}
     headers = {c: c.replace("_m", " (mm)") for c in scales}
-    return _table_html(cycles, "{:.3g}", scales=scales, headers=headers)
+    return _table_html(cycles, scales=scales, headers=headers)
 
 
 def _campaign_html(summary: pd.DataFrame, label_columns: Sequence[str]) -> str:
@@ -190,8 +228,7 @@ def _campaign_html(summary: pd.DataFrame, label_columns: Sequence[str]) -> str:
                 scales[column] = scale
                 headers[column] = f"{column.removesuffix('_m').removesuffix('_s')} ({unit})"
     classes = ["failed" if s != "ok" else "" for s in summary["status"]]
-    return _table_html(summary[columns], "{:.4g}", row_class=classes, scales=scales,
-                       headers=headers)
+    return _table_html(summary[columns], row_class=classes, scales=scales, headers=headers)
 
 
 def _run_sections(summary: pd.DataFrame, runs: Path) -> list[str]:
@@ -207,6 +244,28 @@ def _run_sections(summary: pd.DataFrame, runs: Path) -> list[str]:
                        for p in images)
         if not figs:
             figs = "<p class=\"note\">no figures (figures were turned off)</p>"
-        parts.append(f"<details><summary>{_e(name)}</summary><div class=\"figs\">{figs}</div>"
-                     "</details>")
+        parts.append(f"<details><summary>{_e(name)}: {_e(_run_figures_line(row))}</summary>"
+                     f"<p class=\"note\">{_e(f'runs/{name}/')}</p>"
+                     f"<div class=\"figs\">{figs}</div></details>")
     return parts
+
+
+#: The figures a run's line shows, in order: summary column and its label.
+RUN_LINE = (("ate_rmse_m", "ATE"), ("rpe_rmse_m", "RPE"),
+            ("odometry_drift_end_m", "odometry drift at the end"),
+            ("time_offset_sigma_s", "time offset sigma"))
+
+
+def _run_figures_line(row: pd.Series) -> str:
+    """``ATE 1.23 mm, RPE 0.456 mm, ...`` from a summary row (the figures it has)."""
+    said = []
+    for column, label in RUN_LINE:
+        value = row.get(column)
+        unit = _display_unit(column)
+        if value is None or unit is None or not isinstance(value, (int, float)) \
+                or not math.isfinite(value):
+            continue
+        said.append(f"{label} {three_significant(value * unit[1])} {unit[2]}")
+    if row.get("reliable") is False or str(row.get("reliable")).lower() == "false":
+        said.append("unreliable")
+    return ", ".join(said) or "ok"

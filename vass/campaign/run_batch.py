@@ -190,7 +190,7 @@ def write_campaign_report(campaign: Campaign, out: Path, table: pd.DataFrame,
                           outcome: Outcome, seconds: float) -> None:
     """Write statistics.csv, controller_cycle.csv, figures/campaign.png and report.html."""
     from vass.campaign.figures import campaign_figure
-    from vass.campaign.report_html import write_report
+    from vass.campaign.report_html import write_report_html
     from vass.campaign.statistics import cycle_table, grouped_statistics, primary_label
     from vass_base.atomic import atomic_path
 
@@ -210,6 +210,6 @@ def write_campaign_report(campaign: Campaign, out: Path, table: pd.DataFrame,
     note = (f"{len(table)} runs: {ok} ok, {len(table) - ok} failed; this invocation did "
             f"{outcome.done + outcome.failed} and skipped {outcome.skipped} unchanged "
             f"({seconds:.1f} s). Campaign file: {campaign.path.name}.")
-    write_report(out / "report.html", title=f"vass campaign {campaign.path.stem}",
-                 summary=table, label_columns=campaign.label_columns, statistics=statistics,
-                 cycles=cycles, figure=figure, runs_folder=out / "runs", note=note)
+    write_report_html(out / "report.html", title=f"vass campaign: {campaign.path.name}",
+                      summary=table, label_columns=campaign.label_columns, statistics=statistics,
+                      cycles=cycles, figure=figure, runs_folder=out / "runs", note=note)
