@@ -104,33 +104,39 @@ def _timed(outcome: SceneOutcome, stage: str, say: Callable[[str], None], what: 
     return value
 
 
-def _cli(words: list[str]) -> None:
-    """Run a vass command as a user would; a non-zero status is the demo's error."""
-    from vass.cli.main import main
-
-    status = main(words)
-    if status != 0:
-        raise InputError(f"'vass {' '.join(words)}' ended with status {status}")
-
-
 def _simulate(outcome: SceneOutcome, duration: float | None, seed: int, say) -> None:
-    words = ["simulate", "--scene", outcome.scene, "--seed", str(seed), "-o",
-             str(outcome.folder / "scene"), "--quiet"]
-    if duration is not None:
-        words += ["--duration", str(duration)]
-    _timed(outcome, "simulate", say, str(outcome.folder / "scene"), lambda: _cli(words))
-    description = json.loads((outcome.folder / "scene" / "scene.json").read_text())
-    outcome.numbers["scene"] = description
+    """The scene as ``vass simulate --scene NAME --seed SEED`` makes it (its defaults)."""
+    from sim.scene import make_scene, simulate_scene, write_scene
+
+    folder = outcome.folder / "scene"
+
+    def work():
+        scene = make_scene(outcome.scene, seed=seed)
+        result = simulate_scene(scene, duration=duration)
+        write_scene(result, folder, options={"duration": duration, "seed": seed})
+
+    _timed(outcome, "simulate", say, str(folder), work)
+    outcome.numbers["scene"] = json.loads((folder / "scene.json").read_text())
 
 
 def _render(outcome: SceneOutcome, seed: int, progress: bool, say) -> None:
+    """The scene's footage as ``vass render SCENE --seed SEED`` films it (the default camera,
+    clock, lights, floor and encoder)."""
+    from sim.render.footage import RenderOptions
+    from sim.render.grid import GridScene
+    from sim.render.placement import default_camera
+    from sim.render.scene_footage import render_scene
+
     video = outcome.folder / "footage" / "video.mp4"
-    words = ["render", str(outcome.folder / "scene"), "-o", str(video), "--seed", str(seed)]
-    if not progress:
-        words.append("--quiet")
-    _timed(outcome, "render", say, str(video), lambda: _cli(words))
+    options = RenderOptions(floor=GridScene(seed=seed), seed=seed)
+
+    def work():
+        return render_scene(outcome.folder / "scene", video, default_camera(), options,
+                            progress=progress, extra={"seed": seed})
+
+    rendered = _timed(outcome, "render", say, str(video), work)
     record = json.loads((video.parent / "render.json").read_text())
-    outcome.numbers["render"] = {"frames": record.get("frames"),
+    outcome.numbers["render"] = {"frames": rendered.frames,
                                  "render_fps": record.get("render_fps"),
                                  "clock_offset_s": record.get("clock_offset_s")}
 
