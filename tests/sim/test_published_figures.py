@@ -1,4 +1,4 @@
-"""The simulator's figures in README.md and docs/simulator.md are the runs' own numbers: each is
+"""The simulator's figures in docs/results.md and docs/simulator.md are the runs' own numbers: each is
 checked against the same runs (paper scenario, seed 0) to the digits it is printed with -- a
 printed 5.46 s must be within 0.005 s of the run's settling time."""
 
@@ -13,7 +13,7 @@ ROOT = Path(__file__).resolve().parents[2]
 ORDER = ("host", "st", "pid")
 
 #: Table rows (label as printed, up to its first parenthesis) -> (metric key, scale to the unit).
-README_ROWS = {
+RESULTS_ROWS = {
     "settling, cycle 1": ("settle_log_s_1", 1.0),
     "settling after the centre shift": ("settle_log_s_3", 1.0),
     "RMS error, cycle 2 after its first 5 s": ("rms_cycle2_log_m", 1e3),
@@ -53,7 +53,7 @@ def _close_to_printed(value: float, printed: str) -> bool:
     return abs(value - float(number)) <= 0.5 * 10.0 ** -decimals + 1e-12
 
 
-@pytest.mark.parametrize(("document", "rows"), [("README.md", README_ROWS),
+@pytest.mark.parametrize(("document", "rows"), [("docs/results.md", RESULTS_ROWS),
                                                 ("docs/simulator.md", DOCS_ROWS)])
 def test_the_tables_are_the_runs_numbers(paper_runs, document, rows):
     table = _table(ROOT / document, "settling, cycle 1")
@@ -64,9 +64,9 @@ def test_the_tables_are_the_runs_numbers(paper_runs, document, rows):
             assert _close_to_printed(value, printed), (document, label, name, value, printed)
 
 
-def test_the_notes_below_the_readme_table(paper_runs):
+def test_the_notes_below_the_results_table(paper_runs):
     m = {key: metrics for key, (_, metrics) in paper_runs.items()}
-    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    text = (ROOT / "docs" / "results.md").read_text(encoding="utf-8")
     ratio = m[("pid", "default")]["rms_cycle2_log_m"] / m[("st", "default")]["rms_cycle2_log_m"]
     assert "(8.6x ST's RMS)" in text and _close_to_printed(ratio, "8.6")
     off = ("host", "off"), ("st", "off"), ("pid", "off")
