@@ -1,6 +1,6 @@
-"""The simulator's figures in docs/results.md and docs/simulator.md are the runs' own numbers: each is
-checked against the same runs (paper scenario, seed 0) to the digits it is printed with -- a
-printed 5.46 s must be within 0.005 s of the run's settling time."""
+"""The simulator's figures in docs/results.md and docs/simulator.md are the runs' own numbers:
+each is checked against the same runs (paper scenario, seed 0) to the digits it is printed with
+-- a printed 5.46 s must be within 0.005 s of the run's settling time."""
 
 from __future__ import annotations
 

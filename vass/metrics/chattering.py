@@ -3,7 +3,8 @@
 The one definition of both numbers, used by ``alignment.json`` (:func:`chattering`) and by the
 simulator's run metrics and Monte Carlo tables (:mod:`sim.metrics`, :mod:`sim.montecarlo`), so
 that the published "v_r power above 5 Hz" (docs/results.md) and the report's
-``power_share_above_cutoff`` are the same measurement.  Both are per second of signal, so runs of different lengths compare:
+``power_share_above_cutoff`` are the same measurement.  Both are per second of signal, so runs
+of different lengths compare:
 
 - total variation per second, ``sum |u[k+1] - u[k]| / (t[-1] - t[0])`` (units/s): a smooth
   command that changes by the same amount scores the same whatever its sampling; a chattering
