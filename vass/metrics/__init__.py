@@ -4,8 +4,8 @@ odometry drift, tracking error camera vs logged, chattering of commands.
 No I/O; the alignment pipeline composes them into alignment.json.
 """
 
+from sim.chattering import chattering, high_frequency_share, total_variation_rate
 from vass.metrics.ate import error_statistics
-from vass.metrics.chattering import chattering, high_frequency_share, total_variation_rate
 from vass.metrics.drift import drift_series, end_value
 from vass.metrics.heading import (
     heading_error_statistics,

@@ -17,7 +17,8 @@ of different lengths compare:
   over the whole span resolves the circle's 0.04 Hz from the chattering's 5-50 Hz.
 
 Samples that are not finite are dropped; irregular stamps (a real robot's log) are resampled
-onto their median step first.  Pure numpy: :mod:`sim` imports this module (architecture.md).
+onto their median step first.  Pure numpy; it lives in :mod:`sim`, the lower layer, and
+:mod:`vass.metrics` re-exports it (docs/architecture.md).
 """
 
 from __future__ import annotations
