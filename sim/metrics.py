@@ -11,7 +11,7 @@ settling time
 settled window
     The second half of a phase (12.6 s of the paper's 25.1 s cycles), used for chattering.
 total variation per second, high-frequency share
-    Over the settled window, by the one definition of both in :mod:`sim.chattering`
+    Over the settled window, by the one definition of both in :mod:`vass_base.chattering`
     (the alignment report's too): sum |u[k+1] - u[k]| per second, and the share of the linearly
     detrended, Hann-windowed command's power above 5 Hz (motion at the circle's 0.04 Hz has none;
     sampling, delay and switching put it there).
@@ -23,7 +23,7 @@ import math
 
 import numpy as np
 
-from sim.chattering import (
+from vass_base.chattering import (
     CHATTERING_CUTOFF_HZ,
     high_frequency_share,
     total_variation_rate,

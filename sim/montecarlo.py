@@ -17,13 +17,13 @@ import pandas as pd
 
 from calib.marker import LED_HEIGHT_M
 from sim.api import build_config
-from sim.chattering import total_variation_rate
 from sim.control import make_controller
 from sim.loop import run_batch
 from sim.meta import build_meta
 from sim.metrics import SETTLE_HOLD_S, SETTLE_TOL_M, settling_time
 from sim.model.parameters import PARAMETER_NAMES, draw_in_box
 from sim.scenario import make_scenario, with_duration
+from vass_base.chattering import total_variation_rate
 from vass_base.errors import InputError
 
 

@@ -4,7 +4,6 @@ odometry drift, tracking error camera vs logged, chattering of commands.
 No I/O; the alignment pipeline composes them into alignment.json.
 """
 
-from sim.chattering import chattering, high_frequency_share, total_variation_rate
 from vass.metrics.ate import error_statistics
 from vass.metrics.drift import drift_series, end_value
 from vass.metrics.heading import (
@@ -18,6 +17,7 @@ from vass.metrics.heading import (
 )
 from vass.metrics.rpe import relative_errors, rpe_statistics, travelled_distance, window_pairs
 from vass.metrics.tracking import compare_tracking, tracking_errors
+from vass_base.chattering import chattering, high_frequency_share, total_variation_rate
 
 __all__ = ["chattering", "compare_tracking", "drift_series", "end_value", "error_statistics",
            "heading_error_statistics", "heading_offset", "high_frequency_share",

@@ -17,8 +17,9 @@ of different lengths compare:
   over the whole span resolves the circle's 0.04 Hz from the chattering's 5-50 Hz.
 
 Samples that are not finite are dropped; irregular stamps (a real robot's log) are resampled
-onto their median step first.  Pure numpy; it lives in :mod:`sim`, the lower layer, and
-:mod:`vass.metrics` re-exports it (docs/architecture.md).
+onto their median step first.  Pure numpy.  It lives in the base package because both the
+simulator and vass's metrics use it, and ``vass`` may not import ``sim`` (nor ``sim`` ``vass``)
+outside the commands; :mod:`vass.metrics` re-exports it (docs/architecture.md).
 """
 
 from __future__ import annotations
