@@ -16,7 +16,6 @@ import ``vass``) read marker files.
 
 from __future__ import annotations
 
-import json
 import math
 import os
 from dataclasses import dataclass
@@ -24,6 +23,8 @@ from pathlib import Path
 from typing import Any
 
 from vass_base.errors import InputError
+from vass_base.json_input import is_number, parse_json
+from vass_base.paths import check_name
 
 COLOURS = ("red", "green", "blue", "white")
 SIZES = ("large", "small")
@@ -32,6 +33,13 @@ SIZES = ("large", "small")
 MIN_LIGHT_SPACING_M = 0.05
 #: Highest a light may sit above the floor (m): a robot's mast, not a camera's height.
 MAX_LIGHT_HEIGHT_M = 2.0
+#: Farthest a light may sit from its robot's reference point, along x or y (m): a lab robot
+#: is under a metre long; beyond 2 m a length was typed in cm or mm.
+MAX_LIGHT_OFFSET_M = 2.0
+#: Most robots one marker file may name.  A 3 m x 2 m view holds about 24 robots of 0.5 m, and
+#: tracking, the look-alike search and ``vass align NAME=LOG`` (every robot against every log)
+#: grow with the count; a file of thousands is a generated mistake, refused before any work.
+MAX_ROBOTS = 64
 
 
 @dataclass(frozen=True)
@@ -120,16 +128,14 @@ def read_marker_file(path: str | os.PathLike[str]) -> MarkerSet:
     path = Path(path)
     source = f"marker file {str(path)!r}"
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
+        text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise InputError(f"{source} does not exist") from None
     except IsADirectoryError:
         raise InputError(f"{source} is a folder; give the marker.json") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(f"cannot read {source}: {exc}") from None
-    except json.JSONDecodeError as exc:
-        raise InputError(f"{source} is not valid JSON (line {exc.lineno}: {exc.msg})") from None
-    return marker_set_from_dict(data, source)
+    return marker_set_from_dict(parse_json(text, source), source)
 
 
 def marker_set_from_dict(data: Any, source: str = "the marker file") -> MarkerSet:
@@ -145,32 +151,44 @@ def marker_set_from_dict(data: Any, source: str = "the marker file") -> MarkerSe
     Raises
     ------
     InputError
-        No robots; a robot without a name, with a repeated name or without lights; a light
-        without a colour or size (or with both, or an unknown one), with a non-finite or
-        negative-height position, two lights of one robot of the same kind (they could not be
-        told apart) or closer than :data:`MIN_LIGHT_SPACING_M`.
+        No robots, or more than :data:`MAX_ROBOTS`; a robot without a name, with a name that
+        cannot be a file name (:func:`vass_base.paths.check_name`: its TUM export is named by
+        it), with a repeated name or without lights; a light without a colour or size (or with
+        both, or an unknown one), with a position that is not three JSON numbers, beyond
+        :data:`MAX_LIGHT_OFFSET_M` or off the heights 0 to :data:`MAX_LIGHT_HEIGHT_M`; two
+        lights of one robot of the same kind (they could not be told apart) or closer than
+        :data:`MIN_LIGHT_SPACING_M`; a robot of one light away from its reference point (see
+        :func:`_check_one_light`).
     """
     robots = data.get("robots") if isinstance(data, dict) else None
     if not isinstance(robots, list) or not robots:
         raise InputError(f"{source} has no 'robots' list; write "
                          '{"robots": [{"name": ..., "lights": [...]}]}')
+    if len(robots) > MAX_ROBOTS:
+        raise InputError(f"{source} names {len(robots)} robots; vass tracks at most "
+                         f"{MAX_ROBOTS} in one video: split the file (one per group of robots "
+                         "in view)")
     out = []
     names: set[str] = set()
     for i, robot in enumerate(robots):
         where = f"{source}: robot {i + 1}"
-        if not isinstance(robot, dict) or not isinstance(robot.get("name"), str) \
-                or not robot["name"].strip():
+        if not isinstance(robot, dict) or robot.get("name") in (None, ""):
             raise InputError(f"{where} has no name")
-        name = robot["name"].strip()
+        name = check_name(robot["name"], f"{where}: the name")
         if name in names:
             raise InputError(f"{source}: two robots are named {name!r}; give each its own name")
         names.add(name)
         lights = robot.get("lights")
         if not isinstance(lights, list) or not lights:
             raise InputError(f"{where} ({name}) has no lights")
+        if len(lights) > len(COLOURS) + len(SIZES):
+            raise InputError(f"{where} ({name}) has {len(lights)} lights, more than there are "
+                             f"kinds to tell them apart ({', '.join(COLOURS)}, "
+                             f"{', '.join(SIZES)})")
         parsed = tuple(_light(item, f"{where} ({name}) light {j + 1}")
                        for j, item in enumerate(lights))
         _check_lights_apart(parsed, f"{where} ({name})")
+        _check_one_light(parsed, f"{where} ({name})")
         out.append(RobotMarker(name, parsed))
     return MarkerSet(tuple(out))
 
@@ -186,16 +204,48 @@ def _light(item: Any, where: str) -> Light:
         raise InputError(f"{where}: colour {colour!r} is not one of {', '.join(COLOURS)}")
     if size is not None and size not in SIZES:
         raise InputError(f"{where}: size {size!r} is not one of {', '.join(SIZES)}")
+    values = [item.get(k) for k in ("x", "y", "z")]
+    if not all(is_number(v) for v in values):
+        shown = ", ".join(f"{k} = {json_value(v)}" for k, v in zip("xyz", values, strict=True))
+        raise InputError(f"{where} needs numbers x, y, z (m, robot frame), got {shown}")
     try:
-        x, y, z = (float(item[k]) for k in ("x", "y", "z"))
-    except (KeyError, TypeError, ValueError):
-        raise InputError(f"{where} needs numbers x, y, z (m, robot frame)") from None
+        x, y, z = (float(v) for v in values)
+    except OverflowError:
+        raise InputError(f"{where}: x, y, z must be finite (m)") from None
     if not all(math.isfinite(v) for v in (x, y, z)):
         raise InputError(f"{where}: x, y, z must be finite (m)")
+    if max(abs(x), abs(y)) > MAX_LIGHT_OFFSET_M:
+        raise InputError(f"{where}: x = {x:g}, y = {y:g} m is more than "
+                         f"{MAX_LIGHT_OFFSET_M:g} m from the robot's point; lengths are in "
+                         "metres (12.5 cm is 0.125)")
     if not 0.0 <= z <= MAX_LIGHT_HEIGHT_M:
         raise InputError(f"{where}: z = {z:g} m is not a height above the floor (0 to "
                          f"{MAX_LIGHT_HEIGHT_M:g} m; 30 cm is 0.30)")
     return Light(x, y, z, colour, size)
+
+
+def json_value(value: Any) -> str:
+    """A JSON value as the file spells it, short (for messages)."""
+    import json
+
+    text = json.dumps(value) if value is not None else "missing"
+    return text if len(text) <= 20 else text[:17] + "..."
+
+
+def _check_one_light(lights: tuple[Light, ...], where: str) -> None:
+    """A robot of one light: the camera sees a point and no heading, so an offset of the light
+    from the robot's reference point cannot be turned into the robot's position.  Refused
+    unless the light is at the point (x = y = 0), where its path is the robot's; a light
+    elsewhere is tracked as a single LED instead, whose offset ``vass align`` fits from the
+    log as the lever arm."""
+    if len(lights) != 1 or (lights[0].x == 0.0 and lights[0].y == 0.0):
+        return
+    light = lights[0]
+    raise InputError(f"{where} has one light, at x = {light.x:g}, y = {light.y:g} m from its "
+                     "reference point: one light gives no heading, so that offset cannot be "
+                     "applied; give it a second light, or put x = y = 0 (the track is then the "
+                     "light's path, and vass align fits its offset from the log as the lever "
+                     "arm)")
 
 
 def _check_lights_apart(lights: tuple[Light, ...], where: str) -> None:

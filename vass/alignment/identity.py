@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -42,25 +42,31 @@ class LogAssignment:
         The smallest runner-up / assigned cost ratio over the robots (inf with one log).
     results
         The alignment of each assigned pair, by log name.
+    relabelled
+        Track robot -> log name, for each robot that was given a log named after another
+        robot of the track (and the markers are not look-alikes): the logs' labels were the
+        wrong way round, and the motion re-paired them.
     """
 
     pairs: dict[str, str]
     cost: pd.DataFrame
     margin: float
     results: dict[str, Any]
+    relabelled: dict[str, str] = field(default_factory=dict)
 
     def to_json(self) -> dict[str, Any]:
         """``assignment.json``: the pairs, the cost matrix and the margin (null for inf)."""
         from vass_base.atomic import json_safe
 
         return json_safe({"pairs": self.pairs, "margin": self.margin,
-                          "min_margin": MIN_MARGIN,
+                          "min_margin": MIN_MARGIN, "relabelled": self.relabelled,
                           "cost": {robot: dict(row) for robot, row in self.cost.iterrows()},
                           "cost_meaning": "the joint fit's robust residual over the camera's "
                                           "noise (about 1: the right log)"})
 
 
-def assign_logs(track: Any, logs: Mapping[str, Any], **options: Any) -> LogAssignment:
+def assign_logs(track: Any, logs: Mapping[str, Any], *, look_alike: bool | None = None,
+                **options: Any) -> LogAssignment:
     """Match each robot of a track to the log that describes its motion.
 
     Parameters
@@ -68,7 +74,14 @@ def assign_logs(track: Any, logs: Mapping[str, Any], **options: Any) -> LogAssig
     track
         ``track.csv`` path or DataFrame with a ``robot`` column (or one robot).
     logs
-        Log name -> log (anything :func:`vass.align` takes); at least as many logs as robots.
+        Log name -> log (anything :func:`vass.align` takes); at least as many logs as robots,
+        each a different log.
+    look_alike
+        Whether the robots carry look-alike markers (``track.json``'s
+        ``marker.identical_markers``), so that the track's names are the tracker's guesses;
+        None when unknown.  Unless True, a robot given the log named after another robot of
+        the track is said (a :class:`~vass_base.errors.VassWarning` and a note in that
+        alignment's report: ``warnings`` and ``assignment``).
     **options
         Options of :func:`vass.align` (the same for every pair).
 
@@ -80,13 +93,14 @@ def assign_logs(track: Any, logs: Mapping[str, Any], **options: Any) -> LogAssig
     Raises
     ------
     InputError
-        Fewer logs than robots, a robot no log matches, or an ambiguous assignment (margin
-        below :data:`MIN_MARGIN`).
+        Fewer logs than robots, one log given twice, a robot no log matches, or an ambiguous
+        assignment (margin below :data:`MIN_MARGIN`).
     """
     from scipy.optimize import linear_sum_assignment
 
     from vass.alignment.align_log import align
 
+    _check_distinct(logs)
     table = track if isinstance(track, pd.DataFrame) else pd.read_csv(track)
     robots = track_robots(table) or [None]
     if len(logs) < len(robots):
@@ -120,9 +134,49 @@ def assign_logs(track: Any, logs: Mapping[str, Any], **options: Any) -> LogAssig
                          f"{margin:.2f}x worse than the assigned log (at least {MIN_MARGIN:g}x "
                          "needed); give each robot's log by name, or markers of different "
                          "colours")
-    return LogAssignment(pairs=pairs, cost=table_cost, margin=margin,
-                         results={names[j]: results[i, j]
-                                  for i, j in zip(rows_i, cols_j, strict=True)})
+    assigned = {names[j]: results[i, j] for i, j in zip(rows_i, cols_j, strict=True)}
+    relabelled = {} if look_alike else _relabelled(pairs)
+    for robot, name in pairs.items():
+        assigned[name].report["assignment"] = {"robot": robot, "log_name": name,
+                                               "relabelled": robot in relabelled}
+    for robot, name in relabelled.items():
+        _note_relabelled(assigned[name], robot, name)
+    return LogAssignment(pairs=pairs, cost=table_cost, margin=margin, results=assigned,
+                         relabelled=relabelled)
+
+
+def _check_distinct(logs: Mapping[str, Any]) -> None:
+    """Refuse one log file given under two names (it would fit both robots equally)."""
+    import os
+
+    from vass_base.paths import same_file
+
+    paths = [(name, log) for name, log in logs.items() if isinstance(log, (str, os.PathLike))]
+    for i, (name_a, path_a) in enumerate(paths):
+        for name_b, path_b in paths[i + 1:]:
+            if same_file(path_a, path_b):
+                raise InputError(f"{name_a} and {name_b} are the same log {str(path_b)!r} "
+                                 "given twice; give each robot its own log")
+
+
+def _relabelled(pairs: dict[str, str]) -> dict[str, str]:
+    """Robots given a log that is named after another robot of the track."""
+    robots = set(pairs)
+    return {robot: name for robot, name in pairs.items()
+            if name != robot and name in robots}
+
+
+def _note_relabelled(result: Any, robot: str, name: str) -> None:
+    """Say, on stderr and in the alignment's report, that ``robot`` took the log ``name``."""
+    import warnings
+
+    from vass_base.errors import VassWarning
+
+    text = (f"the log named {name!r} is robot {robot!r}'s by its motion, not robot {name!r}'s: "
+            "the logs' labels were the wrong way round and have been re-paired; check them")
+    warnings.warn(text, VassWarning, stacklevel=3)
+    result.report.setdefault("warnings", []).append(text)
+    result.report["assignment"]["note"] = text
 
 
 def _margin(cost: np.ndarray, rows_i: np.ndarray, cols_j: np.ndarray) -> float:

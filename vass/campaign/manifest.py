@@ -5,7 +5,7 @@ camera, marker_height, time_offset``; every other column is a label (controller,
 surface, ...).  Relative paths are taken from the folder of the campaign file, so a campaign
 folder can be moved (or mounted elsewhere on a cluster) as a whole.
 
-:func:`read_campaign` checks every row (files exist, names unique and usable as folder names,
+:func:`read_campaign` checks every row (files exist, names unique and keeping the rule of names that become paths,
 options valid, each video readable and of its calibration's size) and raises one
 :class:`~vass_base.errors.InputError` that names the line of every row at fault.
 """
@@ -131,7 +131,7 @@ def read_campaign(path: str | os.PathLike[str], *, probe_videos: bool = True) ->
                 seen[spec.name] = line
             if probe_videos and not problems:
                 spec = _probe(spec, problems)
-        label = f"line {line}" + (f" ({row.get('name', '').strip()})"
+        label = f"line {line}" + (f" ({_label_name(row.get('name', ''))})"
                                   if row.get("name", "").strip() else "")
         errors.extend(f"{label}: {p}" for p in problems)
         if spec is not None and not problems:
@@ -142,6 +142,15 @@ def read_campaign(path: str | os.PathLike[str], *, probe_videos: bool = True) ->
         raise InputError(f"campaign {str(path)!r}: {listed}{more}; fix these rows and run "
                          "again (nothing was started)")
     return Campaign(path=path, label_columns=labels, runs=tuple(runs))
+
+
+def _label_name(name: str) -> str:
+    """A row's name for its messages: as written, or quoted with control characters escaped
+    and shortened when it holds any or is long (one line, whatever the CSV field holds)."""
+    from vass_base.paths import shown_name
+
+    name = name.strip()
+    return name if name.isprintable() and len(name) <= 40 else shown_name(name)
 
 
 def _read_rows(path: Path) -> tuple[list[str], list[tuple[int, dict[str, str]]]]:
@@ -248,11 +257,17 @@ def _check_marker(path: str, problems: list[str]) -> None:
 
 
 def _check_name(name: str, problems: list[str]) -> None:
+    """The run's name keeps the one rule of names that become paths
+    (:func:`vass_base.paths.check_name`): it becomes the folder ``OUT/runs/NAME/``."""
+    from vass_base.paths import NAME_RULE, name_problem, shown_name
+
     if not name:
         problems.append("the name is empty; give every run a name (it becomes its folder)")
-    elif name.startswith(".") or any(c in name for c in '/\\:*?"<>|') or \
-            any(ord(c) < 32 for c in name):
-        problems.append(f"name {name!r} cannot be a folder name; use letters, digits, '-', '_'")
+        return
+    problem = name_problem(name)
+    if problem is not None:
+        problems.append(f"name {shown_name(name)} cannot be a folder name: it {problem}; a "
+                        f"run's name must be {NAME_RULE}")
 
 
 def _existing(value: str, base: Path, what: str, problems: list[str], *,

@@ -8,6 +8,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from vass_base.errors import InputError
+
 DESCRIPTION = """\
 Align a camera track (track.csv from 'vass track') with the robot's own log and measure the log
 against it.  The time offset between the two clocks is found from the motion alone (the speed
@@ -125,15 +127,11 @@ def run(args: argparse.Namespace) -> int:
         options["lever_arm"] = (0.0, 0.0)
     if len(args.log) > 1 or "=" in args.log[0] and not Path(args.log[0]).exists():
         if args.robot is not None:
-            from vass_base.errors import InputError
-
             raise InputError("--robot NAME aligns one robot with one LOG; with NAME=LOG pairs "
                              "every robot is matched to a log (leave out --robot)")
         return _align_several(args, options)
     robots = _robots_in(args.track)
     if len(robots) > 1 and args.robot is None:
-        from vass_base.errors import InputError
-
         raise InputError(f"track {args.track!r} holds several robots ({', '.join(robots)}); "
                          "choose one with --robot NAME, or give each robot's log as NAME=LOG "
                          "to match them all")
@@ -165,9 +163,14 @@ def _robots_in(track: str) -> list[str]:
     return track_robots(names)
 
 
+#: Names a report folder holds besides one folder per log: a log may not take them.
+RESERVED_NAMES = ("assignment.json",)
+
+
 def _named_logs(items: list[str]) -> dict[str, str]:
-    """``NAME=LOG`` pairs, each name once."""
-    from vass_base.errors import InputError
+    """``NAME=LOG`` pairs, each name once and keeping the name rule (it becomes the folder
+    ``DIR/NAME/``), each log once."""
+    from vass_base.paths import check_name
 
     logs: dict[str, str] = {}
     for item in items:
@@ -175,10 +178,53 @@ def _named_logs(items: list[str]) -> dict[str, str]:
         if not sep or not name.strip() or not path.strip():
             raise InputError(f"{item!r} is not NAME=LOG; with several logs give each as "
                              "NAME=LOG, e.g. alpha=alpha.csv beta=beta.bag")
-        if name.strip() in logs:
-            raise InputError(f"the name {name.strip()!r} is given to two logs")
-        logs[name.strip()] = path.strip()
+        check_name(name, "the log name")
+        if name in RESERVED_NAMES:
+            raise InputError(f"the log name {name!r} is the name of the report's own "
+                             f"{name}; give the log another name")
+        if name in logs:
+            raise InputError(f"the name {name!r} is given to two logs")
+        for other, other_path in logs.items():
+            if _same_log(other_path, path.strip()):
+                raise InputError(f"{other} and {name} are the same log {path.strip()!r} given "
+                                 "twice; give each robot its own log")
+        logs[name] = path.strip()
     return logs
+
+
+def _same_log(a: str, b: str) -> bool:
+    """Whether two logs are one file (or folder), or two files of the same bytes."""
+    import filecmp
+
+    from vass_base.paths import same_file
+
+    if same_file(a, b):
+        return True
+    pa, pb = Path(a), Path(b)
+    try:
+        return pa.is_file() and pb.is_file() and filecmp.cmp(pa, pb, shallow=False)
+    except OSError:
+        return False
+
+
+def _report_folders(out: Path, logs: dict[str, str], args: argparse.Namespace) -> None:
+    """Refuse, before any work, a report folder ``DIR/NAME`` that would land outside ``DIR``
+    (a symbolic link there) or write over the track or a log."""
+    from vass.alignment.align_log import REPORT_ENTRIES
+    from vass_base.paths import check_inside, check_outputs, same_file
+
+    inputs: dict[str, str | None] = {"the track": args.track, "the meta file": args.meta}
+    inputs.update({f"the log {name}": path for name, path in logs.items()})
+    outputs: dict[str, Path] = {"the assignment": out / "assignment.json"}
+    for name in logs:
+        folder = out / name
+        check_inside(folder, out, f"the report folder of {name}")
+        outputs.update({f"{name}'s {entry}": folder / entry for entry in REPORT_ENTRIES})
+        for role, path in inputs.items():
+            if path is not None and same_file(path, folder):
+                raise InputError(f"the report folder {str(folder)!r} is {role}; choose "
+                                 "another output folder")
+    check_outputs(inputs, outputs)
 
 
 def _align_several(args: argparse.Namespace, options: dict[str, Any]) -> int:
@@ -187,10 +233,14 @@ def _align_several(args: argparse.Namespace, options: dict[str, Any]) -> int:
 
     from vass.alignment.align_log import write_report
     from vass.alignment.identity import assign_logs
-    from vass_base.atomic import ensure_writable_dir, write_json_atomic
+    from vass_base.atomic import check_writable_location, ensure_writable_dir, write_json_atomic
 
     logs = _named_logs(args.log)
-    assignment = assign_logs(pd.read_csv(args.track), logs, **options)
+    out = Path(args.output)
+    check_writable_location(out / "assignment.json")
+    _report_folders(out, logs, args)
+    assignment = assign_logs(pd.read_csv(args.track), logs,
+                             look_alike=_look_alike(args.track), **options)
     out = ensure_writable_dir(args.output)
     for name, result in assignment.results.items():  # each assigned pair's own alignment
         write_report(result, out / name, figures=not args.no_figures,
@@ -204,6 +254,21 @@ def _align_several(args: argparse.Namespace, options: dict[str, Any]) -> int:
         print(f"assignment     {margin} (runner-up's residual over the assigned one's; "
               f"{args.output}/assignment.json)")
     return 0
+
+
+def _look_alike(track: str) -> bool | None:
+    """Whether the track's robots carry look-alike markers (its track.json says so; None when
+    it does not): then the names in the track are the tracker's, not the robots' own."""
+    import json
+
+    from vass.formats.track_csv import sidecar_path
+
+    try:
+        described = json.loads(sidecar_path(track).read_text(encoding="utf-8"))
+        value = described.get("marker", {}).get("identical_markers")
+    except (OSError, ValueError, AttributeError, RecursionError):
+        return None
+    return value if isinstance(value, bool) else None
 
 
 def _mm(value: Any, digits: int = 2) -> str:

@@ -187,7 +187,7 @@ def _check_paths(args: argparse.Namespace, background: str | None, markers=None)
     ``markers``: the marker file read, whose robots name the TUM files."""
     from vass.formats.track_csv import sidecar_path
     from vass_base.atomic import check_writable_location, partial_path
-    from vass_base.paths import check_outputs
+    from vass_base.paths import check_inside, check_outputs
 
     inputs = {_role(o): getattr(args, o) for o in ("video", "calib", "log", "meta",
                                                     "alignment", "marker")}
@@ -197,13 +197,18 @@ def _check_paths(args: argparse.Namespace, background: str | None, markers=None)
                "--action-shot": args.action_shot, "--strobe": args.strobe}
     if args.tum:
         for robot, path in _tum_paths(args, markers).items():
-            outputs["--tum" if robot is None or len(markers.robots) == 1
-                    else f"--tum for {robot}"] = path
+            role = "--tum" if robot is None or len(markers.robots) == 1 else f"--tum for {robot}"
+            if role != "--tum":  # named by the robot: proven to stay beside --tum
+                check_inside(path, Path(args.tum).parent, role)
+            outputs[role] = path
     if args.marker is not None:
         from vass.formats.track_csv import lights_path
 
-        outputs["the lights' detections"] = lights_path(args.output)
-        outputs["the partial lights' detections"] = partial_path(lights_path(args.output))
+        for role, path in (("the lights' detections", lights_path(args.output)),
+                           ("the partial lights' detections",
+                            partial_path(lights_path(args.output)))):
+            check_inside(path, Path(args.output).parent, role)
+            outputs[role] = path
     check_outputs(inputs, outputs)
     for value in outputs.values():
         if value is not None:

@@ -51,6 +51,10 @@ from vass.video.recording import recording_telemetry
 from vass_base.errors import InputError, VassWarning
 
 TRACK_COLUMNS = ("frame", "t", "u", "v", "x", "y", "flag", "sigma_x", "sigma_y")
+#: Smallest video side the tracker takes (px): the dark level is the median of every 16th
+#: pixel (DetectionConfig.dark_stride), so a side of 64 px gives it 4 x 4 samples at least,
+#: and the band-pass centroid's 15 px disc with its search window fits several times over.
+MIN_FRAME_SIDE_PX = 64
 EXTRA_COLUMNS = ("frame_time", "exposure", "sigma_u", "sigma_v", "flux", "peak", "area",
                  "saturated", "radius", "background", "threshold")
 
@@ -352,6 +356,10 @@ def _checked_recording(video_path: str | Path, calib: Calibration, opts: TrackOp
     with open_recording(video_path, stream=opts.stream, threads=opts.threads,
                         single_file=opts.single_file) as source:
         info = source.info
+        if min(info.width, info.height) < MIN_FRAME_SIDE_PX:
+            raise InputError(f"the video {source.path!r} is {info.width}x{info.height} px, too "
+                             f"small to find a light in (at least {MIN_FRAME_SIDE_PX} px a "
+                             "side); give the camera's recording")
         if (info.width, info.height) != calib.intrinsics.size:
             check_dark_room(video_path, opts.detection, stream=opts.stream)
         calib.intrinsics.check_image_size(info.width, info.height, f"the video {source.path!r}")
