@@ -172,8 +172,9 @@ def _note_relabelled(result: Any, robot: str, name: str) -> None:
 
     from vass_base.errors import VassWarning
 
-    text = (f"the log named {name!r} is robot {robot!r}'s by its motion, not robot {name!r}'s: "
-            "the logs' labels were the wrong way round and have been re-paired; check them")
+    text = (f"the log named {name} fits robot {robot}'s motion, not robot {name}'s: the logs' "
+            f"labels were the wrong way round and have been re-paired (the report {name}/ is "
+            f"robot {robot}'s); check the labels")
     warnings.warn(text, VassWarning, stacklevel=3)
     result.report.setdefault("warnings", []).append(text)
     result.report["assignment"]["note"] = text

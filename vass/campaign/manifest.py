@@ -5,14 +5,16 @@ camera, marker_height, time_offset``; every other column is a label (controller,
 surface, ...).  Relative paths are taken from the folder of the campaign file, so a campaign
 folder can be moved (or mounted elsewhere on a cluster) as a whole.
 
-:func:`read_campaign` checks every row (files exist, names unique and keeping the rule of names that become paths,
-options valid, each video readable and of its calibration's size) and raises one
+:func:`read_campaign` checks every row (files exist, names unique and keeping the rule of
+names that become paths, options valid, each video readable and of its calibration's size)
+and raises one
 :class:`~vass_base.errors.InputError` that names the line of every row at fault.
 """
 
 from __future__ import annotations
 
 import csv
+import io
 import math
 import os
 from dataclasses import dataclass, field
@@ -163,7 +165,9 @@ def _read_rows(path: Path) -> tuple[list[str], list[tuple[int, dict[str, str]]]]
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(f"campaign file {str(path)!r} cannot be read ({exc}); give a UTF-8 "
                          "CSV file") from None
-    reader = csv.reader(text.splitlines())
+    # newline="" keeps a quoted field's line break in the field (a name "a\nb" is refused as
+    # such, not read as "ab")
+    reader = csv.reader(io.StringIO(text, newline=""))
     try:
         header = [h.strip() for h in next(reader)]
     except StopIteration:
@@ -178,7 +182,9 @@ def _read_rows(path: Path) -> tuple[list[str], list[tuple[int, dict[str, str]]]]
         raise InputError(f"campaign {str(path)!r} {what}; give each column one name")
     rows = []
     try:
-        for number, values in enumerate(reader, start=2):
+        last = reader.line_num  # the header's last line
+        for values in reader:
+            number, last = last + 1, reader.line_num  # a record's first line
             if not any(v.strip() for v in values):
                 continue
             if len(values) != len(header):

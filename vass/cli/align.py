@@ -170,7 +170,7 @@ RESERVED_NAMES = ("assignment.json",)
 def _named_logs(items: list[str]) -> dict[str, str]:
     """``NAME=LOG`` pairs, each name once and keeping the name rule (it becomes the folder
     ``DIR/NAME/``), each log once."""
-    from vass_base.paths import check_name
+    from vass_base.paths import check_name, same_file
 
     logs: dict[str, str] = {}
     for item in items:
@@ -185,21 +185,21 @@ def _named_logs(items: list[str]) -> dict[str, str]:
         if name in logs:
             raise InputError(f"the name {name!r} is given to two logs")
         for other, other_path in logs.items():
-            if _same_log(other_path, path.strip()):
+            if same_file(other_path, path.strip()):
                 raise InputError(f"{other} and {name} are the same log {path.strip()!r} given "
                                  "twice; give each robot its own log")
+            if _same_bytes(other_path, path.strip()):
+                raise InputError(f"{other} and {name} are the same log given twice: "
+                                 f"{other_path!r} and {path.strip()!r} hold the same bytes; "
+                                 "give each robot its own log")
         logs[name] = path.strip()
     return logs
 
 
-def _same_log(a: str, b: str) -> bool:
-    """Whether two logs are one file (or folder), or two files of the same bytes."""
+def _same_bytes(a: str, b: str) -> bool:
+    """Whether two logs are two files of the same bytes (a copy of one log)."""
     import filecmp
 
-    from vass_base.paths import same_file
-
-    if same_file(a, b):
-        return True
     pa, pb = Path(a), Path(b)
     try:
         return pa.is_file() and pb.is_file() and filecmp.cmp(pa, pb, shallow=False)
