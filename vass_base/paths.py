@@ -22,15 +22,16 @@ from vass_base.errors import InputError
 
 PathLike = str | os.PathLike[str]
 
-#: The characters of a name that becomes a path: ASCII letters, digits, ``-``, ``_`` and ``.``
-#: (not first: no hidden file, no ``.`` or ``..``).  No separator, no space, no control or
-#: shell character, no Unicode look-alike: the same name on every file system and in a shell.
-NAME_PATTERN = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9_.-]*")
+#: The characters of a name that becomes a path: ASCII letters, digits, ``-``, ``_`` and ``.``,
+#: neither ``.`` nor ``-`` first (no hidden file, no ``.`` or ``..``, no name a shell tool reads
+#: as an option).  No separator, no space, no control or shell character, no Unicode
+#: look-alike: the same name on every file system and in a shell.
+NAME_PATTERN = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*")
 #: Longest such name (characters): a robot's name goes into ``STEM.NAME.tum`` and a run's into
 #: ``.NAME.partial-PID-XXXXXXXX``, which must stay below the 255 bytes of a file name.
 MAX_NAME_LENGTH = 64
-NAME_RULE = (f"ASCII letters, digits, '-', '_' and '.' (not first), at most {MAX_NAME_LENGTH} "
-             "characters")
+NAME_RULE = (f"ASCII letters, digits, '-', '_' and '.' ('.' and '-' not first), at most "
+             f"{MAX_NAME_LENGTH} characters")
 
 
 def name_problem(name: object) -> str | None:
@@ -50,8 +51,8 @@ def name_problem(name: object) -> str | None:
         return f"is {len(name)} characters long"
     if NAME_PATTERN.fullmatch(name) is None:
         bad = next((c for c in name if not re.fullmatch(r"[A-Za-z0-9_.-]", c)), None)
-        if bad is None:  # only a leading dot is wrong
-            return "starts with '.'"
+        if bad is None:  # only the first character is wrong
+            return f"starts with {name[0]!r}"
         return f"holds {_shown(bad)}"
     return None
 
