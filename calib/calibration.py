@@ -24,6 +24,7 @@ The floor frame is right-handed with z up, x along a grid line, origin at a latt
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -46,6 +47,10 @@ MAX_IMAGE_SIDE_PX = 65536
 #: f = 0.26 side (equidistant), a 1-degree telephoto 57 side; outside [0.05, 200] the number
 #: is a unit mistake or a diverged fit.
 FOCAL_RANGE_SIDES = (0.05, 200.0)
+#: Largest angle between the optical axis and the ray through the image's centre (degrees): 0
+#: for a whole sensor's image, up to ~50 for a small window cut from a corner of a wide lens's
+#: (sim.render.crop_camera); at 90 the image would look sideways.
+MAX_OFF_AXIS_DEG = 85.0
 #: Largest magnitude of a distortion coefficient: fits of real lenses (GoPro fisheye, OpenCV's
 #: rational model) stay within tens; beyond this the polynomial is a diverged fit (and 1e308
 #: overflows it).
@@ -273,9 +278,12 @@ def check_calibration_numbers(data: dict[str, Any], source: str) -> None:
             raise InputError(f"{source}: focal length {name} = {value:g} px is not a lens's for "
                              f"{width}x{height} images ({low:.0f} to {high:.0f} px); "
                              "calibrate again")
-    if not (0.0 <= k[0, 2] <= width and 0.0 <= k[1, 2] <= height):
-        raise InputError(f"{source}: principal point ({k[0, 2]:g}, {k[1, 2]:g}) px is outside "
-                         f"the {width}x{height} image; calibrate again")
+    off_axis = math.degrees(math.atan(math.hypot((k[0, 2] - width / 2) / k[0, 0],
+                                                 (k[1, 2] - height / 2) / k[1, 1])))
+    if off_axis > MAX_OFF_AXIS_DEG:
+        raise InputError(f"{source}: principal point ({k[0, 2]:g}, {k[1, 2]:g}) px puts the "
+                         f"{width}x{height} image {off_axis:.1f} degrees off the optical axis "
+                         f"(at most {MAX_OFF_AXIS_DEG:g}); calibrate again")
     if abs(k[0, 1]) > 0.1 * k[0, 0]:
         raise InputError(f"{source}: skew {k[0, 1]:g} px is not a real sensor's (0 for any "
                          "modern one)")
