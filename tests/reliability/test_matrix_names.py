@@ -460,3 +460,41 @@ def test_no_name_writes_outside_its_folder(world, tmp_path, capfd, monkeypatch):
                 read_campaign(ws / "camp.csv", probe_videos=False)
             run(["batch", "camp.csv", "-o", str(out / "batch"), *Q],
                 f"cannot be a folder name: it {said(field)}|name is empty|NUL", field)
+
+
+# --- the rule itself ---------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("name, problem", [
+    ("alpha", None), ("robot_2", None), ("a.b-c", None), ("x" * 64, None),
+    ("", "is empty"), (".hidden", "starts with '.'"), ("..", "starts with '.'"),
+    ("-rf", "starts with '-'"), ("a/b", "holds the separator '/'"),
+    ("a\\b", "holds the separator '\\\\'"), ("/abs", "holds the separator '/'"),
+    ("a b", "holds a space"), ("a\nb", "holds the control character U+000A"),
+    ("\u03b1", "holds the character '\u03b1' (ASCII only)"), ("x" * 65, "is 65 characters long"),
+    (7, "is not text"),
+])
+def test_one_rule_for_every_name_that_becomes_a_path(name, problem):
+    from vass_base.paths import name_problem
+
+    assert name_problem(name) == problem
+
+
+def test_a_one_light_robot_at_its_point_is_taken_as_a_point():
+    """The refusal is of an offset that cannot be applied, not of one light: at x = y = 0 the
+    light's path is the robot's."""
+    from vass.markers import marker_set_from_dict
+
+    markers = marker_set_from_dict({"robots": [{"name": "solo", "lights": [
+        {"colour": "red", "x": 0.0, "y": 0.0, "z": 0.3}]}]})
+    assert not markers.robots[0].has_heading
+
+
+def test_a_bad_name_in_an_api_call_is_refused_too():
+    """The rule lives in the marker reader, not only the command line: a library caller's
+    marker set keeps it as well (its names go into file names wherever it is tracked)."""
+    from vass.markers import marker_set_from_dict
+    from vass_base.errors import InputError
+
+    with pytest.raises(InputError, match="holds the separator"):
+        marker_set_from_dict({"robots": [{"name": "../x", "lights": _pair()}]})
