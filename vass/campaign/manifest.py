@@ -5,14 +5,16 @@ camera, marker_height, time_offset``; every other column is a label (controller,
 surface, ...).  Relative paths are taken from the folder of the campaign file, so a campaign
 folder can be moved (or mounted elsewhere on a cluster) as a whole.
 
-:func:`read_campaign` checks every row (files exist, names unique and usable as folder names,
-options valid, each video readable and of its calibration's size) and raises one
+:func:`read_campaign` checks every row (files exist, names unique and keeping the rule of
+names that become paths, options valid, each video readable and of its calibration's size)
+and raises one
 :class:`~vass_base.errors.InputError` that names the line of every row at fault.
 """
 
 from __future__ import annotations
 
 import csv
+import io
 import math
 import os
 from dataclasses import dataclass, field
@@ -131,7 +133,7 @@ def read_campaign(path: str | os.PathLike[str], *, probe_videos: bool = True) ->
                 seen[spec.name] = line
             if probe_videos and not problems:
                 spec = _probe(spec, problems)
-        label = f"line {line}" + (f" ({row.get('name', '').strip()})"
+        label = f"line {line}" + (f" ({_label_name(row.get('name', ''))})"
                                   if row.get("name", "").strip() else "")
         errors.extend(f"{label}: {p}" for p in problems)
         if spec is not None and not problems:
@@ -144,6 +146,15 @@ def read_campaign(path: str | os.PathLike[str], *, probe_videos: bool = True) ->
     return Campaign(path=path, label_columns=labels, runs=tuple(runs))
 
 
+def _label_name(name: str) -> str:
+    """A row's name for its messages: as written, or quoted with control characters escaped
+    and shortened when it holds any or is long (one line, whatever the CSV field holds)."""
+    from vass_base.paths import shown_name
+
+    name = name.strip()
+    return name if name.isprintable() and len(name) <= 40 else shown_name(name)
+
+
 def _read_rows(path: Path) -> tuple[list[str], list[tuple[int, dict[str, str]]]]:
     """Header and rows (with their line numbers) of a CSV file; blank lines are skipped."""
     try:
@@ -154,7 +165,9 @@ def _read_rows(path: Path) -> tuple[list[str], list[tuple[int, dict[str, str]]]]
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(f"campaign file {str(path)!r} cannot be read ({exc}); give a UTF-8 "
                          "CSV file") from None
-    reader = csv.reader(text.splitlines())
+    # newline="" keeps a quoted field's line break in the field (a name "a\nb" is refused as
+    # such, not read as "ab")
+    reader = csv.reader(io.StringIO(text, newline=""))
     try:
         header = [h.strip() for h in next(reader)]
     except StopIteration:
@@ -169,7 +182,9 @@ def _read_rows(path: Path) -> tuple[list[str], list[tuple[int, dict[str, str]]]]
         raise InputError(f"campaign {str(path)!r} {what}; give each column one name")
     rows = []
     try:
-        for number, values in enumerate(reader, start=2):
+        last = reader.line_num  # the header's last line
+        for values in reader:
+            number, last = last + 1, reader.line_num  # a record's first line
             if not any(v.strip() for v in values):
                 continue
             if len(values) != len(header):
@@ -248,11 +263,17 @@ def _check_marker(path: str, problems: list[str]) -> None:
 
 
 def _check_name(name: str, problems: list[str]) -> None:
+    """The run's name keeps the one rule of names that become paths
+    (:func:`vass_base.paths.check_name`): it becomes the folder ``OUT/runs/NAME/``."""
+    from vass_base.paths import NAME_RULE, name_problem, shown_name
+
     if not name:
         problems.append("the name is empty; give every run a name (it becomes its folder)")
-    elif name.startswith(".") or any(c in name for c in '/\\:*?"<>|') or \
-            any(ord(c) < 32 for c in name):
-        problems.append(f"name {name!r} cannot be a folder name; use letters, digits, '-', '_'")
+        return
+    problem = name_problem(name)
+    if problem is not None:
+        problems.append(f"name {shown_name(name)} cannot be a folder name: it {problem}; a "
+                        f"run's name must be {NAME_RULE}")
 
 
 def _existing(value: str, base: Path, what: str, problems: list[str], *,
