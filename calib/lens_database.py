@@ -305,6 +305,35 @@ def entries_that_fit(size: tuple[int, int], model: str | None = None,
                              if not e.digital_lens and same_aspect(e.size, size)][:limit]
 
 
+def entry_stabilised(entry: LensEntry) -> bool | None:
+    """Whether a profile was calibrated with electronic stabilisation: True (``EIS-Y``, ``EIS``),
+    False (``NO-EIS``), None when its name and note do not say."""
+    words = re.findall(r"[a-z]+(?:-[a-z]+)?", (entry.note + " " + entry.name).lower())
+    if any(w in ("no-eis", "noeis") for w in words):
+        return False
+    if any(w in ("eis-y", "eis", "eis-on") for w in words):
+        return True
+    return None
+
+
+def eis_rank(entry: LensEntry, stabilised: bool | None) -> int:
+    """0 a profile of the recording's stabilisation (or the recording does not say), 1 a
+    profile that does not say, 2 a profile of the other stabilisation."""
+    if stabilised is None:
+        return 0
+    known = entry_stabilised(entry)
+    return 1 if known is None else 0 if known == bool(stabilised) else 2
+
+
+def _eis_words(entry: LensEntry, stabilised: bool | None) -> str:
+    rank = eis_rank(entry, stabilised)
+    state = "on" if stabilised else "off"
+    if rank == 2:
+        return (f", stabilisation {state} but the database has no such {entry.model} profile "
+                "of this size: this one's geometry may not fit")
+    return f", stabilisation {state}" if stabilised is not None and rank == 0 else ""
+
+
 def pick_entry(model: str, mode: str | None, size: tuple[int, int], fps: float | None,
                stabilised: bool | None = None) -> tuple[LensEntry | None, str]:
     """The entry a recording's telemetry points to, and a sentence saying why.
@@ -334,13 +363,14 @@ def pick_entry(model: str, mode: str | None, size: tuple[int, int], fps: float |
 
     def rank(e: LensEntry) -> tuple:
         rate_error = abs(e.fps - fps) / fps if (e.fps and fps) else 1.0
-        eis_off = "no-eis" in (e.note + e.name).lower()
-        eis_match = stabilised is None or eis_off != bool(stabilised)
-        return (rate_error > FPS_TOLERANCE, rate_error, not eis_match, not e.calibrated,
-                not e.official, e.name)
+        # Stabilisation changes the image's geometry (a crop and a warp), a frame rate only the
+        # read-out: a profile of the stabilisation the file records comes first.
+        return (eis_rank(e, stabilised), rate_error > FPS_TOLERANCE, rate_error,
+                not e.calibrated, not e.official, e.name)
 
     best = min(pool, key=rank)
     how = "same size" if exact else f"scaled from {best.width}x{best.height}"
     rate = "same rate" if best.fps and fps and abs(best.fps - fps) <= FPS_TOLERANCE * fps \
         else f"nearest rate {best.fps:g} fps" if best.fps else "rate not given"
-    return best, f"{model}, {mode or 'mode not recorded'}, {how}, {rate}"
+    eis = _eis_words(best, stabilised)
+    return best, f"{model}, {mode or 'mode not recorded'}, {how}, {rate}{eis}"

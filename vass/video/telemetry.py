@@ -1,13 +1,19 @@
 """A GoPro recording's own telemetry (GPMF): camera, lens mode, per-frame exposure, ISO, read-out.
 
 GoPro writes its telemetry as a data track (handler "GoPro MET") of GPMF payloads, about one per
-second.  The payloads are parsed with telemetry-parser (the Gyroflow author's library, a Rust
-wheel; ``telemetry_parser.Parser(path).telemetry()`` returns one dict per payload), and placed in
-time with the MP4 sample table of that track, read with PyAV (each payload's presentation time
-and duration): the n values of a per-frame stream (SHUT, ISO) in a payload that starts at t0 and
-lasts d are at ``t0 + k d / n``.  A frame then takes the value of the last sample at or before
-its own time (the camera writes the exposure of each frame as it is read out), within half a
-sample period.
+second.  Each sample of that track is read with PyAV together with its presentation time and
+duration, and its bytes are decoded on their own (:mod:`vass.video.gpmf`): the n values of a
+per-frame stream (SHUT, ISO, SROT) in a payload that starts at t0 and lasts d are at
+``t0 + k d / n``.  Values are thus paired with the time of the very sample that carried them,
+never by counting payloads: HERO7-and-later and MAX files carry a header of global settings that
+telemetry-parser returns as an extra first group with no per-frame values, and pairing by
+position put every payload one payload late.  A frame takes the value of the last sample at or
+before its own time (the camera writes the exposure of each frame as it is read out), within
+half a sample period.
+
+The camera's settings (model, lens mode, stabilisation), which GoPro also writes in the MP4
+header, come from telemetry-parser (``telemetry_parser.Parser(path)``, the Gyroflow author's
+Rust wheel), else from the payloads.
 
 Keys read (GPMF four-character codes; telemetry-parser names the ones it knows):
 
@@ -20,12 +26,16 @@ Keys read (GPMF four-character codes; telemetry-parser names the ones it knows):
 
 from __future__ import annotations
 
+import contextlib
+import os
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import av
 import numpy as np
 
+from vass.video.gpmf import GpmfError, Payload, decode_payload
 from vass_base.errors import InputError
 
 MET_HANDLER = "GoPro MET"
@@ -129,65 +139,69 @@ def _met_stream(container: av.container.InputContainer) -> av.stream.Stream | No
     return None
 
 
-def _payload_spans(path: str, time_offset: float = 0.0) -> tuple[list[tuple[float, float]],
-                                                                   str | None]:
-    """(start, duration) in seconds of each GPMF payload, and the MP4's firmware tag."""
+@dataclass(frozen=True)
+class _Packet:
+    """One MET sample: its span on the video's clock and what its GPMF says."""
+
+    start: float
+    duration: float
+    payload: Payload | None
+
+
+def _met_packets(path: str, time_offset: float = 0.0) -> tuple[list[_Packet], str | None, int]:
+    """Each MET sample of the file decoded on its own, with its presentation time and duration
+    (s), the MP4's firmware tag, and how many samples are not GPMF."""
+    packets, broken = [], 0
     with av.open(path) as container:
         stream = _met_stream(container)
         firmware = container.metadata.get("firmware")
         if stream is None:
-            return [], firmware
+            return [], firmware, 0
         base = stream.time_base
-        spans = [(float(p.pts * base) + time_offset, float(p.duration * base))
-                 for p in container.demux(stream) if p.size and p.pts is not None]
-    return spans, firmware
+        for p in container.demux(stream):
+            if not p.size or p.pts is None:
+                continue
+            try:
+                payload = decode_payload(bytes(p))
+            except GpmfError:
+                payload, broken = None, broken + 1
+            packets.append(_Packet(float(p.pts * base) + time_offset,
+                                   float((p.duration or 0) * base), payload))
+    return packets, firmware, broken
+
+
+def _series(packets: list[_Packet], tag: str, scale: float = 1.0) -> SampleSeries:
+    """A per-frame stream over the recording: the n values of ``tag`` in the sample that
+    starts at t0 and lasts d are at ``t0 + k d / n``.  Each sample's values come from its own
+    bytes, so a sample without the stream (a header, another device) shifts nothing."""
+    times: list[np.ndarray] = []
+    values: list[np.ndarray] = []
+    for packet in packets:
+        data = packet.payload.numbers.get(tag) if packet.payload else None
+        if not data:
+            continue
+        n = len(data)
+        times.append(packet.start + packet.duration * np.arange(n) / n)
+        values.append(np.asarray(data, dtype=float) * scale)
+    if not times:
+        return SampleSeries(np.zeros(0), np.zeros(0))
+    order_times = np.concatenate(times)
+    return SampleSeries(order_times, np.concatenate(values))
+
+
+def _readout(packets: list[_Packet]) -> float | None:
+    """The median SROT (s) over the recording, None without one (SROT is in ms)."""
+    values = [v for p in packets if p.payload for v in p.payload.numbers.get("SROT", [])
+              if v > 0]
+    return float(np.median(values)) / 1000.0 if values else None
 
 
 def _scalar(group: dict, tag: str) -> object:
-    """A four-character tag's value anywhere in a payload (under its hex key)."""
+    """A four-character tag's value anywhere in a telemetry-parser group (its hex key)."""
     key = _TAG[tag]
     for entry in group.values():
         if isinstance(entry, dict) and key in entry:
             return entry[key]
-    return None
-
-
-def _stream_values(group: dict, name: str | None, tag: str) -> list[float]:
-    """A per-frame stream's numbers in one payload: under telemetry-parser's ``name`` (its
-    ``Data`` list) when it knows the stream, else under the tag's hex key."""
-    entry = group.get(name) if name else None
-    if isinstance(entry, dict) and isinstance(entry.get("Data"), list):
-        data = entry["Data"]
-    else:
-        data = _scalar(group, tag)
-        data = data if isinstance(data, list) else [] if data is None else [data]
-    return [float(v) for v in data if isinstance(v, int | float)]
-
-
-def _series(groups: list[dict], spans: list[tuple[float, float]], name: str | None, tag: str,
-            scale: float = 1.0) -> SampleSeries:
-    """A per-frame stream over the recording: payload k's n values spread over its span."""
-    times: list[np.ndarray] = []
-    values: list[np.ndarray] = []
-    for group, (start, duration) in zip(groups, spans, strict=False):
-        data = _stream_values(group, name, tag)
-        if not data:
-            continue
-        n = len(data)
-        times.append(start + duration * np.arange(n) / n)
-        values.append(np.asarray(data, dtype=float) * scale)
-    if not times:
-        return SampleSeries(np.zeros(0), np.zeros(0))
-    return SampleSeries(np.concatenate(times), np.concatenate(values))
-
-
-def _readout(groups: list[dict]) -> float | None:
-    for group in groups:
-        value = _scalar(group, "SROT")
-        if isinstance(value, list) and value:
-            value = value[0]
-        if isinstance(value, int | float) and value > 0:
-            return float(value) / 1000.0  # SROT is in milliseconds
     return None
 
 
@@ -216,31 +230,69 @@ def read_telemetry(path: str | Path, time_offset: float = 0.0) -> Telemetry | No
     """
     path = str(path)
     try:
-        spans, firmware = _payload_spans(path, time_offset)
+        packets, firmware, broken = _met_packets(path, time_offset)
     except av.error.FFmpegError as exc:
         raise InputError(f"cannot read {path!r} as an MP4 ({exc})") from None
-    if not spans:
+    if not packets:
         return None
     import telemetry_parser
 
     try:
-        parser = telemetry_parser.Parser(path)
-        groups = [g for g in (parser.telemetry() or []) if isinstance(g, dict)]
+        with _quiet_stderr():
+            parser = telemetry_parser.Parser(path)
+            groups = [g for g in (parser.telemetry() or []) if isinstance(g, dict)]
         brand, model = parser.camera, parser.model
-    except Exception as exc:  # the Rust parser raises plain exceptions
-        raise InputError(f"the GoPro telemetry of {path!r} cannot be parsed ({exc}); the file "
-                         "may be damaged") from None
+    except (KeyboardInterrupt, SystemExit):
+        raise
+    except BaseException as exc:  # noqa: BLE001 - a Rust panic is a BaseException
+        raise InputError(f"the GoPro telemetry of {path!r} cannot be parsed "
+                         f"({str(exc).splitlines()[0] if str(exc) else type(exc).__name__}); "
+                         "the file may be damaged") from None
     notes = []
-    if len(groups) != len(spans):
-        notes.append(f"{len(groups)} telemetry payloads parsed for {len(spans)} in the track")
-    fov = _first_text(groups, "VFOV")
-    eis = _first_text(groups, "EISA") or _first_text(groups, "EISE")
-    iso = _series(groups, spans, None, "ISOE")
+    if broken:
+        notes.append(f"{broken} of {len(packets)} telemetry payloads are not GPMF and were "
+                     "skipped")
+    texts = [p.payload.texts for p in packets if p.payload]
+    fov = _first_text(groups, "VFOV") or _payload_text(texts, "VFOV")
+    eis = (_first_text(groups, "EISA") or _first_text(groups, "EISE")
+           or _payload_text(texts, "EISA") or _payload_text(texts, "EISE"))
+    iso = _series(packets, "ISOE")
     if not len(iso):
-        iso = _series(groups, spans, None, "ISOG", scale=100.0)
+        iso = _series(packets, "ISOG", scale=100.0)  # ISOG is the gain, ISO / 100
+    brand, model = camera_name(brand, model or _first_text(groups, "MINF")
+                               or _payload_text(texts, "MINF"))
     return Telemetry(
-        brand=brand or None, model=(model or _first_text(groups, "MINF")), firmware=firmware,
+        brand=brand, model=model, firmware=firmware,
         lens_mode=FOV_MODES.get(fov or "", None), fov_code=fov,
         stabilised=None if eis is None else eis.upper() not in ("N", "NO", "OFF", "0"),
-        exposure=_series(groups, spans, "Exposure", "SHUT"), iso=iso,
-        readout_time=_readout(groups), payloads=len(groups), notes=notes)
+        exposure=_series(packets, "SHUT"), iso=iso,
+        readout_time=_readout(packets), payloads=len(packets), notes=notes)
+
+
+@contextlib.contextmanager
+def _quiet_stderr():
+    """Standard error (file descriptor 2) sent to nowhere: a Rust panic in telemetry-parser
+    prints its backtrace there, and every line vass prints on stderr starts ``vass:``."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 2)
+            yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+
+
+def _payload_text(texts: list[dict[str, str]], key: str) -> str | None:
+    return next((t[key] for t in texts if t.get(key)), None)
+
+
+def camera_name(brand: str | None, model: str | None) -> tuple[str | None, str | None]:
+    """(brand, model) with the brand not repeated in the model: telemetry-parser names a MAX
+    ``GoPro`` / ``GoPro Max``, which would print as "GoPro GoPro Max"."""
+    brand = (brand or "").strip() or None
+    model = (model or "").strip() or None
+    if brand and model and model.lower().startswith(brand.lower() + " "):
+        model = model[len(brand) + 1:].strip() or model
+    return brand, model
