@@ -9,6 +9,8 @@ from HERO6 on (``GX`` for HEVC).
 
 from __future__ import annotations
 
+import hashlib
+import json
 import re
 from pathlib import Path
 
@@ -17,6 +19,9 @@ import av
 from vass_base.atomic import atomic_path
 from vass_base.errors import InputError
 
+# The container comment that tags each chapter with its recording (JSON follows): vass checks
+# that chapters read together are of one render, in order and complete.
+RENDER_TAG = "vass render chapter "
 _GOPRO = re.compile(r"^(GOPR|GP|GH|GX)(\d{2})?(\d{4})\.MP4$", re.IGNORECASE)
 
 
@@ -58,6 +63,7 @@ def split_into_chapters(video: str | Path, chapter_size: int, family: str = "GH"
     out_dir = Path(out_dir) if out_dir is not None else Path(video).parent
     first_chapter = 0 if family == "GP" else 1
     paths: list[Path] = []
+    identity = _recording_id(Path(video))
     with av.open(str(video)) as source:
         template = source.streams.video[0]
         packets = [p for p in source.demux(template) if p.size]
@@ -65,9 +71,19 @@ def split_into_chapters(video: str | Path, chapter_size: int, family: str = "GH"
         for number, (begin, end) in enumerate(zip(starts, starts[1:] + [len(packets)],
                                                   strict=True)):
             path = out_dir / chapter_name(family, first_chapter + number, recording)
-            _write_chapter(path, template, packets[begin:end])
+            tag = {"recording": identity, "chapter": number, "chapters": len(starts),
+                   "first_frame": begin}
+            _write_chapter(path, template, packets[begin:end], tag)
             paths.append(path)
     return paths
+
+
+def _recording_id(video: Path) -> str:
+    """A short id of the rendered video (its size and a hash of its first MiB)."""
+    digest = hashlib.sha256(str(video.stat().st_size).encode())
+    with open(video, "rb") as f:
+        digest.update(f.read(1 << 20))
+    return digest.hexdigest()[:16]
 
 
 def _chapter_starts(packets: list[av.Packet], chapter_size: int) -> list[int]:
@@ -81,9 +97,10 @@ def _chapter_starts(packets: list[av.Packet], chapter_size: int) -> list[int]:
 
 
 def _write_chapter(path: Path, template: av.video.stream.VideoStream,
-                   packets: list[av.Packet]) -> None:
+                   packets: list[av.Packet], tag: dict) -> None:
     shift = min(p.dts if p.dts is not None else p.pts for p in packets)
     with atomic_path(path) as tmp, av.open(str(tmp), mode="w", format="mp4") as out:
+        out.metadata["comment"] = RENDER_TAG + json.dumps(tag, sort_keys=True)
         stream = out.add_stream_from_template(template)
         for packet in packets:
             packet.pts = packet.pts - shift if packet.pts is not None else None

@@ -15,14 +15,21 @@ stream's duration being its frames times the period).  It has the interface of
 
 from __future__ import annotations
 
+import hashlib
 import re
 from collections.abc import Iterator
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+import av
+
+from sim.render.chapters import RENDER_TAG
 from vass.video.source import DecodeStop, LumaFrame, VideoInfo, VideoSource
 from vass_base.errors import InputError
 
+# Chapters of one GoPro recording are consecutive: the next starts where the last ended, to
+# a frame or so of rounding; a file of another recording is minutes to days apart.
+TIMECODE_SLACK_S = 1.0
 _NAME = re.compile(r"^(GOPR|GP|GH|GX)(\d{2})?(\d{4})\.(MP4|MOV)$", re.IGNORECASE)
 
 
@@ -104,6 +111,163 @@ def find_chapters(path: str | Path) -> list[Path]:
                          "--single-file to read only the file given")
     return [found[n] for n in sorted(found)]
 
+_HASHED = 1 << 20  # bytes hashed at each end of a chapter to find a copy
+
+
+def chapter_infos(paths: list[Path], stream: int | None = None) -> list[VideoInfo]:
+    """The video stream facts of each chapter."""
+    infos = []
+    for p in paths:
+        with VideoSource(p, stream=stream, threads=False) as source:
+            infos.append(source.info)
+    return infos
+
+
+def _fingerprint(path: Path) -> tuple[int, str]:
+    """(size, hash of the first and last MiB): equal for a byte-identical copy."""
+    size = path.stat().st_size
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        digest.update(f.read(_HASHED))
+        if size > _HASHED:
+            f.seek(max(_HASHED, size - _HASHED))
+            digest.update(f.read(_HASHED))
+    return size, digest.hexdigest()
+
+
+@dataclass(frozen=True)
+class _Identity:
+    """What says which camera and which recording a chapter comes from."""
+
+    timecode: str | None
+    camera: str | None
+    render: dict | None
+
+
+def _identity(path: Path) -> _Identity:
+    import json
+
+    from vass.video.telemetry import read_telemetry
+
+    with av.open(str(path)) as container:
+        timecode = next((s.metadata["timecode"] for s in container.streams
+                         if s.metadata.get("timecode")), None)
+        comment = container.metadata.get("comment") or ""
+    render = None
+    if comment.startswith(RENDER_TAG):
+        try:
+            render = json.loads(comment[len(RENDER_TAG):])
+        except ValueError:
+            render = {"unreadable": comment}
+    telemetry = read_telemetry(path)
+    camera = None if telemetry is None else " ".join(
+        x for x in (telemetry.brand, telemetry.model, telemetry.firmware) if x) or "unnamed"
+    return _Identity(timecode, camera, render)
+
+
+def _timecode_seconds(code: str, rate: float) -> float | None:
+    """HH:MM:SS:FF (or ;FF, drop-frame) in seconds at ``rate`` frames/s."""
+    match = re.match(r"^(\d+):(\d\d):(\d\d)[:;.](\d+)$", code.strip())
+    if not match or not rate:
+        return None
+    h, m, sec, frames = (int(g) for g in match.groups())
+    return h * 3600 + m * 60 + sec + frames / round(rate)
+
+
+def _refuse(path: Path, why: str) -> InputError:
+    return InputError(f"{path} is not a chapter of the same recording as the others: {why} "
+                      "(pass --single-file to read one file, or move the stranger away)")
+
+
+def check_chapters(paths: list[Path], infos: list[VideoInfo]) -> None:
+    """Refuse files that are not the chapters of one recording.
+
+    Chapters must have the same size, codec, pixel format and frame rate; none may be a copy
+    of another (same size and the same first and last MiB); they must come from the same
+    camera (GoPro telemetry: model and firmware) and all carry a timecode or none, each
+    chapter's timecode continuing the previous one's (its start plus its duration, within
+    :data:`TIMECODE_SLACK_S`); chapters written by ``vass render`` carry their recording's
+    id and number, which must match.
+
+    Raises
+    ------
+    InputError
+        Naming the file that does not belong, and why.
+    """
+    if len(paths) < 2:
+        return
+    first = infos[0]
+    for path, info in zip(paths[1:], infos[1:], strict=True):
+        if (info.width, info.height, info.codec, info.pixel_format, info.average_rate) != (
+                first.width, first.height, first.codec, first.pixel_format,
+                first.average_rate):
+            raise _refuse(path, f"it is {info.width}x{info.height} {info.codec} "
+                          f"{info.pixel_format} at {info.fps} fps, {paths[0].name} is "
+                          f"{first.width}x{first.height} {first.codec} {first.pixel_format} "
+                          f"at {first.fps} fps")
+    seen: dict[tuple[int, str], Path] = {}
+    for path in paths:
+        key = _fingerprint(path)
+        if key in seen:
+            raise _refuse(path, f"it is a copy of {seen[key].name} (the same bytes); its "
+                          "frames would be counted twice")
+        seen[key] = path
+    identities = [_identity(p) for p in paths]
+    _check_cameras(paths, identities)
+    _check_timecodes(paths, infos, identities)
+    _check_render_tags(paths, infos, identities)
+
+
+def _check_cameras(paths: list[Path], identities: list[_Identity]) -> None:
+    reference = identities[0].camera
+    for path, identity in zip(paths[1:], identities[1:], strict=True):
+        if identity.camera != reference:
+            said = {None: "no GoPro telemetry"}
+            raise _refuse(path, f"its camera is {said.get(identity.camera, identity.camera)}, "
+                          f"{paths[0].name}'s is {said.get(reference, reference)}")
+
+
+def _check_timecodes(paths: list[Path], infos: list[VideoInfo],
+                     identities: list[_Identity]) -> None:
+    codes = [i.timecode for i in identities]
+    if all(c is None for c in codes):
+        return
+    rate = float(infos[0].average_rate or 0)
+    for k in range(1, len(paths)):
+        if codes[k] is None or codes[k - 1] is None:
+            has = paths[k - 1] if codes[k] is None else paths[k]
+            raise _refuse(paths[k], f"{has.name} has a timecode and the other has none")
+        before, now = (_timecode_seconds(codes[k - 1], rate), _timecode_seconds(codes[k], rate))
+        if before is None or now is None:
+            continue
+        expected = before + _stream_duration(infos[k - 1])
+        gap = (now - expected + 43200) % 86400 - 43200  # across midnight
+        if abs(gap) > TIMECODE_SLACK_S:
+            raise _refuse(paths[k], f"its timecode {codes[k]} does not continue "
+                          f"{paths[k - 1].name}'s ({codes[k - 1]} plus "
+                          f"{_stream_duration(infos[k - 1]):.3f} s): {gap:+.1f} s apart")
+
+
+def _check_render_tags(paths: list[Path], infos: list[VideoInfo],
+                       identities: list[_Identity]) -> None:
+    tags = [i.render for i in identities]
+    if all(t is None for t in tags):
+        return
+    reference = next(t for t in tags if t is not None)
+    frame = 0
+    for k, (path, tag) in enumerate(zip(paths, tags, strict=True)):
+        if tag is None:
+            raise _refuse(path, "the others were written by vass render and it was not")
+        if tag.get("recording") != reference.get("recording"):
+            raise _refuse(path, f"it is of rendered recording {tag.get('recording')}, "
+                          f"{paths[0].name} of {reference.get('recording')}")
+        if tag.get("chapter") != k or tag.get("first_frame") != frame \
+                or tag.get("chapters") != len(paths):
+            raise _refuse(path, f"it is chapter {tag.get('chapter')} of "
+                          f"{tag.get('chapters')} from frame {tag.get('first_frame')}, "
+                          f"expected chapter {k} of {len(paths)} from frame {frame}")
+        frame += infos[k].frame_count or 0
+
 
 def _stream_duration(info: VideoInfo) -> float:
     """A chapter's span on the recording's clock: its stream duration, else frames x period."""
@@ -137,7 +301,7 @@ class ChapteredSource:
     Raises
     ------
     InputError
-        A chapter unreadable, or of another size, codec or frame rate than the first.
+        A chapter unreadable, or not of the same recording (:func:`check_chapters`).
     """
 
     def __init__(self, paths: list[Path], stream: int | None = None,
@@ -149,18 +313,9 @@ class ChapteredSource:
         self.stop: DecodeStop | None = None
         self.missing_timestamps = 0
         self.skipped_packets = 0
-        infos = []
-        for p in self.paths:
-            with VideoSource(p, stream=stream, threads=False) as source:
-                infos.append(source.info)
+        infos = chapter_infos(self.paths, stream=stream)
+        check_chapters(self.paths, infos)
         first = infos[0]
-        for info in infos[1:]:
-            if (info.width, info.height, info.codec, info.average_rate) != (
-                    first.width, first.height, first.codec, first.average_rate):
-                raise InputError(f"chapter {info.path} is {info.width}x{info.height} "
-                                 f"{info.codec} at {info.fps} fps, unlike {first.path} "
-                                 f"({first.width}x{first.height} {first.codec} at {first.fps} "
-                                 "fps): not chapters of one recording (pass --single-file)")
         self.chapter_infos = infos
         self.offsets = chapter_offsets(infos)
         counts = [i.frame_count for i in infos]

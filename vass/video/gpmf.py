@@ -37,8 +37,8 @@ class Payload:
     Attributes
     ----------
     numbers
-        Per key, every number of that key in the payload, in order, divided by its stream's
-        SCAL when the stream has one scalar SCAL.
+        Per key, every number of that key in the payload, in order; a stream's samples (its
+        last entry) divided by its SCAL when that is a single number.
     texts
         Per key, the first non-empty text of that key.
     keys
@@ -114,10 +114,13 @@ def _walk(data: bytes, start: int, end: int, payload: Payload) -> None:
             scale = values
         else:
             pending.append((key, values))
-    # SCAL may come before or after the samples it scales; a single divisor is applied to all.
+    # A stream's samples are its last entry; SCAL scales them only (not TSMP, TICK...).  A
+    # SCAL of one divisor per axis is left unapplied: vass reads no multi-axis stream.
     divisor = scale[0] if scale and len(scale) == 1 and scale[0] else 1.0
-    for key, values in pending:
-        payload.numbers.setdefault(key, []).extend(v / divisor for v in values)
+    for index, (key, values) in enumerate(pending):
+        last = index == len(pending) - 1
+        payload.numbers.setdefault(key, []).extend(
+            v / divisor if last else v for v in values)
 
 
 def decode_payload(data: bytes) -> Payload:

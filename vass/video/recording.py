@@ -14,8 +14,8 @@ from typing import Any
 import av
 import numpy as np
 
-from vass.video.chapters import chapter_offsets, find_chapters
-from vass.video.source import VideoInfo, VideoSource
+from vass.video.chapters import chapter_infos, chapter_offsets, check_chapters, find_chapters
+from vass.video.source import VideoInfo
 from vass.video.telemetry import SampleSeries, Telemetry, read_telemetry
 from vass_base.errors import InputError
 
@@ -122,13 +122,12 @@ def describe_recording(path: str | Path, single_file: bool = False) -> dict[str,
     Raises
     ------
     InputError
-        Not a readable video, or a chapter missing.
+        Not a readable video, a chapter missing, or files that are not one recording's
+        chapters (:func:`vass.video.chapters.check_chapters`).
     """
     chapters = recording_chapters(path, single_file)
-    infos = []
-    for chapter in chapters:
-        with VideoSource(chapter, threads=False) as source:
-            infos.append(source.info)
+    infos = chapter_infos(chapters)
+    check_chapters(chapters, infos)
     first = infos[0]
     try:
         facts = _container_facts(chapters[0])

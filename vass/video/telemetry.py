@@ -20,7 +20,8 @@ Keys read (GPMF four-character codes; telemetry-parser names the ones it knows):
 - SHUT ("Exposure"): exposure time of each frame (s), HERO5 on;
 - ISOG (sensor gain, ISO / 100, HERO5-6) or ISOE (ISO, HERO7 on);
 - SROT: sensor read-out time (ms), HERO7 on;
-- MINF: camera model; VFOV: lens mode (W, M, N, L, S, H); EISA/EISE: stabilisation;
+- MINF (else the payloads' DVNM; HERO5 writes "Camera" there): camera model;
+- VFOV: lens mode (W, M, N, L, S, H); EISA/EISE: stabilisation;
 - the firmware comes from the MP4's ``firmware`` tag.
 """
 
@@ -259,8 +260,10 @@ def read_telemetry(path: str | Path, time_offset: float = 0.0) -> Telemetry | No
     iso = _series(packets, "ISOE")
     if not len(iso):
         iso = _series(packets, "ISOG", scale=100.0)  # ISOG is the gain, ISO / 100
+    device = _payload_text(texts, "DVNM")
     brand, model = camera_name(brand, model or _first_text(groups, "MINF")
-                               or _payload_text(texts, "MINF"))
+                               or _payload_text(texts, "MINF")
+                               or (device if device and device != "Camera" else None))
     return Telemetry(
         brand=brand, model=model, firmware=firmware,
         lens_mode=FOV_MODES.get(fov or "", None), fov_code=fov,
