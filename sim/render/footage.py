@@ -35,6 +35,7 @@ from sim.render.grid import FloorMap, GridScene, floor_map, render_grid_image
 from sim.render.led import LedModel
 from sim.render.prefetch import composed_frames
 from sim.render.robot_body import RobotBox
+from sim.render.sidecars import sidecar_paths
 from sim.render.timing import VideoClock
 from sim.render.truth import LedPath, frame_truth, read_truth
 from vass_base.atomic import atomic_path, ensure_writable_dir, write_json_atomic
@@ -246,7 +247,7 @@ def render_run(run: str | Path, video: str | Path, camera: Camera,
     if video.suffix.lower() != ".mp4":
         raise InputError(f"output {str(video)!r} must end in .mp4")
     path = read_truth(run)
-    out_dir = ensure_writable_dir(video.parent if str(video.parent) else Path("."))
+    ensure_writable_dir(video.parent if str(video.parent) else Path("."))
     camera = effective_camera(camera, options.clock)
     frames = frame_count(path, camera, options)
     table = truth_table(camera, path, options, frames)  # cheap; fails before the long part
@@ -255,26 +256,37 @@ def render_run(run: str | Path, video: str | Path, camera: Camera,
     result = render_video(path, camera, video, options, progress=progress, frames=frames,
                           floor=floor)
 
+    names = sidecar_paths(video)
     if options.exposure is not None:
         exposure_table = pd.DataFrame({"frame": table["frame"],
                                        "t": options.clock.frame_time(table["frame"].to_numpy()),
                                        "exposure_s": options.frame_exposures(camera, frames)})
-        with atomic_path(out_dir / "exposure.csv") as tmp:
+        with atomic_path(names["exposure.csv"]) as tmp:
             exposure_table.to_csv(tmp, index=False, float_format="%.12g")
-    truth_px = out_dir / "truth_px.csv"
+    remove_stale(names, keep=("exposure.csv",) if options.exposure is not None else ())
+    truth_px = names["truth_px.csv"]
     with atomic_path(truth_px) as tmp:
         table.to_csv(tmp, index=False, float_format="%.12g")
     camera_json = Calibration(camera, extra={"source": "vass render (true camera)"}).save(
-        out_dir / "camera.json")
-    grid_png = out_dir / "grid.png"
+        names["camera.json"])
+    grid_png = names["grid.png"]
     grid = render_grid_image(camera, grid_scene_for_run(path, options.floor), floor)
     with atomic_path(grid_png) as tmp:
         if not cv2.imwrite(str(tmp), cv2.cvtColor(grid, cv2.COLOR_RGB2BGR)):
             raise InputError(f"cannot write {str(grid_png)!r}")
     record = render_record(camera, options, result, path, run, video, extra)
-    render_json = write_json_atomic(record, out_dir / "render.json")
+    render_json = write_json_atomic(record, names["render.json"])
     return replace(result, truth_px=truth_px, camera_json=camera_json, grid_png=grid_png,
                    render_json=render_json)
+
+
+def remove_stale(names: dict[str, Path], keep: tuple[str, ...] = ()) -> None:
+    """Remove this video's per-render files that this render does not write (an
+    ``exposure.csv`` or ``truth_pose.csv`` of an earlier render of the same video): the names
+    are this video's (:func:`sim.render.sidecars.sidecar_paths`), so nothing else's goes."""
+    for name in ("exposure.csv", "truth_pose.csv"):
+        if name not in keep and names[name].is_file():
+            names[name].unlink()
 
 
 def _jsonable(value: Any) -> Any:
@@ -299,6 +311,7 @@ def render_record(camera: Camera, options: RenderOptions, result: RenderResult, 
     return {
         "kind": "vass-render",
         "video": video.name,
+        "video_bytes": video.stat().st_size if video.is_file() else None,
         "run": str(run),
         "clock_offset_s": clock.offset,
         "clock_drift_ppm": clock.drift_ppm,

@@ -42,12 +42,14 @@ from sim.render.footage import (
     compose_and_encode,
     effective_camera,
     frame_count,
+    remove_stale,
     render_record,
 )
 from sim.render.frames import FrameComposer, LightSource
 from sim.render.grid import FloorMap, floor_map, render_grid_image
 from sim.render.led import marker_light_model
 from sim.render.robot_body import RobotBox
+from sim.render.sidecars import sidecar_paths
 from sim.render.truth import LedPath, frame_truth, read_truth
 from vass_base.atomic import atomic_path, ensure_writable_dir, write_json_atomic
 from vass_base.errors import InputError
@@ -204,7 +206,7 @@ def render_scene(scene: str | Path, video: str | Path, camera: Camera,
         raise InputError(f"output {str(video)!r} must end in .mp4")
     scene = Path(scene)
     record, markers, paths, offsets = read_scene(scene)
-    out_dir = ensure_writable_dir(video.parent if str(video.parent) else Path("."))
+    ensure_writable_dir(video.parent if str(video.parent) else Path("."))
     camera = effective_camera(camera, options.clock)
     shortest = min(paths.values(), key=lambda p: p.end)
     frames = frame_count(shortest, camera, options)
@@ -232,27 +234,30 @@ def render_scene(scene: str | Path, video: str | Path, camera: Camera,
     result = RenderResult(video=video, truth_px=None, camera_json=None, grid_png=None,
                           render_json=None, frames=frames, bitrate=bitrate, seconds=seconds)
 
-    truth_px_path = out_dir / "truth_px.csv"
+    marker_src = scene / str(record.get("marker", "marker.json"))
+    names = sidecar_paths(video, inputs=(marker_src,))
+    remove_stale(names, keep=("truth_pose.csv",) + (
+        ("exposure.csv",) if options.exposure is not None else ()))
+    truth_px_path = names["truth_px.csv"]
     with atomic_path(truth_px_path) as tmp:
         truth_px.to_csv(tmp, index=False, float_format="%.12g")
-    with atomic_path(out_dir / "truth_pose.csv") as tmp:
+    with atomic_path(names["truth_pose.csv"]) as tmp:
         truth_pose.to_csv(tmp, index=False, float_format="%.12g")
-    marker_src = scene / str(record.get("marker", "marker.json"))
-    if marker_src.resolve() != (out_dir / "marker.json").resolve():
-        with atomic_path(out_dir / "marker.json") as tmp:
+    if marker_src.resolve() != names["marker.json"].resolve():
+        with atomic_path(names["marker.json"]) as tmp:
             shutil.copyfile(marker_src, tmp)
     if options.exposure is not None:
-        with atomic_path(out_dir / "exposure.csv") as tmp:
+        with atomic_path(names["exposure.csv"]) as tmp:
             pd.DataFrame({"frame": np.arange(frames),
                           "t": options.clock.frame_time(np.arange(frames)),
                           "exposure_s": options.frame_exposures(camera, frames)}).to_csv(
                 tmp, index=False, float_format="%.12g")
     camera_json = Calibration(camera, extra={"source": "vass render (true camera)"}).save(
-        out_dir / "camera.json")
+        names["camera.json"])
     bodies = start_bodies(paths, offsets)
     grid = render_grid_image(camera, replace(options.floor, robot=bodies[0]), floor,
                              extra_robots=tuple(bodies[1:]))
-    grid_png = out_dir / "grid.png"
+    grid_png = names["grid.png"]
     with atomic_path(grid_png) as tmp:
         if not cv2.imwrite(str(tmp), cv2.cvtColor(grid, cv2.COLOR_RGB2BGR)):
             raise InputError(f"cannot write {str(grid_png)!r}")
@@ -264,6 +269,6 @@ def render_scene(scene: str | Path, video: str | Path, camera: Camera,
                                        "diameter_m": s.model.diameter,
                                        "flux_scale": s.model.flux_scale}
                                       for r, k, s in lights]}
-    render_json = write_json_atomic(record_out, out_dir / "render.json")
+    render_json = write_json_atomic(record_out, names["render.json"])
     return replace(result, truth_px=truth_px_path, camera_json=camera_json, grid_png=grid_png,
                    render_json=render_json)

@@ -157,6 +157,18 @@ def _split(args, video: Path) -> list[Path]:
     return chapters
 
 
+def _record_chapters(render_json: Path, chapters: list[Path]) -> None:
+    """Name the chapters in render.json, so that its files are known to be theirs."""
+    import json
+
+    from vass_base.atomic import write_json_atomic
+
+    record = json.loads(render_json.read_text(encoding="utf-8"))
+    record["chapters"] = [p.name for p in chapters]
+    record["chapter_bytes"] = [p.stat().st_size for p in chapters]
+    write_json_atomic(record, render_json)
+
+
 def _camera(args):
     """The render's camera from the command line (angles given in degrees)."""
     import math
@@ -190,7 +202,7 @@ def run(args: argparse.Namespace) -> int:
                          "vass simulate -o DIR")
     if args.scale < 1:
         raise InputError("--scale must be a whole number >= 1")
-    _check_paths(args)
+    names = _check_paths(args)
     bitrate = 60.0 / args.scale**2 if args.bitrate is None else args.bitrate  # checked by
     # the encoder's settings (EncoderSettings), once
     camera = _camera(args)
@@ -229,6 +241,13 @@ def run(args: argparse.Namespace) -> int:
     result = render(args.run, args.output, camera, options, progress=not args.quiet,
                     extra=argv)
     chapters = _split(args, result.video) if args.chapter_size else []
+    if chapters:
+        _record_chapters(result.render_json, chapters)
+    if names["render.json"].name != "render.json":
+        print(f"vass: note: {result.video.parent} holds another render's files (or files of "
+              f"their names), so this render's are named by its video: "
+              f"{names['render.json'].name}, {names['truth_px.csv'].name}, ...",
+              file=sys.stderr)
     if not args.quiet:
         if chapters:
             print(f"vass render: chapters {', '.join(p.name for p in chapters)}",
@@ -240,8 +259,10 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _check_paths(args: argparse.Namespace) -> None:
-    """The video and the files beside it overwrite neither the run nor the camera given."""
+def _check_paths(args: argparse.Namespace) -> dict[str, Path]:
+    """The video and the files beside it overwrite neither the run nor the camera given;
+    returns where the files beside it go (:func:`sim.render.sidecars.sidecar_paths`)."""
+    from sim.render.sidecars import sidecar_paths
     from vass_base.paths import check_outputs
 
     run = Path(args.run)
@@ -256,7 +277,8 @@ def _check_paths(args: argparse.Namespace) -> None:
                            for name in ("log.csv", "truth.csv", "meta.json")})
         beside += ["truth_pose.csv"]
     inputs["--camera"] = camera
+    names = sidecar_paths(video, inputs=tuple(p for p in inputs.values() if p is not None))
     outputs = {"-o": video}
-    outputs.update({f"the {name} written beside the video": video.parent / name
-                    for name in beside})
+    outputs.update({f"the {name} written beside the video": names[name] for name in beside})
     check_outputs(inputs, outputs)
+    return names

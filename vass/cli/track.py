@@ -221,8 +221,10 @@ def _background_path(args: argparse.Namespace) -> str | None:
         return None
     if args.background is not None:
         return args.background
-    beside = Path(args.video).parent / "grid.png"
-    if beside.is_file() and not args.no_background:
+    from vass.video.sidecars import find_sidecar
+
+    beside = None if args.no_background else find_sidecar(args.video, "grid.png")
+    if beside is not None:
         warnings.warn(f"{str(beside)!r} beside the video is drawn under the action shots "
                       "(--background chooses another, --no-background none)",
                       SidecarFileWarning, stacklevel=2)

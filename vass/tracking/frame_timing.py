@@ -11,8 +11,9 @@ preference, from:
   ``frame_readout_time`` (the database entry of ``--camera auto`` or of the calibration's
   ``camera_profile``, when it is not a one-frame placeholder), else ``calib.json``'s;
 - exposure: a per-frame table given by the user (``frame, exposure_s``), else the telemetry's
-  per-frame SHUT, else the renderer's ``exposure.csv`` beside the video, else ``calib.json``'s
-  single value.
+  per-frame SHUT, else the renderer's exposure table of this video (``b.exposure.csv`` beside
+  ``b.mp4``, or ``exposure.csv`` when the folder's ``render.json`` is this video's:
+  :mod:`vass.video.sidecars`), else ``calib.json``'s single value.
 
 :func:`resolve_timing` decides, and :class:`FrameTiming` records which source each number came
 from (written to the track's sidecar JSON).
@@ -113,6 +114,26 @@ def read_exposure_table(path: str | Path) -> pd.DataFrame:
     return table
 
 
+def _sidecar_table(video: str | Path, frames: int | None) -> tuple[Path, pd.DataFrame] | None:
+    """The renderer's exposure table of this video (:func:`vass.video.sidecars.find_sidecar`),
+    None without one or when its frames are not the video's (warned)."""
+    import warnings
+
+    from vass.video.sidecars import ForeignSidecarWarning, find_sidecar
+
+    path = find_sidecar(video, EXPOSURE_FILE)
+    if path is None:
+        return None
+    table = read_exposure_table(path)
+    rows = len(table)
+    if frames is not None and rows != frames:
+        warnings.warn(f"{str(path)!r} has {rows} frames' exposures and the video {frames} "
+                      "frames: it is another video's and is not used", ForeignSidecarWarning,
+                      stacklevel=3)
+        return None
+    return path, table
+
+
 def _table_lookup(table: pd.DataFrame, name: str) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
     frames = table["frame"].to_numpy(dtype=np.int64)
     values = table["exposure_s"].to_numpy(dtype=float)
@@ -149,7 +170,7 @@ def _profile_readout(spec: str | None, size: tuple[int, int]) -> tuple[float, st
 
 def resolve_timing(calibration: Calibration, video: str | Path, telemetry=None,
                    exposure_file: str | Path | None = None,
-                   profile: str | None = None) -> FrameTiming:
+                   profile: str | None = None, frames: int | None = None) -> FrameTiming:
     """The read-out and exposures a track uses, by the preferences of the module docs.
 
     Parameters
@@ -165,6 +186,9 @@ def resolve_timing(calibration: Calibration, video: str | Path, telemetry=None,
     profile
         The lens database entry the camera is known to be (``--camera auto``'s); default: the
         calibration's ``camera_profile``.
+    frames
+        The recording's frame count, when known: a renderer's exposure table beside the video
+        with another count is not this video's and is not used (with a warning).
     """
     intr = calibration.intrinsics
     if telemetry is not None and telemetry.readout_time:
@@ -173,7 +197,6 @@ def resolve_timing(calibration: Calibration, video: str | Path, telemetry=None,
         spec = profile or (calibration.fit or {}).get("camera_profile")
         found = _profile_readout(spec, intr.size)
         readout, readout_source = found if found else (intr.readout_time, "calib.json")
-    beside = Path(video).parent / EXPOSURE_FILE
     if exposure_file is not None:
         table = read_exposure_table(exposure_file)
         exposure_of, source = _table_lookup(table, str(exposure_file)), \
@@ -181,9 +204,9 @@ def resolve_timing(calibration: Calibration, video: str | Path, telemetry=None,
     elif telemetry is not None and len(telemetry.exposure):
         series = telemetry.exposure
         exposure_of, source = (lambda _i, t: series.at(t)), "telemetry SHUT"
-    elif beside.is_file():
-        table = read_exposure_table(beside)
-        exposure_of, source = _table_lookup(table, str(beside)), str(beside)
+    elif (beside := _sidecar_table(video, frames)) is not None:
+        path, table = beside
+        exposure_of, source = _table_lookup(table, str(path)), str(path)
     else:
         value = intr.exposure_time
         exposure_of, source = (lambda i, _t: np.full(len(i), value)), "calib.json"

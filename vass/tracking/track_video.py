@@ -428,7 +428,7 @@ def _timing(source: VideoSource | ChapteredSource, calib: Calibration, video_pat
     if not any(" data " in text for info in infos for text in info.streams):
         # No data stream, no GPMF: skip opening the files again (~0.2 s per 2.7K file).
         return resolve_timing(calib, video_path, None, exposure_file=opts.exposure_file,
-                              profile=opts.camera_profile)
+                              profile=opts.camera_profile, frames=source.info.frame_count)
     try:
         telemetry = recording_telemetry(paths, infos)
     except InputError as exc:  # timing falls back to the calibration's; say so
@@ -436,7 +436,7 @@ def _timing(source: VideoSource | ChapteredSource, calib: Calibration, video_pat
                       TrackWarning, stacklevel=3)
         telemetry = None
     return resolve_timing(calib, video_path, telemetry, exposure_file=opts.exposure_file,
-                          profile=opts.camera_profile)
+                          profile=opts.camera_profile, frames=source.info.frame_count)
 
 
 def _track_frames(source: VideoSource | ChapteredSource, timing: FrameTiming,
