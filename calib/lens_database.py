@@ -17,6 +17,7 @@ scaled, see :mod:`calib.rescale`); :func:`find_entries` filters by model, mode, 
 from __future__ import annotations
 
 import json
+import math
 import re
 from dataclasses import dataclass, replace
 from functools import lru_cache
@@ -208,6 +209,9 @@ def find_entries(model: str | None = None, mode: str | None = None,
     fps
         Frame rate (frames/s), within :data:`FPS_TOLERANCE`.
     """
+    if fps is not None and not (math.isfinite(fps) and fps > 0):
+        # inf would match every rate (|rate - inf| <= tolerance x inf)
+        raise InputError(f"a frame rate must be a positive number of frames/s, got {fps}")
     out = []
     for entry in load_database():
         if model and normalise_model(model) not in normalise_model(entry.model):

@@ -55,14 +55,16 @@ def parse_size(text: str) -> tuple[int, int]:
 
 def run(args: argparse.Namespace) -> int:
     import json
+    import math
     from dataclasses import asdict
 
     from calib.lens_database import find_entries
     from vass_base.errors import InputError
 
     size = parse_size(args.size) if args.size else None
-    if args.fps is not None and not args.fps > 0:
-        raise InputError(f"--fps must be positive, got {args.fps}")
+    if args.fps is not None and not (math.isfinite(args.fps) and args.fps > 0):
+        raise InputError(f"--fps must be a positive number of frames per second (e.g. 29.97), "
+                         f"got {args.fps}")
     entries = find_entries(model=args.model, mode=args.mode, size=size, fps=args.fps)
     if args.json:
         print_lines([json.dumps([asdict(e) for e in entries], indent=1)])

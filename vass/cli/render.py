@@ -231,6 +231,11 @@ def run(args: argparse.Namespace) -> int:
     if args.chapter_size is not None and args.chapter_size <= 0:
         raise InputError("--chapter-size must be a positive number of bytes")
     exposure = parse_exposure(args.exposure) if args.exposure else None
+    if exposure is not None and exposure.longest > float(clock.period) * (1 + 1e-9):
+        raise InputError(f"--exposure {args.exposure} holds an exposure of "
+                         f"{exposure.longest * 1e3:.3f} ms, longer than a frame "
+                         f"({float(clock.period) * 1e3:.3f} ms at {float(clock.fps):.3f} fps): a "
+                         "shutter cannot stay open longer; give at most one frame period")
     options = RenderOptions(clock=clock, led=led, room=room, events=events, floor=floor,
                             encoder=encoder, duration=args.duration, seed=args.seed,
                             exposure=exposure)

@@ -100,7 +100,8 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                              "beside the video, else calib.json's exposure")
     timing.add_argument("--camera", default=None, metavar="ENTRY",
                         help="lens database entry whose measured read-out to use when the "
-                             "telemetry has no SROT (default: the calibration's profile)")
+                             "telemetry has no SROT (default: the calibration's profile); an "
+                             "entry of the calibration's size with a measured read-out")
     shots = parser.add_argument_group("action shots and exports")
     shots.add_argument("--action-shot", metavar="SHOT.png", default=None,
                        help="light trail (maximum over frames) with the track, grid and "
@@ -238,6 +239,47 @@ def _read_background(path: str | None, size: tuple[int, int]):
     return None if path is None else read_background(path, size)
 
 
+def _check_camera_entry(name: str | None, size: tuple[int, int]) -> None:
+    """--camera names a lens database entry of the calibration's size with a measured
+    read-out (the only thing vass track takes from it); anything else is refused."""
+    if name is None:
+        return
+    from calib.lens_database import get_entry, measured_readout
+    from vass_base.errors import InputError
+
+    entry = get_entry(name)
+    width, height = size
+    if entry is None:
+        raise InputError(f"--camera {name!r} is not an entry of the lens database; "
+                         f"'vass cameras --size {width}x{height}' lists those of this video's "
+                         "size (or leave --camera out: the calibration's read-out is used)")
+    if entry.digital_lens:
+        raise InputError(f"--camera {entry.name} is a {entry.digital_lens} profile (a warped "
+                         "image, not a lens): give the entry of the lens mode the video was "
+                         "shot in")
+    if entry.size != (width, height):
+        raise InputError(f"--camera {entry.name} is a {entry.width}x{entry.height} profile and "
+                         f"the calibration is {width}x{height}: its read-out is another sensor "
+                         f"mode's; give a {width}x{height} entry ('vass cameras --size "
+                         f"{width}x{height}') or leave --camera out")
+    if measured_readout(entry.readout_ms, entry.fps) is None:
+        raise InputError(f"--camera {entry.name} has no measured read-out (its profile gives "
+                         "a placeholder), the one thing vass track takes from it; leave "
+                         "--camera out to use the calibration's")
+
+
+def _remove_stale_lights(output: str) -> None:
+    """A single-LED track replaces a marker track's lights.csv too: the old one (and its
+    partial) would pass for this track's."""
+    from vass.formats.track_csv import lights_path
+    from vass_base.atomic import partial_path
+
+    stale = lights_path(output)
+    for path in (stale, partial_path(stale)):
+        if path.is_file():
+            path.unlink()
+
+
 def run(args: argparse.Namespace) -> int:
 
     from calib.calibration import Calibration
@@ -254,6 +296,7 @@ def run(args: argparse.Namespace) -> int:
         markers = read_marker_file(args.marker)
     _check_paths(args, background_path, markers)
     calibration = Calibration.load(args.calib)
+    _check_camera_entry(args.camera, calibration.image_size)
     shots = None
     recorder = None
     if args.action_shot or args.strobe:
@@ -288,6 +331,8 @@ def run(args: argparse.Namespace) -> int:
     except TrackingInterrupted as exc:
         return _keep_partial(args, exc)
     summary = table.attrs.get("summary", {})
+    if lights is None:
+        _remove_stale_lights(args.output)
     write_track_csv(table, args.output)
     if lights is not None:
         from vass.formats.track_csv import lights_path, write_lights_csv

@@ -92,13 +92,21 @@ class FrameTiming:
                 "formula": "t = frame_time + readout_s * v / height + exposure_s / 2"}
 
 
-def read_exposure_table(path: str | Path) -> pd.DataFrame:
+def read_exposure_table(path: str | Path, frame_period: float | None = None) -> pd.DataFrame:
     """A per-frame exposure table: columns ``frame`` and ``exposure_s`` (s).
+
+    Parameters
+    ----------
+    path
+        The CSV.
+    frame_period
+        The video's frame period (s); an exposure longer than it is refused (a shutter cannot
+        stay open longer than a frame).
 
     Raises
     ------
     InputError
-        Unreadable, columns missing, or exposures not positive.
+        Unreadable, columns missing, exposures not positive, or longer than a frame.
     """
     try:
         table = pd.read_csv(path)
@@ -111,10 +119,20 @@ def read_exposure_table(path: str | Path) -> pd.DataFrame:
     if not np.all(np.isfinite(exposure) & (exposure > 0)):
         raise InputError(f"exposure table {str(path)!r} holds exposures that are not positive "
                          "numbers of seconds")
+    # A relative 1e-6 above the period: the renderer writes period-long exposures with 12
+    # significant digits.
+    if frame_period is not None and exposure.max() > frame_period * (1 + 1e-6):
+        worst = int(np.argmax(exposure))
+        raise InputError(f"exposure table {str(path)!r} gives frame "
+                         f"{int(table['frame'].iloc[worst])} an exposure of "
+                         f"{exposure[worst] * 1e3:.3f} ms, longer than a frame "
+                         f"({frame_period * 1e3:.3f} ms): exposures are in seconds, at most "
+                         "one frame period")
     return table
 
 
-def _sidecar_table(video: str | Path, frames: int | None) -> tuple[Path, pd.DataFrame] | None:
+def _sidecar_table(video: str | Path, frames: int | None,
+                   frame_period: float | None) -> tuple[Path, pd.DataFrame] | None:
     """The renderer's exposure table of this video (:func:`vass.video.sidecars.find_sidecar`),
     None without one or when its frames are not the video's (warned)."""
     import warnings
@@ -124,7 +142,7 @@ def _sidecar_table(video: str | Path, frames: int | None) -> tuple[Path, pd.Data
     path = find_sidecar(video, EXPOSURE_FILE)
     if path is None:
         return None
-    table = read_exposure_table(path)
+    table = read_exposure_table(path, frame_period=frame_period)
     rows = len(table)
     if frames is not None and rows != frames:
         warnings.warn(f"{str(path)!r} has {rows} frames' exposures and the video {frames} "
@@ -170,7 +188,8 @@ def _profile_readout(spec: str | None, size: tuple[int, int]) -> tuple[float, st
 
 def resolve_timing(calibration: Calibration, video: str | Path, telemetry=None,
                    exposure_file: str | Path | None = None,
-                   profile: str | None = None, frames: int | None = None) -> FrameTiming:
+                   profile: str | None = None, frames: int | None = None,
+                   frame_period: float | None = None) -> FrameTiming:
     """The read-out and exposures a track uses, by the preferences of the module docs.
 
     Parameters
@@ -189,22 +208,31 @@ def resolve_timing(calibration: Calibration, video: str | Path, telemetry=None,
     frames
         The recording's frame count, when known: a renderer's exposure table beside the video
         with another count is not this video's and is not used (with a warning).
+    frame_period
+        The video's frame period (s), when known: a table with a longer exposure is refused.
     """
     intr = calibration.intrinsics
     if telemetry is not None and telemetry.readout_time:
         readout, readout_source = float(telemetry.readout_time), "telemetry SROT"
+        if profile:
+            import warnings
+
+            from vass_base.errors import VassWarning
+
+            warnings.warn(f"--camera {profile} is not used: the telemetry's SROT gives the "
+                          f"read-out ({readout * 1e3:.3f} ms)", VassWarning, stacklevel=2)
     else:
         spec = profile or (calibration.fit or {}).get("camera_profile")
         found = _profile_readout(spec, intr.size)
         readout, readout_source = found if found else (intr.readout_time, "calib.json")
     if exposure_file is not None:
-        table = read_exposure_table(exposure_file)
+        table = read_exposure_table(exposure_file, frame_period=frame_period)
         exposure_of, source = _table_lookup(table, str(exposure_file)), \
             str(exposure_file)
     elif telemetry is not None and len(telemetry.exposure):
         series = telemetry.exposure
         exposure_of, source = (lambda _i, t: series.at(t)), "telemetry SHUT"
-    elif (beside := _sidecar_table(video, frames)) is not None:
+    elif (beside := _sidecar_table(video, frames, frame_period)) is not None:
         path, table = beside
         exposure_of, source = _table_lookup(table, str(path)), str(path)
     else:

@@ -420,6 +420,11 @@ def _track_markers(source: VideoSource | ChapteredSource, calib: Calibration,
     return table, lights
 
 
+def _period(info) -> float | None:
+    """The frame period (s), None when the container gives no rate."""
+    return 1.0 / info.fps if info.fps else None
+
+
 def _timing(source: VideoSource | ChapteredSource, calib: Calibration, video_path: str | Path,
             opts: TrackOptions) -> FrameTiming:
     """The read-out and per-frame exposures of the recording (:mod:`frame_timing`)."""
@@ -428,7 +433,8 @@ def _timing(source: VideoSource | ChapteredSource, calib: Calibration, video_pat
     if not any(" data " in text for info in infos for text in info.streams):
         # No data stream, no GPMF: skip opening the files again (~0.2 s per 2.7K file).
         return resolve_timing(calib, video_path, None, exposure_file=opts.exposure_file,
-                              profile=opts.camera_profile, frames=source.info.frame_count)
+                              profile=opts.camera_profile, frames=source.info.frame_count,
+                              frame_period=_period(source.info))
     try:
         telemetry = recording_telemetry(paths, infos)
     except InputError as exc:  # timing falls back to the calibration's; say so
@@ -436,7 +442,8 @@ def _timing(source: VideoSource | ChapteredSource, calib: Calibration, video_pat
                       TrackWarning, stacklevel=3)
         telemetry = None
     return resolve_timing(calib, video_path, telemetry, exposure_file=opts.exposure_file,
-                          profile=opts.camera_profile, frames=source.info.frame_count)
+                          profile=opts.camera_profile, frames=source.info.frame_count,
+                          frame_period=_period(source.info))
 
 
 def _track_frames(source: VideoSource | ChapteredSource, timing: FrameTiming,
