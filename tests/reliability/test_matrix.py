@@ -401,7 +401,7 @@ CASES = [
     Case("simulate: --duration 0", ["simulate", "--controller", "host", "--duration", "0", "-o",
                                     "run", *Q], 2, "duration", uses=()),
     Case("render: -o beside its own --camera file (camera.json would be overwritten)",
-         ["render", "short", "-o", "clip/v.mp4", "--camera", "clip/camera.json", *Q], 2,
+         ["render", "short", "-o", "clip/video.mp4", "--camera", "clip/camera.json", *Q], 2,
          "camera.json written beside the video.*is --camera", uses=("short", "clip")),
     Case("render: the run folder does not exist", ["render", "none", "-o", "v.mp4", *Q], 2,
          "does not exist", uses=()),
