@@ -334,7 +334,7 @@ def _eis_words(entry: LensEntry, stabilised: bool | None) -> str:
     state = "on" if stabilised else "off"
     if rank == 2:
         return (f", stabilisation {state} but the database has no such {entry.model} profile "
-                "of this size: this one's geometry may not fit")
+                "of this size and rate: this one's geometry may not fit")
     return f", stabilisation {state}" if stabilised is not None and rank == 0 else ""
 
 
@@ -367,9 +367,11 @@ def pick_entry(model: str, mode: str | None, size: tuple[int, int], fps: float |
 
     def rank(e: LensEntry) -> tuple:
         rate_error = abs(e.fps - fps) / fps if (e.fps and fps) else 1.0
-        # Stabilisation changes the image's geometry (a crop and a warp), a frame rate only the
-        # read-out: a profile of the stabilisation the file records comes first.
-        return (eis_rank(e, stabilised), rate_error > FPS_TOLERANCE, rate_error,
+        # Among the profiles of the recording's rate, the one of the stabilisation the file
+        # records wins, before the nearest rate (59.94006 against 59.94 is no reason to take a
+        # stabilised profile's crop and warp); a profile of another rate only when none is of
+        # this rate (its read-out would be another sensor timing's).
+        return (rate_error > FPS_TOLERANCE, eis_rank(e, stabilised), rate_error,
                 not e.calibrated, not e.official, e.name)
 
     best = min(pool, key=rank)
