@@ -3,7 +3,8 @@
 Writes the video and, beside it, ``grid.png`` (the lit floor grid through the same camera, the
 robot at its start), ``truth_px.csv`` (where the LED truly is in each frame), ``camera.json``
 (the true camera, ``calib.json`` schema) and ``render.json`` (clock offset, rate, frame count,
-bitrate, all options).
+bitrate, all options).  In a folder that already holds another video's render they are named by
+the video (``b.truth_px.csv``...: :mod:`sim.render.sidecars`).
 """
 
 from __future__ import annotations
@@ -21,7 +22,8 @@ def register(subparsers) -> argparse.ArgumentParser:
                     "about 3 m above the floor (2.7K, 29.97 fps, Linear lens, rolling shutter, "
                     "motion blur, bloom, sensor noise, H.264 at up to 60 Mbit/s).  Video time = "
                     "robot time + the clock offset.  Beside the video: grid.png, truth_px.csv, "
-                    "camera.json and render.json.",
+                    "camera.json and render.json (named by the video, b.grid.png ..., in a "
+                    "folder that holds another render's: no render overwrites another's).",
         epilog="Examples:  vass render run/ -o run/video.mp4;  "
                "vass render run/ --duration 10 --scale 2 -o preview/video.mp4;  "
                "vass render run/ --occlude 20:21.5 --second-light -o hard/video.mp4;  "

@@ -268,15 +268,18 @@ def _check_camera_entry(name: str | None, size: tuple[int, int]) -> None:
                          "--camera out to use the calibration's")
 
 
-def _remove_stale_lights(output: str) -> None:
+def _remove_stale_lights(args: argparse.Namespace) -> None:
     """A single-LED track replaces a marker track's lights.csv too: the old one (and its
-    partial) would pass for this track's."""
+    partial) would pass for this track's.  A file given as an input is left alone."""
     from vass.formats.track_csv import lights_path
     from vass_base.atomic import partial_path
 
-    stale = lights_path(output)
+    names = ("video", "calib", "background", "log", "meta", "alignment", "marker",
+             "exposure_file")
+    inputs = {Path(p).resolve() for p in (getattr(args, n, None) for n in names) if p}
+    stale = lights_path(args.output)
     for path in (stale, partial_path(stale)):
-        if path.is_file():
+        if path.is_file() and path.resolve() not in inputs:
             path.unlink()
 
 
@@ -332,7 +335,7 @@ def run(args: argparse.Namespace) -> int:
         return _keep_partial(args, exc)
     summary = table.attrs.get("summary", {})
     if lights is None:
-        _remove_stale_lights(args.output)
+        _remove_stale_lights(args)
     write_track_csv(table, args.output)
     if lights is not None:
         from vass.formats.track_csv import lights_path, write_lights_csv
