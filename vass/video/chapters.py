@@ -111,6 +111,7 @@ def find_chapters(path: str | Path) -> list[Path]:
                          "--single-file to read only the file given")
     return [found[n] for n in sorted(found)]
 
+
 _HASHED = 1 << 20  # bytes hashed at each end of a chapter to find a copy
 
 

@@ -15,7 +15,7 @@ The camera's settings (model, lens mode, stabilisation), which GoPro also writes
 header, come from telemetry-parser (``telemetry_parser.Parser(path)``, the Gyroflow author's
 Rust wheel), else from the payloads.
 
-Keys read (GPMF four-character codes; telemetry-parser names the ones it knows):
+Keys read (GPMF four-character codes):
 
 - SHUT ("Exposure"): exposure time of each frame (s), HERO5 on;
 - ISOG (sensor gain, ISO / 100, HERO5-6) or ISOE (ISO, HERO7 on);
@@ -177,23 +177,28 @@ def _series(packets: list[_Packet], tag: str, scale: float = 1.0) -> SampleSerie
     bytes, so a sample without the stream (a header, another device) shifts nothing."""
     times: list[np.ndarray] = []
     values: list[np.ndarray] = []
-    for packet in packets:
+    for k, packet in enumerate(packets):
         data = packet.payload.numbers.get(tag) if packet.payload else None
         if not data:
             continue
         n = len(data)
-        times.append(packet.start + packet.duration * np.arange(n) / n)
-        values.append(np.asarray(data, dtype=float) * scale)
+        duration = packet.duration
+        if duration <= 0 and k + 1 < len(packets):  # no duration in the sample table
+            duration = max(packets[k + 1].start - packet.start, 0.0)
+        at = packet.start + duration * np.arange(n) / n
+        value = np.asarray(data, dtype=float) * scale
+        kept = np.isfinite(value)  # a damaged value is left out, its neighbours keep their time
+        times.append(at[kept])
+        values.append(value[kept])
     if not times:
         return SampleSeries(np.zeros(0), np.zeros(0))
-    order_times = np.concatenate(times)
-    return SampleSeries(order_times, np.concatenate(values))
+    return SampleSeries(np.concatenate(times), np.concatenate(values))
 
 
 def _readout(packets: list[_Packet]) -> float | None:
     """The median SROT (s) over the recording, None without one (SROT is in ms)."""
     values = [v for p in packets if p.payload for v in p.payload.numbers.get("SROT", [])
-              if v > 0]
+              if np.isfinite(v) and v > 0]
     return float(np.median(values)) / 1000.0 if values else None
 
 
