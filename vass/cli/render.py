@@ -3,7 +3,8 @@
 Writes the video and, beside it, ``grid.png`` (the lit floor grid through the same camera, the
 robot at its start), ``truth_px.csv`` (where the LED truly is in each frame), ``camera.json``
 (the true camera, ``calib.json`` schema) and ``render.json`` (clock offset, rate, frame count,
-bitrate, all options).
+bitrate, all options).  In a folder that already holds another video's render they are named by
+the video (``b.truth_px.csv``...: :mod:`sim.render.sidecars`).
 """
 
 from __future__ import annotations
@@ -21,7 +22,8 @@ def register(subparsers) -> argparse.ArgumentParser:
                     "about 3 m above the floor (2.7K, 29.97 fps, Linear lens, rolling shutter, "
                     "motion blur, bloom, sensor noise, H.264 at up to 60 Mbit/s).  Video time = "
                     "robot time + the clock offset.  Beside the video: grid.png, truth_px.csv, "
-                    "camera.json and render.json.",
+                    "camera.json and render.json (named by the video, b.grid.png ..., in a "
+                    "folder that holds another render's: no render overwrites another's).",
         epilog="Examples:  vass render run/ -o run/video.mp4;  "
                "vass render run/ --duration 10 --scale 2 -o preview/video.mp4;  "
                "vass render run/ --occlude 20:21.5 --second-light -o hard/video.mp4;  "
@@ -157,6 +159,18 @@ def _split(args, video: Path) -> list[Path]:
     return chapters
 
 
+def _record_chapters(render_json: Path, chapters: list[Path]) -> None:
+    """Name the chapters in render.json, so that its files are known to be theirs."""
+    import json
+
+    from vass_base.atomic import write_json_atomic
+
+    record = json.loads(render_json.read_text(encoding="utf-8"))
+    record["chapters"] = [p.name for p in chapters]
+    record["chapter_bytes"] = [p.stat().st_size for p in chapters]
+    write_json_atomic(record, render_json)
+
+
 def _camera(args):
     """The render's camera from the command line (angles given in degrees)."""
     import math
@@ -190,7 +204,7 @@ def run(args: argparse.Namespace) -> int:
                          "vass simulate -o DIR")
     if args.scale < 1:
         raise InputError("--scale must be a whole number >= 1")
-    _check_paths(args)
+    names = _check_paths(args)
     bitrate = 60.0 / args.scale**2 if args.bitrate is None else args.bitrate  # checked by
     # the encoder's settings (EncoderSettings), once
     camera = _camera(args)
@@ -219,6 +233,11 @@ def run(args: argparse.Namespace) -> int:
     if args.chapter_size is not None and args.chapter_size <= 0:
         raise InputError("--chapter-size must be a positive number of bytes")
     exposure = parse_exposure(args.exposure) if args.exposure else None
+    if exposure is not None and exposure.longest > float(clock.period) * (1 + 1e-9):
+        raise InputError(f"--exposure {args.exposure} holds an exposure of "
+                         f"{exposure.longest * 1e3:.3f} ms, longer than a frame "
+                         f"({float(clock.period) * 1e3:.3f} ms at {float(clock.fps):.3f} fps): a "
+                         "shutter cannot stay open longer; give at most one frame period")
     options = RenderOptions(clock=clock, led=led, room=room, events=events, floor=floor,
                             encoder=encoder, duration=args.duration, seed=args.seed,
                             exposure=exposure)
@@ -229,6 +248,13 @@ def run(args: argparse.Namespace) -> int:
     result = render(args.run, args.output, camera, options, progress=not args.quiet,
                     extra=argv)
     chapters = _split(args, result.video) if args.chapter_size else []
+    if chapters:
+        _record_chapters(result.render_json, chapters)
+    if names["render.json"].name != "render.json":
+        print(f"vass: note: {result.video.parent} holds another render's files (or files of "
+              f"their names), so this render's are named by its video: "
+              f"{names['render.json'].name}, {names['truth_px.csv'].name}, ...",
+              file=sys.stderr)
     if not args.quiet:
         if chapters:
             print(f"vass render: chapters {', '.join(p.name for p in chapters)}",
@@ -240,8 +266,10 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _check_paths(args: argparse.Namespace) -> None:
-    """The video and the files beside it overwrite neither the run nor the camera given."""
+def _check_paths(args: argparse.Namespace) -> dict[str, Path]:
+    """The video and the files beside it overwrite neither the run nor the camera given;
+    returns where the files beside it go (:func:`sim.render.sidecars.sidecar_paths`)."""
+    from sim.render.sidecars import sidecar_paths
     from vass_base.paths import check_outputs
 
     run = Path(args.run)
@@ -256,7 +284,8 @@ def _check_paths(args: argparse.Namespace) -> None:
                            for name in ("log.csv", "truth.csv", "meta.json")})
         beside += ["truth_pose.csv"]
     inputs["--camera"] = camera
+    names = sidecar_paths(video, inputs=tuple(p for p in inputs.values() if p is not None))
     outputs = {"-o": video}
-    outputs.update({f"the {name} written beside the video": video.parent / name
-                    for name in beside})
+    outputs.update({f"the {name} written beside the video": names[name] for name in beside})
     check_outputs(inputs, outputs)
+    return names
