@@ -34,16 +34,19 @@ class LineProgress:
         Name of one unit.
     file
         Where the lines go.
+    initial
+        Units already done when the work starts (a resumed job's).
     """
 
-    def __init__(self, total: int | None, desc: str, unit: str, file: TextIO) -> None:
+    def __init__(self, total: int | None, desc: str, unit: str, file: TextIO,
+                 initial: int = 0) -> None:
         self.total = total
         self.desc = desc
         self.unit = unit
         self.file = file
-        self.n = 0
+        self.n = initial
         self._start = self._last_time = time.monotonic()
-        self._last_n = 0
+        self._last_n = initial
 
     def update(self, n: int = 1) -> None:
         self.n += n
@@ -83,7 +86,7 @@ class _Silent(LineProgress):
 
 
 def progress_bar(total: int | None, desc: str, unit: str = "it", *, enabled: bool = True,
-                 file: TextIO | None = None, **tqdm_options: Any) -> Any:
+                 file: TextIO | None = None, initial: int = 0, **tqdm_options: Any) -> Any:
     """A progress counter with tqdm's ``update``/``close``/``set_postfix_str`` interface.
 
     Parameters
@@ -98,15 +101,18 @@ def progress_bar(total: int | None, desc: str, unit: str = "it", *, enabled: boo
         False: count silently (``--quiet``).
     file
         Stream (default: stderr).
+    initial
+        Units already done (a resumed job's): counted, not shown as progress made now.
     **tqdm_options
         Passed to tqdm when a bar is drawn.
     """
     stream = file if file is not None else sys.stderr
     if not enabled:
-        return _Silent(total, desc, unit, stream)
+        return _Silent(total, desc, unit, stream, initial)
     isatty = getattr(stream, "isatty", None)
     if isatty is not None and isatty():
         from tqdm import tqdm
 
-        return tqdm(total=total, desc=desc, unit=unit, file=stream, **tqdm_options)
-    return LineProgress(total, desc, unit, stream)
+        return tqdm(total=total, desc=desc, unit=unit, file=stream, initial=initial,
+                    **tqdm_options)
+    return LineProgress(total, desc, unit, stream, initial)

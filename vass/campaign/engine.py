@@ -15,10 +15,12 @@ inputs and options are not submitted at all.
 from __future__ import annotations
 
 import contextlib
+import functools
 import json
 import os
+import signal
 import sys
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -34,8 +36,11 @@ from vass.campaign.tasks import (
     calibrate_grid,
     one_line,
     process_run,
+    restore_set_aside,
+    set_aside_names,
 )
 from vass_base.errors import InputError
+from vass_base.progress import progress_bar
 
 #: Seconds to wait for an existing scheduler to answer.
 CONNECT_TIMEOUT_S = 10
@@ -50,6 +55,10 @@ class Outcome:
     skipped: int
     failed: int
     interrupted: bool = False
+    #: The stop signal's number when interrupted (SIGINT for Ctrl-C).
+    signum: int | None = None
+    #: The runs not submitted (their result or failure stands from an earlier invocation).
+    skipped_names: tuple[str, ...] = ()
 
 
 def scheduler_address(scheduler: str | None) -> str | None:
@@ -58,59 +67,207 @@ def scheduler_address(scheduler: str | None) -> str | None:
     return scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS") or None
 
 
-@contextlib.contextmanager
-def dask_client(scheduler: str | None = None, workers: int | None = None) -> Iterator[Any]:
-    """A :class:`distributed.Client` on the given scheduler, or on an embedded local cluster
-    of ``workers`` single-threaded worker processes (default: one per core), closed on exit.
+def machine_cores() -> int:
+    """Cores this process may run on (its CPU affinity and container limits, as Dask counts
+    them)."""
+    from dask.system import CPU_COUNT
+
+    return max(1, int(CPU_COUNT))
+
+
+def bounded_workers(requested: int | None, *, tasks: int | None = None,
+                    what: str = "tasks") -> int:
+    """Worker processes for an embedded cluster: the request (default one per core), at most
+    one per core and one per task that can run at once.
+
+    Parameters
+    ----------
+    requested
+        ``--workers`` (None: one per core, bounded silently).
+    tasks
+        Tasks that can run side by side (runs, chunks); None: not known.
+    what
+        Those tasks, as the warning names them (``"runs to do"``, ``"chunks"``).
+
+    Returns
+    -------
+    int
+        The number of workers to start; a :class:`~vass_base.errors.VassWarning` says why when
+        fewer than requested.
 
     Raises
     ------
     InputError
-        The scheduler cannot be reached, or ``workers`` is not a positive number.
+        ``requested`` is below 1.
     """
+    import warnings
+
+    from vass_base.errors import VassWarning
+
+    if requested is not None and requested < 1:
+        raise InputError(f"--workers must be at least 1 (got {requested})")
+    cores = machine_cores()
+    limits = [cores] + ([max(1, tasks)] if tasks is not None else [])
+    count = min([requested or cores, *limits])
+    if requested is not None and count < requested:
+        why = [f"this machine has {cores} core{'s' * (cores != 1)}"] if requested > cores \
+            else []
+        if tasks is not None and requested > tasks:
+            why.append(f"there {'is' if tasks == 1 else 'are'} {tasks} {what}")
+        warnings.warn(f"--workers {requested}: using {count} worker"
+                      f"{'s' * (count != 1)} ({' and '.join(why)}; a worker more than that "
+                      "would only wait or compete for a core)", VassWarning, stacklevel=2)
+    return count
+
+
+@contextlib.contextmanager
+def dask_client(scheduler: str | None = None, workers: int | None = None, *,
+                tasks: int | None = None, what: str = "tasks") -> Iterator[Any]:
+    """A :class:`distributed.Client` on the given scheduler, or on an embedded local cluster
+    of single-threaded worker processes, closed on exit.
+
+    Parameters
+    ----------
+    scheduler
+        Address of an existing scheduler (None: ``DASK_SCHEDULER_ADDRESS``, else an embedded
+        cluster).
+    workers
+        Worker processes of the embedded cluster (default: one per core), bounded by the cores
+        and by ``tasks`` (:func:`bounded_workers`).
+    tasks, what
+        Tasks that can run side by side, and what they are (for the bound's warning).
+
+    Raises
+    ------
+    InputError
+        The scheduler cannot be reached or is not a Dask scheduler (checked within
+        :data:`CONNECT_TIMEOUT_S`), or ``workers`` is not a positive number.
+    """
+    import logging
+
     from distributed import Client, LocalCluster
 
     address = scheduler_address(scheduler)
     if address is not None:
+        check_scheduler(address, CONNECT_TIMEOUT_S)
         try:
             client = Client(address, timeout=f"{CONNECT_TIMEOUT_S}s")
         except (OSError, TimeoutError, ValueError) as exc:
-            raise InputError(f"cannot reach the Dask scheduler at {address!r} ({one_line(exc)}); "
-                             "start one with 'dask scheduler' and 'dask worker', or leave out "
-                             "--scheduler (and DASK_SCHEDULER_ADDRESS) for a local cluster"
-                             ) from None
+            raise _unreachable(address, one_line(exc)) from None
         try:
             yield client
         finally:
             client.close()
         return
-    if workers is not None and workers < 1:
-        raise InputError(f"--workers must be at least 1 (got {workers})")
-    from dask.system import CPU_COUNT
-
-    cluster = LocalCluster(n_workers=workers or CPU_COUNT, threads_per_worker=1,
+    count = bounded_workers(workers, tasks=tasks, what=what)
+    # CRITICAL: the workers' own log lines (a nanny restarting a worker, a task cancelled at
+    # Ctrl-C) are not vass lines; what matters reaches the run's record
+    cluster = LocalCluster(n_workers=count, threads_per_worker=1,
                            processes=True, host="127.0.0.1", dashboard_address=None,
-                           scheduler_port=0, silence_logs=40)
+                           scheduler_port=0, silence_logs=logging.CRITICAL)
     client = Client(cluster)
     try:
+        client.register_plugin(one_line_warnings_plugin(), name="vass-one-line-warnings")
         yield client
     finally:
         client.close()
         cluster.close()
 
 
+def _unreachable(address: str, why: str) -> InputError:
+    return InputError(f"cannot reach the Dask scheduler at {address!r} ({why}); start one with "
+                      "'dask scheduler' and 'dask worker', or leave out --scheduler (and "
+                      "DASK_SCHEDULER_ADDRESS) for a local cluster")
+
+
+def check_scheduler(address: str, timeout_s: float) -> None:
+    """Connect to ``address``, do Dask's handshake and ask it who it is, all within
+    ``timeout_s`` seconds.
+
+    Dask's own connect bounds the TCP connection only: a web server or a silent acceptor on
+    that port leaves the handshake waiting forever, and a peer that sends a banner has its
+    first bytes read as a frame length (an allocation of exabytes).  This runs the whole
+    exchange on its own event loop in a helper thread, so that nothing it does can hold the
+    command beyond the timeout.
+
+    Raises
+    ------
+    InputError
+        Nothing answered as a Dask scheduler within the time.
+    """
+    import asyncio
+    import threading
+
+    outcome: dict[str, Any] = {}
+
+    async def exchange() -> None:
+        from distributed.comm import connect
+        from distributed.core import send_recv
+
+        comm = await connect(address, timeout=timeout_s)
+        try:
+            outcome["reply"] = await send_recv(comm, op="identity")
+        finally:
+            comm.abort()
+
+    def attempt() -> None:
+        try:
+            asyncio.run(asyncio.wait_for(exchange(), timeout_s))
+        except asyncio.TimeoutError:
+            outcome["error"] = (f"no Dask handshake within {timeout_s:g} s: is another "
+                                "service listening on that port?")
+        except OSError as exc:  # refused, unreachable, closed during the handshake
+            outcome["error"] = one_line(exc)
+        except BaseException:  # noqa: BLE001 - what a foreign peer's bytes make of the reader
+            outcome["error"] = "what answers there does not speak Dask's protocol"
+
+    thread = threading.Thread(target=attempt, name="vass-scheduler-check", daemon=True)
+    thread.start()
+    thread.join(timeout_s + 2.0)  # the loop's own timeout ends it first; this is the backstop
+    reply = outcome.get("reply")
+    if thread.is_alive():
+        raise _unreachable(address, f"no Dask handshake within {timeout_s:g} s")
+    if "error" in outcome:
+        raise _unreachable(address, outcome["error"])
+    if not isinstance(reply, dict) or reply.get("type") != "Scheduler":
+        kind = reply.get("type") if isinstance(reply, dict) else type(reply).__name__
+        raise _unreachable(address, f"it answers as {kind!r}, not as a Dask scheduler")
+
+
+def one_line_warnings_plugin() -> Any:
+    """A worker plugin: warnings raised in a worker's tasks outside a run's own record (a chunk
+    task's, a library's) are printed as the command line prints them, ``vass: warning: ...``
+    on one line, not with their source line; numerical RuntimeWarnings are left out, as the
+    command line leaves them out without ``--debug``."""
+    from distributed.diagnostics.plugin import WorkerPlugin
+
+    class OneLineWarnings(WorkerPlugin):
+        idempotent = True
+
+        def setup(self, worker: Any) -> None:
+            import warnings
+
+            def show(message, category, filename, lineno, file=None, line=None) -> None:
+                text = " ".join(str(message).split())
+                print(f"vass: warning: {text}", file=file or sys.stderr, flush=True)
+
+            warnings.showwarning = show
+            warnings.simplefilter("ignore", RuntimeWarning)
+
+    return OneLineWarnings()
+
+
 def gather_with_bar(client: Any, function: Any, items: list[Any], keys: list[str], *,
                     desc: str, unit: str, progress: bool) -> list[Any]:
-    """``client.map`` with a tqdm bar (stderr) counting finished tasks; results in order.
+    """``client.map`` with progress (stderr) counting finished tasks; results in order.
 
     Raises the first task's exception, as :meth:`distributed.Client.gather` does.
     """
     from distributed import as_completed
-    from tqdm import tqdm
 
     futures = client.map(function, items, pure=False, key=keys)
-    with tqdm(total=len(futures), desc=desc, unit=unit, disable=not progress,
-              file=sys.stderr, dynamic_ncols=True, leave=False) as bar:
+    with progress_bar(len(futures), desc, unit, enabled=progress, dynamic_ncols=True,
+                      leave=False) as bar:
         for _ in as_completed(futures):
             bar.update(1)
     return client.gather(futures)
@@ -120,7 +277,9 @@ def plan(campaign: Campaign, out: Path, options: RunOptions, *, retry_failed: bo
          ) -> tuple[dict[str, str], dict[str, dict[str, Any]]]:
     """Each run's hash, and the records of the runs already done with that hash.
 
-    A run is done when ``OUT/runs/<name>/run.json`` holds its hash, or when it failed with
+    A result set aside by an interrupted replacement is first put back under the run's name
+    (:func:`~vass.campaign.tasks.restore_set_aside`).  A run is done when
+    ``OUT/runs/<name>/run.json`` holds its hash, or when it failed with
     that hash for a reason of its own (``OUT/failed/<name>.json``: the same inputs would fail
     the same way) unless ``retry_failed``.  A run whose worker died is never recorded as done.
 
@@ -139,11 +298,14 @@ def plan(campaign: Campaign, out: Path, options: RunOptions, *, retry_failed: bo
     hashes: dict[str, str] = {}
     done: dict[str, dict[str, Any]] = {}
     batch_options = options.for_hash()
+    set_aside = set_aside_names(out / "runs")
     for spec in campaign.runs:
         inputs = {"video": spec.video, "log": spec.log, "calibration": spec.calibration}
         if spec.marker is not None:
             inputs["marker"] = spec.marker
         hashes[spec.name] = run_hash(inputs, describe(spec), batch_options, fingerprint)
+        if spec.name in set_aside:
+            restore_set_aside(out / "runs", spec.name)
         record = _read_record(out / "runs" / spec.name / RUN_RECORD)
         if record is not None and record.get("hash") == hashes[spec.name] \
                 and record.get("status") == STATUS_OK:
@@ -192,12 +354,14 @@ def _retire_superseded(folder: Path, current_hash: str) -> None:
         os.rename(folder, folder.with_name(f".{folder.name}.superseded-{uuid.uuid4().hex[:8]}"))
 
 
-def calibration_target(out: Path, spec: RunSpec) -> Path:
+def calibration_target(out: Path, spec: RunSpec,
+                       fingerprint: Callable[[str], dict[str, Any]] = file_fingerprint) -> Path:
     """Where the calibration of a grid image or video goes: one folder per distinct file and
-    starting camera, named by their content digest."""
+    starting camera, named by their content digest (``fingerprint``: a memoised
+    :func:`~vass.campaign.hashing.file_fingerprint` when many runs share a grid)."""
     import hashlib
 
-    key = json.dumps({"grid": file_fingerprint(spec.calibration), "camera": spec.camera},
+    key = json.dumps({"grid": fingerprint(spec.calibration), "camera": spec.camera},
                      sort_keys=True)
     digest = hashlib.sha256(key.encode()).hexdigest()[:16]
     return out / "calibrations" / f"{Path(spec.calibration).stem}-{digest}" / "calib.json"
@@ -208,19 +372,24 @@ def run_campaign(client: Any, campaign: Campaign, out: Path, options: RunOptions
                  progress: bool = False) -> Outcome:
     """Submit the runs not done yet, collect their records as they finish.
 
-    A KeyboardInterrupt cancels what is pending and returns with ``interrupted`` set; the runs
-    finished until then are in place and a next invocation skips them.
+    Each run that fails is said at once, one line ``vass: run NAME failed: REASON`` on stderr,
+    and each warning of a run done here as ``vass: warning: run NAME: ...``.  Progress (runs
+    and frames) goes to stderr as every command shows it (:func:`vass_base.progress.
+    progress_bar`: bars on a terminal, a plain line every tenth of the work in a log file).
+
+    A KeyboardInterrupt (Ctrl-C, or a stop signal raised as one) cancels what is pending and
+    returns with ``interrupted`` set (and ``signum``: the signal's number, SIGINT for Ctrl-C);
+    the runs finished until then are in place and a next invocation skips them.
     """
     from distributed import as_completed
-    from tqdm import tqdm
 
     todo = [spec for spec in campaign.runs if spec.name not in done]
     records: dict[str, dict[str, Any]] = dict(done)
-    runs_bar = tqdm(total=len(campaign.runs), initial=len(done), unit="run", desc="runs",
-                    disable=not progress, file=sys.stderr, position=0, dynamic_ncols=True)
+    runs_bar = progress_bar(len(campaign.runs), "vass: runs", "run", enabled=progress,
+                            initial=len(done), position=0, dynamic_ncols=True)
     frame_total = sum(spec.frames or 0 for spec in todo)
-    frames_bar = tqdm(total=frame_total or None, unit="frame", desc="frames", disable=not progress,
-                      file=sys.stderr, position=1, dynamic_ncols=True, unit_scale=True)
+    frames_bar = progress_bar(frame_total or None, "vass: frames", "frame", enabled=progress,
+                              position=1, dynamic_ncols=True, unit_scale=True)
     # Frames counted per (run, chunk); a run tracked in one pass has the chunk None.
     counts: dict[tuple[str, Any], int] = {}
 
@@ -231,7 +400,7 @@ def run_campaign(client: Any, campaign: Campaign, out: Path, options: RunOptions
             frames_bar.update(frames - counts.get(key, 0))
             counts[key] = frames
 
-    interrupted = False
+    interrupted, signum = False, None
     if todo:
         if progress:
             client.subscribe_topic(FRAMES_TOPIC, on_frames)
@@ -247,11 +416,9 @@ def run_campaign(client: Any, campaign: Campaign, out: Path, options: RunOptions
                     frames_bar.update(record["frames"] - counted)
                     counts[(spec.name, "rest")] = record["frames"] - counted
                 runs_bar.update(1)
-                if record["status"] == STATUS_FAILED:
-                    runs_bar.write(f"vass: run {spec.name!r} failed: {record['reason']}",
-                                   file=sys.stderr)
-        except KeyboardInterrupt:
-            interrupted = True
+                _say_record(record, runs_bar)
+        except KeyboardInterrupt as exc:
+            interrupted, signum = True, getattr(exc, "signum", int(signal.SIGINT))
             client.cancel(list(futures))
         finally:
             if progress:
@@ -263,7 +430,31 @@ def run_campaign(client: Any, campaign: Campaign, out: Path, options: RunOptions
     new = [r for r in ordered if r["name"] not in done]
     return Outcome(records=ordered, done=sum(r["status"] == STATUS_OK for r in new),
                    skipped=len(done), failed=sum(r["status"] == STATUS_FAILED for r in new),
-                   interrupted=interrupted)
+                   interrupted=interrupted, signum=signum,
+                   skipped_names=tuple(s.name for s in campaign.runs if s.name in done))
+
+
+def _say_record(record: dict[str, Any], bar: Any) -> None:
+    """A finished run's failure and warnings, one ``vass:`` line each, on stderr (above a
+    terminal's bars)."""
+    lines = [f"vass: warning: run {record['name']!r}: {' '.join(str(w).split())}"
+             for w in record.get("warnings") or []]
+    if record["status"] == STATUS_FAILED:
+        lines.append(failure_line(record))
+    for line in lines:
+        write = getattr(bar, "write", None)  # a tqdm bar: print above it
+        if write is not None:
+            write(line, file=sys.stderr)
+        else:
+            print(line, file=sys.stderr, flush=True)
+
+
+def failure_line(record: dict[str, Any], *, earlier: bool = False) -> str:
+    """The one line that says a run failed (``earlier``: recorded by an earlier invocation
+    with the same inputs, and not run again)."""
+    when = (" (recorded earlier with these inputs; --retry-failed runs it again)"
+            if earlier else "")
+    return f"vass: run {record['name']!r} failed{when}: {record['reason']}"
 
 
 def _submit(client: Any, todo: list[RunSpec], out: Path, options: RunOptions,
@@ -274,10 +465,11 @@ def _submit(client: Any, todo: list[RunSpec], out: Path, options: RunOptions,
     token = uuid.uuid4().hex[:8]
     calibrations: dict[Path, Any] = {}
     futures: dict[Any, RunSpec] = {}
+    fingerprint = functools.cache(file_fingerprint)
     for spec in todo:
         calibration: Any = spec.calibration
         if spec.calibration_is_grid:
-            target = calibration_target(out, spec)
+            target = calibration_target(out, spec, fingerprint)
             if target not in calibrations:
                 calibrations[target] = client.submit(
                     calibrate_grid, spec.calibration, spec.camera, str(target), pure=False,

@@ -61,6 +61,8 @@ class RunSpec:
         The row's label columns, as written.
     frames
         Frames of the video according to its container (None if it does not say).
+    fps
+        Its frame rate according to the container (1/s; None if it does not say).
     """
 
     name: str
@@ -76,6 +78,7 @@ class RunSpec:
     time_offset: float | None = None
     labels: dict[str, str] = field(default_factory=dict)
     frames: int | None = None
+    fps: float | None = None
 
 
 @dataclass(frozen=True)
@@ -121,16 +124,17 @@ def read_campaign(path: str | os.PathLike[str], *, probe_videos: bool = True) ->
     errors: list[str] = []
     runs: list[RunSpec] = []
     seen: dict[str, int] = {}
+    files = _FileChecks()
     for line, row in rows:
         problems: list[str] = []
-        spec = _row_spec(row, line, base, labels, problems)
+        spec = _row_spec(row, line, base, labels, problems, files)
         if spec is not None:
             if spec.name in seen:
                 problems.append(f"name {spec.name!r} is already used on line {seen[spec.name]}")
             else:
                 seen[spec.name] = line
             if probe_videos and not problems:
-                spec = _probe(spec, problems)
+                spec = _probe(spec, problems, files)
         label = f"line {line}" + (f" ({row.get('name', '').strip()})"
                                   if row.get("name", "").strip() else "")
         errors.extend(f"{label}: {p}" for p in problems)
@@ -191,14 +195,49 @@ def _is_summary_column(column: str) -> bool:
     return column in RESERVED_COLUMNS or re.fullmatch(r"cycle\d+_.*", column) is not None
 
 
+class _FileChecks:
+    """What the checks learnt of each file, so that a campaign of many rows on the same few
+    files reads each once: where a path given leads (and whether it exists), a video's header,
+    a calibration's image size, a marker file's robots, a camera profile (each kept as its
+    value or its problem)."""
+
+    def __init__(self) -> None:
+        self._known: dict[tuple[str, str], tuple[Any, str | None]] = {}
+        self._paths: dict[tuple[str, str, bool], tuple[str | None, list[str]]] = {}
+
+    def get(self, kind: str, key: str, compute: Any) -> tuple[Any, str | None]:
+        """``(value, None)`` or ``(None, problem)`` of ``compute(key)``, computed once per
+        (kind, key); ``compute`` raises InputError for a problem."""
+        if (kind, key) not in self._known:
+            try:
+                self._known[kind, key] = (compute(key), None)
+            except InputError as exc:
+                self._known[kind, key] = (None, str(exc))
+        return self._known[kind, key]
+
+    def existing(self, value: str, base: Path, what: str, problems: list[str], *,
+                 folder_ok: bool) -> str | None:
+        """:func:`_existing`, looked up once per value."""
+        key = (value, what, folder_ok)
+        if key not in self._paths:
+            found: list[str] = []
+            self._paths[key] = (_existing(value, base, what, found, folder_ok=folder_ok),
+                                found)
+        path, found = self._paths[key]
+        problems.extend(found)
+        return path
+
+
 def _row_spec(row: dict[str, str], line: int, base: Path, labels: tuple[str, ...],
-              problems: list[str]) -> RunSpec | None:
+              problems: list[str], files: _FileChecks | None = None) -> RunSpec | None:
     """The row as a :class:`RunSpec`, appending what is wrong with it to ``problems``."""
+    files = files or _FileChecks()
     name = row["name"]
     _check_name(name, problems)
-    video = _existing(row["video"], base, "video", problems, folder_ok=False)
-    log = _existing(row["log"], base, "log", problems, folder_ok=True)
-    calibration = _existing(row["calibration"], base, "calibration", problems, folder_ok=False)
+    video = files.existing(row["video"], base, "video", problems, folder_ok=False)
+    log = files.existing(row["log"], base, "log", problems, folder_ok=True)
+    calibration = files.existing(row["calibration"], base, "calibration", problems,
+                                 folder_ok=False)
     is_grid = calibration is not None and Path(calibration).suffix.lower() not in CALIBRATION_JSON
     camera = row.get("camera") or None
     if camera is not None:
@@ -206,12 +245,12 @@ def _row_spec(row: dict[str, str], line: int, base: Path, labels: tuple[str, ...
             problems.append(f"camera {camera!r} is for calibrating a grid image or video, but "
                             "the calibration is a calib.json; leave camera empty")
         else:
-            camera = _camera(camera, base, problems)
+            camera = _camera(camera, base, problems, files)
     marker = None
     if row.get("marker"):
-        marker = _existing(row["marker"], base, "marker", problems, folder_ok=False)
+        marker = files.existing(row["marker"], base, "marker", problems, folder_ok=False)
         if marker is not None:
-            _check_marker(marker, problems)
+            _check_marker(marker, problems, files)
         if row.get("marker_height"):
             problems.append("marker_height does not apply with a marker file (each light's "
                             "height is its z there); leave one of them empty")
@@ -230,14 +269,13 @@ def _row_spec(row: dict[str, str], line: int, base: Path, labels: tuple[str, ...
                    time_offset=offset, labels={c: row[c] for c in labels})
 
 
-def _check_marker(path: str, problems: list[str]) -> None:
+def _check_marker(path: str, problems: list[str], files: _FileChecks) -> None:
     """A campaign row aligns one log: its marker file must name one robot."""
     from vass.markers import read_marker_file
 
-    try:
-        markers = read_marker_file(path)
-    except InputError as exc:
-        problems.append(f"marker: {exc}")
+    markers, problem = files.get("marker", path, read_marker_file)
+    if problem is not None:
+        problems.append(f"marker: {problem}")
         return
     if len(markers.robots) != 1:
         names = ", ".join(robot.name for robot in markers.robots)
@@ -277,15 +315,14 @@ def _existing(value: str, base: Path, what: str, problems: list[str], *,
     return str(path.resolve())
 
 
-def _camera(value: str, base: Path, problems: list[str]) -> str | None:
+def _camera(value: str, base: Path, problems: list[str], files: _FileChecks) -> str | None:
     from calib.profiles import load_intrinsics
 
     candidate = Path(value) if Path(value).is_absolute() else base / value
     spec = str(candidate.resolve()) if candidate.exists() else value
-    try:
-        load_intrinsics(spec)
-    except InputError as exc:
-        problems.append(f"camera: {exc}")
+    _, problem = files.get("camera", spec, load_intrinsics)
+    if problem is not None:
+        problems.append(f"camera: {problem}")
         return None
     return spec
 
@@ -304,36 +341,37 @@ def _number(value: str, what: str, problems: list[str], default: float | None) -
     return number
 
 
-def _probe(spec: RunSpec, problems: list[str]) -> RunSpec:
+def _probe(spec: RunSpec, problems: list[str], files: _FileChecks) -> RunSpec:
     """Open the video's header: a video stream, its size against the calibration, frames."""
     import dataclasses
 
-    from vass.video import VideoSource
-
-    try:
-        with VideoSource(spec.video, threads=False) as source:
-            info = source.info
-    except InputError as exc:
-        problems.append(f"video: {exc}")
+    info, problem = files.get("video", spec.video, _video_info)
+    if problem is not None:
+        problems.append(f"video: {problem}")
         return spec
     if not spec.calibration_is_grid:
-        size = _calibration_size(spec.calibration, problems)
-        if size is not None and size != (info.width, info.height):
+        size, problem = files.get("calibration", spec.calibration, _calibration_size)
+        if problem is not None:
+            problems.append(f"calibration: {problem}")
+        elif size != (info.width, info.height):
             problems.append(f"calibration {Path(spec.calibration).name!r} is for "
                             f"{size[0]}x{size[1]} images but the video is "
                             f"{info.width}x{info.height}; give the calibration of this camera "
                             "mode")
-    return dataclasses.replace(spec, frames=info.frame_count)
+    return dataclasses.replace(spec, frames=info.frame_count, fps=info.fps or None)
 
 
-def _calibration_size(path: str, problems: list[str]) -> tuple[int, int] | None:
+def _video_info(path: str) -> Any:
+    from vass.video import VideoSource
+
+    with VideoSource(path, threads=False) as source:
+        return source.info
+
+
+def _calibration_size(path: str) -> tuple[int, int]:
     from calib.calibration import Calibration
 
-    try:
-        return Calibration.load(path).image_size
-    except InputError as exc:
-        problems.append(f"calibration: {exc}")
-        return None
+    return Calibration.load(path).image_size
 
 
 def describe(spec: RunSpec) -> dict[str, Any]:

@@ -21,7 +21,9 @@ invocation skips them).
 
 from __future__ import annotations
 
+import math
 import os
+import signal
 import time
 from pathlib import Path
 from typing import Any
@@ -93,8 +95,9 @@ def batch(campaign: str | os.PathLike[str], output: str | os.PathLike[str],
     InputError
         A row of the campaign is wrong (nothing is started), the output folder cannot be
         written, or the scheduler cannot be reached.
-    KeyboardInterrupt
-        Interrupted; the runs finished are kept and ``summary.partial.csv`` lists them.
+    CampaignInterrupted
+        Interrupted (a KeyboardInterrupt: Ctrl-C or a stop signal) while the runs ran; the runs
+        finished are kept and ``summary.partial.csv`` lists them.
     """
     options = RunOptions(track=dict(track_options or {}), align=dict(align_options or {}),
                          figures=figures, bag_format=bag_format, split_minutes=split_minutes)
@@ -106,12 +109,29 @@ def batch(campaign: str | os.PathLike[str], output: str | os.PathLike[str],
     started = time.perf_counter()
     if len(done) < len(checked.runs):
         _remove_stale(out)
-        with dask_client(scheduler, workers) as client:
+        with dask_client(scheduler, workers, tasks=parallel_tasks(checked, done, options),
+                         what="runs to do (or chunks of them)") as client:
             outcome = run_campaign(client, checked, out, options, hashes, done,
                                    progress=progress)
     else:
         outcome = run_campaign(None, checked, out, options, hashes, done, progress=False)
     return _finish(checked, out, outcome, time.perf_counter() - started, report)
+
+
+def parallel_tasks(campaign: Campaign, done: dict[str, Any], options: RunOptions) -> int:
+    """Tasks of the runs to do that can run side by side: one per run, or one per chunk of a
+    run split over workers (``--split-minutes``); at least the distinct grid calibrations."""
+    chunks = 0
+    for spec in campaign.runs:
+        if spec.name in done:
+            continue
+        seconds = spec.frames / spec.fps if spec.frames and spec.fps else 0.0
+        limit = 60.0 * (options.split_minutes or 0.0)
+        chunks += max(1, math.ceil(seconds / limit)) if limit > 0 and spec.marker is None \
+            else 1
+    grids = {(spec.calibration, spec.camera) for spec in campaign.runs
+             if spec.calibration_is_grid and spec.name not in done}
+    return max(chunks, len(grids), 1)
 
 
 #: Keywords of vass.align that read the log rather than configure the fit.
@@ -160,6 +180,33 @@ def _check_output(out: Path, campaign: Campaign) -> None:
                              "files), where results are written; choose another -o")
 
 
+class CampaignInterrupted(KeyboardInterrupt):
+    """The campaign was interrupted (Ctrl-C or a stop signal) after some runs had finished.
+
+    Parameters
+    ----------
+    kept
+        What is on disk: the complete runs and ``summary.partial.csv``.
+    signum
+        The signal's number (SIGINT for Ctrl-C); the command exits with 128 + it.
+    """
+
+    def __init__(self, kept: str, signum: int) -> None:
+        super().__init__(kept)
+        self.kept = kept
+        self.signum = signum
+
+
+def _what_was_kept(campaign: Campaign, out: Path, outcome: Outcome) -> str:
+    ok = sum(r["status"] == "ok" for r in outcome.records)
+    failed = len(outcome.records) - ok
+    now = f", {outcome.done} of them done now" if outcome.skipped else ""
+    failures = f" and {failed} failed" if failed else ""
+    return (f"{ok} of {len(campaign.runs)} runs are complete in {str(out / 'runs')!r}{now}"
+            f"{failures}, listed in {str(out / 'summary.partial.csv')!r}; no summary.csv or "
+            "report was written; the same command again does the rest")
+
+
 def _remove_stale(out: Path) -> None:
     for name in CAMPAIGN_OUTPUTS:
         path = out / name
@@ -176,11 +223,12 @@ def _finish(campaign: Campaign, out: Path, outcome: Outcome, seconds: float,
     if outcome.interrupted:
         write_summary(table, out, stem="summary.partial")
         (out / "summary.partial.parquet").unlink(missing_ok=True)
-        raise KeyboardInterrupt(f"{len(outcome.records)} of {len(campaign.runs)} runs have a "
-                                f"result in {out / 'summary.partial.csv'}")
+        raise CampaignInterrupted(_what_was_kept(campaign, out, outcome),
+                                  outcome.signum or int(signal.SIGINT))
     write_summary(table, out)
     table.attrs["outcome"] = {"done": outcome.done, "skipped": outcome.skipped,
-                              "failed": outcome.failed, "seconds": seconds}
+                              "failed": outcome.failed, "seconds": seconds,
+                              "skipped_names": outcome.skipped_names}
     if report:
         write_campaign_report(campaign, out, table, outcome, seconds)
     return table

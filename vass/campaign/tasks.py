@@ -159,24 +159,48 @@ def one_line(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
+@contextlib.contextmanager
+def recorded_warnings(into: list[str], prefix: str = "") -> Any:
+    """Every warning raised in the block goes into ``into`` as one line (``prefix`` first)
+    instead of a worker's stderr with its source line: vass's own warnings, and other
+    libraries' but numerical RuntimeWarnings (which the command line shows only with
+    ``--debug``); the notes that a file beside an input was read are left out (every run of a
+    campaign would repeat them)."""
+    from vass_base.errors import SidecarFileWarning
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        yield
+    for warning in caught:
+        category = warning.category
+        if issubclass(category, SidecarFileWarning | RuntimeWarning | DeprecationWarning):
+            continue
+        text = " ".join(str(warning.message).split())
+        if prefix + text not in into:
+            into.append(prefix + text)
+
+
 def calibrate_grid(source: str, camera: str | None, target: str) -> dict[str, Any]:
     """Calibrate a lit grid image or video once, into ``target`` (a calib.json).
 
     Returns
     -------
     dict
-        ``{"path": target}``, or ``{"error": one-line reason}`` when the calibration failed.
+        ``{"path": target, "warnings": [...]}``, or ``{"error": one-line reason}`` when the
+        calibration failed.
     """
     from vass.grid_calibration import calibrate_file
 
     pin_threads()
+    said: list[str] = []
     if Path(target).is_file():
-        return {"path": target}
+        return {"path": target, "warnings": said}
     try:
-        calibrate_file(source, target, camera=camera, figure="auto")
+        with recorded_warnings(said, f"calibration of {Path(source).name!r}: "):
+            calibrate_file(source, target, camera=camera, figure="auto")
     except Exception as exc:  # recorded against every run that needs this calibration
         return {"error": f"calibration of {Path(source).name!r} failed: {one_line(exc)}"}
-    return {"path": target}
+    return {"path": target, "warnings": said}
 
 
 def process_run(spec: RunSpec, calibration: str | dict[str, Any], out_root: str,
@@ -216,6 +240,7 @@ def process_run(spec: RunSpec, calibration: str | dict[str, Any], out_root: str,
         if isinstance(calibration, dict):
             if "error" in calibration:
                 raise InputError(calibration["error"])
+            record["warnings"] += calibration.get("warnings", [])
             calibration = calibration["path"]
         staging.mkdir(parents=True)
         with PeakMemory() as memory:
@@ -241,13 +266,12 @@ def _track_and_align(spec: RunSpec, calibration: str, folder: Path, options: Run
     from vass.alignment.align_log import align_files
     from vass.campaign.summary import headline
     from vass.formats.track_csv import lights_path, write_lights_csv, write_track_csv
-    from vass.tracking.track_video import TrackWarning, track, track_robots
+    from vass.tracking.track_video import track, track_robots
 
     counter = FrameCounter(spec.name)
     track_options = {**options.track, "marker_height": spec.marker_height}
     lights = None
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", TrackWarning)
+    with recorded_warnings(record["warnings"], "track: "):
         if spec.marker is not None:  # the robot's pose from its marker, in one pass
             marker_options = {k: v for k, v in options.track.items()
                               if k not in ("marker_height", "interpolate_gaps")}
@@ -263,8 +287,6 @@ def _track_and_align(spec: RunSpec, calibration: str, folder: Path, options: Run
             table = track(spec.video, calibration, recorder=counter,
                           threads=options.decoder_threads, **track_options)
     counter.flush()
-    record["warnings"] += [f"track: {w.message}" for w in caught
-                           if issubclass(w.category, TrackWarning)]
     record["frames"] = int(len(table))
     flags = table["flag"].value_counts()
     record["frames_ok"] = int(flags.get("ok", 0))
@@ -276,9 +298,12 @@ def _track_and_align(spec: RunSpec, calibration: str, folder: Path, options: Run
         align_options["topic"] = spec.topic
     if spec.time_offset is not None:
         align_options["time_offset_s"] = spec.time_offset
-    result = align_files(folder / "track.csv", spec.log, folder, figures=options.figures,
-                         bag_format=options.bag_format, progress=False, **align_options)
-    record["warnings"] += [f"align: {w}" for w in result.warnings]
+    said: list[str] = []
+    with recorded_warnings(said, "align: "):
+        result = align_files(folder / "track.csv", spec.log, folder, figures=options.figures,
+                             bag_format=options.bag_format, progress=False, **align_options)
+    record["warnings"] += [f"align: {' '.join(str(w).split())}" for w in result.warnings]
+    record["warnings"] += [w for w in said if w not in record["warnings"]]
     record["headline"] = headline(result.report)
 
 
@@ -325,14 +350,70 @@ def _track_in_chunks(spec: RunSpec, calibration: str, options: RunOptions,
 
 
 def _publish(staging: Path, final: Path) -> None:
-    """Rename the finished staging folder onto the run's name (an older result moves aside
-    first and is removed after), and remove stale staging folders of the same run."""
+    """Rename the finished staging folder onto the run's name; an older result moves aside
+    first (``.<name>.old-<token>``) and is removed after.  Then the leftovers of the same run
+    go: staging folders of workers lost mid-run, and results set aside by a replacement that
+    was interrupted between its two renames (the complete result now stands).
+
+    A result that was a symbolic link (a user's link to a folder elsewhere) is moved aside and
+    removed as a link: its target is never touched."""
     old = None
-    if final.exists():
-        old = final.with_name(f".{final.name}.old-{uuid.uuid4().hex[:8]}")
+    if final.exists() or final.is_symlink():
+        old = final.with_name(f"{SET_ASIDE.format(name=final.name)}{uuid.uuid4().hex[:8]}")
         os.rename(final, old)
     os.rename(staging, final)
     if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
-    for stale in final.parent.glob(f".{final.name}.partial-*"):  # from a worker lost mid-run
-        shutil.rmtree(stale, ignore_errors=True)
+        _remove(old)
+    for pattern in (".{name}.partial-*", SET_ASIDE + "*"):
+        for stale in final.parent.glob(pattern.format(name=final.name)):
+            _remove(stale)
+
+
+#: Where an older result waits while the new one is renamed onto the run's name.
+SET_ASIDE = ".{name}.old-"
+
+
+def _remove(path: Path) -> None:
+    """Remove a folder, or only the link when it is a symbolic link."""
+    if path.is_symlink() or path.is_file():
+        with contextlib.suppress(FileNotFoundError):
+            path.unlink()
+    else:
+        shutil.rmtree(path, ignore_errors=True)
+
+
+def set_aside_names(runs: Path) -> set[str]:
+    """The runs with a result set aside in ``runs`` (one listing of the folder)."""
+    marker = SET_ASIDE.format(name="")[1:]  # ".old-"
+    try:
+        entries = [entry.name for entry in os.scandir(runs)]
+    except OSError:
+        return set()
+    return {entry[1:entry.rindex(marker)] for entry in entries
+            if entry.startswith(".") and marker in entry}
+
+
+def restore_set_aside(runs: Path, name: str) -> None:
+    """Before a campaign is planned: when a replacement of run ``name`` was interrupted
+    between moving the older result aside and renaming the new one into place, the run's
+    name is empty and the complete older result waits under ``.<name>.old-<token>``; it is
+    renamed back (the newest, when several).  When the run's name holds a result, what was
+    set aside is stale and removed.
+
+    Parameters
+    ----------
+    runs
+        The campaign's ``OUT/runs`` folder.
+    name
+        The run's name.
+    """
+    waiting = sorted(runs.glob(SET_ASIDE.format(name=name) + "*"),
+                     key=lambda p: p.lstat().st_mtime)
+    final = runs / name
+    if waiting and not (final.exists() or final.is_symlink()):
+        complete = [p for p in waiting if (p / RUN_RECORD).is_file()]
+        if complete:
+            os.rename(complete[-1], final)
+            waiting.remove(complete[-1])
+    for stale in waiting:
+        _remove(stale)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from typing import Any
 
@@ -109,23 +110,34 @@ def _check_args(args: argparse.Namespace) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run the campaign; print what was done, skipped and failed unless ``--quiet``."""
-    from vass.campaign.run_batch import batch
+    """Run the campaign.  On stdout: the one-line account of what was done, skipped and failed
+    (unless ``--quiet``).  On stderr, every line a ``vass:`` line: progress, each run's
+    warnings and failure as it finishes (and the failures recorded by an earlier invocation,
+    once each); when interrupted, what was kept, with exit status 128 + the signal's number."""
+    from vass.campaign.engine import failure_line
+    from vass.campaign.run_batch import CampaignInterrupted, batch
 
     _check_args(args)
-    table = batch(args.campaign, args.output, args.scheduler, workers=args.workers,
-                  track_options=_track_options(args), align_options=_align_options(args),
-                  figures=not args.no_figures,
-                  bag_format=None if args.bag == "none" else args.bag,
-                  progress=not args.quiet, retry_failed=args.retry_failed,
-                  **({} if args.split_minutes is None else {"split_minutes": args.split_minutes}))
+    try:
+        table = batch(args.campaign, args.output, args.scheduler, workers=args.workers,
+                      track_options=_track_options(args), align_options=_align_options(args),
+                      figures=not args.no_figures,
+                      bag_format=None if args.bag == "none" else args.bag,
+                      progress=not args.quiet, retry_failed=args.retry_failed,
+                      **({} if args.split_minutes is None
+                         else {"split_minutes": args.split_minutes}))
+    except CampaignInterrupted as stop:
+        how = "" if stop.signum == signal.SIGINT else f" by signal {stop.signum}"
+        print(f"vass: interrupted{how}: {stop.kept}", file=sys.stderr)
+        return 128 + stop.signum
     outcome = table.attrs.get("outcome", {})
     failed = table[table["status"] != "ok"]
+    for _, row in failed.iterrows():  # those of this invocation were said as they failed
+        if row["name"] in outcome.get("skipped_names", ()):
+            print(failure_line(dict(row), earlier=True), file=sys.stderr)
     if not args.quiet:
         print(f"vass batch: {len(table)} runs: {outcome.get('done', 0)} done, "
               f"{outcome.get('skipped', 0)} unchanged and skipped, {len(failed)} failed "
               f"({outcome.get('seconds', 0.0):.1f} s) -> {args.output}/summary.csv, "
-              "statistics.csv, report.html", file=sys.stderr)
-    for _, row in failed.iterrows():
-        print(f"vass: run {row['name']!r} failed: {row['reason']}", file=sys.stderr)
+              "statistics.csv, report.html")
     return 1 if len(failed) else 0

@@ -89,8 +89,9 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                         help="track only the first N frames")
     detect.add_argument("--workers", type=int, default=1, metavar="N",
                         help="track the recording in N chunks on N local Dask worker processes "
-                             "(at least a minute each), stitched into the one-pass track "
-                             "(default: 1, one pass; not with action shots)")
+                             "(at least a minute each), stitched into the one-pass track; at "
+                             "most one per core and per chunk, with a warning (default: 1, one "
+                             "pass; not with action shots)")
     timing = parser.add_argument_group("recording and timing")
     timing.add_argument("--single-file", action="store_true",
                         help="track only VIDEO, not every chapter of its GoPro recording")
@@ -275,10 +276,10 @@ def run(args: argparse.Namespace) -> int:
         if markers is not None:
             table, lights = track_robots(args.video, calibration, markers,
                                          progress=not args.quiet, recorder=recorder, **options)
-        elif args.workers > 1:
+        elif args.workers > 1 and (plan := _worker_plan(args))[0] > 1:
             table = _track_on_workers(args, calibration, dict(
                 options, marker_height=args.marker_height,
-                interpolate_gaps=args.interpolate_gaps))
+                interpolate_gaps=args.interpolate_gaps), *plan)
         else:
             table = track(args.video, calibration, progress=not args.quiet, recorder=recorder,
                           marker_height=args.marker_height,
@@ -341,18 +342,35 @@ def _tum_paths(args: argparse.Namespace, markers) -> dict[str | None, Path]:
             for robot in markers.robots}
 
 
-def _track_on_workers(args: argparse.Namespace, calibration, options: dict):
-    """The track from ``--workers`` chunks on an embedded Dask cluster (one decoder thread per
-    worker), one chunk per worker (at least a minute each)."""
-    from vass.campaign.engine import dask_client
-    from vass.tracking.chunked import ChunkOptions, track_chunked
+def _worker_plan(args: argparse.Namespace) -> tuple[int, float]:
+    """``--workers`` bounded by the cores and by the chunks of at least a minute the recording
+    (up to ``--max-frames``) makes, with a warning when fewer than asked; and the chunk length
+    (s).  One worker means one pass in this process."""
+    from vass.campaign.engine import bounded_workers, machine_cores
+    from vass.tracking.chunked import worker_chunks
     from vass.video.chapters import open_recording
 
     with open_recording(args.video, stream=args.stream, threads=False,
                         single_file=args.single_file) as source:
-        duration = float(source.info.duration or 0.0)
-    chunks = ChunkOptions(chunk_seconds=max(60.0, duration / args.workers))
-    with dask_client(None, args.workers) as client:
+        info = source.info
+    duration = float(info.duration or 0.0)
+    if args.max_frames is not None and info.fps:
+        duration = min(duration, args.max_frames / info.fps)
+    seconds, count = worker_chunks(duration, min(args.workers, machine_cores()))
+    what = (f"chunk{'s' * (count != 1)} of at least a minute in the {duration:.0f} s "
+            "recording")
+    return bounded_workers(args.workers, tasks=count, what=what), seconds
+
+
+def _track_on_workers(args: argparse.Namespace, calibration, options: dict, workers: int,
+                      chunk_seconds: float):
+    """The track from chunks of ``chunk_seconds`` on an embedded Dask cluster of ``workers``
+    (one decoder thread each)."""
+    from vass.campaign.engine import dask_client
+    from vass.tracking.chunked import ChunkOptions, track_chunked
+
+    chunks = ChunkOptions(chunk_seconds=chunk_seconds)
+    with dask_client(None, workers) as client:
         return track_chunked(args.video, calibration, chunks=chunks, client=client,
                              progress=not args.quiet, threads=False, **options)
 

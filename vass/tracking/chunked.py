@@ -74,6 +74,32 @@ STATE_VELOCITY_TOL_PX_S = 0.5
 STATE_COVARIANCE_RTOL = 1e-3
 
 
+#: Shortest chunk ``vass track --workers`` makes (s): each chunk also decodes
+#: :attr:`ChunkOptions.warmup_seconds` before its start, 17 % more at this length.
+MIN_WORKER_CHUNK_S = 60.0
+
+
+def worker_chunks(duration_s: float, workers: int) -> tuple[float, int]:
+    """How ``workers`` workers share a recording: one chunk each, of at least
+    :data:`MIN_WORKER_CHUNK_S`.
+
+    Parameters
+    ----------
+    duration_s
+        The recording's duration (s).
+    workers
+        Workers available (already bounded by the cores).
+
+    Returns
+    -------
+    chunk_seconds, chunks
+        The longest chunk (s), and the chunks :func:`plan_recording` makes of the recording
+        with it (at least 1): more workers than that would have nothing to do.
+    """
+    seconds = max(MIN_WORKER_CHUNK_S, duration_s / max(1, workers))
+    return seconds, max(1, math.ceil(duration_s / seconds - 1e-9))
+
+
 class ChunkingUnsafe(InputError):
     """The frames decoded for a chunk are not those the packets announced."""
 
