@@ -110,7 +110,7 @@ def batch(campaign: str | os.PathLike[str], output: str | os.PathLike[str],
     if len(done) < len(checked.runs):
         _remove_stale(out)
         with dask_client(scheduler, workers, tasks=parallel_tasks(checked, done, options),
-                         what="runs to do (or chunks of them)") as client:
+                         what="runs or chunks to do") as client:
             outcome = run_campaign(client, checked, out, options, hashes, done,
                                    progress=progress)
     else:
