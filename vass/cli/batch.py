@@ -25,7 +25,13 @@ and the others go on; a worker lost mid-run has its run done again elsewhere; ru
 command again skips every run whose inputs and options are unchanged, so an interrupted
 campaign resumes where it stopped.  Then OUT/summary.csv (and .parquet), OUT/statistics.csv
 (grouped by each label), OUT/controller_cycle.csv, OUT/figures/campaign.png and the
-self-contained OUT/report.html."""
+self-contained OUT/report.html.
+
+Every stderr line is a 'vass:' line: progress (a plain line every tenth of the work when stderr
+is not a terminal), each run's warnings and failure as it finishes.  The account of the
+campaign goes to stdout.  Exit status: 0 every run ok, 1 a run failed, 2 bad input (nothing
+started), 128 + the signal's number when interrupted (the runs finished are kept and listed in
+OUT/summary.partial.csv)."""
 
 EPILOG = """\
 examples:
@@ -50,11 +56,13 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
                         help="campaign output folder (created if needed)")
     engine = parser.add_argument_group("Dask")
     engine.add_argument("--scheduler", metavar="ADDRESS", default=None,
-                        help="an existing Dask scheduler, e.g. tcp://HOST:8786 (default: "
+                        help="an existing Dask scheduler, e.g. tcp://HOST:8786, checked "
+                             "(handshake and identity) within 10 s (default: "
                              "DASK_SCHEDULER_ADDRESS, else an embedded local cluster)")
     engine.add_argument("--workers", type=int, default=None, metavar="N",
                         help="worker processes of the embedded cluster (default: one per "
-                             "core)")
+                             "core; at most one per core and per run or chunk to do, with a "
+                             "warning)")
     engine.add_argument("--split-minutes", type=float, default=None, metavar="M",
                         help="track a run whose video is longer than M minutes in chunks of at "
                              "most M minutes on several workers, stitched into the one-pass "
