@@ -192,3 +192,70 @@ def test_finished_campaign_case(case, finished, run_matrix_case):
     elif "link" in case.id:
         replaces = ("camp/out/runs/.r1.old-0123abcd/",)
     run_matrix_case(dataclasses.replace(case, creates=creates, replaces=replaces))
+
+
+# --- the pieces, directly ------------------------------------------------------------------
+
+
+def test_workers_are_bounded_by_the_cores_and_the_tasks():
+    import warnings
+
+    from dask.system import CPU_COUNT
+
+    from vass.campaign.engine import bounded_workers
+    from vass_base.errors import VassWarning
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        assert bounded_workers(1000, tasks=3, what="runs to do") == min(CPU_COUNT, 3)
+        assert bounded_workers(None, tasks=1) == 1  # the default is bounded silently
+        assert bounded_workers(1, tasks=5) == 1
+    said = [str(w.message) for w in caught if issubclass(w.category, VassWarning)]
+    assert len(said) == 1 and said[0].startswith(f"--workers 1000: using {min(CPU_COUNT, 3)} "
+                                                 "worker"), said
+
+
+def test_a_replacement_interrupted_between_its_renames_keeps_the_earlier_result(
+        tmp_path, monkeypatch):
+    from vass.campaign import tasks
+
+    runs = tmp_path / "runs"
+    (runs / "r1").mkdir(parents=True)
+    (runs / "r1" / "run.json").write_text('{"status": "ok", "hash": "earlier"}')
+    staging = runs / ".r1.partial-1-abcd"
+    staging.mkdir()
+    (staging / "run.json").write_text('{"status": "ok", "hash": "new"}')
+    renames = []
+    original = tasks.os.rename
+
+    def rename(source, target):  # Ctrl-C lands after the first of the two renames
+        renames.append(target)
+        if len(renames) == 2:
+            raise KeyboardInterrupt
+        original(source, target)
+
+    monkeypatch.setattr(tasks.os, "rename", rename)
+    with pytest.raises(KeyboardInterrupt):
+        tasks._publish(staging, runs / "r1")
+    monkeypatch.setattr(tasks.os, "rename", original)
+    assert not (runs / "r1").exists() and tasks.set_aside_names(runs) == {"r1"}
+    tasks.restore_set_aside(runs, "r1")
+    assert (runs / "r1" / "run.json").read_text() == '{"status": "ok", "hash": "earlier"}'
+    assert tasks.set_aside_names(runs) == set()
+
+
+def test_a_result_that_is_a_link_is_replaced_as_a_link(tmp_path):
+    from vass.campaign import tasks
+
+    runs, elsewhere = tmp_path / "runs", tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    (elsewhere / "run.json").write_text("the user's")
+    runs.mkdir()
+    (runs / "r1").symlink_to(elsewhere)
+    staging = runs / ".r1.partial-1-abcd"
+    staging.mkdir()
+    (staging / "run.json").write_text("new")
+    tasks._publish(staging, runs / "r1")
+    assert sorted(p.name for p in runs.iterdir()) == ["r1"]  # no .r1.old-* link left
+    assert not (runs / "r1").is_symlink() and (runs / "r1" / "run.json").read_text() == "new"
+    assert (elsewhere / "run.json").read_text() == "the user's"

@@ -203,8 +203,11 @@ def check_scheduler(address: str, timeout_s: float) -> None:
     async def exchange() -> None:
         from distributed.comm import connect
         from distributed.core import send_recv
+        from distributed.security import Security
 
-        comm = await connect(address, timeout=timeout_s)
+        # the TLS settings of Dask's configuration, as the Client uses them
+        comm = await connect(address, timeout=timeout_s,
+                             **Security().get_connection_args("client"))
         try:
             outcome["reply"] = await send_recv(comm, op="identity")
         finally:
