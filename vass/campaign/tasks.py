@@ -170,14 +170,16 @@ def recorded_warnings(into: list[str], prefix: str = "") -> Any:
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        yield
-    for warning in caught:
-        category = warning.category
-        if issubclass(category, SidecarFileWarning | RuntimeWarning | DeprecationWarning):
-            continue
-        text = " ".join(str(warning.message).split())
-        if prefix + text not in into:
-            into.append(prefix + text)
+        try:
+            yield
+        finally:  # a run that fails keeps what was said before it failed
+            for warning in caught:
+                if issubclass(warning.category,
+                              SidecarFileWarning | RuntimeWarning | DeprecationWarning):
+                    continue
+                text = prefix + " ".join(str(warning.message).split())
+                if text not in into:
+                    into.append(text)
 
 
 def calibrate_grid(source: str, camera: str | None, target: str) -> dict[str, Any]:
