@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from typing import Any
 
@@ -24,7 +25,13 @@ and the others go on; a worker lost mid-run has its run done again elsewhere; ru
 command again skips every run whose inputs and options are unchanged, so an interrupted
 campaign resumes where it stopped.  Then OUT/summary.csv (and .parquet), OUT/statistics.csv
 (grouped by each label), OUT/controller_cycle.csv, OUT/figures/campaign.png and the
-self-contained OUT/report.html."""
+self-contained OUT/report.html.
+
+Every stderr line is a 'vass:' line: progress (a plain line every tenth of the work when stderr
+is not a terminal), each run's warnings and failure as it finishes.  The account of the
+campaign goes to stdout.  Exit status: 0 every run ok, 1 a run failed, 2 bad input (nothing
+started), 128 + the signal's number when interrupted (the runs finished are kept and listed in
+OUT/summary.partial.csv)."""
 
 EPILOG = """\
 examples:
@@ -49,11 +56,13 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
                         help="campaign output folder (created if needed)")
     engine = parser.add_argument_group("Dask")
     engine.add_argument("--scheduler", metavar="ADDRESS", default=None,
-                        help="an existing Dask scheduler, e.g. tcp://HOST:8786 (default: "
+                        help="an existing Dask scheduler, e.g. tcp://HOST:8786, checked "
+                             "(handshake and identity) within 10 s (default: "
                              "DASK_SCHEDULER_ADDRESS, else an embedded local cluster)")
     engine.add_argument("--workers", type=int, default=None, metavar="N",
                         help="worker processes of the embedded cluster (default: one per "
-                             "core)")
+                             "core; at most one per core and per run or chunk to do, with a "
+                             "warning)")
     engine.add_argument("--split-minutes", type=float, default=None, metavar="M",
                         help="track a run whose video is longer than M minutes in chunks of at "
                              "most M minutes on several workers, stitched into the one-pass "
@@ -109,23 +118,34 @@ def _check_args(args: argparse.Namespace) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run the campaign; print what was done, skipped and failed unless ``--quiet``."""
-    from vass.campaign.run_batch import batch
+    """Run the campaign.  On stdout: the one-line account of what was done, skipped and failed
+    (unless ``--quiet``).  On stderr, every line a ``vass:`` line: progress, each run's
+    warnings and failure as it finishes (and the failures recorded by an earlier invocation,
+    once each); when interrupted, what was kept, with exit status 128 + the signal's number."""
+    from vass.campaign.engine import failure_line
+    from vass.campaign.run_batch import CampaignInterrupted, batch
 
     _check_args(args)
-    table = batch(args.campaign, args.output, args.scheduler, workers=args.workers,
-                  track_options=_track_options(args), align_options=_align_options(args),
-                  figures=not args.no_figures,
-                  bag_format=None if args.bag == "none" else args.bag,
-                  progress=not args.quiet, retry_failed=args.retry_failed,
-                  **({} if args.split_minutes is None else {"split_minutes": args.split_minutes}))
+    try:
+        table = batch(args.campaign, args.output, args.scheduler, workers=args.workers,
+                      track_options=_track_options(args), align_options=_align_options(args),
+                      figures=not args.no_figures,
+                      bag_format=None if args.bag == "none" else args.bag,
+                      progress=not args.quiet, retry_failed=args.retry_failed,
+                      **({} if args.split_minutes is None
+                         else {"split_minutes": args.split_minutes}))
+    except CampaignInterrupted as stop:
+        how = "" if stop.signum == signal.SIGINT else f" by signal {stop.signum}"
+        print(f"vass: interrupted{how}: {stop.kept}", file=sys.stderr)
+        return 128 + stop.signum
     outcome = table.attrs.get("outcome", {})
     failed = table[table["status"] != "ok"]
+    for _, row in failed.iterrows():  # those of this invocation were said as they failed
+        if row["name"] in outcome.get("skipped_names", ()):
+            print(failure_line(dict(row), earlier=True), file=sys.stderr)
     if not args.quiet:
         print(f"vass batch: {len(table)} runs: {outcome.get('done', 0)} done, "
               f"{outcome.get('skipped', 0)} unchanged and skipped, {len(failed)} failed "
               f"({outcome.get('seconds', 0.0):.1f} s) -> {args.output}/summary.csv, "
-              "statistics.csv, report.html", file=sys.stderr)
-    for _, row in failed.iterrows():
-        print(f"vass: run {row['name']!r} failed: {row['reason']}", file=sys.stderr)
+              "statistics.csv, report.html")
     return 1 if len(failed) else 0
