@@ -26,7 +26,7 @@ from collections.abc import Iterator, Sequence
 from vass_base.errors import InputError
 
 SUBCOMMANDS = ("simulate", "render", "calibrate", "track", "align", "demo", "batch", "cameras",
-               "info")
+               "info", "live")
 EXIT_INPUT_ERROR = 2
 #: Finished, but some of the input could not be used (a truncated video): the output says how
 #: much was lost.  Scripts test for it; ``--strict`` makes it an error instead.

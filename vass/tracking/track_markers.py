@@ -80,51 +80,76 @@ def track_marker_frames(source: Any, timing: FrameTiming, opts: Any, tracker: Ma
     """The per-frame loop with a marker file (see module docs); ``recorder.add(index, luma,
     None)`` is called for every frame when given (the light trail of the action shots)."""
     info = source.info
-    detection = opts.detection
-    scratch = np.empty((info.height, info.width), np.uint8)
-    scale = (info.luma_max + 1) / 256.0
     total = info.frame_count
     if opts.max_frames is not None:
         total = min(total or opts.max_frames, opts.max_frames)
+    step = MarkerFrameStep(info, timing, opts, tracker, rows, counts, recorder)
     bar = progress_bar(total, "tracking", "frame", enabled=progress, dynamic_ncols=True,
                        leave=False)
-    last_v = info.height / 2.0
     try:
         for frame in source.frames():
             if opts.max_frames is not None and frame.index >= opts.max_frames:
                 break
-            luma = frame.luma
-            levels = frame_levels(luma, detection, info.luma_max, info.full_range)
-            time = frame.time + timing.capture_delay(frame.index, frame.time, last_v)
-            full = tracker.needs_full_frame(frame.index) or levels.lit
-            spots: list[Spot] = []
-            if not full:
-                boxes = tracker.search_boxes(time)
-                if boxes is None:
-                    full = True
-                else:
-                    for box in boxes:
-                        spots.extend(find_spots_around(luma, levels, detection, box)[0])
-                    spots = _unique(spots)
-            if full:
-                counts["full_frame_searches"] += 1
-                spots, lit = find_spots(luma, levels, detection, scratch)
-                counts["lit_frames"] += int(lit)
-            found_lights = light_spots(luma, frame.chroma, spots, tracker.colours, scale)
-            results = tracker.step(frame.index, time, found_lights, full_frame=full)
-            for light_spot in found_lights:
-                light_spot.settle()
-            rows.add(frame.time, results)
-            for index, k, result in tracker.take_backfill():
-                rows.results[index][k] = result
-            if recorder is not None:
-                recorder.add(frame.index, luma, None)
-            seen = [r.spot.spot.v for r in results if r.spot is not None]
-            if seen:
-                last_v = float(np.mean(seen))
+            step(frame)
             bar.update(1)
     finally:
         bar.close()
+
+
+class MarkerFrameStep:
+    """One frame of the marker loop (see module docs), callable frame by frame (by
+    :func:`track_marker_frames`, and by ``vass live`` as frames arrive).
+
+    Parameters
+    ----------
+    info
+        The video's :class:`~vass.video.VideoInfo`.
+    timing, opts, tracker, rows, counts, recorder
+        As :func:`track_marker_frames`.
+    """
+
+    def __init__(self, info: Any, timing: FrameTiming, opts: Any, tracker: MarkerTracker,
+                 rows: MarkerRows, counts: dict[str, int], recorder: Any = None) -> None:
+        self.info, self.timing, self.opts, self.tracker = info, timing, opts, tracker
+        self.rows, self.counts, self.recorder = rows, counts, recorder
+        self.scratch = np.empty((info.height, info.width), np.uint8)
+        self.scale = (info.luma_max + 1) / 256.0
+        self.last_v = info.height / 2.0
+
+    def __call__(self, frame: Any) -> list[LightResult]:
+        """Track one decoded frame (``index``, ``time``, ``luma``, ``chroma``); returns every
+        light's result, already added to the rows."""
+        info, detection, tracker, rows = self.info, self.opts.detection, self.tracker, self.rows
+        luma = frame.luma
+        levels = frame_levels(luma, detection, info.luma_max, info.full_range)
+        time = frame.time + self.timing.capture_delay(frame.index, frame.time, self.last_v)
+        full = tracker.needs_full_frame(frame.index) or levels.lit
+        spots: list[Spot] = []
+        if not full:
+            boxes = tracker.search_boxes(time)
+            if boxes is None:
+                full = True
+            else:
+                for box in boxes:
+                    spots.extend(find_spots_around(luma, levels, detection, box)[0])
+                spots = _unique(spots)
+        if full:
+            self.counts["full_frame_searches"] += 1
+            spots, lit = find_spots(luma, levels, detection, self.scratch)
+            self.counts["lit_frames"] += int(lit)
+        found_lights = light_spots(luma, frame.chroma, spots, tracker.colours, self.scale)
+        results = tracker.step(frame.index, time, found_lights, full_frame=full)
+        for light_spot in found_lights:
+            light_spot.settle()
+        rows.add(frame.time, results)
+        for index, k, result in tracker.take_backfill():
+            rows.results[index][k] = result
+        if self.recorder is not None:
+            self.recorder.add(frame.index, luma, None)
+        seen = [r.spot.spot.v for r in results if r.spot is not None]
+        if seen:
+            self.last_v = float(np.mean(seen))
+        return results
 
 
 def _unique(spots: list[Spot]) -> list[Spot]:

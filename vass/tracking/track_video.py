@@ -448,45 +448,73 @@ def _track_frames(source: VideoSource | ChapteredSource, timing: FrameTiming,
     from vass_base.progress import progress_bar
 
     info = source.info
-    detection = opts.detection
-    scratch = np.empty((info.height, info.width), np.uint8)
     total = info.frame_count
     if opts.max_frames is not None:
         total = min(total or opts.max_frames, opts.max_frames)
-    last_v = info.height / 2.0 if start_v is None else start_v
+    step = LedFrameStep(info, timing, opts, tracker, rows, counts, recorder, start_v=start_v)
     bar = progress_bar(total, "tracking", "frame", enabled=progress, dynamic_ncols=True,
                        leave=False)
     try:
         for frame in source.frames():
             if opts.max_frames is not None and frame.index >= opts.max_frames:
                 break
-            luma = frame.luma
-            levels = frame_levels(luma, detection, info.luma_max, info.full_range)
-            rows.add(frame.time, levels.threshold)
-            # The motion model runs on capture times; the LED's row moves < 10 px per frame, so
-            # the last detection's row gives this frame's delay to ~0.1 ms.
-            time = frame.time + timing.capture_delay(frame.index, frame.time, last_v)
-            full = tracker.needs_full_frame(frame.index) or levels.lit
-            spots: list[Spot] = []
-            if not full:
-                spots, full = find_spots_around(luma, levels, detection,
-                                                tracker.search_box(time))
-            if full:
-                counts["full_frame_searches"] += 1
-                spots, lit = find_spots(luma, levels, detection, scratch)
-                counts["lit_frames"] += int(lit)
-            result = tracker.step(frame.index, time, spots, full_frame=full)
-            rows.set(frame.index, result.spot, result.flag)
-            for index, spot, flag in result.backfill:
-                rows.set(index, spot, flag)
-            if result.spot is not None:
-                last_v = result.spot.v
-            if recorder is not None:
-                recorder.add(frame.index, luma, result.spot)
+            step(frame)
             bar.update(1)
     finally:
         bar.close()
-    return last_v
+    return step.last_v
+
+
+class LedFrameStep:
+    """One frame of the single-LED loop (see module docs), callable frame by frame (by
+    :func:`_track_frames`, and by ``vass live`` as frames arrive).
+
+    Parameters
+    ----------
+    info
+        The video's :class:`~vass.video.VideoInfo` (size, luma range).
+    timing, opts, tracker, rows, counts, recorder
+        As :func:`_track_frames`: the frames' timing, the options, the LED tracker, the rows
+        and counters it fills, and an optional ``recorder.add(index, luma, spot)``.
+    start_v
+        Row of the last detection before the first frame (px); None: mid-frame.
+    """
+
+    def __init__(self, info: Any, timing: FrameTiming, opts: TrackOptions, tracker: LedTracker,
+                 rows: _Rows, counts: dict[str, int], recorder: Any = None, *,
+                 start_v: float | None = None) -> None:
+        self.info, self.timing, self.opts, self.tracker = info, timing, opts, tracker
+        self.rows, self.counts, self.recorder = rows, counts, recorder
+        self.scratch = np.empty((info.height, info.width), np.uint8)
+        self.last_v = info.height / 2.0 if start_v is None else start_v
+
+    def __call__(self, frame: Any) -> Any:
+        """Track one decoded frame (``index``, ``time``, ``luma``); returns the tracker's
+        result (``spot``, ``flag``, ``backfill``), already written to the rows."""
+        info, detection, tracker, rows = self.info, self.opts.detection, self.tracker, self.rows
+        luma = frame.luma
+        levels = frame_levels(luma, detection, info.luma_max, info.full_range)
+        rows.add(frame.time, levels.threshold)
+        # The motion model runs on capture times; the LED's row moves < 10 px per frame, so
+        # the last detection's row gives this frame's delay to ~0.1 ms.
+        time = frame.time + self.timing.capture_delay(frame.index, frame.time, self.last_v)
+        full = tracker.needs_full_frame(frame.index) or levels.lit
+        spots: list[Spot] = []
+        if not full:
+            spots, full = find_spots_around(luma, levels, detection, tracker.search_box(time))
+        if full:
+            self.counts["full_frame_searches"] += 1
+            spots, lit = find_spots(luma, levels, detection, self.scratch)
+            self.counts["lit_frames"] += int(lit)
+        result = tracker.step(frame.index, time, spots, full_frame=full)
+        rows.set(frame.index, result.spot, result.flag)
+        for index, spot, flag in result.backfill:
+            rows.set(index, spot, flag)
+        if result.spot is not None:
+            self.last_v = result.spot.v
+        if self.recorder is not None:
+            self.recorder.add(frame.index, luma, result.spot)
+        return result
 
 
 def _table(rows: _Rows, calib: Calibration, timing: FrameTiming,

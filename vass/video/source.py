@@ -342,26 +342,10 @@ class VideoSource:
                     yield frame, error
 
     def _luma(self, frame: av.VideoFrame) -> np.ndarray:
-        dtype, _ = _luma_dtype(frame.format.name)
-        if dtype is None:  # packed or RGB formats: let swscale make grey (a copy)
-            return frame.to_ndarray(format="gray")
-        plane = frame.planes[0]
-        stride = plane.line_size // dtype.itemsize
-        buffer = np.frombuffer(plane, dtype=dtype)
-        return buffer[: frame.height * stride].reshape(frame.height, stride)[:, : frame.width]
+        return luma_plane(frame)
 
     def _chroma(self, frame: av.VideoFrame) -> tuple[np.ndarray, np.ndarray] | None:
-        name = frame.format.name
-        dtype, _ = _luma_dtype(name)
-        if dtype is None or not name.startswith(("yuv", "yuvj")) or len(frame.planes) < 3:
-            return None
-        planes = []
-        for plane in frame.planes[1:3]:
-            stride = plane.line_size // dtype.itemsize
-            buffer = np.frombuffer(plane, dtype=dtype)
-            planes.append(buffer[: plane.height * stride].reshape(plane.height, stride)
-                          [:, : plane.width])
-        return planes[0], planes[1]
+        return chroma_planes(frame)
 
     # -- key frames and seeking (for tracking a recording in chunks) ---------------------------
     def packet_timestamps(self) -> tuple[np.ndarray, np.ndarray]:
@@ -431,6 +415,33 @@ class VideoSource:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def luma_plane(frame: av.VideoFrame) -> np.ndarray:
+    """A decoded frame's luma: a zero-copy view of its Y plane (grey made by swscale, a copy,
+    for packed or RGB formats)."""
+    dtype, _ = _luma_dtype(frame.format.name)
+    if dtype is None:
+        return frame.to_ndarray(format="gray")
+    plane = frame.planes[0]
+    stride = plane.line_size // dtype.itemsize
+    buffer = np.frombuffer(plane, dtype=dtype)
+    return buffer[: frame.height * stride].reshape(frame.height, stride)[:, : frame.width]
+
+
+def chroma_planes(frame: av.VideoFrame) -> tuple[np.ndarray, np.ndarray] | None:
+    """A decoded frame's Cb and Cr planes (zero-copy views), None for formats without them."""
+    name = frame.format.name
+    dtype, _ = _luma_dtype(name)
+    if dtype is None or not name.startswith(("yuv", "yuvj")) or len(frame.planes) < 3:
+        return None
+    planes = []
+    for plane in frame.planes[1:3]:
+        stride = plane.line_size // dtype.itemsize
+        buffer = np.frombuffer(plane, dtype=dtype)
+        planes.append(buffer[: plane.height * stride].reshape(plane.height, stride)
+                      [:, : plane.width])
+    return planes[0], planes[1]
 
 
 def open_video(path: str | Path, stream: int | None = None, threads: bool = True) -> VideoSource:

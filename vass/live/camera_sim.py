@@ -1,0 +1,109 @@
+"""A synthetic live camera: a video file streamed as MPEG-TS over UDP at its own rate.
+
+For tests, ``vass demo --live`` and the benchmark: the file's packets are sent as they are (no
+re-encoding), each at its decode time after the first, to ``udp://HOST:PORT`` from a thread.
+The stream starts once the receiver's port is bound (read from ``/proc/net/udp`` on Linux;
+elsewhere after ``fallback_wait_s``), so its first key frame is not lost.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from pathlib import Path
+
+import av
+
+
+def udp_port_bound(port: int) -> bool | None:
+    """Whether a UDP socket is bound to ``port`` on this machine; None where that cannot be
+    read (no ``/proc/net/udp``)."""
+    found = False
+    for table in ("/proc/net/udp", "/proc/net/udp6"):
+        try:
+            lines = Path(table).read_text().splitlines()[1:]
+        except OSError:
+            continue
+        found = found or any(int(line.split()[1].rsplit(":", 1)[1], 16) == port
+                             for line in lines if line.strip())
+        if found:
+            return True
+    return found if Path("/proc/net/udp").exists() else None
+
+
+class StreamedFile:
+    """Streams ``path`` to ``udp://host:port`` at its own rate, from a daemon thread.
+
+    Parameters
+    ----------
+    path
+        The video file.
+    port, host
+        Where to send (the receiver listens on ``udp://@:PORT`` or ``udp://host:PORT``).
+    stop_after
+        Stop sending after this many seconds of stream (a cut); None: the whole file.
+    wait_timeout_s, fallback_wait_s
+        How long to wait for the receiver's port; the pause before sending where the port
+        cannot be seen.
+    """
+
+    def __init__(self, path: str | Path, port: int, *, host: str = "127.0.0.1",
+                 stop_after: float | None = None, wait_timeout_s: float = 30.0,
+                 fallback_wait_s: float = 2.0) -> None:
+        self.path, self.port, self.host = str(path), int(port), host
+        self.stop_after = stop_after
+        self.wait_timeout_s, self.fallback_wait_s = wait_timeout_s, fallback_wait_s
+        self.sent = 0
+        self.error: BaseException | None = None
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="vass-camera-sim", daemon=True)
+
+    def start(self) -> StreamedFile:
+        self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join(5.0)
+
+    def join(self, timeout: float | None = None) -> None:
+        self._thread.join(timeout)
+
+    def _wait_for_receiver(self) -> None:
+        deadline = time.monotonic() + self.wait_timeout_s
+        while time.monotonic() < deadline and not self._stop.is_set():
+            bound = udp_port_bound(self.port)
+            if bound is None:
+                self._stop.wait(self.fallback_wait_s)
+                return
+            if bound:
+                return
+            self._stop.wait(0.02)
+
+    def _run(self) -> None:
+        try:
+            self._wait_for_receiver()
+            url = f"udp://{self.host}:{self.port}?pkt_size=1316"
+            with av.open(self.path) as source, av.open(url, "w", format="mpegts") as out:
+                stream = source.streams.video[0]
+                sink = out.add_stream_from_template(stream)
+                base = float(stream.time_base)
+                start: float | None = None
+                for packet in source.demux(stream):
+                    if self._stop.is_set():
+                        break
+                    if packet.dts is None:
+                        continue
+                    at = packet.dts * base
+                    if start is None:
+                        start = time.monotonic() - at
+                    if self.stop_after is not None and at >= self.stop_after:
+                        break
+                    delay = start + at - time.monotonic()
+                    if delay > 0:
+                        time.sleep(delay)
+                    packet.stream = sink
+                    out.mux(packet)
+                    self.sent += 1
+        except BaseException as exc:  # noqa: BLE001 - reported to the caller via .error
+            self.error = exc

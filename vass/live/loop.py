@@ -1,0 +1,545 @@
+"""The live loop: packets in, poses out, the session written at the end.
+
+Per packet (taken from the receiver's queue, :mod:`.receiver`): decode it (unless the lag policy
+drops it, :mod:`.pacing`), record it as received (:mod:`.recorder`), and for each decoded frame
+either track it with the objects of ``vass track`` (:class:`~vass.tracking.track_video.
+LedFrameStep`, :class:`~vass.tracking.track_markers.MarkerFrameStep`) and publish its poses, or
+skip it (its row ``missing``).  At the end (``duration`` reached, a file played to its end, the
+stream stopped, or a signal) the rows become ``track.csv`` exactly as ``vass track`` makes them,
+with ``t`` on the host's clock (:mod:`.stamps`), and the session is written (:mod:`.session`).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import math
+import queue
+import signal
+import sys
+import time
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import SimpleNamespace
+from typing import Any, TextIO
+
+import av
+import numpy as np
+import pandas as pd
+
+from calib.calibration import Calibration
+from vass.live.foxglove_out import FoxglovePublisher
+from vass.live.mcap_out import McapRecorder
+from vass.live.messages import pose_cdr
+from vass.live.pacing import LagPolicy
+from vass.live.receiver import LiveReceiver
+from vass.live.recorder import Recorder
+from vass.live.session import LatencyLog, create_folder, latency_summary, prepare_folder
+from vass.live.stamps import HostClock
+from vass.live.status import StatusLine
+from vass.live.zenoh_out import ZenohPublisher
+from vass.tracking.flags import MISSING, OK
+from vass.tracking.frame_timing import resolve_timing
+from vass.tracking.marker_tracker import LightResult, MarkerTracker
+from vass.tracking.metric import scale_px_per_m, to_metres
+from vass.tracking.track_markers import MarkerFrameStep, MarkerRows, marker_tables
+from vass.tracking.track_video import (
+    LedFrameStep,
+    TrackOptions,
+    TrackWarning,
+    _as_calibration,
+    _check_against_video,
+    _Rows,
+    _summary,
+    _table,
+)
+from vass.tracking.tracker import LedTracker
+from vass.video.source import LumaFrame, chroma_planes, luma_plane
+from vass_base.errors import InputError
+
+#: Ends of a session that are the one asked for (anything else leaves it partial).
+_ASKED_ENDS = ("duration", "end of file")
+
+
+@dataclass(frozen=True)
+class LiveOptions:
+    """Options of :func:`live`.
+
+    Parameters
+    ----------
+    track
+        Detection, association and marker options, as ``vass track`` takes them
+        (:class:`~vass.tracking.track_video.TrackOptions`).
+    zenoh
+        Zenoh endpoint to listen on (``tcp/127.0.0.1:7447``); None: no Zenoh.
+    foxglove
+        Foxglove WebSocket port (8765; 0 picks a free one); None: no server.
+    foxglove_host
+        Address the Foxglove server binds.
+    duration
+        Stop after this many seconds of stream (s); None: until the stream ends or a signal.
+    latency
+        The stream's latency (s): first row's exposure to the packet's arrival; None: 0, and
+        ``track.json`` says it was not given.
+    realtime
+        Play a file source at its own frame rate.
+    """
+
+    track: TrackOptions = field(default_factory=TrackOptions)
+    zenoh: str | None = None
+    foxglove: int | None = None
+    foxglove_host: str = "127.0.0.1"
+    duration: float | None = None
+    latency: float | None = None
+    realtime: bool = False
+
+    def __post_init__(self) -> None:
+        if self.duration is not None and not (math.isfinite(self.duration)
+                                              and self.duration > 0):
+            raise InputError(f"--duration must be a positive number of seconds, got "
+                             f"{self.duration}")
+        if self.latency is not None and not (math.isfinite(self.latency)
+                                             and 0 <= self.latency < 10):
+            raise InputError(f"--latency must be between 0 and 10 s (the stream's delay from "
+                             f"exposure to arrival), got {self.latency}")
+        if self.foxglove is not None and not 0 <= self.foxglove <= 65535:
+            raise InputError(f"--foxglove port must be 0..65535, got {self.foxglove}")
+
+
+@dataclass
+class LiveResult:
+    """What a session made.
+
+    Attributes
+    ----------
+    folder
+        The session folder.
+    table
+        ``track.csv`` (``t`` on the host's clock).
+    lights
+        ``lights.csv`` with a marker file, else None.
+    summary
+        What ``track.json`` holds.
+    latency
+        ``latency.csv``.
+    end
+        Why the session ended (``duration``, ``end of file``, the stream's stop, ``signal N``).
+    partial
+        The session did not end as asked (the stream stopped, or a signal).
+    signum
+        The signal that ended it, or None.
+    """
+
+    folder: Path
+    table: pd.DataFrame
+    lights: pd.DataFrame | None
+    summary: dict
+    latency: pd.DataFrame
+    end: str
+    partial: bool
+    signum: int | None = None
+
+
+def live(source: str, calibration: Calibration | str | Path, output: str | Path, *,
+         options: LiveOptions | None = None, status: TextIO | None = sys.stdout) -> LiveResult:
+    """Track a live stream, publish its poses, and record the session.
+
+    Parameters
+    ----------
+    source
+        Anything FFmpeg opens live (``udp://@:8554``, ``rtsp://...``, ``srt://...``,
+        ``tcp://...``, ``/dev/video0``), or a file with ``options.realtime``.
+    calibration
+        The camera's calibration (its image size must be the stream's).
+    output
+        The session folder (new or empty).
+    options
+        :class:`LiveOptions`.
+    status
+        Where the status lines go (None: nowhere).
+
+    Returns
+    -------
+    LiveResult
+        The session's track, description and latencies.
+
+    Raises
+    ------
+    InputError
+        The source does not answer (within 5 s), is not a video, its size is not the
+        calibration's, the folder is not new, or no frame arrived.
+    """
+    opts = options or LiveOptions()
+    calib = _as_calibration(calibration)
+    folder = prepare_folder(output, source)
+    markers = opts.track.marker
+    robots = [r.name for r in markers.robots] if markers is not None else ["led"]
+    # Everything slow to start (servers, the type store) before the stream is opened: once
+    # open, its packets must be taken as they come.
+    publishers = _Publishers(opts, robots)
+    try:
+        receiver = LiveReceiver(source, realtime=opts.realtime)
+    except BaseException:
+        publishers.close()
+        raise
+    try:
+        receiver.start()
+        info = receiver.info
+        calib.intrinsics.check_image_size(info.width, info.height, f"the stream {source!r}")
+        _check_against_video(opts.track, calib, info)
+        if markers is not None:
+            _check_marker_heights(markers, calib)
+        session = _Session(receiver, publishers, calib, folder, opts, status)
+    except BaseException:
+        receiver.close()
+        publishers.close()
+        raise
+    return session.run()
+
+
+class _Publishers:
+    """The live outputs that do not write files: Zenoh and Foxglove."""
+
+    def __init__(self, opts: LiveOptions, robots: list[str]) -> None:
+        from vass.live.messages import typestore
+
+        typestore()
+        self.zenoh = self.foxglove = None
+        self.zenoh = ZenohPublisher(opts.zenoh, robots) if opts.zenoh else None
+        try:
+            self.foxglove = (FoxglovePublisher(opts.foxglove, robots, host=opts.foxglove_host)
+                             if opts.foxglove is not None else None)
+        except BaseException:
+            self.close()
+            raise
+        self.foxglove_port = self.foxglove.port if self.foxglove is not None else None
+
+    def close(self) -> None:
+        for name in ("zenoh", "foxglove"):
+            publisher = getattr(self, name, None)
+            if publisher is not None:
+                publisher.close()
+                setattr(self, name, None)
+
+
+def _check_marker_heights(markers: Any, calib: Calibration) -> None:
+    heights = [light.z for robot in markers.robots for light in robot.lights]
+    camera_height = float(calib.camera.pose.height)
+    if max(heights) >= camera_height:
+        raise InputError(f"a light of the marker file is {max(heights):g} m up, at or above "
+                         f"the camera ({camera_height:.2f} m above the floor); heights are in "
+                         "metres")
+
+
+class _Session:
+    """One running session (see module docs)."""
+
+    def __init__(self, receiver: LiveReceiver, publishers: _Publishers, calib: Calibration,
+                 folder: Path, opts: LiveOptions, status: TextIO | None) -> None:
+        self.receiver, self.calib, self.opts = receiver, calib, opts
+        self.topts = opts.track
+        self.info = info = receiver.info
+        self.markers = self.topts.marker
+        self.robots = [r.name for r in self.markers.robots] if self.markers else ["led"]
+        self.period = 1.0 / float(info.average_rate) if info.average_rate else 1 / 30
+        self.time_base = float(info.time_base)
+        self.policy = LagPolicy(self.period)
+        self.clock = HostClock(opts.latency or 0.0)
+        self.status = StatusLine(status)
+        self.latency = LatencyLog()
+        self.counts = {"lit_frames": 0, "full_frame_searches": 0}
+        self.undecodable = 0
+        self.index = 0
+        self.arrivals: dict[int, float] = {}
+        self.first_arrival: float | None = None
+        self._outputs: list[Any] = []
+        self.publishers = publishers
+        self.zenoh, self.foxglove = publishers.zenoh, publishers.foxglove
+        self.folder = create_folder(folder)
+        self.timing = resolve_timing(calib, self.folder / "video.ts", None,
+                                     exposure_file=self.topts.exposure_file,
+                                     profile=self.topts.camera_profile)
+        self._make_tracker()
+        try:
+            self.recorder = Recorder(self.folder, receiver.stream)
+            self._outputs.append(self.recorder)
+            self.mcap = McapRecorder(self.folder, self.robots)
+            self._outputs.append(self.mcap)
+        except BaseException:
+            self._discard()
+            raise
+
+    def _make_tracker(self) -> None:
+        info, calib, topts = self.info, self.calib, self.topts
+        size = (info.width, info.height)
+        if self.markers is None:
+            self.px_per_m = scale_px_per_m(calib, topts.marker_height)
+            self.tracker = LedTracker(topts.tracker, self.px_per_m, size)
+            self.rows: Any = _Rows()
+            self.step: Any = LedFrameStep(info, self.timing, topts, self.tracker, self.rows,
+                                          self.counts)
+        else:
+            heights = [light.z for robot in self.markers.robots for light in robot.lights]
+            self.px_per_m = scale_px_per_m(calib, float(np.mean(heights)))
+            self.tracker = MarkerTracker(self.markers, calib, topts.tracker,
+                                         topts.marker_tracker, self.px_per_m, size)
+            self.rows = MarkerRows()
+            self.step = MarkerFrameStep(info, self.timing, topts, self.tracker, self.rows,
+                                        self.counts)
+            self.n_lights = sum(len(robot.lights) for robot in self.markers.robots)
+
+    # -- the loop ------------------------------------------------------------------------------
+    def run(self) -> LiveResult:
+        end, signum = "the stream ended", None
+        try:
+            end = self._loop()
+        except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM/SIGHUP raised as one
+            signum = int(getattr(exc, "signum", signal.SIGINT))
+            end = f"signal {signum}"
+        return self._finish(end, signum)
+
+    def _loop(self) -> str:
+        duration = self.opts.duration
+        while True:
+            try:
+                item = self.receiver.queue.get(timeout=0.1)
+            except queue.Empty:
+                item = None
+            now = time.time()
+            if duration is not None and self.first_arrival is not None \
+                    and now - self.first_arrival >= duration:
+                if item is not None and item.packet is not None:
+                    self.recorder.write(item.packet)
+                return "duration"
+            if item is None:
+                continue
+            if item.packet is None:
+                return item.end or "the stream ended"
+            if self.first_arrival is None:
+                self.first_arrival = item.arrival
+            self._packet(item.packet, item.arrival)
+            if self.status.due(now):
+                self._show_status(now)
+
+    def _packet(self, packet: av.Packet, arrival: float) -> None:
+        if not self.policy.decode_packet(time.time(), arrival, bool(packet.is_keyframe)):
+            time_s = (packet.pts * self.time_base if packet.pts is not None
+                      else self.index * self.period)
+            self._skipped_row(time_s, arrival)
+            self.recorder.write(packet)
+            return
+        if packet.pts is not None:
+            self.arrivals[packet.pts] = arrival
+        try:
+            frames = self.receiver.codec_context.decode(packet)
+        except av.error.FFmpegError:  # e.g. packets before the first key frame
+            self.undecodable += 1
+            frames = []
+        self.recorder.write(packet)
+        for frame in frames:
+            self._frame(frame, arrival)
+
+    def _frame(self, frame: av.VideoFrame, fallback_arrival: float) -> None:
+        arrival = self.arrivals.pop(frame.pts, fallback_arrival) if frame.pts is not None \
+            else fallback_arrival
+        time_s = (frame.pts * self.time_base if frame.pts is not None
+                  else (self.rows.frame_time[-1] + self.period if self.rows.frame_time else 0.0))
+        self.clock.observe(arrival, time_s)
+        if not self.policy.track_frame(time.time(), arrival, self.receiver.queue.qsize()):
+            self._skipped_row(time_s, arrival)
+            return
+        index = self.index
+        self.index += 1
+        luma = luma_plane(frame)
+        chroma = chroma_planes(frame) if self.markers is not None else None
+        result = self.step(LumaFrame(index, time_s, luma, chroma))
+        processed = time.time()
+        spots = self._publish(index, time_s, result, processed)
+        if self.foxglove is not None and self.foxglove.wants_image(processed):
+            self.foxglove.image(processed, self.clock.host_time(time_s), luma,
+                                self.info.luma_max, spots)
+        published = time.time()
+        self.latency.add(index, arrival, processed, published)
+        self.status.frame(arrival, published - arrival)
+
+    def _skipped_row(self, time_s: float, arrival: float) -> None:
+        """A frame not tracked: a ``missing`` row (the recording has it)."""
+        if self.markers is None:
+            self.rows.add(time_s, float("nan"))
+        else:
+            self.rows.add(time_s, [LightResult(None, MISSING)] * self.n_lights)
+        self.latency.add(self.index, arrival)
+        self.status.frame(arrival, None)
+        self.index += 1
+
+    # -- publication ---------------------------------------------------------------------------
+    def _publish(self, index: int, time_s: float, result: Any, now: float
+                 ) -> list[tuple[float, float]]:
+        """Publish the frame's poses; returns the detections' pixels (for the image)."""
+        if self.markers is None:
+            spot = result.spot
+            if spot is None:
+                return []
+            if result.flag == OK:
+                stamp = self.clock.host_time(
+                    time_s + self.timing.capture_delay(index, time_s, spot.v))
+                x, y = to_metres(self.calib, np.array([[spot.u, spot.v]]),
+                                 self.topts.marker_height)[0]
+                self._send("led", now, stamp, x, y, self.topts.marker_height, None)
+            return [(spot.u, spot.v)]
+        one = MarkerRows()
+        one.add(time_s, result)
+        table, _ = marker_tables(one, self.markers, self.calib, self.timing,
+                                 self.topts.pixel_sigma_floor)
+        for row in table.itertuples():
+            if row.flag == OK:
+                yaw = float(row.theta) if np.isfinite(row.theta) else None
+                self._send(row.robot, now, self.clock.host_time(float(row.t)), row.x,
+                           row.y, 0.0, yaw)
+        return [(r.spot.spot.u, r.spot.spot.v) for r in result if r.spot is not None]
+
+    def _send(self, robot: str, now: float, stamp: float, x: float, y: float, z: float,
+              yaw: float | None) -> None:
+        cdr = pose_cdr(stamp, x, y, z, yaw)
+        if self.zenoh is not None:
+            self.zenoh.pose(robot, cdr)
+        if self.foxglove is not None:
+            self.foxglove.pose(robot, stamp, x, y, z, yaw)
+        self.mcap.pose(robot, int(now * 1e9), cdr)
+
+    def _show_status(self, now: float) -> None:
+        elapsed = now - (self.first_arrival or now)
+        status = self.status.status(now, skipped=self.policy.skipped,
+                                    dropped=self.policy.dropped, elapsed=elapsed)
+        self.status.show(status)
+        if self.zenoh is not None:
+            self.zenoh.status(status)
+        if self.foxglove is not None:
+            self.foxglove.status(status)
+
+    # -- the end -------------------------------------------------------------------------------
+    def _finish(self, end: str, signum: int | None) -> LiveResult:
+        """Write the session (a second Ctrl-C while it is written is ignored)."""
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if _main_thread() else None
+        try:
+            return self._write(end, signum)
+        finally:
+            if previous is not None:
+                signal.signal(signal.SIGINT, previous)
+
+    def _write(self, end: str, signum: int | None) -> LiveResult:
+        self.status.close()
+        self.receiver.stop()
+        self._drain()
+        if signum is None:  # the frames the decoder still holds (B-frames, delay)
+            try:
+                for frame in self.receiver.codec_context.decode(None):
+                    self._frame(frame, time.time())
+            except av.error.FFmpegError:
+                pass
+        with contextlib.closing(self.receiver):
+            self._close_publishers()
+            if not len(self.rows.frame_time):
+                self._discard()
+                raise InputError(f"no video frame arrived from {self.receiver.source!r} "
+                                 f"({end}); check the stream")
+            video = self.recorder.close()
+            mcap = self.mcap.close()
+            table, lights = self._tables()
+            partial = end not in _ASKED_ENDS
+            summary = self._summary(table, end, signum, video, mcap, partial)
+            table.attrs["summary"] = summary
+            self.latency.write(self.folder / "latency.csv")
+            _write_track(table, lights, summary, self.folder / "track.csv", partial)
+        return LiveResult(folder=self.folder, table=table, lights=lights, summary=summary,
+                          latency=self.latency.table(), end=end, partial=partial,
+                          signum=signum)
+
+    def _drain(self) -> None:
+        """Record the packets still queued (the recording keeps every packet)."""
+        while True:
+            try:
+                item = self.receiver.queue.get_nowait()
+            except queue.Empty:
+                return
+            if item.packet is not None:
+                self.recorder.write(item.packet)
+
+    def _tables(self) -> tuple[pd.DataFrame, pd.DataFrame | None]:
+        if self.markers is None:
+            for index, spot, flag in self.tracker.finish():
+                self.rows.set(index, spot, flag)
+            table = _table(self.rows, self.calib, self.timing, self.topts)
+            lights = None
+        else:
+            table, lights = marker_tables(self.rows, self.markers, self.calib, self.timing,
+                                          self.topts.pixel_sigma_floor)
+            lights["t"] = self.clock.host_time(lights["t"].to_numpy(dtype=float))
+        table["t"] = self.clock.host_time(table["t"].to_numpy(dtype=float))
+        return table, lights
+
+    def _summary(self, table: pd.DataFrame, end: str, signum: int | None, video: Path | None,
+                 mcap: Path, partial: bool) -> dict:
+        info = self.info
+        recorded = SimpleNamespace(info=dataclasses.replace(info, path=str(video)), stop=None,
+                                   skipped_packets=self.undecodable, paths=[video])
+        acquisition = self.tracker.acquisition if self.markers is None else "marker"
+        summary = _summary(table, recorded, self.counts, self.topts, self.px_per_m,
+                           acquisition, signum is not None)
+        summary["frames_lost"] = self.policy.skipped + self.policy.dropped
+        summary["timing"] = {**self.timing.describe(),
+                             "clock": "host (Unix epoch, s): t = frame_time + host_offset_s "
+                                      "+ readout_s * v / height + exposure_s / 2"}
+        lat = latency_summary(self.latency.latencies())
+        summary["live"] = {
+            "source": self.receiver.source, "end": end, "partial": partial,
+            "signal": signum, "recording": video.name if video else None,
+            "mcap": mcap.name, "host_offset_s": self.clock.offset - self.clock.latency,
+            "stream_latency_s": self.clock.latency,
+            "stream_latency_source": ("--latency" if self.opts.latency is not None
+                                      else "not given: 0 s assumed"),
+            "frames_in": self.status.frames_in, "frames_tracked": self.policy.tracked,
+            "frames_skipped": self.policy.skipped, "frames_dropped": self.policy.dropped,
+            "undecodable_packets": self.undecodable,
+            "latency_arrival_to_publication": lat,
+            "zenoh": self.opts.zenoh, "foxglove_port": self.publishers.foxglove_port}
+        return summary
+
+    def _close_publishers(self) -> None:
+        self.publishers.close()
+        self.zenoh = self.foxglove = None
+
+    def _discard(self) -> None:
+        for output in self._outputs:
+            output.discard()
+        self._close_publishers()
+        try:
+            self.folder.rmdir()  # left empty: a failed session leaves nothing behind
+        except OSError:
+            pass
+
+
+def _write_track(table: pd.DataFrame, lights: pd.DataFrame | None, summary: dict, path: Path,
+                 partial: bool) -> None:
+    from vass.formats.track_csv import (
+        lights_path,
+        write_lights_csv,
+        write_track_csv,
+        write_track_sidecar,
+    )
+
+    write_track_csv(table, path)
+    if lights is not None:
+        write_lights_csv(lights, lights_path(path))
+    write_track_sidecar(summary, path, partial=partial)
+    if summary["frames_lost"] and not partial:
+        warnings.warn(f"{summary['frames_lost']} frames were not tracked to stay live (the "
+                      "recording has them: 'vass track' on it tracks every frame)",
+                      TrackWarning, stacklevel=3)
+
+
+def _main_thread() -> bool:
+    import threading
+
+    return threading.current_thread() is threading.main_thread()

@@ -1,0 +1,228 @@
+"""The live source: a stream opened with FFmpeg (PyAV), its video packets stamped on arrival.
+
+A thread demuxes the stream and puts each video packet, with the host's clock (``time.time()``,
+s) when the demuxer handed it over, on a queue; the tracking loop takes them from there.  A file
+given with ``realtime`` is paced at its own rate (each packet released at its decode time after
+the first), so it behaves as a camera would.
+
+Arrival is when the demuxer delivers a packet: for MPEG-TS that is when the packet's last byte
+(or the next packet's header) has been read, so the stream's latency (``--latency``) covers the
+camera's encoder, the network and the demuxer.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import queue
+import threading
+import time
+from dataclasses import dataclass
+from fractions import Fraction
+from pathlib import Path
+
+import av
+
+from vass.video.source import VideoInfo, _describe_stream, _ffmpeg_reason, _luma_dtype
+from vass_base.errors import InputError
+
+#: How long a source may take to answer before it is declared unreachable (s); the contract
+#: allows 5 s for the one error line, and the process needs a moment to start.
+OPEN_TIMEOUT_S = 3.5
+#: How long the stream may stay silent before it is declared stopped (s): a GoPro's stream
+#: sends 30 frames a second, so 2 s of nothing is a cut, not a slow frame.
+STALL_TIMEOUT_S = 2.0
+#: How much of a live stream FFmpeg reads to find its size and rate (us).
+PROBE_US = 100_000
+#: Sources that are files on disk: without ``realtime`` they would arrive all at once.
+_NETWORK_PREFIXES = ("udp:", "rtp:", "rtsp:", "rtsps:", "srt:", "tcp:", "http:", "https:",
+                     "rtmp:", "/dev/video")
+
+
+@dataclass
+class Arrival:
+    """One item of the receiver's queue: a video packet and when it arrived, or the end.
+
+    Attributes
+    ----------
+    packet
+        The demuxed packet (None at the end).
+    arrival
+        Host clock when the demuxer delivered it (s, Unix epoch).
+    end
+        At the end: why the stream ended (``"end of file"`` for a file played to its end).
+    """
+
+    packet: av.Packet | None
+    arrival: float
+    end: str | None = None
+
+
+def is_file_source(source: str) -> bool:
+    """True if ``source`` names a file on disk (not a URL or a capture device)."""
+    return not source.startswith(_NETWORK_PREFIXES) and "://" not in source
+
+
+class LiveReceiver:
+    """A live stream opened for tracking, its packets queued with their arrival times.
+
+    Parameters
+    ----------
+    source
+        Anything FFmpeg opens: ``udp://@:8554``, ``rtsp://...``, ``srt://...``, ``tcp://...``,
+        ``/dev/video0``, or a file (with ``realtime``).
+    realtime
+        Play a file at its own frame rate.
+    open_timeout, stall_timeout
+        Seconds the source may take to answer, and to send the next packet.
+
+    Raises
+    ------
+    InputError
+        The source does not answer within ``open_timeout``, cannot be read, has no video stream,
+        or is a file without ``realtime``.
+    """
+
+    def __init__(self, source: str, *, realtime: bool = False,
+                 open_timeout: float = OPEN_TIMEOUT_S,
+                 stall_timeout: float = STALL_TIMEOUT_S) -> None:
+        self.source = source
+        self.is_file = is_file_source(source)
+        if self.is_file:
+            _check_file(source, realtime)
+        elif realtime:
+            raise InputError(f"--realtime plays a file at its own rate; {source!r} is a live "
+                             "source already: drop --realtime")
+        self.realtime = realtime
+        self.queue: queue.Queue[Arrival] = queue.Queue()
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self.container = _open(source, self.is_file, open_timeout, stall_timeout)
+        try:
+            self.stream = _video_stream(self.container, source)
+            # Frame threads would hold frames back (one per thread): slices only, for latency.
+            self.stream.codec_context.thread_type = "SLICE"
+            self.info = _info(self.container, self.stream, source)
+        except BaseException:
+            self.container.close()
+            raise
+
+    @property
+    def codec_context(self) -> av.CodecContext:
+        """The decoder of the tracked stream."""
+        return self.stream.codec_context
+
+    def start(self) -> None:
+        """Start receiving (a daemon thread)."""
+        self._thread = threading.Thread(target=self._receive, name="vass-live-receiver",
+                                        daemon=True)
+        self._thread.start()
+
+    def stop(self, timeout: float = STALL_TIMEOUT_S + 1.0) -> None:
+        """Stop receiving and wait for the thread (at most ``timeout`` s: a silent stream
+        returns from the demuxer only at its stall timeout)."""
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout)
+
+    def close(self) -> None:
+        """Stop and close the stream."""
+        self.stop()
+        if self._thread is None or not self._thread.is_alive():
+            with contextlib.suppress(Exception):
+                self.container.close()
+
+    def _receive(self) -> None:
+        start: tuple[float, float] | None = None  # (monotonic clock, stream time) of packet 1
+        tb = float(self.stream.time_base or Fraction(1, 90000))
+        end = "the stream ended"
+        try:
+            for packet in self.container.demux(self.stream):
+                if self._stop.is_set():
+                    end = "stopped"
+                    break
+                if packet.size == 0:  # the demuxer's flush packet
+                    continue
+                if self.realtime and packet.dts is not None:
+                    stamp = packet.dts * tb
+                    if start is None:
+                        start = (time.monotonic(), stamp)
+                    delay = start[0] + (stamp - start[1]) - time.monotonic()
+                    if delay > 0 and self._stop.wait(delay):
+                        end = "stopped"
+                        break
+                self.queue.put(Arrival(packet, time.time()))
+            else:
+                if self.is_file:
+                    end = "end of file"
+        except av.error.ExitError:
+            end = (f"no data for {STALL_TIMEOUT_S:g} s" if not self._stop.is_set()
+                   else "stopped")
+        except av.error.FFmpegError as exc:
+            end = f"the stream broke ({_ffmpeg_reason(exc)})"
+        self.queue.put(Arrival(None, time.time(), end=end))
+
+
+def _check_file(source: str, realtime: bool) -> None:
+    path = Path(source)
+    if not path.exists():
+        raise InputError(f"source {source!r} is neither a stream URL (udp://, rtsp://, srt://, "
+                         "tcp://) nor a device nor an existing file; check the address")
+    if not realtime:
+        raise InputError(f"source {source!r} is a file: add --realtime to play it at its own "
+                         "frame rate, or track it offline with 'vass track'")
+
+
+def _open(source: str, is_file: bool, open_timeout: float, stall_timeout: float
+          ) -> av.container.InputContainer:
+    # FFmpeg buffers what it reads while it probes the stream and hands it over at once: 0.1 s
+    # of probing (the default is up to 5 s) finds a camera's size and rate, and keeps that
+    # first burst to a few frames, which the loop catches up without skipping.
+    options: dict[str, str] = {} if is_file else {"analyzeduration": str(PROBE_US)}
+    if source.startswith("udp:"):
+        options["overrun_nonfatal"] = "1"  # a burst that overflows FFmpeg's buffer is a loss
+    fmt = "v4l2" if source.startswith("/dev/video") else None
+    started = time.monotonic()
+    try:
+        return av.open(source, mode="r", format=fmt, options=options,
+                       timeout=None if is_file else (open_timeout, stall_timeout))
+    except av.error.ExitError:
+        waited = time.monotonic() - started
+        raise InputError(f"source {source!r} did not answer within {waited:.1f} s: check that "
+                         "the camera is streaming to this address (for udp://@:PORT, to this "
+                         "machine's port PORT) and that no firewall is in the way") from None
+    except av.error.FFmpegError as exc:
+        raise InputError(f"cannot open source {source!r} ({_ffmpeg_reason(exc)}): check the "
+                         "address, or that the file is a video FFmpeg can read") from None
+
+
+def _video_stream(container: av.container.InputContainer, source: str
+                  ) -> av.video.stream.VideoStream:
+    videos = [s for s in container.streams if s.type == "video"]
+    if not videos:
+        described = ", ".join(_describe_stream(s) for s in container.streams) or "none"
+        raise InputError(f"source {source!r} carries no video stream (streams: {described})")
+    stream = max(videos, key=lambda s: (s.codec_context.width or 0) * (s.codec_context.height
+                                                                       or 0))
+    if not stream.codec_context.width:
+        raise InputError(f"source {source!r}: the video's size could not be read from the first "
+                         "packets (no key frame yet?); check the stream and start again")
+    return stream
+
+
+def _info(container: av.container.InputContainer, stream: av.video.stream.VideoStream,
+          source: str) -> VideoInfo:
+    cc = stream.codec_context
+    pixel_format = cc.format.name if cc.format else (cc.pix_fmt or "unknown")
+    _, depth = _luma_dtype(pixel_format)
+    color_range = str(getattr(cc, "color_range", "")).lower()
+    full_range = pixel_format.startswith(("yuvj", "gray")) or color_range in ("2", "pc", "jpeg")
+    time_base = stream.time_base or Fraction(1, 90000)
+    rate = stream.average_rate or stream.guessed_rate
+    return VideoInfo(
+        path=source, stream_index=stream.index, width=int(cc.width), height=int(cc.height),
+        codec=cc.name, pixel_format=pixel_format,
+        average_rate=Fraction(rate) if rate else None, time_base=Fraction(time_base),
+        frame_count=None, duration=None,
+        start_time=float(stream.start_time * time_base) if stream.start_time is not None
+        else None, bit_rate=int(stream.bit_rate or cc.bit_rate or 0) or None, bit_depth=depth,
+        full_range=full_range, streams=tuple(_describe_stream(x) for x in container.streams))
