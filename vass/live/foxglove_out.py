@@ -44,6 +44,7 @@ class FoxglovePublisher:
             PoseInFrameChannel,
         )
 
+        _quiet_sdk(foxglove)
         try:
             self.server = foxglove.start_server(name="vass live", host=host, port=port)
         except Exception as exc:  # the SDK raises its own error for a taken port
@@ -110,3 +111,15 @@ class FoxglovePublisher:
 
     def close(self) -> None:
         self.server.stop()
+
+
+def _quiet_sdk(foxglove) -> None:
+    """The SDK's own log lines (a client dropping its connection) are not ours to show on
+    stderr: only CRITICAL, which it never logs.  A handler on the root logger first, so that
+    the SDK's ``logging.basicConfig`` adds no stderr handler of its own."""
+    import logging
+
+    root = logging.getLogger()
+    if not root.handlers:
+        root.addHandler(logging.NullHandler())
+    foxglove.set_log_level(logging.CRITICAL)

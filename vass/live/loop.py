@@ -355,12 +355,12 @@ class _Session:
         chroma = chroma_planes(frame) if self.markers is not None else None
         result = self.step(LumaFrame(index, time_s, luma, chroma))
         processed = time.time()
-        spots = self._publish(index, time_s, result, processed)
+        spots, poses = self._publish(index, time_s, result, processed)
         if self.foxglove is not None and self.foxglove.wants_image(processed):
             self.foxglove.image(processed, self.clock.host_time(time_s), luma,
                                 self.info.luma_max, spots)
         published = time.time()
-        self.latency.add(index, arrival, processed, published)
+        self.latency.add(index, arrival, processed, published, poses)
         self.status.frame(arrival, published - arrival)
 
     def _skipped_row(self, time_s: float, arrival: float) -> None:
@@ -375,29 +375,32 @@ class _Session:
 
     # -- publication ---------------------------------------------------------------------------
     def _publish(self, index: int, time_s: float, result: Any, now: float
-                 ) -> list[tuple[float, float]]:
-        """Publish the frame's poses; returns the detections' pixels (for the image)."""
+                 ) -> tuple[list[tuple[float, float]], int]:
+        """Publish the frame's poses; returns the detections' pixels (for the image) and the
+        number of poses published."""
         if self.markers is None:
             spot = result.spot
             if spot is None:
-                return []
+                return [], 0
             if result.flag == OK:
                 stamp = self.clock.host_time(
                     time_s + self.timing.capture_delay(index, time_s, spot.v))
                 x, y = to_metres(self.calib, np.array([[spot.u, spot.v]]),
                                  self.topts.marker_height)[0]
                 self._send("led", now, stamp, x, y, self.topts.marker_height, None)
-            return [(spot.u, spot.v)]
+            return [(spot.u, spot.v)], int(result.flag == OK)
         one = MarkerRows()
         one.add(time_s, result)
         table, _ = marker_tables(one, self.markers, self.calib, self.timing,
                                  self.topts.pixel_sigma_floor)
+        poses = 0
         for row in table.itertuples():
             if row.flag == OK:
                 yaw = float(row.theta) if np.isfinite(row.theta) else None
                 self._send(row.robot, now, self.clock.host_time(float(row.t)), row.x,
                            row.y, 0.0, yaw)
-        return [(r.spot.spot.u, r.spot.spot.v) for r in result if r.spot is not None]
+                poses += 1
+        return [(r.spot.spot.u, r.spot.spot.v) for r in result if r.spot is not None], poses
 
     def _send(self, robot: str, now: float, stamp: float, x: float, y: float, z: float,
               yaw: float | None) -> None:

@@ -2,7 +2,8 @@
 
 ``video.ts`` (or ``.mp4``: the stream as received, :mod:`.recorder`), ``live.mcap`` (the poses,
 :mod:`.mcap_out`), ``latency.csv`` (per frame: ``frame, arrival, processed, published``, host
-clock, s; empty fields for a frame skipped), ``track.csv`` and ``track.json`` (the schema of
+clock, s, empty for a frame skipped; and ``poses``, how many poses the frame published: a
+robot's ``ok`` rows when it was tracked), ``track.csv`` and ``track.json`` (the schema of
 ``vass track``; ``track.json`` gains a ``live`` section).  Every file is written under a hidden
 name and renamed when complete; ``track.json`` comes last.  A session that did not end as asked
 (the stream stopped, or a signal) has ``"status": "partial"`` in ``track.json``.
@@ -18,7 +19,7 @@ import pandas as pd
 from vass_base.atomic import atomic_path, ensure_writable_dir
 from vass_base.errors import InputError
 
-LATENCY_COLUMNS = ("frame", "arrival", "processed", "published")
+LATENCY_COLUMNS = ("frame", "arrival", "processed", "published", "poses")
 
 
 def prepare_folder(folder: str | Path, source: str) -> Path:
@@ -50,13 +51,13 @@ class LatencyLog:
     """Per-frame times of the session (host clock, s)."""
 
     def __init__(self) -> None:
-        self.rows: list[tuple[int, float, float, float]] = []
+        self.rows: list[tuple[int, float, float, float, int]] = []
 
     def add(self, frame: int, arrival: float, processed: float | None = None,
-            published: float | None = None) -> None:
+            published: float | None = None, poses: int = 0) -> None:
         nan = float("nan")
         self.rows.append((frame, arrival, nan if processed is None else processed,
-                          nan if published is None else published))
+                          nan if published is None else published, poses))
 
     def table(self) -> pd.DataFrame:
         table = pd.DataFrame(self.rows, columns=list(LATENCY_COLUMNS))

@@ -1,0 +1,41 @@
+"""Running ``vass live`` against the synthetic live camera in tests: free loopback ports, the
+command as a subprocess of this worktree's code, and waiting for it to listen."""
+
+from __future__ import annotations
+
+import os
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def free_port(kind: int = socket.SOCK_STREAM) -> int:
+    """A port free on 127.0.0.1 now (TCP or, with SOCK_DGRAM, UDP)."""
+    with socket.socket(socket.AF_INET, kind) as sock:
+        sock.bind(("127.0.0.1", 0))
+        return int(sock.getsockname()[1])
+
+
+def start_live(args: list[str]) -> subprocess.Popen:
+    """``vass live ARGS`` in a subprocess running this worktree's code."""
+    env = dict(os.environ, PYTHONPATH=str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    return subprocess.Popen([sys.executable, "-m", "vass.cli.main", "live", *args], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def wait_for_udp_bind(port: int, process: subprocess.Popen, timeout: float = 30.0) -> None:
+    """Wait until ``vass live`` has bound its UDP port (its publishers are up by then)."""
+    from vass.live.camera_sim import udp_port_bound
+
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if udp_port_bound(port):
+            return
+        if process.poll() is not None:
+            raise AssertionError(f"vass live ended early: {process.communicate()}")
+        time.sleep(0.02)
+    raise AssertionError("vass live did not open its UDP port")
