@@ -92,6 +92,21 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
+    from vass.live.receiver import LiveReceiver
+    from vass.live.session import prepare_folder
+
+    # The source first, before the trackers are loaded: one that does not answer is reported
+    # within 5 s of the command's start.
+    prepare_folder(args.output, args.source)
+    receiver = LiveReceiver(args.source, realtime=args.realtime)
+    receiver.start()
+    try:
+        return _run(args, receiver)
+    finally:
+        receiver.close()
+
+
+def _run(args: argparse.Namespace, receiver) -> int:
     import warnings
 
     from calib.calibration import Calibration
@@ -115,7 +130,7 @@ def run(args: argparse.Namespace) -> int:
         warnings.warn("--latency not given: poses are stamped as if each frame was exposed "
                       "when it arrived (a GoPro's stream is typically 0.1-0.3 s late; "
                       "docs/live.md says how to measure it)", TrackWarning, stacklevel=1)
-    result = live(args.source, calibration, args.output, options=options,
+    result = live(receiver, calibration, args.output, options=options,
                   status=None if args.quiet else sys.stdout)
     info = result.summary["live"]
     frames = len(result.table["frame"].unique())

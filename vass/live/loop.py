@@ -141,7 +141,7 @@ class LiveResult:
     signum: int | None = None
 
 
-def live(source: str, calibration: Calibration | str | Path, output: str | Path, *,
+def live(source: str | LiveReceiver, calibration: Calibration | str | Path, output: str | Path, *,
          options: LiveOptions | None = None, status: TextIO | None = sys.stdout) -> LiveResult:
     """Track a live stream, publish its poses, and record the session.
 
@@ -149,7 +149,9 @@ def live(source: str, calibration: Calibration | str | Path, output: str | Path,
     ----------
     source
         Anything FFmpeg opens live (``udp://@:8554``, ``rtsp://...``, ``srt://...``,
-        ``tcp://...``, ``/dev/video0``), or a file with ``options.realtime``.
+        ``tcp://...``, ``/dev/video0``), or a file with ``options.realtime``; or a
+        :class:`~vass.live.receiver.LiveReceiver` already open (the command line opens the
+        source before it loads the trackers, to answer within 5 s).
     calibration
         The camera's calibration (its image size must be the stream's).
     output
@@ -172,28 +174,26 @@ def live(source: str, calibration: Calibration | str | Path, output: str | Path,
     """
     opts = options or LiveOptions()
     calib = _as_calibration(calibration)
-    folder = prepare_folder(output, source)
+    name = source.source if isinstance(source, LiveReceiver) else str(source)
+    folder = prepare_folder(output, name)
     markers = opts.track.marker
     robots = [r.name for r in markers.robots] if markers is not None else ["led"]
-    # Everything slow to start (servers, the type store) before the stream is opened: once
-    # open, its packets must be taken as they come.
-    publishers = _Publishers(opts, robots)
+    receiver = (source if isinstance(source, LiveReceiver)
+                else LiveReceiver(str(source), realtime=opts.realtime))
+    publishers = None
     try:
-        receiver = LiveReceiver(source, realtime=opts.realtime)
-    except BaseException:
-        publishers.close()
-        raise
-    try:
-        receiver.start()
+        receiver.start()  # from now on packets are queued with their arrival times
         info = receiver.info
-        calib.intrinsics.check_image_size(info.width, info.height, f"the stream {source!r}")
+        calib.intrinsics.check_image_size(info.width, info.height, f"the stream {name!r}")
         _check_against_video(opts.track, calib, info)
         if markers is not None:
             _check_marker_heights(markers, calib)
+        publishers = _Publishers(opts, robots)
         session = _Session(receiver, publishers, calib, folder, opts, status)
     except BaseException:
         receiver.close()
-        publishers.close()
+        if publishers is not None:
+            publishers.close()
         raise
     return session.run()
 

@@ -26,8 +26,9 @@ from vass.video.source import VideoInfo, _describe_stream, _ffmpeg_reason, _luma
 from vass_base.errors import InputError
 
 #: How long a source may take to answer before it is declared unreachable (s); the contract
-#: allows 5 s for the one error line, and the process needs a moment to start.
-OPEN_TIMEOUT_S = 3.5
+#: allows 5 s for the one error line, and the process needs a moment to start (~0.5 s to here:
+#: the command line opens the source before it loads the trackers).
+OPEN_TIMEOUT_S = 3.0
 #: How long the stream may stay silent before it is declared stopped (s): a GoPro's stream
 #: sends 30 frames a second, so 2 s of nothing is a cut, not a slow frame.
 STALL_TIMEOUT_S = 2.0
@@ -112,7 +113,9 @@ class LiveReceiver:
         return self.stream.codec_context
 
     def start(self) -> None:
-        """Start receiving (a daemon thread)."""
+        """Start receiving (a daemon thread); a second call does nothing."""
+        if self._thread is not None:
+            return
         self._thread = threading.Thread(target=self._receive, name="vass-live-receiver",
                                         daemon=True)
         self._thread.start()

@@ -14,7 +14,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
 from vass_base.atomic import atomic_path, ensure_writable_dir
 from vass_base.errors import InputError
@@ -59,7 +58,10 @@ class LatencyLog:
         self.rows.append((frame, arrival, nan if processed is None else processed,
                           nan if published is None else published, poses))
 
-    def table(self) -> pd.DataFrame:
+    def table(self):
+        """The rows as a DataFrame (the columns of ``latency.csv``)."""
+        import pandas as pd
+
         table = pd.DataFrame(self.rows, columns=list(LATENCY_COLUMNS))
         table["frame"] = table["frame"].astype(np.int64)
         return table
