@@ -92,11 +92,13 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
+    from vass.live.options import check_session_options
     from vass.live.receiver import LiveReceiver
     from vass.live.session import prepare_folder
 
     # The source first, before the trackers are loaded: one that does not answer is reported
     # within 5 s of the command's start.
+    check_session_options(duration=args.duration, latency=args.latency, foxglove=args.foxglove)
     prepare_folder(args.output, args.source)
     receiver = LiveReceiver(args.source, realtime=args.realtime)
     receiver.start()

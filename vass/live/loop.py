@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import math
 import queue
 import signal
 import sys
@@ -32,6 +31,7 @@ from calib.calibration import Calibration
 from vass.live.foxglove_out import FoxglovePublisher
 from vass.live.mcap_out import McapRecorder
 from vass.live.messages import pose_cdr
+from vass.live.options import check_session_options
 from vass.live.pacing import LagPolicy
 from vass.live.receiver import LiveReceiver
 from vass.live.recorder import Recorder
@@ -95,16 +95,8 @@ class LiveOptions:
     realtime: bool = False
 
     def __post_init__(self) -> None:
-        if self.duration is not None and not (math.isfinite(self.duration)
-                                              and self.duration > 0):
-            raise InputError(f"--duration must be a positive number of seconds, got "
-                             f"{self.duration}")
-        if self.latency is not None and not (math.isfinite(self.latency)
-                                             and 0 <= self.latency < 10):
-            raise InputError(f"--latency must be between 0 and 10 s (the stream's delay from "
-                             f"exposure to arrival), got {self.latency}")
-        if self.foxglove is not None and not 0 <= self.foxglove <= 65535:
-            raise InputError(f"--foxglove port must be 0..65535, got {self.foxglove}")
+        check_session_options(duration=self.duration, latency=self.latency,
+                              foxglove=self.foxglove)
 
 
 @dataclass
