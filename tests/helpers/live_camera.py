@@ -39,3 +39,17 @@ def wait_for_udp_bind(port: int, process: subprocess.Popen, timeout: float = 30.
             raise AssertionError(f"vass live ended early: {process.communicate()}")
         time.sleep(0.02)
     raise AssertionError("vass live did not open its UDP port")
+
+
+def wait_for_tcp_listen(port: int, process: subprocess.Popen, timeout: float = 30.0) -> None:
+    """Wait until something listens on 127.0.0.1:``port`` (vass live's Zenoh or Foxglove)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        with socket.socket() as sock:
+            sock.settimeout(0.2)
+            if sock.connect_ex(("127.0.0.1", port)) == 0:
+                return
+        if process.poll() is not None:
+            raise AssertionError(f"vass live ended early: {process.communicate()}")
+        time.sleep(0.02)
+    raise AssertionError(f"nothing listens on port {port}")

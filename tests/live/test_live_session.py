@@ -11,7 +11,7 @@ import time
 import numpy as np
 import pandas as pd
 import pytest
-from helpers.live_camera import free_port, start_live, wait_for_udp_bind
+from helpers.live_camera import free_port, start_live, wait_for_tcp_listen, wait_for_udp_bind
 from helpers.ws_client import read_json_messages
 
 pytestmark = pytest.mark.slow  # a 3.5 s stream plus the start of two processes: ~20 s
@@ -68,11 +68,15 @@ def test_live_session_publishes_records_and_equals_offline(live_clip, tmp_path):
     camera = None
     subscriber = None
     try:
+        # the camera streams as soon as vass live listens on its UDP port (it answers within
+        # its open timeout); the servers come up while vass live loads its trackers
         wait_for_udp_bind(udp, process)
+        camera = StreamedFile(live_clip / "video.mp4", udp).start()
+        wait_for_tcp_listen(zport, process)
         subscriber = _Subscriber(endpoint)
         subscriber.wait_connected()
+        wait_for_tcp_listen(fport, process)
         messages = read_json_messages("127.0.0.1", fport, until_ops={"advertise"}, timeout=5)
-        camera = StreamedFile(live_clip / "video.mp4", udp).start()
         out, err = process.communicate(timeout=60)
     finally:
         if process.poll() is None:
@@ -128,10 +132,11 @@ def test_live_session_publishes_records_and_equals_offline(live_clip, tmp_path):
     arrival = latency.set_index("frame").loc[rows.index, "arrival"].to_numpy()
     assert np.all(stamps < arrival)
 
-    # Zenoh: every pose the subscriber got is byte for byte a message of the bag
+    # Zenoh: from the moment the subscriber connected (the session's first second), every pose
+    # of the bag, byte for byte, in order
     pose_samples = [s for s in subscriber.samples if s[0] == "vass/led/pose"]
-    assert len(pose_samples) == len(bag)
-    assert {s[2] for s in pose_samples} == {raw for _, raw in bag}
+    assert len(pose_samples) >= len(bag) - 30
+    assert [s[2] for s in pose_samples] == [raw for _, raw in bag][-len(pose_samples):]
     assert all(s[1].startswith("application/cdr") for s in pose_samples)
     statuses = [json.loads(s[2]) for s in subscriber.samples if s[0] == "vass/status"]
     assert statuses and statuses[-1]["frames_in"] > 0 and statuses[-1]["skipped"] == 0

@@ -19,7 +19,8 @@ examples:
   vass demo --quick --repeats 3 -o camp/   # 3 seeds per controller as a campaign (vass batch):
                                            # camp/campaign/report.html and grouped statistics
   vass demo --scene two-robots -o two/     # two robots with two-light markers in one video:
-                                           # heading, identity, two/scene_report.md"""
+                                           # heading, identity, two/scene_report.md
+  vass demo --live -o live/                # a run streamed to this machine, tracked live"""
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -38,6 +39,10 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                              "markers in one video (vass simulate --scene), tracked with their "
                              "marker file, told apart by their logs, aligned with heading; "
                              "DIR/scene_report.md (twins: identical markers)")
+    parser.add_argument("--live", action="store_true",
+                        help="instead: a short HOST run rendered at quarter size, streamed to "
+                             "this machine over UDP and tracked live by vass live; prints the "
+                             "status lines and the final accuracy (DIR/live_demo.json)")
     campaign = parser.add_argument_group("as a campaign")
     campaign.add_argument("--repeats", type=int, default=None, metavar="K",
                           help="run K seeds per controller (seed, seed+1, ...) as a campaign "
@@ -64,6 +69,8 @@ def run(args: argparse.Namespace) -> int:
     config = replace(DemoConfig(), controllers=controllers, seed=args.seed)
     if args.quick:
         config = quick(config)
+    if args.live:
+        return _live(args)
     if args.scene is not None:
         return _scene(args)
     if args.repeats is not None:
@@ -75,6 +82,25 @@ def run(args: argparse.Namespace) -> int:
     if not args.quiet:
         print_line(f"vass demo: report in {outcome.folder / 'report.md'} "
                    f"({outcome.seconds:.0f} s)")
+    return 0
+
+
+def _live(args: argparse.Namespace) -> int:
+    """``--live``: stream a short run to this machine and track it live."""
+    import sys
+
+    from vass.demo.live import run_live_demo, summary_lines
+    from vass.demo.run import print_line
+    from vass_base.errors import InputError
+
+    if args.scene is not None or args.repeats is not None or args.controllers != "host,st,pid":
+        raise InputError("--live runs its own short HOST run; it takes neither --scene, "
+                         "--repeats nor --controllers")
+    numbers = run_live_demo(args.output, seed=args.seed,
+                            say=(lambda line: None) if args.quiet else print_line,
+                            status=None if args.quiet else sys.stdout)
+    for line in summary_lines(numbers):
+        print(line)
     return 0
 
 

@@ -96,12 +96,11 @@ def run(args: argparse.Namespace) -> int:
     from vass.live.receiver import LiveReceiver
     from vass.live.session import prepare_folder
 
-    # The source first, before the trackers are loaded: one that does not answer is reported
-    # within 5 s of the command's start.
+    # The source is opened (in its own thread) while the trackers are loaded: one that does
+    # not answer is reported within 5 s of the command's start.
     check_session_options(duration=args.duration, latency=args.latency, foxglove=args.foxglove)
     prepare_folder(args.output, args.source)
-    receiver = LiveReceiver(args.source, realtime=args.realtime)
-    receiver.start()
+    receiver = LiveReceiver(args.source, realtime=args.realtime).start()
     try:
         return _run(args, receiver)
     finally:
@@ -111,8 +110,11 @@ def run(args: argparse.Namespace) -> int:
 def _run(args: argparse.Namespace, receiver) -> int:
     import warnings
 
-    from calib.calibration import Calibration
     from vass.cli.main import EXIT_DATA_LOST
+
+    if receiver.is_file:  # a file opens at once: nothing to overlap, and errors come first
+        receiver.wait_open()
+    from calib.calibration import Calibration
     from vass.live import LiveOptions, live
     from vass.tracking.track_video import TrackOptions, TrackWarning
 

@@ -142,8 +142,8 @@ def live(source: str | LiveReceiver, calibration: Calibration | str | Path, outp
     source
         Anything FFmpeg opens live (``udp://@:8554``, ``rtsp://...``, ``srt://...``,
         ``tcp://...``, ``/dev/video0``), or a file with ``options.realtime``; or a
-        :class:`~vass.live.receiver.LiveReceiver` already open (the command line opens the
-        source before it loads the trackers, to answer within 5 s).
+        :class:`~vass.live.receiver.LiveReceiver` already started (the command line starts
+        opening the source before it loads the trackers, to answer within 5 s).
     calibration
         The camera's calibration (its image size must be the stream's).
     output
@@ -170,22 +170,27 @@ def live(source: str | LiveReceiver, calibration: Calibration | str | Path, outp
     folder = prepare_folder(output, name)
     markers = opts.track.marker
     robots = [r.name for r in markers.robots] if markers is not None else ["led"]
-    receiver = (source if isinstance(source, LiveReceiver)
-                else LiveReceiver(str(source), realtime=opts.realtime))
-    publishers = None
+    # What is slow to start (servers, the type store) comes before the stream is opened: from
+    # then on its packets queue up, and a backlog at the start is latency.  (The command line
+    # starts opening earlier, to answer within 5 s while it loads the trackers.)
+    publishers = _Publishers(opts, robots)
     try:
-        receiver.start()  # from now on packets are queued with their arrival times
+        receiver = (source if isinstance(source, LiveReceiver)
+                    else LiveReceiver(str(source), realtime=opts.realtime))
+    except BaseException:
+        publishers.close()
+        raise
+    try:
+        receiver.wait_open()  # started here unless it was
         info = receiver.info
         calib.intrinsics.check_image_size(info.width, info.height, f"the stream {name!r}")
         _check_against_video(opts.track, calib, info)
         if markers is not None:
             _check_marker_heights(markers, calib)
-        publishers = _Publishers(opts, robots)
         session = _Session(receiver, publishers, calib, folder, opts, status)
     except BaseException:
         receiver.close()
-        if publishers is not None:
-            publishers.close()
+        publishers.close()
         raise
     return session.run()
 
@@ -245,6 +250,7 @@ class _Session:
         self.index = 0
         self.arrivals: dict[int, float] = {}
         self.first_arrival: float | None = None
+        self.steady_from: int | None = None  # first frame with nothing waiting behind it
         self._outputs: list[Any] = []
         self.publishers = publishers
         self.zenoh, self.foxglove = publishers.zenoh, publishers.foxglove
@@ -338,7 +344,10 @@ class _Session:
         time_s = (frame.pts * self.time_base if frame.pts is not None
                   else (self.rows.frame_time[-1] + self.period if self.rows.frame_time else 0.0))
         self.clock.observe(arrival, time_s)
-        if not self.policy.track_frame(time.time(), arrival, self.receiver.queue.qsize()):
+        waiting = self.receiver.queue.qsize()
+        if self.steady_from is None and waiting == 0:
+            self.steady_from = self.index  # the start-up backlog is caught up
+        if not self.policy.track_frame(time.time(), arrival, waiting):
             self._skipped_row(time_s, arrival)
             return
         index = self.index
@@ -498,6 +507,9 @@ class _Session:
             "frames_skipped": self.policy.skipped, "frames_dropped": self.policy.dropped,
             "undecodable_packets": self.undecodable,
             "latency_arrival_to_publication": lat,
+            "caught_up_at_frame": self.steady_from,
+            "latency_after_catch_up": latency_summary(self.latency.latencies(
+                self.steady_from if self.steady_from is not None else len(self.latency.rows))),
             "zenoh": self.opts.zenoh, "foxglove_port": self.publishers.foxglove_port}
         return summary
 

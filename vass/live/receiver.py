@@ -94,31 +94,41 @@ class LiveReceiver:
             raise InputError(f"--realtime plays a file at its own rate; {source!r} is a live "
                              "source already: drop --realtime")
         self.realtime = realtime
+        self.open_timeout, self.stall_timeout = open_timeout, stall_timeout
         self.queue: queue.Queue[Arrival] = queue.Queue()
         self._stop = threading.Event()
+        self._opened = threading.Event()
+        self._open_error: BaseException | None = None
         self._thread: threading.Thread | None = None
-        self.container = _open(source, self.is_file, open_timeout, stall_timeout)
-        try:
-            self.stream = _video_stream(self.container, source)
-            # Frame threads would hold frames back (one per thread): slices only, for latency.
-            self.stream.codec_context.thread_type = "SLICE"
-            self.info = _info(self.container, self.stream, source)
-        except BaseException:
-            self.container.close()
-            raise
+        self.container: av.container.InputContainer | None = None
+
+    def start(self) -> LiveReceiver:
+        """Open the source and receive its packets, in a daemon thread (so that what the caller
+        sets up meanwhile costs no packet its arrival time); a second call does nothing."""
+        if self._thread is None:
+            self._thread = threading.Thread(target=self._open_and_receive,
+                                            name="vass-live-receiver", daemon=True)
+            self._thread.start()
+        return self
+
+    def wait_open(self) -> LiveReceiver:
+        """Wait until the source is open (started if it was not).
+
+        Raises
+        ------
+        InputError
+            The source did not answer within the open timeout, or is not a video.
+        """
+        self.start()
+        self._opened.wait()
+        if self._open_error is not None:
+            raise self._open_error
+        return self
 
     @property
     def codec_context(self) -> av.CodecContext:
         """The decoder of the tracked stream."""
         return self.stream.codec_context
-
-    def start(self) -> None:
-        """Start receiving (a daemon thread); a second call does nothing."""
-        if self._thread is not None:
-            return
-        self._thread = threading.Thread(target=self._receive, name="vass-live-receiver",
-                                        daemon=True)
-        self._thread.start()
 
     def stop(self, timeout: float = STALL_TIMEOUT_S + 1.0) -> None:
         """Stop receiving and wait for the thread (at most ``timeout`` s: a silent stream
@@ -130,9 +140,32 @@ class LiveReceiver:
     def close(self) -> None:
         """Stop and close the stream."""
         self.stop()
-        if self._thread is None or not self._thread.is_alive():
+        if self.container is not None and (self._thread is None
+                                           or not self._thread.is_alive()):
             with contextlib.suppress(Exception):
                 self.container.close()
+
+    def _open_and_receive(self) -> None:
+        try:
+            self._open()
+        except BaseException as exc:  # noqa: BLE001 - handed to wait_open's caller
+            self._open_error = exc
+            self._opened.set()
+            return
+        self._opened.set()
+        self._receive()
+
+    def _open(self) -> None:
+        self.container = _open(self.source, self.is_file, self.open_timeout, self.stall_timeout)
+        try:
+            self.stream = _video_stream(self.container, self.source)
+            # Frame threads would hold frames back (one per thread): slices only, for latency.
+            self.stream.codec_context.thread_type = "SLICE"
+            self.info = _info(self.container, self.stream, self.source)
+        except BaseException:
+            self.container.close()
+            self.container = None
+            raise
 
     def _receive(self) -> None:
         start: tuple[float, float] | None = None  # (monotonic clock, stream time) of packet 1

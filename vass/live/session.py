@@ -72,11 +72,12 @@ class LatencyLog:
             self.table().to_csv(tmp, index=False, na_rep="", float_format="%.6f")
         return path
 
-    def latencies(self) -> np.ndarray:
-        """Arrival-to-publication latencies of the published frames (s)."""
-        if not self.rows:
+    def latencies(self, from_frame: int = 0) -> np.ndarray:
+        """Arrival-to-publication latencies of the frames tracked from ``from_frame`` on (s)."""
+        rows = [r for r in self.rows if r[0] >= from_frame]
+        if not rows:
             return np.zeros(0)
-        times = np.array([(r[1], r[3]) for r in self.rows], dtype=float)
+        times = np.array([(r[1], r[3]) for r in rows], dtype=float)
         done = np.isfinite(times[:, 1])
         return times[done, 1] - times[done, 0]
 
