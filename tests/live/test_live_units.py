@@ -56,15 +56,17 @@ def test_start_up_backlog_is_caught_up_not_skipped():
     assert not policy.track_frame(2.0, 2.0 - 4 * PERIOD, waiting=1)
 
 
-def test_decoding_behind_drops_packets_to_the_next_key_frame():
+def test_decoding_behind_drops_packets_to_a_fresh_key_frame():
     policy = LagPolicy(PERIOD)
     _caught_up(policy)
     assert policy.decode_packet(101.0, 101.0 - 0.1, is_key=False)
     assert not policy.decode_packet(101.0, 101.0 - 0.6, is_key=False)  # 0.6 s behind
-    assert not policy.decode_packet(101.0, 101.0, is_key=False)  # until the next key frame
-    assert policy.decode_packet(101.0, 101.0, is_key=True)
+    assert not policy.decode_packet(101.0, 101.0, is_key=False)  # until a key frame...
+    assert not policy.decode_packet(101.0, 101.0 - 0.7, is_key=True)  # ...that is not stale
+    assert not policy.decode_packet(101.0, 101.0, is_key=False)
+    assert policy.decode_packet(101.0, 101.0 - 0.2, is_key=True)
     assert policy.decode_packet(101.0, 101.0, is_key=False)
-    assert policy.dropped == 2
+    assert policy.dropped == 4
 
 
 def test_host_clock_takes_the_fastest_arrival_and_subtracts_the_latency():

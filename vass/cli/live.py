@@ -79,6 +79,11 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                                "(with a warning: capture times are then arrival times)")
     run_opts.add_argument("--realtime", action="store_true",
                           help="play a file SOURCE at its own frame rate (tests, demos)")
+    run_opts.add_argument("--decoder-threads", type=int, default=1, metavar="N",
+                          help="frame threads of the decoder (default 1: slice threads only, "
+                               "the lowest latency); N > 1 decodes N times faster at N - 1 "
+                               "frames of added latency, for a stream one core cannot decode "
+                               "in real time")
     detect = parser.add_argument_group("detection (as vass track)")
     detect.add_argument("--threshold", type=float, default=None, metavar="DN",
                         help="fixed luma threshold (default: from each frame)")
@@ -100,7 +105,8 @@ def run(args: argparse.Namespace) -> int:
     # not answer is reported within 5 s of the command's start.
     check_session_options(duration=args.duration, latency=args.latency, foxglove=args.foxglove)
     prepare_folder(args.output, args.source)
-    receiver = LiveReceiver(args.source, realtime=args.realtime).start()
+    receiver = LiveReceiver(args.source, realtime=args.realtime,
+                            decoder_threads=args.decoder_threads).start()
     try:
         return _run(args, receiver)
     finally:
@@ -128,7 +134,8 @@ def _run(args: argparse.Namespace, receiver) -> int:
         keywords["marker_height"] = args.marker_height
     options = LiveOptions(track=TrackOptions.from_keywords(**keywords), zenoh=args.zenoh,
                           foxglove=args.foxglove, foxglove_host=args.foxglove_host,
-                          duration=args.duration, latency=args.latency, realtime=args.realtime)
+                          duration=args.duration, latency=args.latency, realtime=args.realtime,
+                          decoder_threads=args.decoder_threads)
     calibration = Calibration.load(args.calib)
     if args.latency is None:
         warnings.warn("--latency not given: poses are stamped as if each frame was exposed "

@@ -84,6 +84,9 @@ class LiveOptions:
         ``track.json`` says it was not given.
     realtime
         Play a file source at its own frame rate.
+    decoder_threads
+        Frame threads of the decoder (1: slice threads only, the lowest latency; see
+        :class:`~vass.live.receiver.LiveReceiver`).
     """
 
     track: TrackOptions = field(default_factory=TrackOptions)
@@ -93,6 +96,7 @@ class LiveOptions:
     duration: float | None = None
     latency: float | None = None
     realtime: bool = False
+    decoder_threads: int = 1
 
     def __post_init__(self) -> None:
         check_session_options(duration=self.duration, latency=self.latency,
@@ -176,7 +180,8 @@ def live(source: str | LiveReceiver, calibration: Calibration | str | Path, outp
     publishers = _Publishers(opts, robots)
     try:
         receiver = (source if isinstance(source, LiveReceiver)
-                    else LiveReceiver(str(source), realtime=opts.realtime))
+                    else LiveReceiver(str(source), realtime=opts.realtime,
+                                      decoder_threads=opts.decoder_threads))
     except BaseException:
         publishers.close()
         raise
@@ -506,6 +511,7 @@ class _Session:
             "frames_in": self.status.frames_in, "frames_tracked": self.policy.tracked,
             "frames_skipped": self.policy.skipped, "frames_dropped": self.policy.dropped,
             "undecodable_packets": self.undecodable,
+            "decoder_threads": self.receiver.decoder_threads,
             "latency_arrival_to_publication": lat,
             "caught_up_at_frame": self.steady_from,
             "latency_after_catch_up": latency_summary(self.latency.latencies(

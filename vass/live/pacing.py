@@ -10,8 +10,10 @@ which keeps every packet:
 - except at the start: the packets that arrived while the session was set up (and FFmpeg's probe
   of the stream) are caught up, not skipped, until the queue is first empty or for at most
   ``startup_s``;
-- when even decoding falls behind (the oldest waiting packet older than ``resync_s``), the packets
-  up to the next key frame are not decoded at all (*dropped*) and decoding resumes there.
+- when even decoding falls behind (a packet older than ``resync_s`` when its turn comes), it is
+  not decoded (*dropped*), nor are the packets after it up to a key frame that is itself no
+  older than ``resync_s``: decoding resumes at the live edge, and a decoder slower than the
+  stream decodes the first frames of each group of pictures, as many as it can.
 """
 
 from __future__ import annotations
@@ -69,12 +71,12 @@ class LagPolicy:
         return not self._caught_up and now - self._started < self.startup_s
 
     def decode_packet(self, now: float, arrival: float, is_key: bool) -> bool:
-        """Whether to decode a packet that arrived at ``arrival``: False while dropping up to
-        the next key frame after the backlog exceeded ``resync_s``."""
-        if is_key:
-            self._resyncing = False
-        elif self._resyncing or (now - arrival > self.resync_s and not self._starting(now)):
+        """Whether to decode a packet that arrived at ``arrival``: False for a packet older than
+        ``resync_s`` and, after one, until a key frame no older than that."""
+        too_old = now - arrival > self.resync_s and not self._starting(now)
+        if too_old or (self._resyncing and not is_key):
             self._resyncing = True
             self.dropped += 1
             return False
+        self._resyncing = False
         return True

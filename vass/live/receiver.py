@@ -75,6 +75,10 @@ class LiveReceiver:
         Play a file at its own frame rate.
     open_timeout, stall_timeout
         Seconds the source may take to answer, and to send the next packet.
+    decoder_threads
+        1 (default): the decoder uses slice threads only, so each frame comes out as soon as
+        its packet is decoded; N > 1: N frame threads, N times the throughput for a stream one
+        core cannot decode in real time, at N - 1 frames of added latency.
 
     Raises
     ------
@@ -85,7 +89,10 @@ class LiveReceiver:
 
     def __init__(self, source: str, *, realtime: bool = False,
                  open_timeout: float = OPEN_TIMEOUT_S,
-                 stall_timeout: float = STALL_TIMEOUT_S) -> None:
+                 stall_timeout: float = STALL_TIMEOUT_S, decoder_threads: int = 1) -> None:
+        if not 1 <= decoder_threads <= 16:
+            raise InputError(f"--decoder-threads must be 1..16, got {decoder_threads}")
+        self.decoder_threads = decoder_threads
         self.source = source
         self.is_file = is_file_source(source)
         if self.is_file:
@@ -159,8 +166,13 @@ class LiveReceiver:
         self.container = _open(self.source, self.is_file, self.open_timeout, self.stall_timeout)
         try:
             self.stream = _video_stream(self.container, self.source)
-            # Frame threads would hold frames back (one per thread): slices only, for latency.
-            self.stream.codec_context.thread_type = "SLICE"
+            # Frame threads hold frames back (one per thread): slices only unless asked.
+            context = self.stream.codec_context
+            if self.decoder_threads > 1:
+                context.thread_type = "FRAME"
+                context.thread_count = self.decoder_threads
+            else:
+                context.thread_type = "SLICE"
             self.info = _info(self.container, self.stream, self.source)
         except BaseException:
             self.container.close()

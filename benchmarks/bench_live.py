@@ -1,0 +1,185 @@
+"""``vass live`` on a 2.7K 29.97 fps H.264 stream (issue 21): latency, frames dropped, and the
+live track against ``vass track`` of the recorded video.
+
+A HOST run is rendered at full 2.7K (2704x1520, the renderer's GoPro-like H.264; ``--bitrate``
+sets the stream's rate), streamed as MPEG-TS over UDP on 127.0.0.1 at its own rate by the
+synthetic live camera (:mod:`vass.live.camera_sim`), and tracked by ``vass live`` run as a user
+runs it (a subprocess, publishing over Zenoh and Foxglove, recording the session).  Printed:
+
+- arrival-to-publication latency (``latency.csv``: ``published - arrival``) median and 99th
+  percentile over the whole session and after the start-up catch-up (the frames that queued
+  while the command started; ``track.json``'s ``caught_up_at_frame``), against the targets
+  median <= 15 ms, p99 <= 33 ms;
+- frames in, tracked, skipped and dropped (target: none dropped or skipped);
+- the live track against ``vass track`` on the session's ``video.ts``: largest pixel difference
+  (target 1e-6 px), flags equal, and the spread of ``t_live - t_offline`` (one constant: the
+  host clock's offset);
+- the machine's load average before and after (2 cores shared: a loaded machine decodes
+  slower, and every figure above follows).
+
+Run::
+
+    .venv/bin/python benchmarks/bench_live.py                 # renders 15 s, ~2 minutes
+    .venv/bin/python benchmarks/bench_live.py --seconds 30 --bitrate 16
+    .venv/bin/python benchmarks/bench_live.py VIDEO --calib camera.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+ROBOT_START_S = 4.0  # the robot is moving from the first frame on
+
+
+def _free_port(kind: int) -> int:
+    with socket.socket(socket.AF_INET, kind) as sock:
+        sock.bind(("127.0.0.1", 0))
+        return int(sock.getsockname()[1])
+
+
+def _vass(*words: str, **kwargs) -> subprocess.CompletedProcess:
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    return subprocess.run([sys.executable, "-m", "vass.cli.main", *words], env=env,
+                          check=False, capture_output=True, text=True, **kwargs)
+
+
+def render(folder: Path, seconds: float, bitrate: float | None) -> tuple[Path, Path]:
+    """A HOST run's first ``seconds`` from robot time 4 s, at 2.7K."""
+    import sim
+
+    run = sim.simulate("host", duration=ROBOT_START_S + seconds + 1.0, seed=0)
+    sim.write_run(run, folder / "run")
+    video = folder / "footage" / "video.mp4"
+    words = ["render", str(folder / "run"), "-o", str(video), "--duration", str(seconds),
+             "--clock-offset", str(-ROBOT_START_S), "--quiet"]
+    if bitrate is not None:
+        words += ["--bitrate", str(bitrate)]
+    started = time.perf_counter()
+    done = _vass(*words)
+    if done.returncode:
+        raise SystemExit(done.stderr)
+    print(f"rendered {video} in {time.perf_counter() - started:.0f} s", flush=True)
+    return video, video.parent / "camera.json"
+
+
+def live_session(video: Path, calib: Path, session: Path, duration: float,
+                 decoder_threads: int) -> dict:
+    """``vass live`` on the streamed video; returns its exit status, output and wall time."""
+    from vass.live.camera_sim import StreamedFile, udp_port_bound
+
+    udp = _free_port(socket.SOCK_DGRAM)
+    words = [f"udp://127.0.0.1:{udp}", "--calib", str(calib), "--marker-height", "0.3",
+             "-o", str(session), "--duration", f"{duration:.2f}", "--latency", "0",
+             "--zenoh", f"tcp/127.0.0.1:{_free_port(socket.SOCK_STREAM)}",
+             "--foxglove", str(_free_port(socket.SOCK_STREAM)),
+             "--decoder-threads", str(decoder_threads)]
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    started = time.perf_counter()
+    process = subprocess.Popen([sys.executable, "-m", "vass.cli.main", "live", *words],
+                               env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               text=True)
+    while not udp_port_bound(udp):
+        if process.poll() is not None:
+            raise SystemExit(process.communicate())
+        time.sleep(0.01)
+    camera = StreamedFile(video, udp).start()
+    out, err = process.communicate(timeout=duration + 120)
+    camera.stop()
+    return {"status": process.returncode, "stdout": out, "stderr": err,
+            "seconds": time.perf_counter() - started, "sent": camera.sent}
+
+
+def _stats(values_ms: np.ndarray) -> str:
+    if not len(values_ms):
+        return "-"
+    return (f"median {np.median(values_ms):6.1f} ms, p99 {np.percentile(values_ms, 99):6.1f} "
+            f"ms, max {values_ms.max():6.1f} ms ({len(values_ms)} frames)")
+
+
+def report(session: Path, calib: Path, run: dict) -> None:
+    info = json.loads((session / "track.json").read_text())
+    live = info["live"]
+    latency = pd.read_csv(session / "latency.csv")
+    done = latency["published"].notna()
+    ms = ((latency["published"] - latency["arrival"]) * 1e3)[done].to_numpy()
+    caught = live["caught_up_at_frame"]
+    steady = ((latency["published"] - latency["arrival"]) * 1e3)[
+        done & (latency["frame"] >= (caught if caught is not None else len(latency)))
+    ].to_numpy()
+    track = pd.read_csv(session / "track.csv")
+    offline_csv = session.parent / "offline.csv"
+    started = time.perf_counter()
+    done_offline = _vass("track", str(session / "video.ts"), "--calib", str(calib),
+                         "--marker-height", "0.3", "-o", str(offline_csv), "--quiet")
+    offline_s = time.perf_counter() - started
+    print()
+    print(f"vass live exit status {run['status']}, {run['seconds']:.1f} s wall; ended: "
+          f"{live['end']}; status {info['status']}")
+    print(f"stream: {info['width']}x{info['height']} {info['codec']} {info['fps']:.3f} fps, "
+          f"{run['sent']} packets sent")
+    print(f"decoder threads: {live['decoder_threads']}")
+    print(f"frames: in {live['frames_in']}, tracked {live['frames_tracked']}, skipped "
+          f"{live['frames_skipped']}, dropped {live['frames_dropped']}")
+    print(f"arrival -> publication, whole session:   {_stats(ms)}")
+    print(f"arrival -> publication, after catch-up:  {_stats(steady)} "
+          f"(caught up at frame {caught})")
+    print("targets: median <= 15 ms, p99 <= 33 ms, no frame dropped")
+    if done_offline.returncode:
+        print(f"offline vass track failed: {done_offline.stderr.strip()}")
+        return
+    offline = pd.read_csv(offline_csv)
+    rows = min(len(track), len(offline))  # the recording has the packets queued at the end
+    track, offline = track.iloc[:rows], offline.iloc[:rows]
+    both = track["flag"].eq("ok") & offline["flag"].eq("ok")
+    du = np.abs(track.loc[both, "u"] - offline.loc[both, "u"]).max()
+    dv = np.abs(track.loc[both, "v"] - offline.loc[both, "v"]).max()
+    shift = (track["t"] - offline["t"]).to_numpy()
+    same_flags = bool((track["flag"].to_numpy() == offline["flag"].to_numpy()).all())
+    print(f"live vs offline vass track of video.ts ({offline_s:.0f} s): {rows} rows, "
+          f"flags equal: {same_flags} (live rows skipped or dropped are missing), on the rows "
+          f"ok in both: max |du| {du:.2e} px, max |dv| {dv:.2e} px, "
+          f"t_live - t_offline spread {np.ptp(shift) * 1e6:.2f} us")
+    if not run["status"] == 0:
+        print(run["stderr"])
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("video", nargs="?", help="a 2.7K video (default: render one)")
+    parser.add_argument("--calib", help="its calibration (with VIDEO)")
+    parser.add_argument("--seconds", type=float, default=15.0, help="seconds to render/stream")
+    parser.add_argument("--bitrate", type=float, default=None,
+                        help="render at this H.264 bitrate (Mbit/s; default the renderer's 60)")
+    parser.add_argument("--decoder-threads", type=int, default=1, metavar="N",
+                        help="vass live's --decoder-threads (default 1)")
+    parser.add_argument("--keep", metavar="DIR", help="work in DIR and keep it")
+    args = parser.parse_args()
+    folder = Path(args.keep or tempfile.mkdtemp(prefix="bench_live_"))
+    folder.mkdir(parents=True, exist_ok=True)
+    print(f"load average before: {os.getloadavg()[0]:.1f} (2 cores)", flush=True)
+    if args.video:
+        video, calib = Path(args.video), Path(args.calib)
+    else:
+        video, calib = render(folder, args.seconds, args.bitrate)
+    session = folder / "session"
+    run = live_session(video, calib, session, args.seconds - 0.5, args.decoder_threads)
+    report(session, calib, run)
+    print(f"load average after: {os.getloadavg()[0]:.1f}")
+
+
+if __name__ == "__main__":
+    main()
