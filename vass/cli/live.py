@@ -106,7 +106,9 @@ def run(args: argparse.Namespace) -> int:
     check_session_options(duration=args.duration, latency=args.latency, foxglove=args.foxglove)
     prepare_folder(args.output, args.source)
     receiver = LiveReceiver(args.source, realtime=args.realtime,
-                            decoder_threads=args.decoder_threads).start()
+                            decoder_threads=args.decoder_threads)
+    if not receiver.is_file:  # a file is played from when the session is ready
+        receiver.start()
     try:
         return _run(args, receiver)
     finally:
@@ -116,11 +118,8 @@ def run(args: argparse.Namespace) -> int:
 def _run(args: argparse.Namespace, receiver) -> int:
     import warnings
 
-    from vass.cli.main import EXIT_DATA_LOST
-
-    if receiver.is_file:  # a file opens at once: nothing to overlap, and errors come first
-        receiver.wait_open()
     from calib.calibration import Calibration
+    from vass.cli.main import EXIT_DATA_LOST
     from vass.live import LiveOptions, live
     from vass.tracking.track_video import TrackOptions, TrackWarning
 

@@ -42,16 +42,20 @@ class StreamedFile:
         Where to send (the receiver listens on ``udp://@:PORT`` or ``udp://host:PORT``).
     stop_after
         Stop sending after this many seconds of stream (a cut); None: the whole file.
+    speed
+        Rate of the stream relative to the file's (0.5: each packet twice as far apart, a
+        camera at half the frame rate; the timestamps are the file's).
     wait_timeout_s, fallback_wait_s
         How long to wait for the receiver's port; the pause before sending where the port
         cannot be seen.
     """
 
     def __init__(self, path: str | Path, port: int, *, host: str = "127.0.0.1",
-                 stop_after: float | None = None, wait_timeout_s: float = 30.0,
+                 stop_after: float | None = None, speed: float = 1.0,
+                 wait_timeout_s: float = 30.0,
                  fallback_wait_s: float = 2.0) -> None:
         self.path, self.port, self.host = str(path), int(port), host
-        self.stop_after = stop_after
+        self.stop_after, self.speed = stop_after, speed
         self.wait_timeout_s, self.fallback_wait_s = wait_timeout_s, fallback_wait_s
         self.sent = 0
         self.error: BaseException | None = None
@@ -96,10 +100,10 @@ class StreamedFile:
                         continue
                     at = packet.dts * base
                     if start is None:
-                        start = time.monotonic() - at
+                        start = time.monotonic() - at / self.speed
                     if self.stop_after is not None and at >= self.stop_after:
                         break
-                    delay = start + at - time.monotonic()
+                    delay = start + at / self.speed - time.monotonic()
                     if delay > 0:
                         time.sleep(delay)
                     packet.stream = sink

@@ -39,6 +39,7 @@ from vass.live.session import LatencyLog, create_folder, latency_summary, prepar
 from vass.live.stamps import HostClock
 from vass.live.status import StatusLine
 from vass.live.zenoh_out import ZenohPublisher
+from vass.markers.pose import rigid_pose
 from vass.tracking.flags import MISSING, OK
 from vass.tracking.frame_timing import resolve_timing
 from vass.tracking.marker_tracker import LightResult, MarkerTracker
@@ -291,6 +292,9 @@ class _Session:
             self.step = MarkerFrameStep(info, self.timing, topts, self.tracker, self.rows,
                                         self.counts)
             self.n_lights = sum(len(robot.lights) for robot in self.markers.robots)
+            # the marker tracker imports its assignment solver at the first acquisition (~1 s):
+            # now, before the stream's frames wait on it
+            import scipy.optimize  # noqa: F401
 
     # -- the loop ------------------------------------------------------------------------------
     def run(self) -> LiveResult:
@@ -310,11 +314,14 @@ class _Session:
             except queue.Empty:
                 item = None
             now = time.time()
-            if duration is not None and self.first_arrival is not None \
-                    and now - self.first_arrival >= duration:
-                if item is not None and item.packet is not None:
-                    self.recorder.write(item.packet)
-                return "duration"
+            if duration is not None and self.first_arrival is not None:
+                # the stream's first ``duration`` seconds: by arrival (a backlog queued at the
+                # start is still worked off), or by the clock once nothing is queued
+                ended = (item.arrival if item is not None else now) - self.first_arrival
+                if ended >= duration:
+                    if item is not None and item.packet is not None:
+                        self.recorder.write(item.packet)
+                    return "duration"
             if item is None:
                 continue
             if item.packet is None:
@@ -395,17 +402,32 @@ class _Session:
                                  self.topts.marker_height)[0]
                 self._send("led", now, stamp, x, y, self.topts.marker_height, None)
             return [(spot.u, spot.v)], int(result.flag == OK)
-        one = MarkerRows()
-        one.add(time_s, result)
-        table, _ = marker_tables(one, self.markers, self.calib, self.timing,
-                                 self.topts.pixel_sigma_floor)
-        poses = 0
-        for row in table.itertuples():
-            if row.flag == OK:
-                yaw = float(row.theta) if np.isfinite(row.theta) else None
-                self._send(row.robot, now, self.clock.host_time(float(row.t)), row.x,
-                           row.y, 0.0, yaw)
-                poses += 1
+        return self._publish_robots(index, time_s, result, now)
+
+    def _publish_robots(self, index: int, time_s: float, result: list[LightResult],
+                        now: float) -> tuple[list[tuple[float, float]], int]:
+        """Each robot whose lights are all ``ok`` in this frame: its pose from them at once
+        (the rigid fit of :func:`vass.markers.pose.rigid_pose`, stamped at the mean of the
+        lights' capture times).  The session's ``track.csv`` makes the same fit after bringing
+        the lights to one instant along their velocities, a correction below 0.3 mm at
+        0.25 m/s, and repairs swaps and predicts headings over frames, which one frame
+        cannot."""
+        poses, k = 0, 0
+        for robot in self.markers.robots:
+            mine = result[k:k + len(robot.lights)]
+            k += len(robot.lights)
+            if not all(r.flag == OK and r.spot is not None for r in mine):
+                continue
+            uv = [(r.spot.spot.u, r.spot.spot.v) for r in mine]
+            xy = np.array([to_metres(self.calib, np.array([point]), light.z)[0]
+                           for point, light in zip(uv, robot.lights, strict=True)])
+            body = np.array([[light.x, light.y] for light in robot.lights])
+            pose = rigid_pose(body, xy, np.ones(len(mine)))
+            stamp = float(np.mean([time_s + self.timing.capture_delay(index, time_s, v)
+                                   for _u, v in uv]))
+            self._send(robot.name, now, self.clock.host_time(stamp), pose.x, pose.y, 0.0,
+                       pose.theta)
+            poses += 1
         return [(r.spot.spot.u, r.spot.spot.v) for r in result if r.spot is not None], poses
 
     def _send(self, robot: str, now: float, stamp: float, x: float, y: float, z: float,

@@ -35,13 +35,15 @@ class LagPolicy:
     resync_s
         Backlog (s) beyond which packets are dropped up to the next key frame.
     startup_s
-        Longest catch-up of the start-up backlog (s).
+        Longest catch-up of the start-up backlog (s): the command line loads its trackers while
+        the stream is opened and queued (2-3 s on a loaded 2-core machine), then works the
+        backlog off at several frames per frame period.
     """
 
     period: float
     max_lag_s: float | None = None
     resync_s: float = 0.5
-    startup_s: float = 2.0
+    startup_s: float = 5.0
     tracked: int = 0
     skipped: int = 0
     dropped: int = 0
