@@ -12,7 +12,10 @@ from helpers import synthetic
 from helpers.live_camera import free_port, start_live, wait_for_udp_bind
 from helpers.marker_clips import MarkerClip, circle_pose, render_clip, two_robot_marker
 
-pytestmark = pytest.mark.slow  # a 6 s stream and two process starts: ~20 s
+pytestmark = pytest.mark.slow  # an 8 s stream and two process starts: ~25 s
+
+FRAMES = 60
+SPEED = 0.25
 
 MARKER_JSON = {"robots": [
     {"name": "alpha", "lights": [{"colour": "red", "x": 0.125, "y": 0, "z": 0.3},
@@ -32,17 +35,18 @@ def test_live_marker_session_equals_offline(tmp_path):
     calib.save(tmp_path / "calib.json")
     clip = MarkerClip(calib, two_robot_marker(),
                       {"alpha": circle_pose((-0.7, 0.0), 0.4, 0.3, 0.0, 1.0),
-                       "beta": circle_pose((0.7, 0.0), 0.4, 0.3, np.pi, -1.0)}, frames=90)
+                       "beta": circle_pose((0.7, 0.0), 0.4, 0.3, np.pi, -1.0)}, frames=FRAMES)
     render_clip(clip, tmp_path / "clip.mp4")
     (tmp_path / "marker.json").write_text(json.dumps(MARKER_JSON))
     udp = free_port(2)
     session = tmp_path / "session"
     process = start_live([f"udp://127.0.0.1:{udp}", "--calib", str(tmp_path / "calib.json"),
                           "--marker", str(tmp_path / "marker.json"), "-o", str(session),
-                          "--duration", "5.6", "--latency", "0"])
-    # at half the frame rate: the marker tracker's frame costs several times the LED's, and a
-    # loaded 2-core machine must keep up for the comparison of every frame with the offline track
-    camera = StreamedFile(tmp_path / "clip.mp4", udp, speed=0.5)
+                          "--duration", f"{FRAMES / 29.97 / SPEED - 0.4:.2f}", "--latency", "0"])
+    # at a quarter of the frame rate: the marker tracker's frame (colour of each halo, the
+    # assignment) costs 20-60 ms on a loaded 2-core machine, which must keep up for the
+    # comparison of every frame with the offline track
+    camera = StreamedFile(tmp_path / "clip.mp4", udp, speed=SPEED)
     try:
         wait_for_udp_bind(udp, process)
         camera.start()
@@ -72,7 +76,8 @@ def test_live_marker_session_equals_offline(tmp_path):
         mine = track[track["robot"] == robot].set_index("frame")
         mine = mine.loc[mine.index.intersection(frames)]
         mine = mine[mine["flag"] == "ok"]
-        assert len(mine) == len(poses) > 30  # every ok row of a frame that published
+        # every ok row of a frame that published (of 60 frames, ~10 go to the acquisition)
+        assert len(mine) == len(poses) > 30
         # the published pose is the one-frame fit; the track's brings the lights to one
         # instant first: lights ~100 rows apart are ~1 ms apart (readout 15 ms / 360 rows),
         # 0.3 mm at the 0.3 m/s of the clip

@@ -38,6 +38,10 @@ class Recorder:
     """
 
     def __init__(self, folder: Path, stream: av.video.stream.VideoStream) -> None:
+        if stream.codec_context.name == "rawvideo":
+            raise InputError("the source sends raw video, which cannot be recorded without "
+                             "re-encoding; set the camera to MJPEG or H.264 (for a V4L2 "
+                             "device: v4l2-ctl --set-fmt-video=pixelformat=MJPG)")
         self.name = recording_name(stream.codec_context.name)
         self.path = Path(folder) / self.name
         self.temporary = Path(folder) / f".{self.name}.recording"
