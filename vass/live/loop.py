@@ -59,6 +59,8 @@ from vass.tracking.tracker import LedTracker
 from vass.video.source import LumaFrame, chroma_planes, luma_plane
 from vass_base.errors import InputError
 
+#: Signals ignored while the session is being written.
+_FINALISE_IGNORES = ("SIGINT", "SIGTERM", "SIGHUP")
 #: Ends of a session that are the one asked for (anything else leaves it partial).
 _ASKED_ENDS = ("duration", "end of file")
 
@@ -451,13 +453,19 @@ class _Session:
 
     # -- the end -------------------------------------------------------------------------------
     def _finish(self, end: str, signum: int | None) -> LiveResult:
-        """Write the session (a second Ctrl-C while it is written is ignored)."""
-        previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if _main_thread() else None
+        """Write the session (a second Ctrl-C or SIGTERM while it is written is ignored: the
+        session is finalised, not left half-written)."""
+        previous = {}
+        if _main_thread():
+            for name in _FINALISE_IGNORES:
+                number = getattr(signal, name, None)
+                if number is not None:
+                    previous[number] = signal.signal(number, signal.SIG_IGN)
         try:
             return self._write(end, signum)
         finally:
-            if previous is not None:
-                signal.signal(signal.SIGINT, previous)
+            for number, handler in previous.items():
+                signal.signal(number, handler)
 
     def _write(self, end: str, signum: int | None) -> LiveResult:
         self.status.close()
