@@ -262,6 +262,7 @@ class _Session:
         self._outputs: list[Any] = []
         self.publishers = publishers
         self.zenoh, self.foxglove = publishers.zenoh, publishers.foxglove
+        self._made_folder = not folder.exists()
         self.folder = create_folder(folder)
         self.timing = resolve_timing(calib, self.folder / "video.ts", None,
                                      exposure_file=self.topts.exposure_file,
@@ -557,10 +558,11 @@ class _Session:
         for output in self._outputs:
             output.discard()
         self._close_publishers()
-        try:
-            self.folder.rmdir()  # left empty: a failed session leaves nothing behind
-        except OSError:
-            pass
+        if self._made_folder:
+            try:
+                self.folder.rmdir()  # left empty: a failed session leaves nothing behind
+            except OSError:
+                pass
 
 
 def _write_track(table: pd.DataFrame, lights: pd.DataFrame | None, summary: dict, path: Path,
