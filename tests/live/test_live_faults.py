@@ -12,6 +12,8 @@ import pandas as pd
 import pytest
 from helpers.live_camera import free_port, start_live, wait_for_udp_bind
 
+GOP = 15  # the renderer's key frame interval (frames)
+
 
 def _session_readable(session) -> tuple[dict, pd.DataFrame, int, int]:
     """track.json, track.csv, the recording's decodable frames and live.mcap's messages: the
@@ -95,9 +97,11 @@ def test_stream_cut_mid_run_finalises_the_session_exit_3(live_clip, tmp_path):
                                            err.splitlines())
     info, track, frames, messages = _session_readable(session)
     assert info["status"] == "partial" and info["live"]["end"].startswith("no data for")
-    sent = camera.sent
-    # every frame sent arrived, was recorded and has its row (loopback UDP loses nothing)
-    assert len(track) == frames == sent
+    # every frame from the session's first key frame on (what came before is not kept: the
+    # session was still starting) arrived, was recorded and has its row (loopback UDP loses
+    # nothing); the clip has a key frame every 15 frames
+    assert len(track) == frames >= 15
+    assert (camera.sent - frames) % GOP == 0
     assert messages > 0
 
 

@@ -20,6 +20,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
 from vass_base.errors import InputError
@@ -28,6 +29,8 @@ from vass_base.errors import InputError
 LIVE_SECONDS = 12.0
 #: Robot time of the video's first frame (s): the robot is moving when the stream starts.
 ROBOT_START_S = 4.0
+#: The renderer's frame rate (frames/s).
+VIDEO_FPS = 30000 / 1001
 #: The session stops this much before the stream ends (s), so it ends as asked (complete).
 _END_MARGIN_S = 0.5
 
@@ -116,13 +119,17 @@ def _accuracy(folder: Path, result, config) -> dict[str, Any]:
     truth = pd.read_csv(folder / "run" / "truth.csv")
     truth_px = pd.read_csv(folder / "footage" / "truth_px.csv")
     video_time = result.table.assign(t=result.table["t"] - host_offset)
+    # the session starts at the first key frame once it is ready: its frame 0 is the video's
+    # frame at that presentation time (the stream carries the file's timestamps, from 0)
+    video_frames = result.table.assign(
+        frame=np.rint(result.table["frame_time"] * VIDEO_FPS).astype(np.int64))
     numbers: dict[str, Any] = {
         "frames": int(len(result.table)), "end": result.end,
         "frames_skipped": live_info["frames_skipped"],
         "frames_dropped": live_info["frames_dropped"],
         "latency_ms": live_info["latency_arrival_to_publication"],
         "camera_vs_truth": camera_vs_truth(video_time, truth, -ROBOT_START_S),
-        "pixels_vs_truth": pixels_vs_truth(result.table, truth_px)}
+        "pixels_vs_truth": pixels_vs_truth(video_frames, truth_px)}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         aligned = align_files(result.folder / "track.csv", folder / "run" / "log.csv",

@@ -303,6 +303,7 @@ class _Session:
     def run(self) -> LiveResult:
         end, signum = "the stream ended", None
         try:
+            self.receiver.begin()
             end = self._loop()
         except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM/SIGHUP raised as one
             signum = int(getattr(exc, "signum", signal.SIGINT))

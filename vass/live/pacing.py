@@ -35,9 +35,10 @@ class LagPolicy:
     resync_s
         Backlog (s) beyond which packets are dropped up to the next key frame.
     startup_s
-        Longest catch-up of the start-up backlog (s): the command line loads its trackers while
-        the stream is opened and queued (2-3 s on a loaded 2-core machine), then works the
-        backlog off at several frames per frame period.
+        Longest catch-up of the start-up backlog (s): the packets since the stream's last key
+        frame before the session was ready (:meth:`vass.live.receiver.LiveReceiver.begin`):
+        a group of pictures (0.5 s for the renderer's, about 1 s for a camera's), or all of the
+        start-up (2-3 s on a loaded 2-core machine) for a stream whose key frames are rarer.
     """
 
     period: float

@@ -16,6 +16,7 @@ import contextlib
 import queue
 import threading
 import time
+from collections import deque
 from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
@@ -32,6 +33,8 @@ OPEN_TIMEOUT_S = 3.0
 #: How long the stream may stay silent before it is declared stopped (s): a GoPro's stream
 #: sends 30 frames a second, so 2 s of nothing is a cut, not a slow frame.
 STALL_TIMEOUT_S = 2.0
+#: Most packets kept before the session is ready (a stream without key frames: ~30 s).
+_PREROLL_MAX = 1000
 #: How much of a live stream FFmpeg reads to find its size and rate (us).
 PROBE_US = 100_000
 #: Sources that are files on disk: without ``realtime`` they would arrive all at once.
@@ -105,6 +108,7 @@ class LiveReceiver:
         self.queue: queue.Queue[Arrival] = queue.Queue()
         self._stop = threading.Event()
         self._opened = threading.Event()
+        self._ready = threading.Event()
         self._open_error: BaseException | None = None
         self._thread: threading.Thread | None = None
         self.container: av.container.InputContainer | None = None
@@ -179,10 +183,25 @@ class LiveReceiver:
             self.container = None
             raise
 
+    def begin(self) -> None:
+        """The session is ready for packets: from now on every packet is queued (before, only
+        those since the last key frame are kept, see :meth:`_receive`)."""
+        self._ready.set()
+
     def _receive(self) -> None:
+        """Queue the packets with their arrival times.  Until :meth:`begin`, a live stream's
+        packets are kept only from its last key frame on (a camera streams whether or not the
+        session is ready: what came before that key frame would only be a backlog, latency to
+        work off, not frames it could decode on its own); a file is not read before."""
         start: tuple[float, float] | None = None  # (monotonic clock, stream time) of packet 1
         tb = float(self.stream.time_base or Fraction(1, 90000))
         end = "the stream ended"
+        preroll: deque[Arrival] = deque(maxlen=_PREROLL_MAX)
+        if self.is_file:
+            while not self._ready.wait(0.05):
+                if self._stop.is_set():
+                    self.queue.put(Arrival(None, time.time(), end="stopped"))
+                    return
         try:
             for packet in self.container.demux(self.stream):
                 if self._stop.is_set():
@@ -198,7 +217,15 @@ class LiveReceiver:
                     if delay > 0 and self._stop.wait(delay):
                         end = "stopped"
                         break
-                self.queue.put(Arrival(packet, time.time()))
+                arrival = Arrival(packet, time.time())
+                if not self._ready.is_set():
+                    if packet.is_keyframe:
+                        preroll.clear()
+                    preroll.append(arrival)
+                    continue
+                while preroll:
+                    self.queue.put(preroll.popleft())
+                self.queue.put(arrival)
             else:
                 if self.is_file:
                     end = "end of file"
@@ -207,6 +234,8 @@ class LiveReceiver:
                    else "stopped")
         except av.error.FFmpegError as exc:
             end = f"the stream broke ({_ffmpeg_reason(exc)})"
+        while preroll:
+            self.queue.put(preroll.popleft())
         self.queue.put(Arrival(None, time.time(), end=end))
 
 
