@@ -24,6 +24,7 @@ from functools import lru_cache
 from pathlib import Path
 
 from calib.camera import Intrinsics
+from calib.gyroflow import intrinsics_from_gyroflow, measured_readout
 from calib.rescale import rescale_intrinsics, same_aspect
 from vass_base.errors import InputError
 
@@ -226,21 +227,6 @@ def find_entries(model: str | None = None, mode: str | None = None,
     return out
 
 
-def measured_readout(readout_ms: float | None, fps: float | None) -> float | None:
-    """A profile's ``frame_readout_time`` in seconds, or None when it is a placeholder.
-
-    The database often writes one frame period, or half of one, instead of a measurement (a
-    sensor cannot read for the whole period and leave time for blanking); within 2 % of either
-    the value is taken as a placeholder, as is anything not strictly inside one period.
-    """
-    if readout_ms is None or not fps or fps <= 0:
-        return None
-    ratio = float(readout_ms) * fps / 1000.0
-    if abs(ratio - 1) < 0.02 or abs(ratio - 0.5) < 0.02 or not 0 < ratio < 1:
-        return None
-    return float(readout_ms) / 1000.0
-
-
 def placeholder_readout(default_readout: float, fps: float | None) -> float:
     """The read-out assumed when a profile gives none: ``default_readout``, or half a frame
     period where that does not fit in one (100 fps and up: a sensor mode at that rate reads in
@@ -270,8 +256,6 @@ def entry_intrinsics(entry: LensEntry | str, default_readout: float) -> Intrinsi
         Unknown name, or a profile that needs GoPro's SuperView/HyperView digital warp, which
         this camera model does not include.
     """
-    from calib.profiles import intrinsics_from_gyroflow
-
     if isinstance(entry, str):
         found = get_entry(entry)
         if found is None:

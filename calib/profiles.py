@@ -1,17 +1,10 @@
-"""Built-in camera profiles and readers for camera files.
+"""The built-in camera profiles and the readers of camera files (a built-in name, a lens
+database entry, a Gyroflow profile or a calib.json).
 
 The built-in numbers are the public Gyroflow lens profiles of the GoPro HERO5 Black (facts copied
-as numbers, see ``shared/reference/lens/SOURCES.txt``).  Two timing values are ours:
-
-- **Rolling-shutter read-out, 15 ms.**  The profiles' ``frame_readout_time`` of 33.37 ms equals one
-  frame period at 29.97 fps, a placeholder rather than a measurement (a sensor cannot read for the
-  whole period and still leave time for the blanking interval).  No measured figure for the HERO5
-  Black's 2.7K 16:9 mode is published; the 4:3 60 fps profile's 8.34 ms is also half a period
-  (nominal).  15 ms lies in the 10-20 ms range reported for 30p action-camera modes, and the
-  tracker reads the value from ``calib.json``, so a measured one replaces it without code changes.
-- **Exposure, one frame period (1001/30000 s).**  In a dark room the GoPro's auto exposure opens
-  the shutter to its maximum, a 360-degree shutter angle (GoPro Labs' documentation of the
-  maximum-shutter-angle control describes this low-light behaviour).
+as numbers from the profiles named beside each camera, which are in the bundled database,
+``calib/lens_profiles/gopro/``, CC0).  Their read-out and exposure are the GoPro timing defaults
+of :mod:`calib.gyroflow`.
 """
 
 from __future__ import annotations
@@ -21,14 +14,18 @@ from dataclasses import replace
 from pathlib import Path
 
 from calib.camera import Intrinsics
+from calib.gyroflow import (
+    GOPRO_EXPOSURE_TIME,
+    GOPRO_READOUT_TIME,
+    intrinsics_from_gyroflow,
+    measured_readout,
+)
 from calib.lens import LensDistortion
-from calib.lens_database import entries_that_fit, entry_intrinsics, get_entry, measured_readout
+from calib.lens_database import entries_that_fit, entry_intrinsics, get_entry
 from calib.rescale import rescale_intrinsics, same_aspect
 from vass_base.errors import InputError
 
 DEFAULT_CAMERA = "gopro-hero5-linear-2.7k"
-GOPRO_READOUT_TIME = 0.015
-GOPRO_EXPOSURE_TIME = 1001 / 30000
 
 BUILTIN_CAMERAS: dict[str, Intrinsics] = {
     # GoPro_HERO5_Black_Linear_NO-EIS_16by9.json (2704x1520, 29.97 fps, marked official)
@@ -74,39 +71,6 @@ def builtin_camera(name: str) -> Intrinsics:
     except KeyError:
         raise InputError(f"unknown camera {name!r}; use one of {', '.join(BUILTIN_CAMERAS)} "
                          "or the path of a Gyroflow lens profile or calib.json") from None
-
-
-def intrinsics_from_gyroflow(data: dict, name: str = "gyroflow") -> Intrinsics:
-    """Intrinsics from a parsed Gyroflow lens-profile JSON.
-
-    Takes the OpenCV fisheye parameters when ``use_opencv_fisheye`` is set (or only they are
-    filled), else the OpenCV standard (radtan) ones.  A ``frame_readout_time`` within 2 % of a
-    whole or half frame period is a placeholder in these profiles and is replaced by the
-    default read-out (see module docs).
-    """
-    try:
-        size = (int(data["calib_dimension"]["w"]), int(data["calib_dimension"]["h"]))
-        fisheye = data.get("fisheye_params") or {}
-        standard = data.get("calib_params") or {}
-        use_fisheye = bool(data.get("use_opencv_fisheye", bool(fisheye.get("camera_matrix"))))
-        params = fisheye if use_fisheye else standard
-        k = params["camera_matrix"]
-        coeffs = tuple(float(c) for c in params["distortion_coeffs"])
-        model = "fisheye" if use_fisheye else "radtan"
-        if not use_fisheye and len(coeffs) not in (4, 5, 8):
-            coeffs = (coeffs + (0.0,) * 5)[:5]
-        fps = float(data.get("fps") or 0.0)
-        readout_ms = data.get("frame_readout_time")
-    except (KeyError, TypeError, ValueError, IndexError) as exc:
-        raise InputError(f"lens profile {name!r} is not a Gyroflow profile with OpenCV parameters "
-                         f"(missing or malformed {exc}); export it again from Gyroflow") from None
-    measured = measured_readout(readout_ms, fps)
-    readout = measured if measured is not None else GOPRO_READOUT_TIME
-    exposure = 1.0 / fps if fps > 0 else GOPRO_EXPOSURE_TIME
-    return Intrinsics(width=size[0], height=size[1], fx=float(k[0][0]), fy=float(k[1][1]),
-                      cx=float(k[0][2]), cy=float(k[1][2]),
-                      distortion=LensDistortion(model, coeffs), readout_time=readout,
-                      exposure_time=exposure, name=str(data.get("identifier") or name))
 
 
 # Model and mode of the built-in cameras (for the entries listed when a size does not fit).

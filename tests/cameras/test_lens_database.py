@@ -7,16 +7,16 @@ import json
 import numpy as np
 import pytest
 
+from calib.gyroflow import GOPRO_READOUT_TIME, measured_readout
 from calib.lens_database import (
     DATABASE_DIR,
     entry_intrinsics,
     find_entries,
     get_entry,
     load_database,
-    measured_readout,
     pick_entry,
 )
-from calib.profiles import GOPRO_READOUT_TIME, load_intrinsics
+from calib.profiles import load_intrinsics
 from calib.rescale import rescale_intrinsics
 from vass.cli.main import main
 from vass_base.errors import InputError

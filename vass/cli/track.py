@@ -250,7 +250,8 @@ def _check_camera_entry(name: str | None, size: tuple[int, int]) -> None:
     read-out (the only thing vass track takes from it); anything else is refused."""
     if name is None:
         return
-    from calib.lens_database import get_entry, measured_readout
+    from calib.gyroflow import measured_readout
+    from calib.lens_database import get_entry
     from vass_base.errors import InputError
 
     entry = get_entry(name)

@@ -177,7 +177,8 @@ def _profile_readout(spec: str | None, size: tuple[int, int]) -> tuple[float, st
     the one :func:`calib.profiles.load_intrinsics` took for the calibration's size)."""
     if not spec:
         return None
-    from calib.lens_database import get_entry, measured_readout
+    from calib.gyroflow import measured_readout
+    from calib.lens_database import get_entry
 
     entry = get_entry(str(spec))
     if entry is None or entry.size != tuple(size):
