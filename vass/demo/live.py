@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from calib.profiles import DEFAULT_CAMERA
 from vass_base.errors import InputError
 
 #: Seconds of video streamed.
@@ -53,7 +54,6 @@ def run_live_demo(folder: str | Path, *, seconds: float = LIVE_SECONDS, seed: in
         Where the status lines of the live session go.
     """
     import sim
-    from vass.cli.main import main
     from vass.demo.config import DemoConfig
 
     if not seconds >= 6.0:
@@ -70,11 +70,7 @@ def run_live_demo(folder: str | Path, *, seconds: float = LIVE_SECONDS, seed: in
     sim.write_run(run, folder / "run")
     say(f"[live] simulate: {folder / 'run'}")
     video = folder / "footage" / "video.mp4"
-    words = ["render", str(folder / "run"), "-o", str(video), "--scale", "4", "--duration",
-             str(seconds), "--clock-offset", str(-ROBOT_START_S), "--seed", str(seed),
-             "--quiet"]
-    if main(words) != 0:
-        raise InputError(f"'vass {' '.join(words)}' failed")
+    _render_quarter_size(folder / "run", video, seconds, seed)
     say(f"[live] render: {video} (quarter size)")
     result = _stream_and_track(video, folder / "footage" / "camera.json", session,
                                seconds - _END_MARGIN_S, config.led_height, say, status)
@@ -82,6 +78,23 @@ def run_live_demo(folder: str | Path, *, seconds: float = LIVE_SECONDS, seed: in
     numbers["seconds"] = time.perf_counter() - started
     (folder / "live_demo.json").write_text(json.dumps(numbers, indent=2) + "\n")
     return numbers
+
+
+def _render_quarter_size(run: Path, video: Path, seconds: float, seed: int) -> None:
+    """The run filmed as ``vass render RUN --scale 4 --duration S --clock-offset -START --seed
+    SEED`` films it: the default camera binned 4x, its bitrate 1/16 of 60 Mbit/s."""
+    from sim.render.encoder import EncoderSettings
+    from sim.render.footage import RenderOptions, render_run
+    from sim.render.grid import GridScene
+    from sim.render.placement import render_camera
+    from sim.render.timing import VideoClock
+
+    scale = 4
+    camera = render_camera(DEFAULT_CAMERA, scale=scale)
+    options = RenderOptions(clock=VideoClock(offset=-ROBOT_START_S), floor=GridScene(seed=seed),
+                            encoder=EncoderSettings(maxrate=int(round(60e6 / scale**2))),
+                            duration=seconds, seed=seed)
+    render_run(run, video, camera, options, extra={"scale": scale, "seed": seed})
 
 
 def _free_udp_port() -> int:
