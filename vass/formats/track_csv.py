@@ -14,7 +14,17 @@ import pandas as pd
 from vass_base.atomic import atomic_path
 from vass_base.errors import InputError
 
+#: The contract's columns of every track, in order.
 TRACK_COLUMNS = ("frame", "t", "u", "v", "x", "y", "flag", "sigma_x", "sigma_y")
+#: What a single-LED track adds after them: the frame's own time and exposure, the centre's
+#: pixel sigmas and the spot's photometry (see docs/tracking.md).
+EXTRA_COLUMNS = ("frame_time", "exposure", "sigma_u", "sigma_v", "flux", "peak", "area",
+                 "saturated", "radius", "background", "threshold")
+#: A marker track's columns (one row per frame per robot).
+MARKER_TRACK_COLUMNS = (*TRACK_COLUMNS, "robot", "theta", "sigma_theta", "heading_flag")
+#: ``lights.csv``: one row per frame per light of a marker track.
+LIGHT_COLUMNS = ("frame", "t", "robot", "light", "u", "v", "x", "y", "flag", "sigma_x",
+                 "sigma_y", "colour", "cb", "cr", "flux")
 #: Rows with these flags are measurements; ``interpolated`` rows are not, and are not used.
 MEASURED_FLAGS = ("ok",)
 #: Heading flags (marker tracks) of a measured heading; ``predicted`` (one light hidden: the
@@ -246,9 +256,6 @@ def write_track_csv(table: pd.DataFrame, path: str | os.PathLike[str]) -> Path:
     path
         The CSV to write.
     """
-    from vass.tracking.track_markers import MARKER_TRACK_COLUMNS
-    from vass.tracking.track_video import EXTRA_COLUMNS, TRACK_COLUMNS
-
     if "robot" in table.columns:  # a marker file's track: one row per frame per robot
         columns = [*MARKER_TRACK_COLUMNS, "lights_seen"]
     else:
@@ -291,8 +298,6 @@ def write_lights_csv(lights: pd.DataFrame, path: str | os.PathLike[str]) -> Path
     path
         The CSV to write.
     """
-    from vass.tracking.track_markers import LIGHT_COLUMNS
-
     columns = [c for c in (*LIGHT_COLUMNS, "height") if c in lights.columns]
     out = lights[columns].round({k: v for k, v in DECIMALS.items() if k in columns})
     with atomic_path(path) as tmp:

@@ -14,9 +14,9 @@ table; the modules hold its parts as functions on arrays:
 - :mod:`~vass.tracking.interpolate` — optional gap filling, flagged ``interpolated``.
 """
 
+from vass.formats.track_csv import TRACK_COLUMNS
 from vass.tracking.flags import AMBIGUOUS, FLAGS, INTERPOLATED, MISSING, OK
 from vass.tracking.track_video import (
-    TRACK_COLUMNS,
     TrackingInterrupted,
     TrackOptions,
     TrackWarning,

@@ -29,6 +29,7 @@ import pandas as pd
 from calib.calibration import Calibration
 from vass.detection import Spot, find_spots, find_spots_around, frame_levels
 from vass.detection.chroma import HaloChroma, colour_of, halo_chroma
+from vass.formats.track_csv import LIGHT_COLUMNS
 from vass.markers.marker_file import MarkerSet
 from vass.markers.pose import HEADING_MISSING, pose_track
 from vass.tracking.flags import AMBIGUOUS, MISSING, OK
@@ -37,11 +38,6 @@ from vass.tracking.marker_tracker import LightResult, LightSpot, MarkerTracker
 from vass.tracking.metric import plane_jacobian, to_metres
 from vass.tracking.uncertainty import calibration_sigma, position_sigma
 from vass_base.progress import progress_bar
-
-LIGHT_COLUMNS = ("frame", "t", "robot", "light", "u", "v", "x", "y", "flag", "sigma_x",
-                 "sigma_y", "colour", "cb", "cr", "flux")
-MARKER_TRACK_COLUMNS = ("frame", "t", "u", "v", "x", "y", "flag", "sigma_x", "sigma_y", "robot",
-                        "theta", "sigma_theta", "heading_flag")
 
 
 @dataclass

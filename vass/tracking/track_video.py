@@ -50,13 +50,10 @@ from vass.video.chapters import ChapteredSource, open_recording
 from vass.video.recording import recording_telemetry
 from vass_base.errors import InputError, VassWarning
 
-TRACK_COLUMNS = ("frame", "t", "u", "v", "x", "y", "flag", "sigma_x", "sigma_y")
 #: Smallest video side the tracker takes (px): the dark level is the median of every 16th
 #: pixel (DetectionConfig.dark_stride), so a side of 64 px gives it 4 x 4 samples at least,
 #: and the band-pass centroid's 15 px disc with its search window fits several times over.
 MIN_FRAME_SIDE_PX = 64
-EXTRA_COLUMNS = ("frame_time", "exposure", "sigma_u", "sigma_v", "flux", "peak", "area",
-                 "saturated", "radius", "background", "threshold")
 
 
 class TrackWarning(VassWarning):
