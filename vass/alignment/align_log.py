@@ -277,9 +277,11 @@ def align_steps(track: Any, log: Any, step: Callable[[str], None], *, topic: str
     chosen = int(np.argmin(list(selection.values())))
     log_model, fit = candidates[chosen], fits[chosen]
     measured = measured_heading(table, rows, covered)
+    start_heading_offset = float("nan")
     if measured is not None and trajectory.heading is not None:
         agrees, offset = heading_agrees(fit, log_model, cam_t[covered], *measured,
                                         opts.drift_end_window_s)
+        start_heading_offset = offset
         if agrees:  # the marker's heading pins the odometry's frame and its heading model
             log_model = with_measured_heading(log_model, opts)
             fit = fit_joint(cam_t[covered], cam_xy[covered], weights[covered], log_model, start,
@@ -326,7 +328,8 @@ def align_steps(track: Any, log: Any, step: Callable[[str], None], *, topic: str
                                                 data[["x", "y"]].to_numpy(float),
                                                 data["theta"].to_numpy(float))
         if robot_log.has_heading else float("nan"),
-        outlier_share=metrics.rows["outliers"] / max(metrics.rows["used"], 1)))
+        outlier_share=metrics.rows["outliers"] / max(metrics.rows["used"], 1),
+        heading_offset_rad=start_heading_offset))
     report["reliable"] = reliable
     report["reliability_notes"] = notes
     report["fit_residual_sigma_m"] = residual_sigma
@@ -337,11 +340,7 @@ def align_steps(track: Any, log: Any, step: Callable[[str], None], *, topic: str
     ate = metrics.ate["rmse_m"]
     spread = float(np.sqrt(np.mean(np.sum((cam_xy[final] - cam_xy[final].mean(axis=0)) ** 2,
                                           axis=1))))
-    if spread > 0 and ate > opts.max_relative_residual * spread:
-        raise InputError(f"the log does not match the video: after the best alignment the LED "
-                         f"paths differ by {ate * 1000:.0f} mm RMS over a path of "
-                         f"{spread * 1000:.0f} mm RMS spread; check that both record the same "
-                         "run and that they overlap in time (or give the time offset)")
+    _check_match(ate, spread, opts)
     for text in report["warnings"]:  # the one warning channel; the report keeps them too
         _warnings.warn(text, AlignmentWarning, stacklevel=3)
     return AlignmentResult(
@@ -353,6 +352,28 @@ def align_steps(track: Any, log: Any, step: Callable[[str], None], *, topic: str
         odometry_drift_end_m=metrics.drift_end_m, cycles=metrics.cycles, report=report,
         aligned=metrics.aligned, search=search, spatial_curve=curve, log=robot_log,
         warnings=tuple(report["warnings"]), reliable=reliable, reliability_notes=tuple(notes))
+
+
+def _check_match(ate: float, spread: float, opts: AlignOptions) -> None:
+    """Refuse a log whose best alignment leaves its path far from the camera's.
+
+    Within the path's own spread the distance is a figure a user can weigh ("198 mm RMS over
+    537 mm"); beyond it the fit has matched nothing -- a log of another run or robot, a log
+    whose clock or columns are not what they seem, a fit that ran off -- and its RMS (hundreds
+    of metres, once) says nothing but that: the message says so instead of the number.
+    """
+    if spread > 0 and not (np.isfinite(ate) and ate <= opts.max_relative_residual * spread):
+        if np.isfinite(ate) and ate <= spread:
+            raise InputError(f"the log does not match the video: after the best alignment the "
+                             f"LED paths differ by {ate * 1000:.0f} mm RMS over a path of "
+                             f"{spread * 1000:.0f} mm RMS spread; check that both record the "
+                             "same run and that they overlap in time (or give the time offset)")
+        raise InputError("the log does not match the video: no alignment brings the log's path "
+                         "onto the camera's (the best one leaves them further apart than the "
+                         "camera's path is wide, so the fit matched nothing); check that both "
+                         "record the same run and robot, that the log's columns and clock are "
+                         "what they seem, and that they overlap in time (or give the time "
+                         "offset)")
 
 
 def align_files(track_csv: str | os.PathLike[str], log_path: Any, out_dir: str | os.PathLike[str],

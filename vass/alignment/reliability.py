@@ -40,6 +40,13 @@ MIN_HEADING_CONSISTENCY = 0.5
 #: Gaussian (what the odometry model leaves is smooth and heavy-tailed), and on the demo's
 #: rendered runs 12-18 % of the rows sit beyond the Huber threshold of a 0.1 mm robust scale.
 MAX_OUTLIER_SHARE = 0.5
+#: Difference (rad) between the log's heading and a marker's measured one, where the odometry
+#: has not drifted yet, beyond which the two do not describe the same direction: 5 degrees.  A
+#: marker placed by hand on a robot's centre line is off by ~1 degree (5 mm sideways over a
+#: 0.25 m baseline: 20 mrad), and the odometry's heading walk over the first second is ~1 mrad;
+#: lights exchanged in marker.json, a log whose theta is offset by pi or pi/2 (another
+#: convention), or a marker mounted turned are 90-180 degrees off.
+MAX_HEADING_OFFSET_RAD = float(np.radians(5.0))
 
 
 @dataclass(frozen=True)
@@ -66,6 +73,9 @@ class ReliabilityInputs:
         Agreement of the log's heading with its direction of motion (NaN: not measurable).
     outlier_share
         Share of rows down-weighted as outliers.
+    heading_offset_rad
+        The log's heading minus a marker's measured one where the odometry has not drifted
+        yet (rad, wrapped to [-pi, pi); NaN without a measured heading).
     """
 
     correlation: float | None
@@ -77,6 +87,7 @@ class ReliabilityInputs:
     scale_fitted: bool
     heading_consistency: float
     outlier_share: float
+    heading_offset_rad: float = float("nan")
 
 
 def assess(inputs: ReliabilityInputs) -> tuple[bool, list[str]]:
@@ -109,6 +120,13 @@ def assess(inputs: ReliabilityInputs) -> tuple[bool, list[str]]:
     if np.isfinite(inputs.outlier_share) and inputs.outlier_share > MAX_OUTLIER_SHARE:
         notes.append(f"{100 * inputs.outlier_share:.0f} % of the camera rows are outliers to the "
                      "fit")
+    offset = inputs.heading_offset_rad
+    if np.isfinite(offset) and abs(offset) > MAX_HEADING_OFFSET_RAD:
+        notes.append(f"the log's heading and the marker's differ by {np.degrees(offset):.0f} deg "
+                     f"({1000 * offset:.0f} mrad) where the odometry has not drifted yet "
+                     "(front and back lights exchanged in marker.json, a log whose theta is "
+                     "offset by pi or pi/2, or a marker mounted turned): the heading errors "
+                     "are not the odometry's")
     return not notes, notes
 
 

@@ -4,7 +4,9 @@ Columns: ``name``, the campaign's labels, ``status`` (``ok`` or ``failed``), ``r
 one-line cause of a failure), ``frames``, ``frames_ok``, ``seconds`` (the run's processing time
 when it was done), ``cpu_seconds`` (the CPU time its worker spent meanwhile), ``peak_rss_mb``
 (its worker's largest resident memory meanwhile, MiB) and the headline fields of its
-``alignment.json`` (:func:`headline`), all in SI units as in alignment.json (m, s, rad, ppm).
+``alignment.json`` (:func:`headline`), all in SI units as in alignment.json (m, s, rad, ppm),
+with ``reliability_notes`` (its notes joined by `` | ``; empty when reliable) beside
+``reliable``.
 Cycle fields are numbered from 1 in the run's phase order (``cycle2_true_rmse_m`` is the
 camera-measured tracking error RMS of cycle 2).
 """
@@ -34,7 +36,7 @@ STATUS_COLUMNS = ("status", "reason", "frames", "frames_ok", "seconds", "cpu_sec
 #: Names a label column may not take (the summary's own columns; cycle<k>_* too).
 RESERVED_COLUMNS = (*LEAD_COLUMNS, *STATUS_COLUMNS, *SCALAR_FIELDS, "translation_x_m",
                     "translation_y_m", "lever_arm_x_m", "lever_arm_y_m", "odometry_model",
-                    "rows_used", "overlap_s", "v_r_tv_per_s", "v_r_hf_share",
+                    "rows_used", "overlap_s", "reliability_notes", "v_r_tv_per_s", "v_r_hf_share",
                     "omega_r_tv_per_s", "omega_r_hf_share")
 
 
@@ -58,6 +60,9 @@ def headline(report: dict[str, Any]) -> dict[str, Any]:
                            if key in report}
     if "reliable" in out:
         out["reliable"] = bool(report["reliable"])
+        # the reasons travel with the verdict: a summary row that says "not reliable" says why
+        out["reliability_notes"] = " | ".join(str(n) for n in
+                                              report.get("reliability_notes") or [])
     translation = report.get("translation_m") or [math.nan, math.nan]
     out["translation_x_m"], out["translation_y_m"] = map(_number, translation[:2])
     lever = report.get("lever_arm_m") or [math.nan, math.nan]

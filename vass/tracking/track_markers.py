@@ -31,10 +31,11 @@ from vass.detection import Spot, find_spots, find_spots_around, frame_levels
 from vass.detection.chroma import HaloChroma, colour_of, halo_chroma
 from vass.markers.marker_file import MarkerSet
 from vass.markers.pose import HEADING_MISSING, pose_track
+from vass.markers.spacing_check import PairCheck, check_pair
 from vass.tracking.flags import AMBIGUOUS, MISSING, OK
 from vass.tracking.frame_timing import FrameTiming
 from vass.tracking.marker_tracker import LightResult, LightSpot, MarkerTracker
-from vass.tracking.metric import plane_jacobian, to_metres
+from vass.tracking.metric import plane_jacobian, scale_px_per_m, to_metres
 from vass.tracking.uncertainty import calibration_sigma, position_sigma
 from vass_base.progress import progress_bar
 
@@ -139,7 +140,12 @@ def _unique(spots: list[Spot]) -> list[Spot]:
 def marker_tables(rows: MarkerRows, markers: MarkerSet, calib: Calibration,
                   timing: FrameTiming, pixel_sigma_floor: float
                   ) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """The per-robot track and the per-light detections (see module docs)."""
+    """The per-robot track and the per-light detections (see module docs).
+
+    The track's ``attrs["marker_check"]`` holds, per robot, its lights' measured spacing
+    against the marker file's (:func:`spacing_checks`); a robot whose lights disagree beyond
+    the noise has its ``ok`` rows flagged ``ambiguous`` (its positions rest on the file).
+    """
     n = len(rows.frame_time)
     frame_time = np.asarray(rows.frame_time, dtype=float)
     per_light = []
@@ -151,13 +157,68 @@ def marker_tables(rows: MarkerRows, markers: MarkerSet, calib: Calibration,
               else pd.DataFrame(columns=LIGHT_COLUMNS))
     lights = lights.sort_values(["frame", "robot", "light"], kind="stable",
                                 key=_robot_order_key(markers)).reset_index(drop=True)
-    robots = []
+    robots, checks = [], {}
     for robot in markers.robots:
-        robots.append(_robot_table(robot, lights[lights["robot"] == robot.name], n, calib))
+        table, synchronised = _robot_table(robot, lights[lights["robot"] == robot.name], n,
+                                           calib)
+        checks[robot.name] = spacing_checks(robot, synchronised, calib, pixel_sigma_floor)
+        if any(c.agrees is False for c in checks[robot.name]):
+            table["flag"] = np.where(table["flag"] == OK, AMBIGUOUS, table["flag"])
+        robots.append(table)
     track = pd.concat(robots, ignore_index=True)
     track = track.sort_values(["frame", "robot"], kind="stable",
                               key=_robot_order_key(markers)).reset_index(drop=True)
+    track.attrs["marker_check"] = checks
     return track, lights
+
+
+def spacing_checks(robot: Any, synchronised: np.ndarray, calib: Calibration,
+                   pixel_sigma_floor: float) -> list[PairCheck]:
+    """Every pair of a robot's lights measured against the marker file
+    (:func:`vass.markers.spacing_check.check_pair`).
+
+    Parameters
+    ----------
+    robot
+        The robot's marker entry.
+    synchronised
+        (T, N, 2) its lights' floor positions brought to one instant, NaN where a light was not
+        measured with flag ok (m).
+    calib
+        The camera.
+    pixel_sigma_floor
+        The tracker's per-centre noise floor (px), taken as the bound of a centre's bias.
+    """
+    camera = np.asarray(calib.camera.pose.position, dtype=float)
+    out = []
+    lights = robot.lights
+    for i in range(len(lights)):
+        for j in range(i + 1, len(lights)):
+            height = (lights[i].z + lights[j].z) / 2.0
+            declared = float(np.hypot(lights[i].x - lights[j].x, lights[i].y - lights[j].y))
+            out.append(check_pair(
+                synchronised[:, i], synchronised[:, j], declared, (lights[i].z, lights[j].z),
+                camera, centroid_bias_m=pixel_sigma_floor / scale_px_per_m(calib, height),
+                scale_sigma=_calibration_scale_sigma(calib, height), indices=(i, j)))
+    return out
+
+
+def _calibration_scale_sigma(calib: Calibration, height: float) -> float:
+    """The calibration's relative scale uncertainty on the plane at ``height``: its stated
+    position error (:func:`vass.tracking.uncertainty.calibration_sigma`, a length) taken as
+    all scale, over the RMS distance of the view from its centre (an upper bound: part of that
+    error is placement, which moves both lights alike)."""
+    sigma = calibration_sigma(calib, height) * np.sqrt(2.0)
+    if sigma <= 0:
+        return 0.0
+    w, h = calib.image_size
+    uu, vv = np.meshgrid(np.linspace(0, w - 1, 5), np.linspace(0, h - 1, 5))
+    floor = to_metres(calib, np.column_stack([uu.ravel(), vv.ravel()]), height)
+    floor = floor[np.all(np.isfinite(floor), axis=1)]
+    if len(floor) < 3:
+        return 0.0
+    radius = float(np.sqrt(np.mean(np.sum((floor - floor.mean(axis=0)) ** 2, axis=1))))
+    return sigma / radius if radius > 0 else 0.0
 
 
 def _robot_order_key(markers: MarkerSet):
@@ -226,7 +287,10 @@ def synchronise(t: np.ndarray, xy: np.ndarray, target: np.ndarray) -> np.ndarray
     return out
 
 
-def _robot_table(robot: Any, lights: pd.DataFrame, n: int, calib: Calibration) -> pd.DataFrame:
+def _robot_table(robot: Any, lights: pd.DataFrame, n: int, calib: Calibration
+                 ) -> tuple[pd.DataFrame, np.ndarray]:
+    """A robot's rows of the track, and its lights' positions brought to one instant where
+    they were measured with flag ok ((T, N, 2) m, NaN elsewhere: the spacing check's)."""
     body = np.array([[light.x, light.y] for light in robot.lights])
     heights = np.array([light.z for light in robot.lights])
     count = len(robot.lights)
@@ -250,6 +314,7 @@ def _robot_table(robot: Any, lights: pd.DataFrame, n: int, calib: Calibration) -
     t_common = np.where(np.isfinite(t_common), t_common, default_t)
     for j in range(count):
         xy[:, j] = synchronise(t_light[:, j], xy[:, j], t_common)
+    clean = np.where((flags == OK)[..., None], xy, np.nan)
     if count >= 2:
         poses = pose_track(np.where(np.isfinite(t_common), t_common, 0.0), body, xy, sigma)
     else:
@@ -279,4 +344,4 @@ def _robot_table(robot: Any, lights: pd.DataFrame, n: int, calib: Calibration) -
         "sigma_y": poses["sigma_y"].to_numpy(), "robot": robot.name,
         "theta": poses["theta"].to_numpy(), "sigma_theta": poses["sigma_theta"].to_numpy(),
         "heading_flag": poses["heading_flag"].astype(str).to_numpy(),
-        "lights_seen": np.isfinite(t_light).sum(axis=1)})
+        "lights_seen": np.isfinite(t_light).sum(axis=1)}), clean

@@ -35,6 +35,7 @@ from calib.calibration import Calibration
 from calib.marker import LED_HEIGHT_M
 from vass.detection import DetectionConfig, Spot, find_spots, find_spots_around, frame_levels
 from vass.markers.marker_file import MarkerSet, read_marker_file
+from vass.markers.spacing_check import describe_mismatch
 from vass.tracking.darkroom import check_dark_room, not_dark_message
 from vass.tracking.exposure import flag_partial_exposures_by_setting
 from vass.tracking.flags import AMBIGUOUS, FLAGS, MISSING, OK
@@ -394,6 +395,9 @@ def _track_markers(source: VideoSource | ChapteredSource, calib: Calibration,
     summary["marker"] = {"robots": [robot.name for robot in markers.robots],
                          "identical_markers": markers.identical_markers}
     summary["timing"] = timing.describe()
+    checks = table.attrs.get("marker_check", {})
+    summary["marker_check"] = {name: [c.to_json() for c in pairs]
+                               for name, pairs in checks.items()}
     table.attrs["summary"] = summary
     if interrupted is not None:
         raise TrackingInterrupted(table, lights) from interrupted
@@ -411,6 +415,10 @@ def _track_markers(source: VideoSource | ChapteredSource, calib: Calibration,
         if not mine["flag"].isin((OK, AMBIGUOUS)).any():
             warnings.warn(f"robot {robot.name!r} of the marker file was never found: its rows "
                           "are all missing", TrackWarning, stacklevel=3)
+    for name, pairs in checks.items():
+        for check in pairs:
+            if check.agrees is False:
+                warnings.warn(describe_mismatch(name, check), TrackWarning, stacklevel=3)
     if source.stop is not None:
         warnings.warn(source.stop.message(source.path) + f"; the {len(rows.frame_time)} frames "
                       "decoded are tracked", TrackWarning, stacklevel=3)
