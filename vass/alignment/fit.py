@@ -542,10 +542,81 @@ def parameter_covariance(model: JointModel, x: np.ndarray, row_weights: np.ndarr
     resid = model_residuals_xy(model, x)
     tau_int = 0.5 * (autocorrelation_time(resid[:, 0]) + autocorrelation_time(resid[:, 1]))
     try:
-        cov = noise_var * np.linalg.inv(jac.T @ jac) * tau_int
+        inverse = np.linalg.inv(jac.T @ jac)
     except np.linalg.LinAlgError:
-        cov = np.full((len(x), len(x)), np.nan)
+        return np.full((len(x), len(x)), np.nan), tau_int
+    cov = noise_var * inverse * tau_int
+    walk = odometry_walk_covariance(model, x, row_weights, jac[:2 * model.n_rows])
+    if walk is not None:
+        cov = cov + inverse @ walk @ inverse
     return cov, tau_int
+
+
+def odometry_walk_covariance(model: JointModel, x: np.ndarray, row_weights: np.ndarray,
+                             data_jacobian: np.ndarray) -> np.ndarray | None:
+    """``J' Cov(e) J`` (P, P) of the odometry's random walks: the part of the data's error the
+    log model's knots do not describe, for the sandwich ``inv(J'J) J' Cov(e) J inv(J'J)``;
+    None when the log model declares no walk.
+
+    An increment ``eta`` of the heading walk at log time ``s`` turns the rest of the log's path
+    about its point there, ``delta p(t) = eta J (p(t) - p(s))`` for ``t > s``; one ``zeta`` of
+    the distance walk moves the rest along the direction of motion there, ``zeta u(s)``.  The
+    increments are independent (variance ``q^2 ds``, one per camera row's interval), so with
+    ``A_i = J_i' S_i s R`` (the weighted data rows of row ``i``, the frame's scale and
+    rotation) the heading's column for increment ``k`` is ``sum_{i>=k} A_i J (p_i - p_k)``:
+    suffix sums, O(N P).  The knots still absorb what they can of the walk -- the sandwich
+    says how much of it is left in the parameters, which a noise-only covariance (white
+    residuals, inflated by their autocorrelation) cannot.
+
+    Parameters
+    ----------
+    model
+        The joint model.
+    x
+        The fitted parameters.
+    row_weights
+        (2N,) the robust weights of the data residuals.
+    data_jacobian
+        (2N, P) the data rows of the stacked Jacobian (weights included).
+    """
+    log_model = model.log_model
+    q_heading = float(getattr(log_model, "odometry_heading_walk_rad_per_sqrt_s", 0.0))
+    q_distance = float(getattr(log_model, "odometry_distance_walk_m_per_sqrt_s", 0.0))
+    if q_heading <= 0 and q_distance <= 0:
+        return None
+    n = model.n_rows
+    evaluation = model.evaluate(x, derivatives=False)
+    params = evaluation.params
+    tau = evaluation.tau
+    p = params.scale * evaluation.state.p  # (N, 2) log frame, m
+    c, s = np.cos(params.rotation_rad), np.sin(params.rotation_rad)
+    rot = np.array([[c, -s], [s, c]])
+    weight = model.sqrt_weights * np.sqrt(np.minimum(row_weights[:n], row_weights[n:]))
+    # A_i (N, P, 2): d(data residual)/dx transposed, times the residual's weight, times R
+    rows = np.stack([data_jacobian[:n], data_jacobian[n:]], axis=2) * weight[:, None, None]
+    a = rows @ rot
+    interval = np.diff(np.concatenate([[0.0], tau]))
+    interval = np.clip(interval, 0.0, None)
+    total = np.zeros((len(x), len(x)))
+    suffix_a = np.cumsum(a[::-1], axis=0)[::-1]  # sum_{i>=k} A_i   (N, P, 2)
+    if q_heading > 0:
+        perp = np.stack([-p[:, 1], p[:, 0]], axis=1)  # J p_i
+        suffix_ap = np.cumsum(np.einsum("ipj,ij->ip", a, perp)[::-1], axis=0)[::-1]
+        perp_k = perp  # J p_k
+        columns = suffix_ap - np.einsum("kpj,kj->kp", suffix_a, perp_k)  # (N, P)
+        scaled = columns * (q_heading * np.sqrt(interval))[:, None]
+        total += scaled.T @ scaled
+    if q_distance > 0:
+        step = np.gradient(p, axis=0)
+        length = np.hypot(step[:, 0], step[:, 1])
+        direction = np.where(length[:, None] > 0, step / np.where(length > 0, length, 1.0)[:, None],
+                             0.0)
+        columns = np.einsum("kpj,kj->kp", suffix_a, direction)
+        # the distance walk accrues with travel: no slip of a standing robot's wheels
+        moving = (length > 0).astype(float)
+        scaled = columns * (q_distance * np.sqrt(interval) * moving)[:, None]
+        total += scaled.T @ scaled
+    return total
 
 
 def model_residuals_xy(model: JointModel, x: np.ndarray) -> np.ndarray:

@@ -115,6 +115,10 @@ class SkidSteerOdometry:
         Spacing of the distance random-walk knots (s); 0 (default) for none.
     distance_walk_m_per_sqrt_s
         Scale of the prior on their steps (m/sqrt(s)).
+    odometry_heading_walk_rad_per_sqrt_s, odometry_distance_walk_m_per_sqrt_s
+        The intensity of the odometry's own random walks in heading and distance (the wheels'
+        micro-slip), which the knots follow only in part: not a prior of the fit, but the
+        process noise its covariance carries (:func:`vass.alignment.fit.odometry_walk_covariance`).
     """
 
     trajectory: LogTrajectory
@@ -123,6 +127,8 @@ class SkidSteerOdometry:
     heading_walk_rad_per_sqrt_s: float = 3e-3
     distance_knot_s: float = 0.0
     distance_walk_m_per_sqrt_s: float = 1e-3
+    odometry_heading_walk_rad_per_sqrt_s: float = 0.0
+    odometry_distance_walk_m_per_sqrt_s: float = 0.0
     knots: np.ndarray = field(init=False, repr=False)
     distance_knots: np.ndarray = field(init=False, repr=False)
     names: tuple[str, ...] = field(init=False)

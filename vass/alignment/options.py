@@ -90,6 +90,15 @@ class AlignOptions:
     distance_walk_m_per_sqrt_s
         Scale of the prior on the distance knots' steps (m/sqrt(s)): weak on purpose, as the
         heading's is (a few times the 0.35 mm/sqrt(s) above).
+    odometry_heading_walk_rad_per_sqrt_s, odometry_distance_walk_m_per_sqrt_s
+        How fast wheel odometry's heading and distance random-walk (rad/sqrt(s), m/sqrt(s)):
+        the process noise the skid model's knots follow only in part, carried into the fit's
+        covariance (and so into every sigma it reports; see
+        :func:`vass.alignment.fit.odometry_walk_covariance`).  Without it an 8 s run's drift
+        sigma was 0.9 mm for errors of 2-5 mm: a walk between knots bends the fitted frame, and
+        the fit's noise-only covariance did not know.  Defaults: the micro-slip of a P3-AT's
+        wheels as the simulator models it (0.05 mm per wheel per 10 ms: 1.2 mrad/sqrt(s) and
+        0.35 mm/sqrt(s), see ``sim/sensors.py``); set them for another robot (0: none).
     rpe_distances_m, rpe_times_s
         Windows of the relative error (m of travel, s).
     rpe_window_m
@@ -121,6 +130,8 @@ class AlignOptions:
     measured_heading_knot_s: float = 1.0
     distance_knot_s: float = 1.0
     distance_walk_m_per_sqrt_s: float = 1e-3
+    odometry_heading_walk_rad_per_sqrt_s: float = 1.2e-3
+    odometry_distance_walk_m_per_sqrt_s: float = 0.35e-3
     rpe_distances_m: tuple[float, ...] = (0.25, 0.5, 1.0, 2.0)
     rpe_times_s: tuple[float, ...] = (1.0, 5.0, 10.0)
     rpe_window_m: float = 1.0
@@ -143,7 +154,8 @@ class AlignOptions:
                      "max_relative_residual", "distance_walk_m_per_sqrt_s"):
             _check_positive(name, getattr(self, name))
         for name in ("heading_knot_s", "min_heading_span_rad", "distance_knot_s",
-                     "measured_heading_knot_s"):
+                     "measured_heading_knot_s", "odometry_heading_walk_rad_per_sqrt_s",
+                     "odometry_distance_walk_m_per_sqrt_s"):
             _check_positive(name, getattr(self, name), allow_zero=True)
         if self.min_overlap_s is not None and not (
                 isinstance(self.min_overlap_s, (int, float)) and math.isfinite(self.min_overlap_s)

@@ -89,8 +89,10 @@ def candidate_models(trajectory: LogTrajectory, robot_log: RobotLog, opts: Align
                 nominal = model.get("nominal") if isinstance(model, dict) else None
                 d = nominal.get("d") if isinstance(nominal, dict) else None
                 offset = float(d) if isinstance(d, (int, float)) and np.isfinite(d) else 0.0
-            models.append(SkidSteerOdometry(trajectory, float(offset), opts.heading_knot_s,
-                                            opts.heading_walk_rad_per_sqrt_s))
+            models.append(SkidSteerOdometry(
+                trajectory, float(offset), opts.heading_knot_s, opts.heading_walk_rad_per_sqrt_s,
+                odometry_heading_walk_rad_per_sqrt_s=opts.odometry_heading_walk_rad_per_sqrt_s,
+                odometry_distance_walk_m_per_sqrt_s=opts.odometry_distance_walk_m_per_sqrt_s))
     return models
 
 
