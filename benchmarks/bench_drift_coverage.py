@@ -13,7 +13,7 @@ The camera track is the simulator's true LED at each frame's capture time plus w
 fast route of ``tests/helpers/sim_tracks.py``, the demo's chain without the renderer: its
 rendered tracks are good to ~0.05-0.1 mm, taken here as 0.1 mm).
 
-    python benchmarks/bench_drift_coverage.py [--runs N] [--duration S] [--noise M]
+    python benchmarks/bench_drift_coverage.py [--runs N] [--duration S] [--noise M] [--no-walk]
 """
 
 from __future__ import annotations
@@ -31,10 +31,16 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 DEMO_LED = (-0.10, 0.04)
 QUICK_S = 8.0
 CONTROLLERS = ("host", "st", "pid")
+#: The alignment options that leave the odometry's walk out of the covariance.
+NO_WALK = {"odometry_heading_walk_rad_per_sqrt_s": 0.0,
+           "odometry_distance_walk_m_per_sqrt_s": 0.0}
 
 
-def one_run(controller: str, seed: int, duration: float, noise: float) -> dict:
-    """Simulate, make the camera track, align; the drift's error against the truth."""
+def one_run(controller: str, seed: int, duration: float, noise: float, *,
+            walk: bool = True) -> dict:
+    """Simulate, make the camera track, align; the drift's error against the truth.  Without
+    ``walk`` the odometry's random walk is left out of the covariance (the sigma as it was
+    before it was added)."""
     from helpers.sim_tracks import CLOCK_OFFSET_S, track_from_truth
 
     import sim
@@ -44,7 +50,7 @@ def one_run(controller: str, seed: int, duration: float, noise: float) -> dict:
     track = track_from_truth(run.truth, CLOCK_OFFSET_S, noise_m=noise, seed=100 + seed)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        result = align(track, run, meta=run.meta)
+        result = align(track, run, meta=run.meta, **({} if walk else NO_WALK))
     report = result.report
     log, truth = run.log, run.truth
     t_end = float(report["odometry_drift_end_time_s"])
@@ -75,11 +81,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--runs", type=int, default=4, help="seeds per controller (default 4)")
     parser.add_argument("--duration", type=float, default=QUICK_S, help="run length (s)")
     parser.add_argument("--noise", type=float, default=1e-4, help="camera noise per axis (m)")
+    parser.add_argument("--no-walk", action="store_true",
+                        help="leave the odometry's random walk out of the covariance (before)")
     args = parser.parse_args(argv)
     rows = []
     for seed in range(args.runs):
         for controller in CONTROLLERS:
-            row = one_run(controller, seed, args.duration, args.noise)
+            row = one_run(controller, seed, args.duration, args.noise, walk=not args.no_walk)
             rows.append(row)
             print(f"{controller:4s} seed {seed}: drift error {1e3 * row['error_m']:6.2f} mm, "
                   f"sigma {1e3 * row['sigma_m']:5.2f} mm, ratio "

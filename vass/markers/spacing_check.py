@@ -10,25 +10,26 @@ offset of their midpoint ``m`` from the nadir along the pair, the measured spaci
 
     d = (s_i + s_j) / 2 * L + (s_i - s_j) * g          (to first order)
 
-so a least-squares line ``d - L_declared = a + b g`` over the frames separates what can be told
-apart from what cannot:
+so the mean ``a`` of ``d - L_declared`` over the frames and the slope ``b`` of a least-squares
+line of it against ``g`` separate what can be told apart from what cannot:
 
-- ``a`` (the spacing at the nadir minus the file's): a spacing typed wrong **or** both lights at
+- ``a`` (the measured spacing minus the file's): a spacing typed wrong **or** both lights at
   another height than the file's (``s_i = s_j = s``: ``a = (s - 1) L``) -- the two look the same
-  from above and cannot be told apart; the message gives both readings.
+  from above and cannot be told apart; the message gives both readings.  (One light's height
+  wrong shows here too, by half.)
 - ``b = s_i - s_j``: the lights' heights wrong *relative to each other* (one light 31 mm higher
   than the file says: ``b = 0.031 / 2.7 = 1.1 %``), a pattern that grows with the robot's
   distance from the nadir along its own axis.  It needs the robot to drive across the view
   (``g`` spread); when it does not, ``b``'s sigma says so.
 
-"Beyond the noise" comes from the measurement itself: the sigma of ``a`` and ``b`` is the line
-fit's, from the residuals' own scatter, inflated for their correlation from frame to frame
-(lag-1 autocorrelation ``rho``: ``(1 + rho) / (1 - rho)`` fewer independent frames), plus two
-systematic floors that do not average out over frames: a centroid bias of up to the tracker's
-per-centre noise floor on each light (``sqrt(2) floor_px / px_per_m``; measured on rendered
-footage: 0.1 mm at quarter size, below the 0.29 mm this gives), and the calibration's scale
-uncertainty (its stated position error over the size of the view, times the spacing).  A
-difference beyond :data:`SIGNIFICANCE` of those sigmas is a mismatch.
+"Beyond the noise" comes from the measurement itself: the sigmas of ``a`` (a mean) and ``b`` (a
+line's slope) come from the frames' own scatter about them, inflated for their correlation from
+frame to frame (lag-1 autocorrelation ``rho``: ``(1 + rho) / (1 - rho)`` fewer independent
+frames), plus two systematic floors that do not average out over frames: a centroid bias of up
+to the tracker's per-centre noise floor on each light (``sqrt(2) floor_px / px_per_m``; measured
+on rendered footage: 0.1 mm at quarter size, below the 0.29 mm this gives), and the
+calibration's scale uncertainty (its stated position error over the size of the view, times the
+spacing). A difference beyond :data:`SIGNIFICANCE` of those sigmas is a mismatch.
 """
 
 from __future__ import annotations
@@ -60,8 +61,8 @@ class PairCheck:
         Their distance in the marker file (m).
     measured_m
         Their mean measured distance (m).
-    at_nadir_m, at_nadir_sigma_m
-        ``a`` of the module's docstring (the spacing at the nadir minus the file's) and its
+    difference_m, difference_sigma_m
+        ``a`` of the module's docstring (the mean measured spacing minus the file's) and its
         sigma (m).
     slope, slope_sigma
         ``b`` (dimensionless: m of spacing per m of offset from the nadir) and its sigma; NaN
@@ -81,8 +82,8 @@ class PairCheck:
     frames: int
     declared_m: float
     measured_m: float
-    at_nadir_m: float
-    at_nadir_sigma_m: float
+    difference_m: float
+    difference_sigma_m: float
     slope: float
     slope_sigma: float
     height_if_spacing_right_m: float
@@ -96,9 +97,8 @@ class PairCheck:
             return float(value) if np.isfinite(value) else None
         return {"lights": list(self.lights), "frames": self.frames,
                 "declared_m": number(self.declared_m), "measured_m": number(self.measured_m),
-                "difference_m": number(self.measured_m - self.declared_m),
-                "at_nadir_difference_m": number(self.at_nadir_m),
-                "at_nadir_difference_sigma_m": number(self.at_nadir_sigma_m),
+                "difference_m": number(self.difference_m),
+                "difference_sigma_m": number(self.difference_sigma_m),
                 "parallax_slope": number(self.slope),
                 "parallax_slope_sigma": number(self.slope_sigma),
                 "height_if_spacing_right_m": number(self.height_if_spacing_right_m),
@@ -146,7 +146,8 @@ def check_pair(xy_i: np.ndarray, xy_j: np.ndarray, declared_m: float, heights: t
     nadir = np.asarray(camera_xyz[:2], dtype=float)
     g = np.sum(((xy_i + xy_j) / 2.0 - nadir) * u, axis=1)
     r = d - declared_m
-    a, b, a_sigma, b_sigma = _line_with_sigma(g, r)
+    a, a_sigma = _mean_with_sigma(r)
+    b, b_sigma = _slope_with_sigma(g, r)
     # floors that do not average out: a bias of each centre, the calibration's scale
     bias = np.sqrt(2.0) * centroid_bias_m
     a_sigma = float(np.sqrt(a_sigma ** 2 + bias ** 2 + (scale_sigma * declared_m) ** 2))
@@ -166,49 +167,51 @@ def check_pair(xy_i: np.ndarray, xy_j: np.ndarray, declared_m: float, heights: t
     position_error = abs(scale - 1.0) / scale * furthest
     agrees = bool(abs(a) <= SIGNIFICANCE * a_sigma
                   and (not np.isfinite(b_sigma) or abs(b) <= SIGNIFICANCE * b_sigma))
-    return PairCheck(indices, frames, declared_m, float(np.mean(d)), float(a), a_sigma,
+    return PairCheck(indices, frames, declared_m, float(np.mean(d)), a, a_sigma,
                      float(b), b_sigma, float(height_if_right), float(relative),
                      float(position_error), agrees)
 
 
-def _line_with_sigma(g: np.ndarray, r: np.ndarray) -> tuple[float, float, float, float]:
-    """``r = a + b g`` by least squares, with the sigmas of ``a`` and ``b`` from the residuals'
-    scatter, inflated by their lag-1 autocorrelation (frames in a row share motion blur,
-    compression and the calibration's local error).  ``b`` is NaN-sigma when ``g`` does not
-    vary (a robot standing still)."""
+def _inflation(residual: np.ndarray) -> float:
+    """``(1 + rho) / (1 - rho)``, rho the lag-1 autocorrelation of ``residual`` (clipped to
+    0..0.95): frames in a row share motion blur, compression and the calibration's local
+    error, and count as fewer independent ones."""
+    if len(residual) <= 3 or np.var(residual) <= 0:
+        return 1.0
+    rho = float(np.corrcoef(residual[:-1], residual[1:])[0, 1])
+    rho = min(max(rho, 0.0), 0.95)
+    return (1.0 + rho) / (1.0 - rho)
+
+
+def _mean_with_sigma(r: np.ndarray) -> tuple[float, float]:
+    """The mean of ``r`` and its sigma from the scatter, inflated for correlation."""
+    mean = float(np.mean(r))
+    residual = r - mean
+    var = float(np.sum(residual ** 2) / max(len(r) - 1, 1))
+    return mean, float(np.sqrt(var * _inflation(residual) / len(r)))
+
+
+def _slope_with_sigma(g: np.ndarray, r: np.ndarray) -> tuple[float, float]:
+    """The least-squares slope of ``r`` against ``g`` and its sigma (inflated for correlation);
+    sigma NaN when ``g`` hardly varies (a robot standing still)."""
     n = len(g)
-    g_mean = float(np.mean(g))
-    sxx = float(np.sum((g - g_mean) ** 2))
+    centred = g - np.mean(g)
+    sxx = float(np.sum(centred ** 2))
     if sxx <= 1e-12 * n:
-        residual = r - np.mean(r)
-        b, b_sigma = 0.0, float("nan")
-        a = float(np.mean(r))
-    else:
-        b = float(np.sum((g - g_mean) * (r - np.mean(r))) / sxx)
-        a = float(np.mean(r) - b * g_mean)
-        residual = r - a - b * g
-        b_sigma = 0.0
+        return 0.0, float("nan")
+    b = float(np.sum(centred * (r - np.mean(r))) / sxx)
+    residual = r - np.mean(r) - b * centred
     s2 = float(np.sum(residual ** 2) / max(n - 2, 1))
-    rho = 0.0
-    if n > 3 and np.var(residual) > 0:
-        rho = float(np.corrcoef(residual[:-1], residual[1:])[0, 1])
-        rho = min(max(rho, 0.0), 0.95)
-    inflation = (1.0 + rho) / (1.0 - rho)
-    if np.isfinite(b_sigma):
-        b_sigma = float(np.sqrt(s2 * inflation / sxx))
-        a_var = s2 * inflation * (1.0 / n + g_mean ** 2 / sxx)
-    else:
-        a_var = s2 * inflation / n
-    return a, b, float(np.sqrt(a_var)), b_sigma
+    return b, float(np.sqrt(s2 * _inflation(residual) / sxx))
 
 
 def describe_mismatch(robot: str, check: PairCheck) -> str:
     """One line on a mismatch: what was measured, what the file says, the readings."""
     parts = [f"robot {robot!r}: its lights {check.lights[0]} and {check.lights[1]} measure "
-             f"{check.measured_m:.4f} m apart over {check.frames} frames (at the camera's nadir "
-             f"{1000 * check.at_nadir_m:+.1f} mm from the file, sigma "
-             f"{1000 * check.at_nadir_sigma_m:.2f} mm), marker.json says {check.declared_m:.4f} m"]
-    if abs(check.at_nadir_m) > SIGNIFICANCE * check.at_nadir_sigma_m:
+             f"{check.measured_m:.4f} m apart over {check.frames} frames "
+             f"({1000 * check.difference_m:+.1f} mm, sigma {1000 * check.difference_sigma_m:.2f} "
+             f"mm), marker.json says {check.declared_m:.4f} m"]
+    if abs(check.difference_m) > SIGNIFICANCE * check.difference_sigma_m:
         parts.append(f"either the spacing in marker.json is wrong, or the lights ride at "
                      f"{check.height_if_spacing_right_m:.3f} m, not the file's height (then "
                      f"positions are off by up to {1000 * check.position_error_max_m:.0f} mm)")
