@@ -545,18 +545,36 @@ def parameter_covariance(model: JointModel, x: np.ndarray, row_weights: np.ndarr
         inverse = np.linalg.inv(jac.T @ jac)
     except np.linalg.LinAlgError:
         return np.full((len(x), len(x)), np.nan), tau_int
-    cov = noise_var * inverse * tau_int
     walk = odometry_walk_covariance(model, x, row_weights, jac[:2 * model.n_rows])
-    if walk is not None:
-        cov = cov + inverse @ walk @ inverse
-    return cov, tau_int
+    if walk is None:
+        return noise_var * inverse * tau_int, tau_int
+    spread, walk_trace = walk
+    walk_rss = max(walk_trace - float(np.trace(inverse @ spread)), 0.0)
+    # the residuals hold what the knots leave of the walk too: counted in the sandwich, it is
+    # taken out of the noise estimate (its expected share of the residual sum, trace(Sigma) -
+    # trace(H Sigma)), down to the residuals' frame-to-frame (white) part at least
+    weighted = np.sqrt(row_weights) * r
+    white = _differenced_variance(weighted, model.n_rows)
+    noise_var = max((noise_var * dof - walk_rss) / dof, white)
+    return noise_var * inverse * tau_int + inverse @ spread @ inverse, tau_int
+
+
+def _differenced_variance(weighted: np.ndarray, n: int) -> float:
+    """Per-residual variance of the white part of the (2N,) weighted residuals, from their
+    first differences row to row (a smooth misfit hardly moves between neighbours; white noise
+    doubles its variance in a difference)."""
+    parts = [np.diff(weighted[:n]), np.diff(weighted[n:])]
+    values = np.concatenate(parts)
+    return float(np.mean(values ** 2) / 2.0) if len(values) else 0.0
 
 
 def odometry_walk_covariance(model: JointModel, x: np.ndarray, row_weights: np.ndarray,
-                             data_jacobian: np.ndarray) -> np.ndarray | None:
-    """``J' Cov(e) J`` (P, P) of the odometry's random walks: the part of the data's error the
-    log model's knots do not describe, for the sandwich ``inv(J'J) J' Cov(e) J inv(J'J)``;
-    None when the log model declares no walk.
+                             data_jacobian: np.ndarray) -> tuple[np.ndarray, float] | None:
+    """``J' Cov(e) J`` (P, P) of the odometry's random walks -- the part of the data's error the
+    log model's knots do not describe, for the sandwich ``inv(J'J) J' Cov(e) J inv(J'J)`` --
+    and ``trace(Cov(e))`` (the walk's share of the weighted residuals' expected sum of squares
+    before the fit absorbs ``trace(inv(J'J) J' Cov(e) J)`` of it); None when the log model
+    declares no walk.
 
     An increment ``eta`` of the heading walk at log time ``s`` turns the rest of the log's path
     about its point there, ``delta p(t) = eta J (p(t) - p(s))`` for ``t > s``; one ``zeta`` of
@@ -598,8 +616,18 @@ def odometry_walk_covariance(model: JointModel, x: np.ndarray, row_weights: np.n
     interval = np.diff(np.concatenate([[0.0], tau]))
     interval = np.clip(interval, 0.0, None)
     total = np.zeros((len(x), len(x)))
-    suffix_a = np.cumsum(a[::-1], axis=0)[::-1]  # sum_{i>=k} A_i   (N, P, 2)
+    trace = 0.0  # trace(Cov(e)): sum over increments of q^2 ds sum_{i>=k} |w_i delta p_i|^2
+    w2 = weight ** 2
+
+    def suffix(values: np.ndarray) -> np.ndarray:
+        return np.cumsum(values[::-1], axis=0)[::-1]
+
+    suffix_a = suffix(a)  # sum_{i>=k} A_i   (N, P, 2)
     if q_heading > 0:
+        sw2, sw2p = suffix(w2), suffix(w2[:, None] * p)
+        sw2pp = suffix(w2 * np.sum(p ** 2, axis=1))
+        spread = sw2pp - 2.0 * np.sum(p * sw2p, axis=1) + np.sum(p ** 2, axis=1) * sw2
+        trace += float(np.sum(q_heading ** 2 * interval * spread))
         perp = np.stack([-p[:, 1], p[:, 0]], axis=1)  # J p_i
         suffix_ap = np.cumsum(np.einsum("ipj,ij->ip", a, perp)[::-1], axis=0)[::-1]
         perp_k = perp  # J p_k
@@ -616,7 +644,8 @@ def odometry_walk_covariance(model: JointModel, x: np.ndarray, row_weights: np.n
         moving = (length > 0).astype(float)
         scaled = columns * (q_distance * np.sqrt(interval) * moving)[:, None]
         total += scaled.T @ scaled
-    return total
+        trace += float(np.sum(q_distance ** 2 * interval * moving * suffix(w2)))
+    return total, trace
 
 
 def model_residuals_xy(model: JointModel, x: np.ndarray) -> np.ndarray:
