@@ -556,7 +556,28 @@ def parameter_covariance(model: JointModel, x: np.ndarray, row_weights: np.ndarr
     weighted = np.sqrt(row_weights) * r
     white = _differenced_variance(weighted, model.n_rows)
     noise_var = max((noise_var * dof - walk_rss) / dof, white)
-    return noise_var * inverse * tau_int + inverse @ spread @ inverse, tau_int
+    # and so is its slow part out of the residuals' correlation: the camera's own noise is
+    # correlated over a few frames at most, so its autocorrelation time is measured on the
+    # residuals less their running mean over half a second (the walk's leftovers are slower)
+    fast = _fast_part(resid, HIGH_PASS_ROWS)
+    tau_noise = 0.5 * (autocorrelation_time(fast[:, 0]) + autocorrelation_time(fast[:, 1]))
+    tau_noise = min(tau_noise, tau_int)
+    return noise_var * inverse * tau_noise + inverse @ spread @ inverse, tau_noise
+
+
+#: Rows of the running mean taken out of the residuals before their autocorrelation time is
+#: measured for the camera's noise once the odometry's walk is modelled (0.5 s at 29.97 fps).
+HIGH_PASS_ROWS = 15
+
+
+def _fast_part(resid: np.ndarray, rows: int) -> np.ndarray:
+    """(N, 2) residuals less their centred running mean over ``rows`` rows."""
+    kernel = np.ones(rows) / rows
+    out = np.empty_like(resid)
+    for axis in range(resid.shape[1]):
+        smooth = np.convolve(resid[:, axis], kernel, mode="same")
+        out[:, axis] = resid[:, axis] - smooth
+    return out
 
 
 def _differenced_variance(weighted: np.ndarray, n: int) -> float:
