@@ -542,10 +542,131 @@ def parameter_covariance(model: JointModel, x: np.ndarray, row_weights: np.ndarr
     resid = model_residuals_xy(model, x)
     tau_int = 0.5 * (autocorrelation_time(resid[:, 0]) + autocorrelation_time(resid[:, 1]))
     try:
-        cov = noise_var * np.linalg.inv(jac.T @ jac) * tau_int
+        inverse = np.linalg.inv(jac.T @ jac)
     except np.linalg.LinAlgError:
-        cov = np.full((len(x), len(x)), np.nan)
-    return cov, tau_int
+        return np.full((len(x), len(x)), np.nan), tau_int
+    walk = odometry_walk_covariance(model, x, row_weights, jac[:2 * model.n_rows])
+    if walk is None:
+        return noise_var * inverse * tau_int, tau_int
+    spread, walk_trace = walk
+    walk_rss = max(walk_trace - float(np.trace(inverse @ spread)), 0.0)
+    # the residuals hold what the knots leave of the walk too: counted in the sandwich, it is
+    # taken out of the noise estimate (its expected share of the residual sum, trace(Sigma) -
+    # trace(H Sigma)), down to the residuals' frame-to-frame (white) part at least
+    weighted = np.sqrt(row_weights) * r
+    white = _differenced_variance(weighted, model.n_rows)
+    noise_var = max((noise_var * dof - walk_rss) / dof, white)
+    # and so is its slow part out of the residuals' correlation: the camera's own noise is
+    # correlated over a few frames at most, so its autocorrelation time is measured on the
+    # residuals less their running mean over half a second (the walk's leftovers are slower)
+    fast = _fast_part(resid, HIGH_PASS_ROWS)
+    tau_noise = 0.5 * (autocorrelation_time(fast[:, 0]) + autocorrelation_time(fast[:, 1]))
+    tau_noise = min(tau_noise, tau_int)
+    return noise_var * inverse * tau_noise + inverse @ spread @ inverse, tau_noise
+
+
+#: Rows of the running mean taken out of the residuals before their autocorrelation time is
+#: measured for the camera's noise once the odometry's walk is modelled (0.5 s at 29.97 fps).
+HIGH_PASS_ROWS = 15
+
+
+def _fast_part(resid: np.ndarray, rows: int) -> np.ndarray:
+    """(N, 2) residuals less their centred running mean over ``rows`` rows."""
+    kernel = np.ones(rows) / rows
+    out = np.empty_like(resid)
+    for axis in range(resid.shape[1]):
+        smooth = np.convolve(resid[:, axis], kernel, mode="same")
+        out[:, axis] = resid[:, axis] - smooth
+    return out
+
+
+def _differenced_variance(weighted: np.ndarray, n: int) -> float:
+    """Per-residual variance of the white part of the (2N,) weighted residuals, from their
+    first differences row to row (a smooth misfit hardly moves between neighbours; white noise
+    doubles its variance in a difference)."""
+    parts = [np.diff(weighted[:n]), np.diff(weighted[n:])]
+    values = np.concatenate(parts)
+    return float(np.mean(values ** 2) / 2.0) if len(values) else 0.0
+
+
+def odometry_walk_covariance(model: JointModel, x: np.ndarray, row_weights: np.ndarray,
+                             data_jacobian: np.ndarray) -> tuple[np.ndarray, float] | None:
+    """``J' Cov(e) J`` (P, P) of the odometry's random walks -- the part of the data's error the
+    log model's knots do not describe, for the sandwich ``inv(J'J) J' Cov(e) J inv(J'J)`` --
+    and ``trace(Cov(e))`` (the walk's share of the weighted residuals' expected sum of squares
+    before the fit absorbs ``trace(inv(J'J) J' Cov(e) J)`` of it); None when the log model
+    declares no walk.
+
+    An increment ``eta`` of the heading walk at log time ``s`` turns the rest of the log's path
+    about its point there, ``delta p(t) = eta J (p(t) - p(s))`` for ``t > s``; one ``zeta`` of
+    the distance walk moves the rest along the direction of motion there, ``zeta u(s)``.  The
+    increments are independent (variance ``q^2 ds``, one per camera row's interval), so with
+    ``A_i = J_i' S_i s R`` (the weighted data rows of row ``i``, the frame's scale and
+    rotation) the heading's column for increment ``k`` is ``sum_{i>=k} A_i J (p_i - p_k)``:
+    suffix sums, O(N P).  The knots still absorb what they can of the walk -- the sandwich
+    says how much of it is left in the parameters, which a noise-only covariance (white
+    residuals, inflated by their autocorrelation) cannot.
+
+    Parameters
+    ----------
+    model
+        The joint model.
+    x
+        The fitted parameters.
+    row_weights
+        (2N,) the robust weights of the data residuals.
+    data_jacobian
+        (2N, P) the data rows of the stacked Jacobian (weights included).
+    """
+    log_model = model.log_model
+    q_heading = float(getattr(log_model, "odometry_heading_walk_rad_per_sqrt_s", 0.0))
+    q_distance = float(getattr(log_model, "odometry_distance_walk_m_per_sqrt_s", 0.0))
+    if q_heading <= 0 and q_distance <= 0:
+        return None
+    n = model.n_rows
+    evaluation = model.evaluate(x, derivatives=False)
+    params = evaluation.params
+    tau = evaluation.tau
+    p = params.scale * evaluation.state.p  # (N, 2) log frame, m
+    c, s = np.cos(params.rotation_rad), np.sin(params.rotation_rad)
+    rot = np.array([[c, -s], [s, c]])
+    weight = model.sqrt_weights * np.sqrt(np.minimum(row_weights[:n], row_weights[n:]))
+    # A_i (N, P, 2): d(data residual)/dx transposed, times the residual's weight, times R
+    rows = np.stack([data_jacobian[:n], data_jacobian[n:]], axis=2) * weight[:, None, None]
+    a = rows @ rot
+    interval = np.diff(np.concatenate([[0.0], tau]))
+    interval = np.clip(interval, 0.0, None)
+    total = np.zeros((len(x), len(x)))
+    trace = 0.0  # trace(Cov(e)): sum over increments of q^2 ds sum_{i>=k} |w_i delta p_i|^2
+    w2 = weight ** 2
+
+    def suffix(values: np.ndarray) -> np.ndarray:
+        return np.cumsum(values[::-1], axis=0)[::-1]
+
+    suffix_a = suffix(a)  # sum_{i>=k} A_i   (N, P, 2)
+    if q_heading > 0:
+        sw2, sw2p = suffix(w2), suffix(w2[:, None] * p)
+        sw2pp = suffix(w2 * np.sum(p ** 2, axis=1))
+        spread = sw2pp - 2.0 * np.sum(p * sw2p, axis=1) + np.sum(p ** 2, axis=1) * sw2
+        trace += float(np.sum(q_heading ** 2 * interval * spread))
+        perp = np.stack([-p[:, 1], p[:, 0]], axis=1)  # J p_i
+        suffix_ap = np.cumsum(np.einsum("ipj,ij->ip", a, perp)[::-1], axis=0)[::-1]
+        perp_k = perp  # J p_k
+        columns = suffix_ap - np.einsum("kpj,kj->kp", suffix_a, perp_k)  # (N, P)
+        scaled = columns * (q_heading * np.sqrt(interval))[:, None]
+        total += scaled.T @ scaled
+    if q_distance > 0:
+        step = np.gradient(p, axis=0)
+        length = np.hypot(step[:, 0], step[:, 1])
+        direction = np.where(length[:, None] > 0, step / np.where(length > 0, length, 1.0)[:, None],
+                             0.0)
+        columns = np.einsum("kpj,kj->kp", suffix_a, direction)
+        # the distance walk accrues with travel: no slip of a standing robot's wheels
+        moving = (length > 0).astype(float)
+        scaled = columns * (q_distance * np.sqrt(interval) * moving)[:, None]
+        total += scaled.T @ scaled
+        trace += float(np.sum(q_distance ** 2 * interval * moving * suffix(w2)))
+    return total, trace
 
 
 def model_residuals_xy(model: JointModel, x: np.ndarray) -> np.ndarray:
