@@ -18,10 +18,8 @@ import av
 
 from vass_base.atomic import atomic_path
 from vass_base.errors import InputError
+from vass_base.render_files import RENDER_TAG
 
-# The container comment that tags each chapter with its recording (JSON follows): vass checks
-# that chapters read together are of one render, in order and complete.
-RENDER_TAG = "vass render chapter "
 _GOPRO = re.compile(r"^(GOPR|GP|GH|GX)(\d{2})?(\d{4})\.MP4$", re.IGNORECASE)
 
 

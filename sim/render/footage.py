@@ -35,12 +35,12 @@ from sim.render.grid import FloorMap, GridScene, floor_map, render_grid_image
 from sim.render.led import LedModel
 from sim.render.prefetch import composed_frames
 from sim.render.robot_body import RobotBox
-from sim.render.sidecars import sidecar_paths
 from sim.render.timing import VideoClock
 from sim.render.truth import LedPath, frame_truth, read_truth
 from vass_base.atomic import atomic_path, ensure_writable_dir, write_json_atomic
 from vass_base.errors import InputError
 from vass_base.progress import progress_bar
+from vass_base.render_files import sidecar_paths
 
 #: The renderer's default clock offset (s; see :data:`sim.defaults.DEFAULT_CLOCK_OFFSET_S`).
 DEFAULT_CLOCK_OFFSET = DEFAULT_CLOCK_OFFSET_S
@@ -283,7 +283,7 @@ def render_run(run: str | Path, video: str | Path, camera: Camera,
 def remove_stale(names: dict[str, Path], keep: tuple[str, ...] = ()) -> None:
     """Remove this video's per-render files that this render does not write (an
     ``exposure.csv`` or ``truth_pose.csv`` of an earlier render of the same video): the names
-    are this video's (:func:`sim.render.sidecars.sidecar_paths`), so nothing else's goes."""
+    are this video's (:func:`vass_base.render_files.sidecar_paths`), so nothing else's goes."""
     for name in ("exposure.csv", "truth_pose.csv"):
         if name not in keep and names[name].is_file():
             names[name].unlink()

@@ -49,11 +49,11 @@ from sim.render.frames import FrameComposer, LightSource
 from sim.render.grid import FloorMap, floor_map, render_grid_image
 from sim.render.led import marker_light_model
 from sim.render.robot_body import RobotBox
-from sim.render.sidecars import sidecar_paths
 from sim.render.truth import LedPath, frame_truth, read_truth
 from vass_base.atomic import atomic_path, ensure_writable_dir, write_json_atomic
 from vass_base.errors import InputError
 from vass_base.marker_file import Light, MarkerSet, read_marker_file
+from vass_base.render_files import sidecar_paths
 
 TRUTH_PX_COLUMNS = ("frame", "t", "robot", "light", "u", "v", "visible", "robot_t", "led_x",
                     "led_y", "led_z")

@@ -13,10 +13,10 @@ import warnings
 
 import pytest
 
-from sim.render.sidecars import sidecar_paths
 from vass.cli.main import main
 from vass.tracking.frame_timing import resolve_timing
 from vass.video.sidecars import ForeignSidecarWarning, find_sidecar
+from vass_base.render_files import sidecar_paths
 
 QUICK = ["--scale", "4", "--duration", "0.4", "--quiet"]
 PLAIN = ("truth_px.csv", "camera.json", "grid.png", "render.json")

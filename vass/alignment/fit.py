@@ -27,6 +27,7 @@ from scipy.optimize import least_squares
 from vass.alignment.geometry import Similarity2D, fit_linear, fit_rigid_known_lever, rotate
 from vass.alignment.interpolation import LogTrajectory
 from vass.alignment.odometry_model import LogState, RigidLog, SkidSteerOdometry
+from vass.geometry import wrap_angle
 
 #: Huber's tuning constant (95 % asymptotic efficiency under Gaussian noise).
 HUBER_K = 1.345
@@ -415,7 +416,7 @@ class JointModel:
         ev = self.evaluate(x, derivatives=False)
         rows = self.heading_rows
         diff = self.camera_theta[rows] - (ev.params.rotation_rad + ev.state.theta[rows])
-        return self.heading_scale[rows] * ((diff + np.pi) % (2.0 * np.pi) - np.pi)
+        return self.heading_scale[rows] * wrap_angle(diff)
 
     def heading(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The measured-heading rows (see the class's parameters), in the data's units, and

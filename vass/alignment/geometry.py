@@ -13,23 +13,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from vass.geometry import rotate, rotation_matrices, weighted_rigid_fit, wrap_angle
 
-def rotation_matrices(angle: np.ndarray | float) -> np.ndarray:
-    """Rotation matrices for ``angle`` (rad): shape ``angle.shape + (2, 2)``."""
-    c, s = np.cos(angle), np.sin(angle)
-    return np.stack([np.stack([c, -s], axis=-1), np.stack([s, c], axis=-1)], axis=-2)
-
-
-def rotate(angle: np.ndarray | float, xy: np.ndarray) -> np.ndarray:
-    """Rotate points ``xy`` (..., 2) by ``angle`` (rad, scalar or one per point)."""
-    c, s = np.cos(angle), np.sin(angle)
-    x, y = xy[..., 0], xy[..., 1]
-    return np.stack([c * x - s * y, s * x + c * y], axis=-1)
-
-
-def wrap_angle(angle: np.ndarray | float) -> np.ndarray | float:
-    """Angle(s) wrapped to [-pi, pi)."""
-    return (np.asarray(angle) + np.pi) % (2.0 * np.pi) - np.pi
+__all__ = ["Similarity2D", "fit_linear", "fit_rigid_known_lever", "led_positions", "rotate",
+           "rotation_matrices", "wrap_angle"]
 
 
 @dataclass(frozen=True)
@@ -166,13 +153,5 @@ def fit_rigid_known_lever(camera_xy: np.ndarray, led_log: np.ndarray,
                           weights: np.ndarray | None = None) -> Similarity2D:
     """Weighted 2-D Procrustes (rotation and translation, unit scale) of ``led_log`` onto
     ``camera_xy`` -- the lever arm and scale already applied to ``led_log`` (metres)."""
-    c = np.asarray(camera_xy, dtype=float)
-    g = np.asarray(led_log, dtype=float)
-    w = np.ones(len(c)) if weights is None else np.asarray(weights, dtype=float)
-    gm = np.average(g, axis=0, weights=w)
-    cm = np.average(c, axis=0, weights=w)
-    gc, cc = g - gm, c - cm
-    cross = np.sum(w * (gc[:, 0] * cc[:, 1] - gc[:, 1] * cc[:, 0]))
-    dot = np.sum(w * (gc[:, 0] * cc[:, 0] + gc[:, 1] * cc[:, 1]))
-    phi = float(np.arctan2(cross, dot))
-    return Similarity2D(phi, cm - rotate(phi, gm), 1.0)
+    fit = weighted_rigid_fit(led_log, camera_xy, weights)
+    return Similarity2D(fit.angle, fit.translation, 1.0)

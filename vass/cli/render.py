@@ -4,7 +4,7 @@ Writes the video and, beside it, ``grid.png`` (the lit floor grid through the sa
 robot at its start), ``truth_px.csv`` (where the LED truly is in each frame), ``camera.json``
 (the true camera, ``calib.json`` schema) and ``render.json`` (clock offset, rate, frame count,
 bitrate, all options).  In a folder that already holds another video's render they are named by
-the video (``b.truth_px.csv``...: :mod:`sim.render.sidecars`).
+the video (``b.truth_px.csv``...: :mod:`vass_base.render_files`).
 """
 
 from __future__ import annotations
@@ -268,9 +268,9 @@ def run(args: argparse.Namespace) -> int:
 
 def _check_paths(args: argparse.Namespace) -> dict[str, Path]:
     """The video and the files beside it overwrite neither the run nor the camera given;
-    returns where the files beside it go (:func:`sim.render.sidecars.sidecar_paths`)."""
-    from sim.render.sidecars import sidecar_paths
+    returns where the files beside it go (:func:`vass_base.render_files.sidecar_paths`)."""
     from vass_base.paths import check_outputs
+    from vass_base.render_files import sidecar_paths
 
     run = Path(args.run)
     video = Path(args.output)

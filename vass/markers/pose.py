@@ -22,6 +22,8 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from vass.geometry import weighted_rigid_fit, wrap_angle
+
 #: Heading flags of :func:`pose_track`.
 HEADING_OK = "ok"
 HEADING_PREDICTED = "predicted"
@@ -74,19 +76,11 @@ def rigid_pose(body_xy: np.ndarray, measured_xy: np.ndarray, sigma: np.ndarray) 
     Pose
         With the propagated uncertainty (see the module's docstring).
     """
-    b = np.asarray(body_xy, dtype=float)
-    p = np.asarray(measured_xy, dtype=float)
     w = 1.0 / np.asarray(sigma, dtype=float) ** 2
-    b_mean = (w[:, None] * b).sum(axis=0) / w.sum()
-    p_mean = (w[:, None] * p).sum(axis=0) / w.sum()
-    bc, pc = b - b_mean, p - p_mean
-    cross = np.sum(w * (bc[:, 0] * pc[:, 1] - bc[:, 1] * pc[:, 0]))
-    dot = np.sum(w * (bc[:, 0] * pc[:, 0] + bc[:, 1] * pc[:, 1]))
-    theta = float(np.arctan2(cross, dot))
-    rot = _rotation(theta)
-    t = p_mean - rot @ b_mean
-    var_theta = 1.0 / np.sum(w * np.sum(bc ** 2, axis=1))
-    lever = np.array([[0.0, -1.0], [1.0, 0.0]]) @ rot @ b_mean
+    fit = weighted_rigid_fit(body_xy, measured_xy, w)
+    theta, t = fit.angle, fit.translation
+    var_theta = 1.0 / np.sum(w * np.sum(fit.source_centred ** 2, axis=1))
+    lever = np.array([[0.0, -1.0], [1.0, 0.0]]) @ _rotation(theta) @ fit.source_mean
     var_t = 1.0 / w.sum() + var_theta * lever ** 2
     return Pose(float(t[0]), float(t[1]), theta, float(np.sqrt(var_t[0])),
                 float(np.sqrt(var_t[1])), float(np.sqrt(var_theta)))
@@ -209,7 +203,7 @@ def _nearest_turn(theta: float, reference: float) -> float:
 
 
 def _wrap(angle: float) -> float:
-    return float((angle + np.pi) % (2.0 * np.pi) - np.pi)
+    return float(wrap_angle(angle))
 
 
 def _rotation(theta: float) -> np.ndarray:

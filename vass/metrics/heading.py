@@ -6,16 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-
-def wrap_angle(angle: np.ndarray) -> np.ndarray:
-    """Angles (rad) wrapped into [-pi, pi).
-
-    Parameters
-    ----------
-    angle
-        Angles (rad), any shape.
-    """
-    return (np.asarray(angle, dtype=float) + np.pi) % (2.0 * np.pi) - np.pi
+from vass.geometry import wrap_angle
 
 
 def heading_offset(reference: np.ndarray, measured: np.ndarray) -> float:

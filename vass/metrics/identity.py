@@ -16,9 +16,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-
-def _wrap(angle: np.ndarray) -> np.ndarray:
-    return (np.asarray(angle, dtype=float) + np.pi) % (2 * np.pi) - np.pi
+from vass.geometry import rotate, weighted_rigid_fit, wrap_angle
 
 
 def truth_in_track_frame(track: pd.DataFrame, truth: pd.DataFrame,
@@ -30,19 +28,18 @@ def truth_in_track_frame(track: pd.DataFrame, truth: pd.DataFrame,
     x axis along either grid line; the truth is in the simulator's world frame.  The two differ
     by a rotation and a translation only (no scale, no time shift).
     """
-    from vass.alignment.geometry import fit_rigid_known_lever
-
     names = names or {}
     pairs = []
     for robot, rows in track[track["flag"] == "ok"].groupby("robot", sort=False):
         own = truth[truth["robot"] == names.get(robot, robot)]
         pairs.append(rows.merge(own, on="frame", suffixes=("", "_true")))
     merged = pd.concat(pairs, ignore_index=True)
-    frame = fit_rigid_known_lever(merged[["x", "y"]].to_numpy(dtype=float),
-                                  merged[["x_true", "y_true"]].to_numpy(dtype=float))
+    frame = weighted_rigid_fit(merged[["x_true", "y_true"]].to_numpy(dtype=float),
+                               merged[["x", "y"]].to_numpy(dtype=float))
     moved = truth.copy()
-    moved[["x", "y"]] = frame.apply(truth[["x", "y"]].to_numpy(dtype=float))
-    moved["theta"] = frame.apply_heading(truth["theta"].to_numpy(dtype=float))
+    moved[["x", "y"]] = frame.translation + rotate(frame.angle,
+                                                   truth[["x", "y"]].to_numpy(dtype=float))
+    moved["theta"] = truth["theta"].to_numpy(dtype=float) + frame.angle
     return moved
 
 
@@ -76,7 +73,7 @@ def pose_errors(track: pd.DataFrame, truth: pd.DataFrame,
         ok = merged[merged["flag"] == "ok"]
         measured = ok[ok["heading_flag"].isin(("ok", "swap_repaired"))]
         position = np.hypot(ok["x"] - ok["x_true"], ok["y"] - ok["y_true"])
-        heading = _wrap(measured["theta"] - measured["theta_true"])
+        heading = wrap_angle(measured["theta"] - measured["theta_true"])
         out[str(robot)] = {
             "frames": int(len(ok)), "heading_frames": int(len(measured)),
             "position_rms_m": _rms(position), "position_max_m": _max(position),

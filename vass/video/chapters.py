@@ -23,9 +23,9 @@ from pathlib import Path
 
 import av
 
-from sim.render.chapters import RENDER_TAG
 from vass.video.source import DecodeStop, LumaFrame, VideoInfo, VideoSource
 from vass_base.errors import InputError
+from vass_base.render_files import RENDER_TAG
 
 # Chapters of one GoPro recording are consecutive: the next starts where the last ended, to
 # a frame or so of rounding; a file of another recording is minutes to days apart.

@@ -1,6 +1,6 @@
 """The renderer's files beside a video, taken only when they are that video's.
 
-Several renders can share a folder (:mod:`sim.render.sidecars`): the first one's files have the
+Several renders can share a folder (:mod:`vass_base.render_files`): the first one's files have the
 plain names (``exposure.csv``, ``grid.png``...), each later one's are named by its video
 (``b.exposure.csv``).  For a video ``b.mp4`` a sidecar ``NAME`` is, in order:
 
@@ -17,8 +17,8 @@ from __future__ import annotations
 import warnings
 from pathlib import Path
 
-from sim.render.sidecars import RECORD, read_record, record_videos, stem_names
 from vass_base.errors import VassWarning
+from vass_base.render_files import RECORD, read_record, record_videos, stem_names
 
 
 class ForeignSidecarWarning(VassWarning):

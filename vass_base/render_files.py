@@ -11,6 +11,9 @@ already holds another video's render (its ``render.json`` names another video), 
 one of those names that no ``render.json`` vouches for, names its files by its video:
 ``b.mp4`` writes ``b.truth_px.csv``, ``b.camera.json``, ``b.render.json``...  A render thus never
 overwrites another render's files, and a re-render removes its own stale ``exposure.csv``.
+
+The renderer writes these files and the tracker reads them, so the rules live in the base
+package (standard library only), as the marker file's reader does.
 """
 
 from __future__ import annotations
@@ -19,6 +22,9 @@ import json
 from pathlib import Path
 
 RECORD = "render.json"
+#: The container comment that tags each chapter of a render with its recording (JSON follows):
+#: vass checks that chapters read together are of one render, in order and complete.
+RENDER_TAG = "vass render chapter "
 SIDECARS = ("truth_px.csv", "truth_pose.csv", "camera.json", "grid.png", "exposure.csv",
             "marker.json", RECORD)
 
