@@ -2,7 +2,7 @@
 
 One named value for every default that means "the LED's plane": the simulator's LED, the
 tracker's marker plane, the renderer's aim point, and the plane on which a calibration reports
-its predicted position error.  DESIGN section 7: the LED rides about 0.3 m above the floor, and
+its predicted position error.  docs/design.md: the LED rides about 0.3 m above the floor, and
 rays must be intersected with that plane (a floor homography alone is ~11 % wrong in scale).
 """
 

@@ -1,4 +1,4 @@
-"""The result of a run: the robot's log, the truth, and the run's metadata (DESIGN §4)."""
+"""The result of a run: the robot's log, the truth, and the run's metadata (docs/design.md)."""
 
 from __future__ import annotations
 

@@ -4,7 +4,7 @@ A scene is what ``vass simulate --scene NAME -o DIR`` writes (the scene folder):
 
     DIR/scene.json     kind "vass-scene", the robots (name, run folder, controller, seed,
                        reference, start pose), the closest approach found in the truth
-    DIR/marker.json    every robot's lights in its body frame (DESIGN section 4)
+    DIR/marker.json    every robot's lights in its body frame (docs/design.md, "Files")
     DIR/alpha/, ...    ordinary run folders (log.csv, truth.csv, meta.json), one per robot
 
 ``two-robots``: alpha runs HOST on the paper's scenario (circle of 1 m about the origin,

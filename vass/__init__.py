@@ -1,7 +1,7 @@
 """VASS: video to trajectory to comparison.
 
 Frame source, LED detection, tracking, action shots, log readers, alignment, metrics, figures,
-reports, campaigns and the command line.  The contract's entry points (DESIGN section 5):
+reports, campaigns and the command line.  The contract's entry points (docs/design.md):
 
 - :func:`vass.calibrate` -- the lit floor grid (image or video) to a :class:`calib.Calibration`;
 - :func:`vass.track` -- a video and a calibration to the ``track.csv`` DataFrame;

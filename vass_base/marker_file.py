@@ -1,4 +1,4 @@
-"""``marker.json`` (DESIGN section 4): each robot and its lights in the robot's body frame.
+"""``marker.json`` (docs/design.md, "Files"): each robot and its lights in the robot's body frame.
 
     {"robots": [{"name": "alpha",
                  "lights": [{"colour": "red", "x": 0.12, "y": 0.0, "z": 0.30},

@@ -6,7 +6,7 @@ figure when both have the same name.  :func:`check_outputs` compares the real pa
 links and ``..`` resolved, hard links by inode) of every input and output a command names.
 
 Names that become paths (a robot's in ``marker.json``, a run's in a campaign, ``NAME=`` in
-``vass align TRACK NAME=LOG``) all keep one rule, :func:`check_name` (DESIGN section 3: ASCII
+``vass align TRACK NAME=LOG``) all keep one rule, :func:`check_name` (docs/design.md: ASCII
 letters, digits, ``-``, ``_`` and ``.``, not first); :func:`check_inside` proves that an output
 built from such a name, symbolic links resolved, stays inside its folder.
 """

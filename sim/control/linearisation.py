@@ -1,4 +1,4 @@
-"""Feedback linearisation with the full 2x2 input matrix (DESIGN §6).
+"""Feedback linearisation with the full 2x2 input matrix (docs/simulator.md).
 
 Eq. (20) gives, for the controlled point P = C + d e^(i theta) (complex notation z = x + i y),
 

@@ -2,7 +2,7 @@
 
 The nominal set is the paper's eq. (30), itself a rounded identified Pioneer 3-DX set (Martins et
 al.: 0.2604, 0.2509, -0.000499, 0.9965, 0.00263, 1.0768).  The paper does not give ``d``; 0.15 m
-is our choice in the usual 0.10-0.20 m range (DESIGN §6), kept away from zero because the input
+is our choice in the usual 0.10-0.20 m range (docs/simulator.md), kept away from zero: the input
 matrix has determinant d / (c1 c2).
 """
 

@@ -2,7 +2,7 @@
 
 The packets are copied (no re-encoding) into a new file whenever the current one has reached
 ``chapter_size`` bytes and a keyframe comes, so every chapter starts decodable; each chapter's
-timestamps start at zero, as a GoPro's do.  Names follow GoPro's convention (DESIGN §8):
+timestamps start at zero, as a GoPro's do.  Names follow GoPro's convention (docs/recordings.md):
 ``GOPR0001.MP4, GP010001.MP4, ...`` for the HERO5 family, ``GH010001.MP4, GH020001.MP4, ...``
 from HERO6 on (``GX`` for HEVC).
 """

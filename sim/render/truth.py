@@ -1,6 +1,6 @@
 """The run's true LED path, and where the camera sees it in each frame.
 
-``truth.csv`` (DESIGN §4) gives ``t`` (robot clock, 1 kHz), the pose ``x, y, theta`` and the LED's
+``truth.csv`` (docs/design.md): ``t`` (robot clock, 1 kHz), the pose ``x, y, theta``, the LED's
 position ``led_x, led_y, led_z`` in the floor frame.  Between samples the path is interpolated
 linearly (at 1 kHz and < 0.7 m/s that is within 0.1 um of the simulated curve); before the first
 sample and after the last the robot stands still, as it does before a run starts and after it

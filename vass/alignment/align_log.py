@@ -67,7 +67,7 @@ REPORT_ENTRIES = ("alignment.json", "aligned.csv", "camera.tum", "log_aligned.tu
 
 @dataclass(frozen=True)
 class AlignmentResult:
-    """What :func:`align` found.  Attribute names follow ``alignment.json`` (DESIGN section 4).
+    """What :func:`align` found.  Attribute names follow ``alignment.json`` (docs/design.md).
 
     Parameters
     ----------

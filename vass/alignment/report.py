@@ -23,7 +23,7 @@ SCHEMA_VERSION = 1
 def alignment_report(metrics: AlignmentMetrics, fit: JointFit, best: JointFit,
                      log_model: RigidLog | SkidSteerOdometry, fit_opts: JointFitOptions,
                      opts: AlignOptions, selection: dict[str, float]) -> dict[str, Any]:
-    """The fields of ``alignment.json`` that the fit and the metrics give (DESIGN section 4);
+    """The fields of ``alignment.json`` that the fit and the metrics give (docs/design.md, "Files");
     the search, the uncertainty summary, the reliability and the inputs are added by
     :func:`vass.alignment.align_log.align_steps`."""
     uncertainty = fit.sigma
@@ -89,7 +89,7 @@ def alignment_report(metrics: AlignmentMetrics, fit: JointFit, best: JointFit,
 
 def _heading_fields(metrics: AlignmentMetrics) -> dict[str, Any]:
     """With a track that measures the heading: the constant angle between the log's heading and
-    the camera's, and the odometry's heading error over time and at the end (DESIGN section 4);
+    the camera's, and the odometry's heading error over time and at the end (docs/design.md);
     nothing otherwise."""
     heading = metrics.heading
     if heading is None:

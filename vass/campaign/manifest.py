@@ -1,6 +1,6 @@
 """``CAMPAIGN.csv``: one row per run, checked whole before any work starts.
 
-Columns (DESIGN section 4): ``name, video, log, calibration`` and optional ``marker, topic,
+Columns (docs/design.md, "Files"): ``name, video, log, calibration`` and optional ``marker, topic,
 camera, marker_height, time_offset``; every other column is a label (controller, repetition,
 surface, ...).  Relative paths are taken from the folder of the campaign file, so a campaign
 folder can be moved (or mounted elsewhere on a cluster) as a whole.

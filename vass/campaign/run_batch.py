@@ -55,7 +55,7 @@ def batch(campaign: str | os.PathLike[str], output: str | os.PathLike[str],
     Parameters
     ----------
     campaign
-        The ``CAMPAIGN.csv`` (DESIGN section 4): ``name, video, log, calibration``, optional
+        The ``CAMPAIGN.csv`` (docs/design.md, "Files"): ``name, video, log, calibration``, optional
         ``marker, topic, camera, marker_height, time_offset``, any other column a label.
     output
         The campaign's output folder (created if needed).

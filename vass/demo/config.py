@@ -4,7 +4,7 @@ Every number here is a property of the *synthetic lab*, chosen once and recorded
 not tuned to a result:
 
 - the LED is mounted on the top plate 10 cm behind and 4 cm left of the controlled point (so the
-  lever arm the alignment recovers is not zero), 0.30 m above the floor (DESIGN section 7);
+  lever arm the alignment recovers is not zero), 0.30 m above the floor (docs/design.md);
 - each run's camera clock starts at a different, non-round time before the robot's (so the
   clock offset is found, not known), the renderer's default 2.3174 s for the first;
 - the camera height the user "measured with a tape" is the true height plus 4 mm (the 1 cm

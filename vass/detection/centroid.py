@@ -1,7 +1,7 @@
 """Sub-pixel centre of a light spot from background-subtracted intensities.
 
 Two estimators of the same quantity, the centre of the light (the mid-exposure position of a
-motion-blurred LED, DESIGN §7):
+motion-blurred LED, docs/design.md, "Conventions"):
 
 - :func:`weighted_centroid` — the light-weighted mean of the pixel centres of the spot's core: the
   spot's pixels in linear light (:mod:`vass.detection.transfer`) minus the local background and

@@ -1,4 +1,4 @@
-"""``track.csv`` (DESIGN section 4), both ways: :func:`write_track_csv` and its description
+"""``track.csv`` (docs/design.md, "Files"), both ways: :func:`write_track_csv` and its description
 ``track.json`` (:func:`write_track_sidecar`) as ``vass track`` writes them, and
 :func:`read_track` as ``vass align`` reads them (checked: columns, times, partial results,
 a robot log given in its place)."""
@@ -272,7 +272,7 @@ def write_track_csv(table: pd.DataFrame, path: str | os.PathLike[str]) -> Path:
 
 def lights_path(track_path: str | os.PathLike[str]) -> Path:
     """Where a marker track's per-light detections go: ``track.csv`` -> ``lights.csv`` beside
-    it (DESIGN section 4), any other ``NAME.csv`` -> ``NAME.lights.csv`` (two tracks in one
+    it (docs/design.md, "Files"), any other ``NAME.csv`` -> ``NAME.lights.csv`` (two tracks in one
     folder keep their own).
 
     Parameters

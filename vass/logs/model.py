@@ -15,7 +15,7 @@ import pandas as pd
 #: arm and is strongly recommended; a log without it can still be aligned (see the alignment docs).
 REQUIRED_COLUMNS = ("t", "x", "y")
 
-#: The contract's log.csv columns (DESIGN section 4), plus the simulator's ``phase``.
+#: The contract's log.csv columns (docs/design.md, "Files"), plus the simulator's ``phase``.
 KNOWN_COLUMNS = ("t", "x", "y", "theta", "v", "omega", "v_r", "omega_r", "x_r", "y_r", "phase")
 
 

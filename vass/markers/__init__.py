@@ -1,6 +1,7 @@
-"""Multi-light markers: the marker file (each robot and its lights) and a robot's pose from its
-lights.  The foundation of pose and several-robot tracking (issue 13); the tracker, the
-renderer and the alignment do not use it yet."""
+"""Multi-light markers: the marker file (each robot and its lights), a robot's pose from its
+lights (the one weighted rigid fit of :mod:`vass.geometry`, with propagated sigmas), and the
+check of the lights' measured spacing against the file's.  Used by the marker tracker
+(:mod:`vass.tracking`), the renderer's scenes and the alignment with heading."""
 
 from vass.markers.marker_file import (
     COLOURS,

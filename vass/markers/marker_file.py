@@ -1,4 +1,4 @@
-"""``marker.json`` (DESIGN section 4): the reader lives in :mod:`vass_base.marker_file`.
+"""``marker.json`` (docs/design.md, "Files"): the reader lives in :mod:`vass_base.marker_file`.
 
 The parser is pure standard library, and both the tracker (``vass``) and the renderer (``sim``,
 which may not import ``vass``) read marker files, so it sits in the shared base package; this

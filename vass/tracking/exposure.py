@@ -1,6 +1,6 @@
 """Rows whose exposure was cut short: the LED hidden for part of it (an occlusion's edges).
 
-A row's time is mid-exposure (DESIGN §7), and the centroid of a motion-blurred spot is the
+A row's time is mid-exposure (docs/design.md), and the centroid of a motion-blurred spot is the
 position at that time only if the LED shone for the whole exposure.  Where an occlusion starts
 or ends inside a frame's exposure, the spot is the visible part of the streak, and its centre
 is off along the motion by up to half the blur (several pixels at 0.25 m/s with a 360-degree

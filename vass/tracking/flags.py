@@ -1,4 +1,4 @@
-"""The ``flag`` column of ``track.csv`` (DESIGN §4).
+"""The ``flag`` column of ``track.csv`` (docs/design.md, "Files").
 
 - ``ok`` — the LED was found where the motion model expects it, alone: its centre is a
   measurement.

@@ -224,7 +224,7 @@ def track(video_path: str | Path, calibration: Calibration | str | Path, *,
     Returns
     -------
     DataFrame
-        The columns of ``track.csv`` (DESIGN §4: ``frame, t, u, v, x, y, flag, sigma_x,
+        The columns of ``track.csv`` (docs/design.md: ``frame, t, u, v, x, y, flag, sigma_x,
         sigma_y``) and extra ones (``frame_time``, ``sigma_u``, ``sigma_v``, ``flux``, ``peak``,
         ``area``, ``saturated``, ``radius``, ``background``, ``threshold``); ``attrs["summary"]``
         holds counts and settings.
@@ -325,7 +325,7 @@ def track_robots(video_path: str | Path, calibration: Calibration | str | Path,
     Returns
     -------
     track : DataFrame
-        ``track.csv`` with a marker file (DESIGN section 4): one row per frame per robot,
+        ``track.csv`` with a marker file (docs/design.md, "Files"): one row per frame per robot,
         ``frame, t, u, v, x, y, flag, sigma_x, sigma_y, robot, theta, sigma_theta,
         heading_flag`` (``x, y`` the robot's reference point, ``theta`` its heading, rad);
         ``attrs["summary"]`` holds counts and settings.

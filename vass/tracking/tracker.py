@@ -58,7 +58,7 @@ class TrackerConfig:
     ----------
     max_speed
         Fastest the LED can move over the floor (m/s).  A P3-AT is limited to 0.7 m/s and
-        360 deg/s (DESIGN §6); an LED 0.3 m from the turning centre at 360 deg/s moves at
+        360 deg/s (docs/simulator.md); an LED 0.3 m from the turning centre at 360 deg/s moves at
         1.9 m/s, hence 2.5 m/s.
     accel_sigma
         Standard deviation of the LED's acceleration between frames (m/s^2) in the motion model.
