@@ -465,12 +465,14 @@ def _summary_line(table, output: str) -> str:
         return _marker_summary_line(table, output)
     flags = table.attrs.get("summary", {}).get("flags", {})
     ok = table["flag"] == "ok"
-    noise = float(np.nanmedian(np.hypot(table.loc[ok, "sigma_x"], table.loc[ok, "sigma_y"]))
-                  ) * 1000 if ok.any() else float("nan")
+    sigmas = np.hypot(table.loc[ok, "sigma_x"], table.loc[ok, "sigma_y"]).to_numpy(dtype=float)
+    sigmas = sigmas[np.isfinite(sigmas)]
+    noise = (f"; median position sigma {float(np.median(sigmas)) * 1000:.2f} mm"
+             if sigmas.size else "")
     return (f"vass track: {len(table)} frames -> {output}: "
             + ", ".join(f"{flags.get(k, 0)} {k}" for k in ("ok", "missing", "ambiguous",
                                                             "interpolated") if flags.get(k))
-            + f"; median position sigma {noise:.2f} mm")
+            + noise)
 
 
 def _marker_summary_line(table, output: str) -> str:
@@ -480,10 +482,14 @@ def _marker_summary_line(table, output: str) -> str:
     for robot, rows in table.groupby("robot", sort=False):
         ok = rows["flag"] == "ok"
         heading = rows["heading_flag"] == "ok"
-        sigma = float(np.nanmedian(rows.loc[heading, "sigma_theta"])) * 1e3 \
-            if heading.any() else float("nan")
-        parts.append(f"{robot} {int(ok.sum())} ok, heading measured in {int(heading.sum())} "
-                     f"(median sigma {sigma:.2f} mrad)")
+        sigmas = rows.loc[heading, "sigma_theta"].to_numpy(dtype=float)
+        sigmas = sigmas[np.isfinite(sigmas)]
+        if sigmas.size:  # a one-light robot has no heading: say so, not "nan mrad"
+            said = (f"heading measured in {int(heading.sum())} (median sigma "
+                    f"{float(np.median(sigmas)) * 1e3:.2f} mrad)")
+        else:
+            said = "no heading measured"
+        parts.append(f"{robot} {int(ok.sum())} ok, {said}")
     frames = table["frame"].nunique()
     return f"vass track: {frames} frames -> {output}: " + "; ".join(parts)
 
