@@ -30,14 +30,26 @@ from sim.defaults import DEFAULT_CLOCK_OFFSET_S
 from sim.render.dark_room import DarkRoom, render_background
 from sim.render.encoder import EncoderSettings, H264Writer, open_h264
 from sim.render.exposure import ExposureSchedule
-from sim.render.frames import FrameComposer, LedEvents
+from sim.render.frames import FrameComposer, LedEvents, LightSource
 from sim.render.grid import FloorMap, GridScene, floor_map, render_grid_image
-from sim.render.led import LedModel
+from sim.render.led import LedModel, unclipped
 from sim.render.prefetch import composed_frames
+from sim.render.realism import (
+    ExtraLight,
+    LumaProcessor,
+    Realism,
+    extra_lights,
+    floor_homography,
+    frame_cameras,
+    lights_truth,
+    motion_record,
+    motion_table,
+    moving_frame_truth,
+)
 from sim.render.robot_body import RobotBox
 from sim.render.sidecars import sidecar_paths
 from sim.render.timing import VideoClock
-from sim.render.truth import LedPath, frame_truth, read_truth
+from sim.render.truth import LedPath, read_truth
 from vass_base.atomic import atomic_path, ensure_writable_dir, write_json_atomic
 from vass_base.errors import InputError
 from vass_base.progress import progress_bar
@@ -66,6 +78,14 @@ class RenderOptions:
         Seed of the sensor noise (the floor's texture has ``floor.seed``).
     exposure
         A changing (or fixed) exposure (:mod:`sim.render.exposure`); None: the camera's.
+    realism
+        Real footage's effects (:mod:`sim.render.realism`): companion and static lights, a
+        glossy floor, camera motion, in-camera processing; all off by default.
+    led_peak
+        When given, every marker light's strongest channel peaks at this value (still, at 3 m;
+        fraction of saturation; :func:`sim.render.led.unclipped`): below ~0.7 the core is not
+        clipped and keeps the light's colour.  None: ``led.brightness`` (and a coloured marker
+        light's weakest channel saturating, :func:`sim.render.led.marker_light_model`).
     """
 
     clock: VideoClock = field(default_factory=lambda: VideoClock(offset=DEFAULT_CLOCK_OFFSET))
@@ -77,6 +97,12 @@ class RenderOptions:
     duration: float | None = None
     seed: int = 0
     exposure: ExposureSchedule | None = None
+    realism: Realism = field(default_factory=Realism)
+    led_peak: float | None = None
+
+    def run_led(self) -> LedModel:
+        """The optics of a run's single LED (``led`` with ``led_peak`` applied)."""
+        return self.led if self.led_peak is None else unclipped(self.led, self.led_peak)
 
     def frame_exposures(self, camera: Camera, frames: int) -> np.ndarray:
         """Each frame's exposure (s), at most one frame period."""
@@ -146,7 +172,9 @@ def truth_table(camera: Camera, path: LedPath, options: RenderOptions,
                 frames: int) -> pd.DataFrame:
     """``truth_px.csv``'s rows for frames 0..frames-1."""
     exposures = None if options.exposure is None else options.frame_exposures(camera, frames)
-    table = frame_truth(camera, path, options.clock, np.arange(frames), exposures=exposures)
+    cameras = moving_cameras(camera, options, frames)[0]
+    table = moving_frame_truth(cameras, path, options.clock, np.arange(frames),
+                               exposures=exposures)
     robot_t = options.clock.to_robot(table["t"].to_numpy())
     hidden = options.events.hidden(robot_t)
     led = path.led_at(robot_t)
@@ -154,6 +182,76 @@ def truth_table(camera: Camera, path: LedPath, options: RenderOptions,
     table["robot_t"] = robot_t
     table["led_x"], table["led_y"], table["led_z"] = led[:, 0], led[:, 1], led[:, 2]
     return table
+
+
+def moving_cameras(camera: Camera, options: RenderOptions, frames: int
+                   ) -> tuple[list[Camera], np.ndarray, np.ndarray]:
+    """Each frame's camera (the same object for frames that share a pose), rotation vector
+    (rad) and shift (m) (:func:`sim.render.realism.frame_cameras`)."""
+    index = np.arange(frames)
+    return frame_cameras(camera, options.realism.motion, index,
+                         options.clock.frame_time(index))
+
+
+def composer_hooks(camera: Camera, options: RenderOptions, frames: int) -> dict[str, Any]:
+    """The :class:`sim.render.frames.FrameComposer` keywords of the camera's motion and the
+    in-camera processing (none when off: the composer then works as it always did)."""
+    hooks: dict[str, Any] = {}
+    motion = options.realism.motion
+    if motion is not None and motion.moves:
+        cameras = moving_cameras(camera, options, frames)[0]
+        hooks["camera_of"] = lambda n: cameras[min(n, len(cameras) - 1)]
+        hooks["background_of"] = lambda moved: floor_homography(camera, moved)
+    processing = options.realism.processing
+    if processing is not None and processing.active:
+        hooks["post"] = LumaProcessor(processing)
+    return hooks
+
+
+def realism_sidecars(camera: Camera, options: RenderOptions, frames: int,
+                     extras: list[ExtraLight], names: dict[str, Path],
+                     floor_scene: GridScene) -> dict[str, Any]:
+    """Write ``truth_lights.csv`` (extra lights), ``camera_motion.csv`` and ``grid_end.png``
+    (a moving camera) and return ``render.json``'s ``realism`` record."""
+    record: dict[str, Any] = {}
+    cameras, rot, shift = moving_cameras(camera, options, frames)
+    index = np.arange(frames)
+    if extras:
+        exposures = None if options.exposure is None else options.frame_exposures(camera,
+                                                                                  frames)
+        table = lights_truth(extras, cameras, options.clock, index, exposures,
+                             camera.intrinsics.exposure_time)
+        with atomic_path(names["truth_lights.csv"]) as tmp:
+            table.to_csv(tmp, index=False, float_format="%.12g")
+        record["lights"] = [{"light": e.name, "kind": e.kind, "robot": e.robot,
+                             "colour": list(e.source.model.colour),
+                             "brightness": e.source.model.brightness,
+                             "diameter_m": e.source.model.diameter} for e in extras]
+        record["truth_lights"] = names["truth_lights.csv"].name
+    motion = options.realism.motion
+    if motion is not None and motion.moves:
+        times = options.clock.frame_time(index)
+        table = motion_table(camera, cameras, rot, shift, index, times)
+        with atomic_path(names["camera_motion.csv"]) as tmp:
+            table.to_csv(tmp, index=False, float_format="%.12g")
+        record["camera_motion"] = motion_record(motion, table)
+        record["camera_motion"]["per_frame"] = names["camera_motion.csv"].name
+        last = cameras[-1]
+        grid = render_grid_image(last, floor_scene, floor_map(last, options.floor))
+        with atomic_path(names["grid_end.png"]) as tmp:
+            if not cv2.imwrite(str(tmp), cv2.cvtColor(grid, cv2.COLOR_RGB2BGR)):
+                raise InputError(f"cannot write {str(names['grid_end.png'])!r}")
+        record["camera_motion"]["grid_end"] = names["grid_end.png"].name
+    return record
+
+
+REALISM_SIDECARS = ("truth_lights.csv", "camera_motion.csv", "grid_end.png")
+
+
+def realism_keep(record: dict[str, Any]) -> tuple[str, ...]:
+    """The realism files a render wrote (kept by :func:`remove_stale`)."""
+    return (("truth_lights.csv",) if "lights" in record else ()) + (
+        ("camera_motion.csv", "grid_end.png") if "camera_motion" in record else ())
 
 
 def render_video(path: LedPath, camera: Camera, video: str | Path, options: RenderOptions,
@@ -185,8 +283,12 @@ def render_video(path: LedPath, camera: Camera, video: str | Path, options: Rend
                                    floor_pixels=floor)
     schedule = None if options.exposure is None else options.exposure.clipped(
         options.clock.period)
-    composer = FrameComposer(camera, background, options.room, options.led, path, options.clock,
-                             options.events, options.seed, exposure=schedule)
+    main = LightSource(path, options.run_led(), options.events)
+    extras = extra_lights(options.realism, [("", 0, main)], options.led, camera.intrinsics.fx)
+    composer = FrameComposer(camera, background, options.room, main.model, path, options.clock,
+                             options.events, options.seed, exposure=schedule,
+                             lights=(main, *(e.source for e in extras)) if extras else None,
+                             **composer_hooks(camera, options, frames))
     started = time.perf_counter()
     with open_h264(video, width, height, options.clock.fps, options.encoder) as writer:
         compose_and_encode(composer, writer, frames, progress=progress)
@@ -263,7 +365,13 @@ def render_run(run: str | Path, video: str | Path, camera: Camera,
                                        "exposure_s": options.frame_exposures(camera, frames)})
         with atomic_path(names["exposure.csv"]) as tmp:
             exposure_table.to_csv(tmp, index=False, float_format="%.12g")
-    remove_stale(names, keep=("exposure.csv",) if options.exposure is not None else ())
+    extras = extra_lights(options.realism, [("", 0, LightSource(path, options.run_led(),
+                                                                 options.events))],
+                          options.led, camera.intrinsics.fx)
+    realism = realism_sidecars(camera, options, frames, extras, names,
+                               grid_scene_for_run(path, options.floor))
+    remove_stale(names, keep=(("exposure.csv",) if options.exposure is not None else ())
+                 + realism_keep(realism))
     truth_px = names["truth_px.csv"]
     with atomic_path(truth_px) as tmp:
         table.to_csv(tmp, index=False, float_format="%.12g")
@@ -275,6 +383,8 @@ def render_run(run: str | Path, video: str | Path, camera: Camera,
         if not cv2.imwrite(str(tmp), cv2.cvtColor(grid, cv2.COLOR_RGB2BGR)):
             raise InputError(f"cannot write {str(grid_png)!r}")
     record = render_record(camera, options, result, path, run, video, extra)
+    if realism:
+        record["realism"] = realism
     render_json = write_json_atomic(record, names["render.json"])
     return replace(result, truth_px=truth_px, camera_json=camera_json, grid_png=grid_png,
                    render_json=render_json)
@@ -284,7 +394,7 @@ def remove_stale(names: dict[str, Path], keep: tuple[str, ...] = ()) -> None:
     """Remove this video's per-render files that this render does not write (an
     ``exposure.csv`` or ``truth_pose.csv`` of an earlier render of the same video): the names
     are this video's (:func:`sim.render.sidecars.sidecar_paths`), so nothing else's goes."""
-    for name in ("exposure.csv", "truth_pose.csv"):
+    for name in ("exposure.csv", "truth_pose.csv", *REALISM_SIDECARS):
         if name not in keep and names[name].is_file():
             names[name].unlink()
 
@@ -331,6 +441,10 @@ def render_record(camera: Camera, options: RenderOptions, result: RenderResult, 
         "options": _jsonable({"led": options.led, "room": options.room,
                               "events": options.events, "floor": options.floor,
                               "encoder": options.encoder, "duration": options.duration,
-                              "seed": options.seed, "exposure": options.exposure}),
+                              "seed": options.seed, "exposure": options.exposure,
+                              **({"realism": options.realism} if options.realism.active
+                                 else {}),
+                              **({"led_peak": options.led_peak}
+                                 if options.led_peak is not None else {})}),
         **({"command_line": _jsonable(extra)} if extra else {}),
     }

@@ -13,6 +13,7 @@ before it is read.  The result is a 4:2:0 Y'CbCr buffer of shape (1.5 H, W), the
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import cv2
@@ -42,11 +43,17 @@ class LedEvents:
         Intensity modulation ``1 - depth (1 - cos 2 pi f T) / 2`` (T video time): a PWM-dimmed
         or mains-fed LED flickers, and with a rolling shutter that shows as bands.  Off (depth 0)
         by default: a battery-fed LED is steady.
+    blink_period, blink_duty, blink_phase
+        Blinking (a status light): lit for the first ``blink_duty`` of every ``blink_period``
+        seconds of video time, shifted by ``blink_phase`` periods; period 0 (default): steady.
     """
 
     occlusions: tuple[tuple[float, float], ...] = ()
     flicker_hz: float = 0.0
     flicker_depth: float = 0.0
+    blink_period: float = 0.0
+    blink_duty: float = 0.5
+    blink_phase: float = 0.0
 
     def __post_init__(self) -> None:
         for interval in self.occlusions:
@@ -55,6 +62,8 @@ class LedEvents:
                                  "end > start (seconds of robot time)")
         if not 0 <= self.flicker_depth <= 1 or self.flicker_hz < 0:
             raise InputError("flicker depth must be in [0, 1] and its frequency >= 0 Hz")
+        if not (self.blink_period >= 0 and 0 < self.blink_duty <= 1):
+            raise InputError("blinking: period >= 0 s and 0 < duty <= 1 are required")
 
     def time_samples(self, robot_start: float, robot_end: float, exposure: float) -> int:
         """Time samples per exposure that resolve the flux's changes in ``[start, end]``: 16
@@ -65,6 +74,8 @@ class LedEvents:
         for start, end in self.occlusions:
             if robot_start <= start <= robot_end or robot_start <= end <= robot_end:
                 samples = max(samples, 128)
+        if self.blink_period > 0:
+            samples = max(samples, 64)
         return samples
 
     def hidden(self, robot_time: np.ndarray) -> np.ndarray:
@@ -81,6 +92,9 @@ class LedEvents:
         if self.flicker_depth > 0 and self.flicker_hz > 0:
             phase = 2 * np.pi * self.flicker_hz * np.asarray(video_time)
             factor = factor - self.flicker_depth * 0.5 * (1 - np.cos(phase))
+        if self.blink_period > 0:
+            cycle = np.mod(np.asarray(video_time) / self.blink_period + self.blink_phase, 1.0)
+            factor = np.where(cycle < self.blink_duty, factor, 0.0)
         return np.where(self.hidden(robot_time), 0.0, factor)
 
 
@@ -162,9 +176,21 @@ class FrameComposer:
     def __init__(self, camera: Camera, background: Background, room: DarkRoom, led: LedModel,
                  path: LedPath, clock: VideoClock, events: LedEvents, seed: int,
                  exposure: ExposureSchedule | None = None,
-                 lights: tuple[LightSource, ...] | None = None) -> None:
+                 lights: tuple[LightSource, ...] | None = None,
+                 camera_of: Callable[[int], Camera] | None = None,
+                 background_of: Callable[[Camera], np.ndarray] | None = None,
+                 post: Callable[[int, np.ndarray], None] | None = None) -> None:
         """``led``, ``path`` and ``events`` are the one LED of a run; ``lights``, when given,
-        are every light of a scene instead (``led``, ``path``, ``events`` then name the first)."""
+        are every light of a scene instead (``led``, ``path``, ``events`` then name the first).
+
+        ``camera_of`` gives frame n's camera when the camera moves (its lights are rendered
+        through it, and the background is warped by ``background_of(camera)``, the 3 x 3
+        homography from the nominal image to its); ``post`` processes frame n's finished Y'
+        plane in place (in-camera sharpening, noise reduction)."""
+        self.camera_of = camera_of
+        self.background_of = background_of
+        self.post = post
+        self._moved: tuple[tuple, _Static] | None = None
         self.lights = (LightSource(path, led, events),) if lights is None else tuple(lights)
         if not self.lights:
             raise InputError("a frame needs at least one light")
@@ -212,8 +238,10 @@ class FrameComposer:
         h = self.height
         rng = np.random.default_rng([self.seed, 2, frame])
         start = float(self.clock.frame_time(frame))
-        camera, gain = self.frame_camera(start)
+        camera, gain = self.frame_camera(start, frame)
         static = self._static(gain)
+        if self.camera_of is not None:
+            static = self._moved_static(static, gain, self.camera_of(frame))
         bg = static.background
         if self.room.noise:
             _noisy(bg.y, static.sy, self.bank_y.window(frame, rng), y_plane)
@@ -245,6 +273,18 @@ class FrameComposer:
                         p.light[..., None] * np.asarray(colour))
                 self._paint_patch(SpotPatch(u0=u0, v0=v0, light=light), bg, rng, y_plane,
                                   cb_plane, cr_plane, None)
+        if self.post is not None:
+            self.post(frame, y_plane)
+
+    def _moved_static(self, static: _Static, gain: float, moved: Camera) -> _Static:
+        """The static frame as the moved camera sees it (the last one kept)."""
+        if moved is self.camera or self.background_of is None:
+            return static
+        key = (round(float(gain), 9), id(moved))
+        if self._moved is None or self._moved[0] != key:
+            warped = warp_background(static.background, self.background_of(moved))
+            self._moved = (key, _Static.of(warped, self.room.noise))
+        return self._moved[1]
 
     def _light_patch(self, light: LightSource, camera: Camera, start: float, span: float,
                      gain: float) -> SpotPatch | None:
@@ -277,15 +317,16 @@ class FrameComposer:
             self._statics[key] = _Static.of(scaled, self.room.noise)
         return self._statics[key]
 
-    def frame_camera(self, start: float) -> tuple[Camera, float]:
-        """The camera with the exposure of the frame stamped ``start`` (s), and the LED's light
-        relative to the nominal exposure (charge is light x time)."""
+    def frame_camera(self, start: float, frame: int | None = None) -> tuple[Camera, float]:
+        """The camera with the exposure of the frame stamped ``start`` (s) (and frame
+        ``frame``'s pose when the camera moves), and the LED's light relative to the nominal
+        exposure (charge is light x time)."""
+        base = self.camera if self.camera_of is None or frame is None else self.camera_of(frame)
         if self.exposure is None:
-            return self.camera, 1.0
+            return base, 1.0
         nominal = self.camera.intrinsics.exposure_time
         exposure = float(self.exposure.at(start))
-        camera = Camera(replace(self.camera.intrinsics, exposure_time=exposure),
-                        self.camera.pose)
+        camera = Camera(replace(base.intrinsics, exposure_time=exposure), base.pose)
         return camera, (exposure / nominal if nominal > 0 else 1.0)
 
     def _paint_patch(self, patch: SpotPatch, background: Background,
@@ -310,6 +351,25 @@ class FrameComposer:
                 np.rint(subsample(cb[:2 * ch, :2 * cw])), 0, 255).astype(np.uint8)
             cr_plane[cv0:cv0 + ch, cu0:cu0 + cw] = np.clip(
                 np.rint(subsample(cr[:2 * ch, :2 * cw])), 0, 255).astype(np.uint8)
+
+
+def warp_background(background: Background, homography: np.ndarray) -> Background:
+    """The background seen through a camera whose image is ``homography`` (3 x 3, full-size
+    pixels) of the nominal one (the floor plane's map; edges replicated)."""
+    height, width = background.y.shape
+    to_half = np.array([[0.5, 0.0, -0.25], [0.0, 0.5, -0.25], [0.0, 0.0, 1.0]])
+    half = to_half @ homography @ np.linalg.inv(to_half)
+
+    def warp(plane: np.ndarray, h: np.ndarray) -> np.ndarray:
+        rows, cols = plane.shape[:2]
+        return cv2.warpPerspective(plane, h, (cols, rows), flags=cv2.INTER_LINEAR,
+                                   borderMode=cv2.BORDER_REPLICATE)
+
+    return Background(linear=warp(background.linear, homography),
+                      y=warp(background.y, homography), cb=warp(background.cb, half),
+                      cr=warp(background.cr, half), sigma_y=warp(background.sigma_y, homography),
+                      sigma_cb=warp(background.sigma_cb, half),
+                      sigma_cr=warp(background.sigma_cr, half))
 
 
 def _noisy(mean: np.ndarray, sigma_scaled: np.ndarray, unit: np.ndarray,

@@ -39,7 +39,7 @@ Model (linear light, fraction of the sensor's full well per pixel):
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.special import ndtr
@@ -67,6 +67,9 @@ class LedModel:
     flux_scale
         Flux relative to what ``brightness`` gives this diameter (4 for a ``large`` marker
         light: a bigger diffuser at the same surface brightness, :func:`marker_light_model`).
+    vignetting
+        Exponent p of the lens fall-off ``cos(field angle)^p`` on the light's flux (1: the
+        dark room's default, :class:`sim.render.dark_room.DarkRoom`).
     """
 
     diameter: float = 0.010
@@ -76,11 +79,12 @@ class LedModel:
     bloom_sigma: float = 6.0
     colour: tuple[float, float, float] = (1.0, 1.0, 1.0)
     flux_scale: float = 1.0
+    vignetting: float = 1.0
 
     def __post_init__(self) -> None:
         if not (self.diameter >= 0 and self.psf_sigma > 0 and self.brightness >= 0
                 and 0 <= self.bloom_fraction < 1 and self.bloom_sigma > 0
-                and self.flux_scale > 0):
+                and self.flux_scale > 0 and self.vignetting >= 0):
             raise InputError("LED model: diameter >= 0, psf_sigma > 0, brightness >= 0, "
                              "0 <= bloom_fraction < 1, bloom_sigma > 0 and flux_scale > 0 are "
                              "required")
@@ -104,7 +108,8 @@ LIGHT_SIZES: dict[str, tuple[float, float]] = {"small": (0.010, 1.0), "large": (
 
 
 def marker_light_model(colour: str | None = None, size: str | None = None,
-                       base: LedModel | None = None, focal_px: float = 1465.57) -> LedModel:
+                       base: LedModel | None = None, focal_px: float = 1465.57,
+                       peak: float | None = None) -> LedModel:
     """The optics of one light of a marker (``marker.json``'s ``colour`` or ``size``).
 
     Parameters
@@ -121,14 +126,16 @@ def marker_light_model(colour: str | None = None, size: str | None = None,
     focal_px
         The camera's focal length (px), at which the large light's flux is 4 x the small's
         (``brightness`` is a still peak, and a wider spot of the same peak holds more flux).
+    peak
+        When given, the light's *strongest* channel peaks at ``peak`` (still, at 3 m; fraction
+        of saturation) instead: below ~0.7 the core of a moving light is not clipped and keeps
+        the light's colour (a short exposure, :func:`unclipped`).
 
     Raises
     ------
     InputError
         An unknown colour or size.
     """
-    from dataclasses import replace
-
     base = base if base is not None else LedModel()
     model = base
     if colour is not None:
@@ -136,6 +143,8 @@ def marker_light_model(colour: str | None = None, size: str | None = None,
             raise InputError(f"light colour {colour!r} is not one of {', '.join(LIGHT_COLOURS)}")
         rgb = LIGHT_COLOURS[colour]
         model = replace(model, colour=rgb, brightness=base.brightness / min(rgb))
+    if peak is not None:
+        model = unclipped(model, peak)
     if size is not None:
         if size not in LIGHT_SIZES:
             raise InputError(f"light size {size!r} is not one of {', '.join(LIGHT_SIZES)}")
@@ -146,6 +155,15 @@ def marker_light_model(colour: str | None = None, size: str | None = None,
         spread = (model.spot_sigma(focal_px, at_3m) / large.spot_sigma(focal_px, at_3m)) ** 2
         model = replace(large, flux_scale=float(model.flux_scale * flux / small_flux * spread))
     return model
+
+
+def unclipped(model: LedModel, peak: float) -> LedModel:
+    """``model`` with its strongest channel peaking at ``peak`` (still, at 3 m on the axis;
+    fraction of saturation): the colour survives in the core when the sum of the light, its
+    bloom and the background stays below 1."""
+    if not peak > 0:
+        raise InputError(f"a light's peak must be positive (fraction of saturation), got {peak}")
+    return replace(model, brightness=peak / max(model.colour))
 
 
 def _pixel_gauss(edges: np.ndarray, centre: np.ndarray, sigma: np.ndarray) -> np.ndarray:
@@ -248,6 +266,8 @@ def led_patch(camera: Camera, led_at: Callable[[np.ndarray], np.ndarray], frame_
         distance = np.linalg.norm(rel, axis=-1)
         axis = camera.pose.rotation[2]
         cos_lens = (rel @ axis) / distance  # field angle: vignetting of the lens
+        if model.vignetting != 1.0:
+            cos_lens = cos_lens ** model.vignetting
         cos_led = np.clip(-rel[..., 2] / distance, 0.0, 1.0)  # emitter faces up (Lambertian)
         sigma = (model.spot_sigma(intr.fx, distance) if sigma_kind == "core"
                  else np.full(distance.shape, model.bloom_sigma))

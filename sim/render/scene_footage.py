@@ -40,17 +40,22 @@ from sim.render.footage import (
     RenderOptions,
     RenderResult,
     compose_and_encode,
+    composer_hooks,
     effective_camera,
     frame_count,
+    moving_cameras,
+    realism_keep,
+    realism_sidecars,
     remove_stale,
     render_record,
 )
 from sim.render.frames import FrameComposer, LightSource
 from sim.render.grid import FloorMap, floor_map, render_grid_image
 from sim.render.led import marker_light_model
+from sim.render.realism import extra_lights, moving_frame_truth
 from sim.render.robot_body import RobotBox
 from sim.render.sidecars import sidecar_paths
-from sim.render.truth import LedPath, frame_truth, read_truth
+from sim.render.truth import LedPath, read_truth
 from vass_base.atomic import atomic_path, ensure_writable_dir, write_json_atomic
 from vass_base.errors import InputError
 from vass_base.marker_file import Light, MarkerSet, read_marker_file
@@ -118,7 +123,7 @@ def scene_lights(markers: MarkerSet, paths: dict[str, LedPath], options: RenderO
     for robot in markers.robots:
         for index, light in enumerate(robot.lights):
             model = marker_light_model(light.colour, light.size, options.led,
-                                       focal_px=camera.intrinsics.fx)
+                                       focal_px=camera.intrinsics.fx, peak=options.led_peak)
             out.append((robot.name, index, LightSource(light_path(paths[robot.name], light),
                                                        model, options.events)))
     return out
@@ -129,9 +134,11 @@ def scene_truth(camera: Camera, lights: list[tuple[str, int, LightSource]],
     """``truth_px.csv`` (per frame per light) and ``truth_pose.csv`` (per frame per robot)."""
     exposures = None if options.exposure is None else options.frame_exposures(camera, frames)
     index = np.arange(frames)
+    cameras = moving_cameras(camera, options, frames)[0]
     tables = []
     for robot, k, source in lights:
-        table = frame_truth(camera, source.path, options.clock, index, exposures=exposures)
+        table = moving_frame_truth(cameras, source.path, options.clock, index,
+                                   exposures=exposures)
         robot_t = options.clock.to_robot(table["t"].to_numpy())
         led = source.path.led_at(robot_t)
         hidden = source.events.hidden(robot_t)
@@ -219,11 +226,12 @@ def render_scene(scene: str | Path, video: str | Path, camera: Camera,
                                    floor_pixels=floor)
     schedule = None if options.exposure is None else options.exposure.clipped(
         options.clock.period)
-    sources = tuple(source for _, _, source in lights)
+    extras = extra_lights(options.realism, lights, options.led, camera.intrinsics.fx)
+    sources = tuple(source for _, _, source in lights) + tuple(e.source for e in extras)
     first = sources[0]
     composer = FrameComposer(camera, background, options.room, first.model, first.path,
                              options.clock, first.events, options.seed, exposure=schedule,
-                             lights=sources)
+                             lights=sources, **composer_hooks(camera, options, frames))
     import time
 
     started = time.perf_counter()
@@ -236,8 +244,11 @@ def render_scene(scene: str | Path, video: str | Path, camera: Camera,
 
     marker_src = scene / str(record.get("marker", "marker.json"))
     names = sidecar_paths(video, inputs=(marker_src,))
+    bodies = start_bodies(paths, offsets)
+    realism = realism_sidecars(camera, options, frames, extras, names,
+                               replace(options.floor, robot=bodies[0]))
     remove_stale(names, keep=("truth_pose.csv",) + (
-        ("exposure.csv",) if options.exposure is not None else ()))
+        ("exposure.csv",) if options.exposure is not None else ()) + realism_keep(realism))
     truth_px_path = names["truth_px.csv"]
     with atomic_path(truth_px_path) as tmp:
         truth_px.to_csv(tmp, index=False, float_format="%.12g")
@@ -269,6 +280,8 @@ def render_scene(scene: str | Path, video: str | Path, camera: Camera,
                                        "diameter_m": s.model.diameter,
                                        "flux_scale": s.model.flux_scale}
                                       for r, k, s in lights]}
+    if realism:
+        record_out["realism"] = realism
     render_json = write_json_atomic(record_out, names["render.json"])
     return replace(result, truth_px=truth_px_path, camera_json=camera_json, grid_png=grid_png,
                    render_json=render_json)

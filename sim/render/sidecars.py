@@ -1,7 +1,8 @@
 """The files a render writes beside its video, and which video they belong to.
 
 A render writes ``truth_px.csv``, ``camera.json``, ``grid.png``, ``render.json`` and, as asked,
-``exposure.csv``, ``truth_pose.csv`` and ``marker.json`` beside its video.  ``render.json``
+``exposure.csv``, ``truth_pose.csv``, ``marker.json``, ``truth_lights.csv``,
+``camera_motion.csv`` and ``grid_end.png`` beside its video.  ``render.json``
 names the video (``video``, its ``video_bytes`` and, once cut, its ``chapters``), so every file
 beside it can be traced to its video.
 
@@ -20,7 +21,7 @@ from pathlib import Path
 
 RECORD = "render.json"
 SIDECARS = ("truth_px.csv", "truth_pose.csv", "camera.json", "grid.png", "exposure.csv",
-            "marker.json", RECORD)
+            "marker.json", "truth_lights.csv", "camera_motion.csv", "grid_end.png", RECORD)
 
 
 def record_videos(record: dict) -> set[str]:
