@@ -50,6 +50,108 @@ class Occluder:
 
 
 @dataclass(frozen=True)
+class HandLaidTape:
+    """Tape laid by hand: each line a little off, wiggling, of varying width, with gaps and dirt.
+
+    Line k of a family (x = k s, or y = k s, in the grid frame) has its centre at
+    ``k s + offset_k + sum_m a_km sin(2 pi along / L_km + phi_km)`` (three sinusoids of
+    wavelengths ``L`` drawn in ``wavelengths``, amplitudes making the wiggle's standard
+    deviation ``wiggle``), its width ``tape_width (1 + width_variation w_k(along))`` (w_k of
+    unit standard deviation, as smooth), and gaps (a torn or lifted piece) at random places.
+    Every parameter of line k is drawn from ``(seed, family, k)``, so the truth
+    (:func:`grid_intersections`, the true crossing of the two tape centre lines) is exact.
+
+    Parameters
+    ----------
+    wiggle
+        Standard deviation of a line's centre about its own mean (m).
+    offset
+        Standard deviation of each line's constant offset from the lattice (m).
+    wavelengths
+        Range of the wiggle's wavelengths (m).
+    width_variation
+        Relative standard deviation of the tape's width.
+    gaps_per_m
+        Mean number of gaps per metre of line.
+    gap_length
+        Range of a gap's length (m).
+    dirt
+        Relative standard deviation of the tape's albedo (dirt, scuffs; 0: clean).
+    seed
+        Seed of it all.
+    """
+
+    wiggle: float = 0.0008
+    offset: float = 0.0008
+    wavelengths: tuple[float, float] = (0.25, 2.0)
+    width_variation: float = 0.06
+    gaps_per_m: float = 0.15
+    gap_length: tuple[float, float] = (0.005, 0.04)
+    dirt: float = 0.15
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        lo, hi = self.wavelengths
+        glo, ghi = self.gap_length
+        if not (self.wiggle >= 0 and self.offset >= 0 and 0 < lo <= hi
+                and 0 <= self.width_variation < 0.3 and self.gaps_per_m >= 0
+                and 0 < glo <= ghi and self.dirt >= 0):
+            raise InputError("hand-laid tape: wiggle, offset >= 0 m, 0 < wavelengths, "
+                             "0 <= width_variation < 0.3, gaps_per_m >= 0, 0 < gap lengths "
+                             "and dirt >= 0 are required")
+
+    def _line(self, axis: int, k: int, extent: tuple[float, float]) -> dict[str, np.ndarray]:
+        rng = np.random.default_rng([self.seed, 11, axis, int(k) + 100000])
+        lo, hi = self.wavelengths
+        amplitude = self.wiggle * np.sqrt(2.0 / 3.0)
+        wavenumber = 2 * np.pi / rng.uniform(lo, hi, 3)
+        width_wavenumber = 2 * np.pi / rng.uniform(lo, hi, 3)
+        length = extent[1] - extent[0]
+        count = rng.poisson(self.gaps_per_m * length)
+        starts = rng.uniform(extent[0], extent[1], count)
+        lengths = rng.uniform(*self.gap_length, count)
+        return {"offset": np.array(rng.normal(0.0, self.offset)) if self.offset > 0
+                else np.array(0.0),
+                "amplitude": np.full(3, amplitude), "wavenumber": wavenumber,
+                "phase": rng.uniform(0, 2 * np.pi, 3),
+                "width_wavenumber": width_wavenumber,
+                "width_phase": rng.uniform(0, 2 * np.pi, 3),
+                "gaps": np.stack([starts, starts + lengths], axis=1)}
+
+    def lines(self, axis: int, lines: np.ndarray, extent: tuple[float, float]
+              ) -> list[dict[str, np.ndarray]]:
+        """Each line's drawn parameters (family ``axis``: 0 the lines x = k s)."""
+        return [self._line(axis, int(k), extent) for k in lines]
+
+    @staticmethod
+    def centre(params: list[dict], index: np.ndarray, along: np.ndarray) -> np.ndarray:
+        """The centre's offset (m) from the lattice of line ``index`` (into ``params``) at
+        ``along`` (m, grid frame)."""
+        out = np.zeros(np.shape(along))
+        for n in np.unique(index):
+            sel = index == n
+            p = params[int(n)]
+            a = along[sel][..., None]
+            out[sel] = p["offset"] + np.sum(
+                p["amplitude"] * np.sin(p["wavenumber"] * a + p["phase"]), axis=-1)
+        return out
+
+    def width_factor(self, params: list[dict], index: np.ndarray,
+                     along: np.ndarray) -> np.ndarray:
+        """The tape's relative width (1 on average) of line ``index`` at ``along``."""
+        out = np.ones(np.shape(along))
+        if self.width_variation == 0:
+            return out
+        for n in np.unique(index):
+            sel = index == n
+            p = params[int(n)]
+            a = along[sel][..., None]
+            out[sel] = 1.0 + self.width_variation * np.sqrt(2.0 / 3.0) * np.sum(
+                np.sin(p["width_wavenumber"] * a + p["width_phase"]), axis=-1)
+        return out
+
+
+@dataclass(frozen=True)
 class Lighting:
     """Room lights for the lit grid photo.
 
@@ -101,6 +203,8 @@ class GridScene:
         The robot standing on the grid, or None.
     cables, occluders
         Things lying on the floor.
+    hand_laid
+        Tape laid by hand (:class:`HandLaidTape`), or None: straight lines of even width.
     noise
         Add sensor shot and read noise.
     full_well, read_noise
@@ -121,6 +225,7 @@ class GridScene:
     robot: RobotBox | None = None
     cables: tuple[Cable, ...] = ()
     occluders: tuple[Occluder, ...] = ()
+    hand_laid: HandLaidTape | None = None
     noise: bool = True
     full_well: float = 4000.0
     read_noise: float = 2.5
@@ -280,7 +385,11 @@ def floor_albedo(fp: Footprint, scene: GridScene, texture) -> np.ndarray:
     """Linear RGB albedo (h, w, 3) of the floor, tape, occluders and cables over footprints."""
     floor = np.asarray(scene.floor_albedo) * texture.sample(fp.xy)[..., None]
     tape = tape_coverage(fp, scene)
-    albedo = floor + (np.asarray(scene.tape_albedo) - floor) * tape[..., None]
+    tape_albedo = np.asarray(scene.tape_albedo)
+    if scene.hand_laid is not None and scene.hand_laid.dirt > 0:
+        dirt = make_floor_texture(scene.hand_laid.seed + 1, scene.hand_laid.dirt)
+        tape_albedo = tape_albedo * np.clip(dirt.sample(fp.xy), 0.2, None)[..., None]
+    albedo = floor + (tape_albedo - floor) * tape[..., None]
     for occluder in scene.occluders:
         cover = polygon_coverage(fp, np.asarray(occluder.polygon, float))
         albedo += (np.asarray(occluder.albedo) - albedo) * cover[..., None]
@@ -331,11 +440,27 @@ def _family_coverages(fp: Footprint, scene: GridScene) -> tuple[np.ndarray, np.n
         across, along = g[..., axis], g[..., 1 - axis]
         k = np.clip(np.round(across / s), lines[0], lines[-1])
         centre = k * s - across
-        width_cover = interval_coverage(centre - half, centre + half,
+        h = half
+        hand = scene.hand_laid
+        if hand is not None:
+            params = hand.lines(axis, lines, (lo_end, hi_end))
+            index = (k - lines[0]).astype(int)
+            centre = centre + hand.centre(params, index, along)
+            h = half * hand.width_factor(params, index, along)
+        width_cover = interval_coverage(centre - h, centre + h,
                                         gdu[..., axis], gdv[..., axis])
         # the tape runs from edge to edge of the taped region, squared off half a width past it
         length_cover = interval_coverage(lo_end - half - along, hi_end + half - along,
                                          gdu[..., 1 - axis], gdv[..., 1 - axis])
+        if hand is not None:
+            near = width_cover > 0
+            for n, p in enumerate(params):
+                for g0, g1 in p["gaps"]:
+                    sel = near & (index == n) & (along > g0 - 0.05) & (along < g1 + 0.05)
+                    if sel.any():
+                        length_cover[sel] *= 1.0 - interval_coverage(
+                            g0 - along[sel], g1 - along[sel], gdu[..., 1 - axis][sel],
+                            gdv[..., 1 - axis][sel])
         cover.append(width_cover * length_cover)
     return cover[0], cover[1]
 
@@ -530,15 +655,18 @@ def grid_intersections(camera: Camera, scene: GridScene,
     i_lines, j_lines = scene.line_indices()
     ii, jj = np.meshgrid(i_lines, j_lines, indexing="ij")
     indices = np.stack([ii.ravel(), jj.ravel()], axis=1)
-    xyz = scene.lattice_points(indices)
+    centres = true_crossings(scene, indices)
+    xyz = np.concatenate([scene.grid_to_floor(centres), np.zeros((len(centres), 1))], axis=1)
     uv = camera.project(xyz)
     width, height = camera.intrinsics.size
     ok = (np.isfinite(uv).all(axis=1) & (uv[:, 0] >= margin_px) & (uv[:, 1] >= margin_px)
           & (uv[:, 0] <= width - 1 - margin_px) & (uv[:, 1] <= height - 1 - margin_px))
     half = 0.5 * scene.tape_width
     corners = [(0.0, 0.0), (-half, -half), (-half, half), (half, -half), (half, half)]
+    if scene.hand_laid is not None:
+        ok &= ~in_gap(scene, indices, centres)
     for du, dv in corners:
-        gxy = indices * scene.spacing + np.array([du, dv])
+        gxy = centres + np.array([du, dv])
         pts = np.concatenate([scene.grid_to_floor(gxy), np.zeros((len(gxy), 1))], axis=1)
         if scene.robot is not None:
             ok &= ~scene.robot.hides(camera, pts)
@@ -548,6 +676,45 @@ def grid_intersections(camera: Camera, scene: GridScene,
             ok &= _distance_to_polyline(pts[:, :2], np.asarray(cable.points, float)) \
                 > 0.5 * cable.width
     return indices[ok].astype(int), uv[ok]
+
+
+def true_crossings(scene: GridScene, indices: np.ndarray) -> np.ndarray:
+    """Grid-frame points (N, 2) where the tape centre lines of lattice crossings (i, j) truly
+    cross: the lattice for machine-laid tape, the hand-laid lines' crossing otherwise."""
+    indices = np.asarray(indices).reshape(-1, 2)
+    ideal = indices * scene.spacing
+    hand = scene.hand_laid
+    if hand is None or len(indices) == 0:
+        return ideal.astype(float)
+    xmin, xmax, ymin, ymax = scene.extent
+    i_lines, j_lines = scene.line_indices()
+    px = hand.lines(0, i_lines, (ymin, ymax))
+    py = hand.lines(1, j_lines, (xmin, xmax))
+    ii, jj = indices[:, 0] - i_lines[0], indices[:, 1] - j_lines[0]
+    point = ideal.astype(float)
+    for _ in range(4):  # each step shrinks the error by the lines' slopes (~1e-2)
+        point = np.stack([ideal[:, 0] + hand.centre(px, ii, point[:, 1]),
+                          ideal[:, 1] + hand.centre(py, jj, point[:, 0])], axis=1)
+    return point
+
+
+def in_gap(scene: GridScene, indices: np.ndarray, centres: np.ndarray) -> np.ndarray:
+    """Whether a gap of either line cuts into the tape crossing (its tape-width square)."""
+    hand = scene.hand_laid
+    out = np.zeros(len(indices), bool)
+    if hand is None:
+        return out
+    xmin, xmax, ymin, ymax = scene.extent
+    i_lines, j_lines = scene.line_indices()
+    half = scene.tape_width
+    for axis, lines, extent in ((0, i_lines, (ymin, ymax)), (1, j_lines, (xmin, xmax))):
+        params = hand.lines(axis, lines, extent)
+        index = indices[:, axis] - lines[0]
+        along = centres[:, 1 - axis]
+        for n, p in enumerate(params):
+            for g0, g1 in p["gaps"]:
+                out |= (index == n) & (along + half > g0) & (along - half < g1)
+    return out
 
 
 def _distance_to_polyline(xy: np.ndarray, points: np.ndarray) -> np.ndarray:

@@ -522,31 +522,3 @@ def motion_record(motion: CameraMotion, table: pd.DataFrame) -> dict:
                 ["du", "dv"]].to_numpy(float)
             record["bump"]["image_shift_px"] = [float(step[0]), float(step[1])]
     return record
-
-
-def realism_preset(duration: float, *, seed: int = 0,
-                   arena: tuple[float, float, float, float] = (-1.2, 1.0, -1.2, 1.0)
-                   ) -> Realism:
-    """The ``--realism`` effects at plausible values (``docs/renderer.md`` gives why each).
-
-    Parameters
-    ----------
-    duration
-        The video's length (s): the bump comes at 40 % of it.
-    seed
-        Seed of the stabilisation jitter (none in the preset) and the like.
-    arena
-        The framed floor rectangle (xmin, xmax, ymin, ymax) (m): a reference light sits just
-        inside two of its corners.
-    """
-    xmin, xmax, ymin, ymax = arena
-    return Realism(
-        companions=(CompanionLight(offset=(-0.015, 0.010, 0.0), colour="blue", peak=2.0,
-                                   period=1.0, duty=0.5),),
-        static_lights=(StaticLight(x=xmin + 0.05, y=ymin + 0.05),
-                       StaticLight(x=xmax - 0.05, y=ymax - 0.05)),
-        glossy=GlossyFloor(),
-        motion=CameraMotion(bump_time=0.4 * duration, bump_rotation=(0.04, -0.02, 0.0),
-                            seed=seed),
-        processing=ImageProcessing(sharpen=0.6, sharpen_sigma=1.0, denoise=0.4,
-                                   denoise_threshold=6.0))

@@ -89,6 +89,59 @@ def register(subparsers) -> argparse.ArgumentParser:
                        help="hide the LED between these robot times (s); repeatable")
     scene.add_argument("--flicker", metavar="HZ[:DEPTH]",
                        help="LED flicker frequency and depth (default depth 0.5); off by default")
+    real = p.add_argument_group(
+        "real footage (each with its truth: truth_lights.csv, camera_motion.csv; see "
+        "docs/renderer.md)")
+    real.add_argument("--realism", action="store_true",
+                      help="all of the below at plausible values (a blinking blue companion "
+                           "light, unclipped colour, glossy floor, two static lights, a camera "
+                           "bump at 40%% of the video, sharpening, noise reduction, cos^2 "
+                           "vignetting, hand-laid tape); options given explicitly win")
+    real.add_argument("--led-colour", choices=("red", "green", "blue", "white"),
+                      help="the run's LED colour (default white)")
+    real.add_argument("--led-peak", type=float, metavar="P",
+                      help="the marker lights' strongest channel peaks at P (still, at 3 m; "
+                           "fraction of saturation): below ~0.7 the core is not clipped and "
+                           "keeps its colour (a run's LED and a scene's lights)")
+    real.add_argument("--companion", action="append", default=[], metavar="FWD,LEFT[,UP]",
+                      help="a companion (status) light at this offset in mm from the marker "
+                           "light in the robot's frame, moving rigidly with it; repeatable")
+    real.add_argument("--companion-colour", default="blue",
+                      choices=("red", "green", "blue", "white"),
+                      help="the companion lights' colour (default blue)")
+    real.add_argument("--companion-peak", type=float, default=2.0, metavar="P",
+                      help="their strongest channel's still peak at 3 m (default 2)")
+    real.add_argument("--companion-blink", metavar="PERIOD[:DUTY]",
+                      help="blink with this period (s) and duty (default 0.5); default steady")
+    real.add_argument("--static-light", action="append", default=[], metavar="X,Y[,Z]",
+                      help="a small white reference light at this floor point (m; z default "
+                           "0.02); repeatable")
+    real.add_argument("--glossy", nargs="?", type=float, const=0.05, metavar="REFLECTANCE",
+                      help="a glossy floor: a moving mirror image of every light with this "
+                           "share of its flux (default 0.05), blurred over 30 mm")
+    real.add_argument("--bump", type=float, metavar="T",
+                      help="knock the camera at video time T (s): from the first frame at or "
+                           "after T it is turned by --bump-rotation and moved by --bump-shift")
+    real.add_argument("--bump-rotation", default="0.04,0,0", metavar="RX,RY,RZ",
+                      help="the bump's rotation in degrees about the camera's x, y, z (default "
+                           "0.04,0,0: ~1 px at 2.7K)")
+    real.add_argument("--bump-shift", default="0,0,0", metavar="DX,DY,DZ",
+                      help="the bump's shift of the camera in mm (floor frame; default 0)")
+    real.add_argument("--sag", metavar="RX,RY,RZ",
+                      help="a sagging mount: a steady rotation in degrees per minute")
+    real.add_argument("--stabilised", nargs="?", type=float, const=0.02, metavar="DEG",
+                      help="electronic-stabilisation-like warps: a random rotation per frame "
+                           "of DEG (default 0.02) about the camera's x and y, 2.5 DEG in roll")
+    real.add_argument("--sharpen", nargs="?", type=float, const=0.6, metavar="AMOUNT",
+                      help="in-camera unsharp mask on the luma (default amount 0.6, 1 px)")
+    real.add_argument("--denoise", nargs="?", type=float, const=0.4, metavar="SHARE",
+                      help="in-camera temporal noise reduction of still pixels (default 0.4)")
+    real.add_argument("--vignetting", type=float, metavar="P",
+                      help="lens fall-off cos(field angle)^P on the floor, the lights and the "
+                           "lit grid (default 1)")
+    real.add_argument("--hand-laid", action="store_true",
+                      help="hand-laid tape: lines off and wiggling by ~1 mm, varying width, "
+                           "gaps, dirt (the grid's truth follows the true tape)")
     enc = p.add_argument_group("encoder")
     enc.add_argument("--bitrate", type=float, metavar="MBPS",
                      help="H.264 bitrate (and VBV cap) in Mbit/s (default 60, the HERO5's; "
@@ -130,6 +183,119 @@ def _flicker(text: str | None) -> tuple[float, float]:
         return float(hz), float(depth) if depth else 0.5
     except ValueError:
         raise InputError(f"--flicker takes HZ or HZ:DEPTH, got {text!r}") from None
+
+
+def _numbers(text: str, option: str, count: tuple[int, ...]) -> tuple[float, ...]:
+    from vass_base.errors import InputError
+
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if len(values) not in count:
+        raise InputError(f"{option} takes {' or '.join(str(c) for c in count)} comma-separated "
+                         f"numbers, got {text!r}")
+    return values
+
+
+def _realism(args, options, camera):
+    """The real-footage options of the command line (on top of --realism's preset)."""
+    from dataclasses import replace
+
+    from sim.render.realism import (
+        CameraMotion,
+        CompanionLight,
+        GlossyFloor,
+        ImageProcessing,
+        StaticLight,
+    )
+    from vass_base.errors import InputError
+
+    if args.realism:
+        from sim.render.preset import realistic_options
+
+        options = realistic_options(options, _video_seconds(args, camera, options))
+    realism = options.realism
+    if args.led_colour:
+        from sim.render.led import LIGHT_COLOURS
+
+        options = replace(options, led=replace(options.led,
+                                               colour=LIGHT_COLOURS[args.led_colour]))
+    if args.led_peak is not None:
+        options = replace(options, led_peak=args.led_peak)
+    if args.companion:
+        period, duty = 0.0, 0.5
+        if args.companion_blink:
+            values = _numbers(args.companion_blink.replace(":", ","), "--companion-blink",
+                              (1, 2))
+            period, duty = values[0], values[1] if len(values) > 1 else 0.5
+        companions = []
+        for text in args.companion:
+            mm = _numbers(text, "--companion", (2, 3))
+            companions.append(CompanionLight(
+                offset=(mm[0] / 1e3, mm[1] / 1e3, mm[2] / 1e3 if len(mm) > 2 else 0.0),
+                colour=args.companion_colour, peak=args.companion_peak, period=period,
+                duty=duty))
+        realism = replace(realism, companions=tuple(companions))
+    if args.static_light:
+        lights = []
+        for text in args.static_light:
+            xyz = _numbers(text, "--static-light", (2, 3))
+            lights.append(StaticLight(x=xyz[0], y=xyz[1], z=xyz[2] if len(xyz) > 2 else 0.02))
+        realism = replace(realism, static_lights=tuple(lights))
+    if args.glossy is not None:
+        realism = replace(realism, glossy=GlossyFloor(reflectance=args.glossy))
+    motion = realism.motion if realism.motion is not None else CameraMotion(seed=args.seed)
+    moved = False
+    if args.bump is not None:
+        motion = replace(motion, bump_time=args.bump,
+                         bump_rotation=_numbers(args.bump_rotation, "--bump-rotation", (3,)),
+                         bump_shift=tuple(v / 1e3 for v in _numbers(
+                             args.bump_shift, "--bump-shift", (3,))))
+        moved = True
+    if args.sag:
+        motion = replace(motion, sag_rate=_numbers(args.sag, "--sag", (3,)))
+        moved = True
+    if args.stabilised is not None:
+        if not args.stabilised > 0:
+            raise InputError("--stabilised takes a positive rotation in degrees")
+        motion = replace(motion, jitter=args.stabilised, jitter_roll=2.5 * args.stabilised)
+        moved = True
+    if moved or realism.motion is not None:
+        realism = replace(realism, motion=motion)
+    processing = realism.processing if realism.processing is not None else ImageProcessing()
+    if args.sharpen is not None:
+        processing = replace(processing, sharpen=args.sharpen)
+    if args.denoise is not None:
+        processing = replace(processing, denoise=args.denoise)
+    if processing.active:
+        realism = replace(realism, processing=processing)
+    options = replace(options, realism=realism)
+    if args.vignetting is not None:
+        options = replace(options, room=replace(options.room, vignetting=args.vignetting),
+                          led=replace(options.led, vignetting=args.vignetting),
+                          floor=replace(options.floor, lighting=replace(
+                              options.floor.lighting, vignetting=args.vignetting)))
+    if args.hand_laid and options.floor.hand_laid is None:
+        from sim.render.grid import HandLaidTape
+
+        options = replace(options, floor=replace(options.floor,
+                                                 hand_laid=HandLaidTape(seed=args.seed)))
+    return options
+
+
+def _video_seconds(args, camera, options) -> float:
+    """How long the video will be (s), for --realism's bump at 40 % of it."""
+    from sim.render.footage import effective_camera, frame_count
+    from sim.render.scene_footage import is_scene_folder, read_scene
+    from sim.render.truth import read_truth
+
+    if is_scene_folder(args.run):
+        path = min(read_scene(args.run)[2].values(), key=lambda p: p.end)
+    else:
+        path = read_truth(args.run)
+    frames = frame_count(path, effective_camera(camera, options.clock), options)
+    return frames * float(options.clock.period)
 
 
 def _frame_rate(args) -> str:
@@ -241,6 +407,7 @@ def run(args: argparse.Namespace) -> int:
     options = RenderOptions(clock=clock, led=led, room=room, events=events, floor=floor,
                             encoder=encoder, duration=args.duration, seed=args.seed,
                             exposure=exposure)
+    options = _realism(args, options, camera)
     argv = {k: v for k, v in vars(args).items() if not k.startswith("_")}
     from sim.render.scene_footage import is_scene_folder, render_scene
 
