@@ -5,7 +5,7 @@ applies to a :class:`sim.render.footage.RenderOptions`.  The values, and why (se
 ``docs/renderer.md``):
 
 - **Companion light**: a blue status LED 15 mm behind and 10 mm left of the marker light
-  (~9 px at 2.7K from 2.7 m), blinking at 1 Hz, 50 % duty -- the indicator every robot base
+  (~10 px at 2.7K from 2.7 m), blinking at 1 Hz, 50 % duty -- the indicator every robot base
   has, placed where the issue's real footage had it.
 - **Unclipped colour**: the marker light's strongest channel peaks at 0.6 of saturation (a short
   exposure), so a coloured light's core keeps its colour.
@@ -13,7 +13,7 @@ applies to a :class:`sim.render.footage.RenderOptions`.  The values, and why (se
   concrete or vinyl seen near normal incidence).
 - **Static lights**: two reference LEDs near opposite corners of the view, 2 cm above the floor.
 - **Camera bump** at 40 % of the video: 0.04 deg about the camera's x axis and -0.02 deg about y
-  (~1.1 px at 2.7K, ~3.5 mm on the LED's plane) -- the knocked tripod of the issue.  No sag and
+  (1.14 px at 2.7K, 2.1 mm on the LED's plane) -- the knocked tripod of the issue.  No sag and
   no stabilisation jitter: a stabilised recording is to be refused (``--stabilised`` renders
   one), and a sag is a separate option (``--sag``).
 - **In-camera processing**: unsharp mask 0.6 at 1 px (GoPro's default sharpening is visibly

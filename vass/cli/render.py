@@ -3,8 +3,11 @@
 Writes the video and, beside it, ``grid.png`` (the lit floor grid through the same camera, the
 robot at its start), ``truth_px.csv`` (where the LED truly is in each frame), ``camera.json``
 (the true camera, ``calib.json`` schema) and ``render.json`` (clock offset, rate, frame count,
-bitrate, all options).  In a folder that already holds another video's render they are named by
-the video (``b.truth_px.csv``...: :mod:`sim.render.sidecars`).
+bitrate, all options); with the real-footage options (``--realism``...) also
+``truth_lights.csv`` (companion, static and mirrored lights) and, when the camera moves,
+``camera_motion.csv`` and ``grid_end.png`` (:mod:`sim.render.realism`).  In a folder that
+already holds another video's render they are named by the video (``b.truth_px.csv``...:
+:mod:`sim.render.sidecars`).
 """
 
 from __future__ import annotations
@@ -443,7 +446,8 @@ def _check_paths(args: argparse.Namespace) -> dict[str, Path]:
     video = Path(args.output)
     camera = args.camera if args.camera and Path(args.camera).is_file() else None
     inputs = {f"the run's {name}": run / name for name in ("log.csv", "truth.csv", "meta.json")}
-    beside = ["grid.png", "truth_px.csv", "camera.json", "render.json"]
+    beside = ["grid.png", "truth_px.csv", "camera.json", "render.json", "truth_lights.csv",
+              "camera_motion.csv", "grid_end.png"]
     if (run / "scene.json").is_file():
         inputs = {f"the scene's {name}": run / name for name in ("scene.json", "marker.json")}
         for folder in sorted(p for p in run.iterdir() if (p / "truth.csv").is_file()):
