@@ -241,3 +241,29 @@ def test_a_large_light_is_a_wider_spot_with_four_times_the_flux():
         return (core * (u - cu) ** 2).sum() / core.sum()
 
     assert spread(large.light) > 2.0 * spread(small.light)
+
+
+def test_a_scenes_realism_gives_each_robot_its_companion_and_unclipped_lights(scene_dir,
+                                                                            tmp_path):
+    out = tmp_path / "real" / "video.mp4"
+    assert main(["render", str(scene_dir), "-o", str(out), "--scale", "4", "--duration", "0.4",
+                 "--realism", "--quiet"]) == 0
+    record = json.loads((tmp_path / "real" / "render.json").read_text())
+    # --realism's led_peak: every light's strongest channel peaks at 0.6 (unclipped colour)
+    for light in record["scene"]["lights"]:
+        assert light["brightness"] * max(light["colour"]) == pytest.approx(0.6)
+    lights = pd.read_csv(tmp_path / "real" / "truth_lights.csv")
+    px = pd.read_csv(tmp_path / "real" / "truth_px.csv")
+    pose = pd.read_csv(tmp_path / "real" / "truth_pose.csv")
+    for robot in ("alpha", "beta"):
+        comp = lights[(lights.robot == robot) & (lights.kind == "companion")].reset_index()
+        front = px[(px.robot == robot) & (px.light == 0)].reset_index()
+        th = pose[pose.robot == robot].theta.to_numpy()
+        d = comp[["x", "y"]].to_numpy() - front[["led_x", "led_y"]].to_numpy()
+        # (-15, 10) mm in the robot's frame from its first light; the two capture times
+        # differ by the rows between them (< 1 ms: < 0.1 mm at the robots' speeds)
+        forward = np.cos(th) * d[:, 0] + np.sin(th) * d[:, 1]
+        left = -np.sin(th) * d[:, 0] + np.cos(th) * d[:, 1]
+        np.testing.assert_allclose(forward, -0.015, atol=2e-4)
+        np.testing.assert_allclose(left, 0.010, atol=2e-4)
+    assert set(lights.kind) == {"companion", "static", "reflection"}
