@@ -347,3 +347,56 @@ def test_bad_realism_options_are_one_error_line(make_circle_truth, tmp_path, cap
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("vass: error:") and words in err[0], err
     assert not out.exists()
+
+
+@pytest.mark.parametrize("motion", [
+    CameraMotion(sag_rate=(0.6, 0.0, -0.3)),
+    CameraMotion(bump_time=0.5, bump_rotation=(0.0, 0.0, 0.0), bump_shift=(0.004, -0.002, 0.0)),
+])
+def test_a_sag_and_a_shifted_bump_are_followed_by_the_truth(make_circle_truth, tmp_path, motion):
+    from sim.render.footage import moving_cameras
+
+    run = make_circle_truth(tmp_path / "run", seconds=3.0)
+    camera = render_camera("gopro-hero5-linear-2.7k", scale=4)
+    options = RenderOptions(clock=VideoClock(offset=-0.5), realism=Realism(motion=motion))
+    frames = 60
+    table = truth_table(camera, read_truth(run), options, frames)
+    cameras, rot, shift = moving_cameras(camera, options, frames)
+    times = options.clock.frame_time(np.arange(frames))
+    if any(motion.sag_rate):
+        # a steady rate: the rotation grows linearly with the frame's time
+        np.testing.assert_allclose(rot, np.radians(motion.sag_rate)[None] * times[:, None] / 60,
+                                   rtol=1e-12, atol=1e-15)
+    for n in (0, frames // 2, frames - 1):
+        turn = cv2.Rodrigues(rot[n].reshape(3, 1))[0]
+        rotation = turn @ camera.pose.rotation
+        position = camera.pose.position + shift[n]
+        cam = Camera(camera.intrinsics, Pose(rotation, -rotation @ position))
+        xyz = table.loc[n, ["led_x", "led_y", "led_z"]].to_numpy(float)[None]
+        np.testing.assert_allclose(cam.project(xyz)[0], table.loc[n, ["u", "v"]].to_numpy(
+            float), atol=1e-6)
+    if motion.bump_time is not None:
+        after = times >= motion.bump_time
+        np.testing.assert_allclose(shift[after], np.tile(motion.bump_shift, (after.sum(), 1)))
+        assert not shift[~after].any()
+
+
+def test_vignetting_dims_a_light_by_the_cosine_power():
+    from sim.render.led import LedModel, led_patch
+
+    camera = default_camera()
+    w, h = camera.intrinsics.size
+    origin, direction = camera.unproject(np.array([[0.9 * w, 0.85 * h]]))
+    xyz = origin + (0.3 - origin[2]) / direction[0, 2] * direction[0]
+    rel = xyz - camera.pose.position
+    cos_field = float(rel @ camera.pose.rotation[2] / np.linalg.norm(rel))
+
+    def flux(p):
+        patch = led_patch(camera, lambda t: np.broadcast_to(xyz, (*np.shape(t), 3)), 0.0,
+                          LedModel(vignetting=p), lambda t: np.ones(np.shape(t)))
+        return patch.light.sum()
+
+    # the extra fall-off of cos^2 over cos^1 is one more cosine of the field angle (a still
+    # light: every sample of the flux has one more factor cos, the same at each sample)
+    assert cos_field < 0.85
+    assert flux(2.0) / flux(1.0) == pytest.approx(cos_field, rel=1e-6)
