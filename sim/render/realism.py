@@ -412,9 +412,10 @@ def extra_lights(realism: Realism, markers: list[tuple[str, int, LightSource]],
         firsts.setdefault(robot, source)
     for robot, source in firsts.items():
         for k, companion in enumerate(realism.companions):
+            # what hides the marker light (a person, a cable) hides its companion too
+            events = replace(companion.events(), occlusions=source.events.occlusions)
             out.append(ExtraLight(f"companion{k}", "companion", robot, LightSource(
-                companion_path(source.path, companion.offset), companion.model(base),
-                companion.events())))
+                companion_path(source.path, companion.offset), companion.model(base), events)))
     for k, light in enumerate(realism.static_lights):
         out.append(ExtraLight(f"static{k}", "static", "", LightSource(light.path(),
                                                                       light.model(base))))

@@ -400,3 +400,15 @@ def test_vignetting_dims_a_light_by_the_cosine_power():
     # light: every sample of the flux has one more factor cos, the same at each sample)
     assert cos_field < 0.85
     assert flux(2.0) / flux(1.0) == pytest.approx(cos_field, rel=1e-6)
+
+
+def test_an_occlusion_of_the_marker_light_hides_its_companion_too(make_circle_truth, tmp_path):
+    from sim.render.realism import extra_lights
+
+    main_light = LightSource(read_truth(make_circle_truth(tmp_path / "run", seconds=1.0)),
+                             marker_light_model(), LedEvents(occlusions=((0.2, 0.4),)))
+    (companion,) = extra_lights(Realism(companions=(CompanionLight(period=0.5),)),
+                                [("", 0, main_light)], marker_light_model(), 1465.0)
+    t = np.array([0.1, 0.3, 0.3])
+    assert companion.source.events.hidden(t).tolist() == [False, True, True]
+    assert companion.source.events.blink_period == 0.5
