@@ -399,6 +399,9 @@ def align_files(track_csv: str | os.PathLike[str], log_path: Any, out_dir: str |
     steps = ALIGN_STEPS + ("export",) + (("figures",) if figures else ())
     with _step_bar(steps, progress) as step:
         result = align_steps(track_csv, log_path, step, **options)
+        from vass.alignment.upstream import with_track_reliability
+
+        result = with_track_reliability(result, track_csv)
         write_report(result, out_dir, figures=figures, bag_format=bag_format, step=step)
     return result
 

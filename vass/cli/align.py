@@ -242,7 +242,10 @@ def _align_several(args: argparse.Namespace, options: dict[str, Any]) -> int:
     assignment = assign_logs(pd.read_csv(args.track), logs,
                              look_alike=_look_alike(args.track), **options)
     out = ensure_writable_dir(args.output)
+    from vass.alignment.upstream import with_track_reliability
+
     for name, result in assignment.results.items():  # each assigned pair's own alignment
+        result = with_track_reliability(result, args.track)
         write_report(result, out / name, figures=not args.no_figures,
                      bag_format=None if args.bag == "none" else args.bag)
     write_json_atomic(assignment.to_json(), out / "assignment.json")

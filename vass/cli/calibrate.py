@@ -72,6 +72,10 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                        help="average at most N lit frames (default: 30)")
     video.add_argument("--single-file", action="store_true",
                        help="read only this file, not every chapter of its GoPro recording")
+    video.add_argument("--allow-stabilised", action="store_true",
+                       help="calibrate from a video filmed with electronic stabilisation on "
+                            "(refused otherwise): calib.json says reliable: false, and the "
+                            "tracks and alignments made with it inherit the note")
     fit = parser.add_argument_group("fit")
     fit.add_argument("--refine", default=None, metavar="LIST",
                      help="comma-separated intrinsics to refine (default: all, i.e. "
@@ -108,14 +112,17 @@ def run(args: argparse.Namespace) -> int:
                        check_height=args.check_height, error_bound_mm=args.error_bound)
     figure = None if args.no_plot else (args.plot or "auto")
     _check_paths(args, figure)
+    extra = _stabilisation_record(args)
     outcome = calibrate_file(args.source, args.output, spacing=args.spacing,
                              camera=args.camera, figure=figure,
                              frame=args.frame, max_frames=args.max_frames, origin=args.origin,
                              single_file=args.single_file,
-                             fit=config, progress=not args.quiet)
+                             fit=config, progress=not args.quiet, extra=extra)
     stats = outcome.calibration.fit or {}
     for text in stats.get("warnings", []):
         print(f"vass: warning: {text}", file=sys.stderr)
+    for text in extra.get("reliability_notes", []):
+        print(f"vass: warning: unreliable: {text}", file=sys.stderr)
     if not args.quiet:
         cam = outcome.calibration.camera
         unc = stats.get("uncertainties", {})
@@ -137,6 +144,20 @@ def run(args: argparse.Namespace) -> int:
         if outcome.figure is not None:
             print(f"figure: {outcome.figure}")
     return 0
+
+
+def _stabilisation_record(args: argparse.Namespace) -> dict:
+    """calib.json's ``reliable``/``reliability_notes`` for a video filmed with stabilisation
+    on and ``--allow-stabilised`` (refused without it); empty for an image or a steady video
+    (:mod:`vass.video.stabilisation`)."""
+    from vass.grid_calibration.frames import is_image_file
+    from vass.video.stabilisation import check_stabilisation, mark_unreliable
+
+    if is_image_file(args.source):
+        return {}
+    note = check_stabilisation(args.source, allow=args.allow_stabilised,
+                               single_file=args.single_file)
+    return mark_unreliable({}, [note] if note else [])
 
 
 def _check_paths(args: argparse.Namespace, figure: str | None) -> None:

@@ -95,6 +95,10 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     timing = parser.add_argument_group("recording and timing")
     timing.add_argument("--single-file", action="store_true",
                         help="track only VIDEO, not every chapter of its GoPro recording")
+    timing.add_argument("--allow-stabilised", action="store_true",
+                        help="track a video filmed with electronic stabilisation on (refused "
+                             "otherwise): TRACK.json says reliable: false with the reason, as "
+                             "it does for a calibration marked unreliable")
     timing.add_argument("--exposure-file", default=None, metavar="CSV",
                         help="per-frame exposure table (columns frame, exposure_s); default: "
                              "the GoPro telemetry's SHUT, else the renderer's exposure.csv "
@@ -274,6 +278,28 @@ def _check_camera_entry(name: str | None, size: tuple[int, int]) -> None:
                          "--camera out to use the calibration's")
 
 
+def _reliability_notes(args: argparse.Namespace, calibration) -> list[str]:
+    """Why the track cannot be trusted: the video filmed with stabilisation on (refused
+    without --allow-stabilised) and the calibration's own notes (calib.json made from a
+    stabilised video); each said once as a warning."""
+    from vass.video.stabilisation import check_stabilisation, inherited_notes
+
+    note = check_stabilisation(args.video, allow=args.allow_stabilised,
+                               single_file=args.single_file)
+    notes = ([note] if note else []) + inherited_notes(calibration.extra, "the calibration")
+    for text in notes:
+        print(f"vass: warning: unreliable: {text}", file=sys.stderr)
+    return notes
+
+
+def _mark_unreliable(table, notes: list[str]) -> None:
+    """TRACK.json (the table's summary) says ``reliable: false`` with ``notes``."""
+    from vass.video.stabilisation import mark_unreliable
+
+    if notes:
+        table.attrs["summary"] = mark_unreliable(dict(table.attrs.get("summary", {})), notes)
+
+
 def _remove_stale_lights(args: argparse.Namespace) -> None:
     """A single-LED track replaces a marker track's lights.csv too: the old one (and its
     partial) would pass for this track's.  A file given as an input is left alone."""
@@ -306,6 +332,7 @@ def run(args: argparse.Namespace) -> int:
     _check_paths(args, background_path, markers)
     calibration = Calibration.load(args.calib)
     _check_camera_entry(args.camera, calibration.image_size)
+    unreliable = _reliability_notes(args, calibration)
     shots = None
     recorder = None
     if args.action_shot or args.strobe:
@@ -338,7 +365,9 @@ def run(args: argparse.Namespace) -> int:
                           marker_height=args.marker_height,
                           interpolate_gaps=args.interpolate_gaps, **options)
     except TrackingInterrupted as exc:
+        _mark_unreliable(exc.partial, unreliable)
         return _keep_partial(args, exc)
+    _mark_unreliable(table, unreliable)
     summary = table.attrs.get("summary", {})
     if lights is None:
         _remove_stale_lights(args)

@@ -232,7 +232,8 @@ def calibrate_file(source: str | Path, output: str | Path, spacing: float = 0.20
                    frame: int | None = None, max_frames: int = DEFAULT_MAX_FRAMES,
                    origin: str = DEFAULT_ORIGIN, fit: FitConfig | None = None,
                    detection: GridDetectionConfig | None = None,
-                   progress: bool = False, single_file: bool = False) -> CalibrateOutcome:
+                   progress: bool = False, single_file: bool = False,
+                   extra: dict | None = None) -> CalibrateOutcome:
     """Calibrate from an image or a video of the lit grid and write the results
     (:func:`calibrate_source`, then ``calib.json`` and the figure).
 
@@ -263,6 +264,9 @@ def calibrate_file(source: str | Path, output: str | Path, spacing: float = 0.20
         Progress bar while scanning a video.
     single_file
         Video only: read that file, not every chapter of its GoPro recording.
+    extra
+        Further top-level fields of ``calib.json`` (``reliable``, ``reliability_notes``,
+        ``camera_motion``), kept by :class:`calib.Calibration` on load.
     """
     output = Path(output)
     if output.exists() and output.is_dir():
@@ -279,5 +283,6 @@ def calibrate_file(source: str | Path, output: str | Path, spacing: float = 0.20
         figure_path = default_figure_path(output) if figure == "auto" else Path(figure)
         title = f"{Path(source).name}: grid calibration ({intrinsics.name}, spacing {spacing:g} m)"
         plot_calibration(result, lit.image, figure_path, title=title)
+    result.calibration.extra.update(extra or {})
     result.calibration.save(output)
     return CalibrateOutcome(result=result, lit=lit, output=output, figure=figure_path)
