@@ -65,6 +65,11 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                              "top-right, centre, I,J (cells from the bottom-left corner) or "
                              "px:U,V (the intersection nearest that pixel, e.g. a marked "
                              "corner)")
+    parser.add_argument("--after", default=None, metavar="IMAGE_OR_VIDEO",
+                        help="a second frame of the grid filmed after the runs (image, or a "
+                             "video whose lit frames show it): how far the camera moved "
+                             "between the two (mrad, px, mm on the LED's plane) goes to "
+                             "calib.json's camera_motion, as a warning when above the noise")
     video = parser.add_argument_group("video input")
     video.add_argument("--frame", type=int, default=None, metavar="N",
                        help="use frame N (0-based) instead of searching for lit frames")
@@ -117,7 +122,8 @@ def run(args: argparse.Namespace) -> int:
                              camera=args.camera, figure=figure,
                              frame=args.frame, max_frames=args.max_frames, origin=args.origin,
                              single_file=args.single_file,
-                             fit=config, progress=not args.quiet, extra=extra)
+                             fit=config, progress=not args.quiet, extra=extra,
+                             after=args.after)
     stats = outcome.calibration.fit or {}
     for text in stats.get("warnings", []):
         print(f"vass: warning: {text}", file=sys.stderr)
@@ -141,23 +147,29 @@ def run(args: argparse.Namespace) -> int:
         elif args.camera is None:
             print(f"no --camera given: started from the built-in {DEFAULT_CAMERA} profile; "
                   "the grid refined its focal length, centre and distortion")
+        motion = outcome.calibration.extra.get("camera_motion")
+        if motion:
+            print(f"camera motion to {args.after}: {motion['rotation_mrad']:.3f} mrad, "
+                  f"{motion['image_px']['centre']:.2f} px at the centre, up to "
+                  f"{motion['image_px']['max']:.2f} px; up to "
+                  f"{motion['led_plane_mm']['max']:.2f} mm on the LED's plane (noise "
+                  f"{motion['noise_mm']:.2f} mm)")
         if outcome.figure is not None:
             print(f"figure: {outcome.figure}")
     return 0
 
 
 def _stabilisation_record(args: argparse.Namespace) -> dict:
-    """calib.json's ``reliable``/``reliability_notes`` for a video filmed with stabilisation
-    on and ``--allow-stabilised`` (refused without it); empty for an image or a steady video
-    (:mod:`vass.video.stabilisation`)."""
+    """calib.json's ``reliable``/``reliability_notes`` for a video (the grid's or --after's)
+    filmed with stabilisation on and ``--allow-stabilised`` (refused without it); empty for
+    images and steady videos (:mod:`vass.video.stabilisation`)."""
     from vass.grid_calibration.frames import is_image_file
     from vass.video.stabilisation import check_stabilisation, mark_unreliable
 
-    if is_image_file(args.source):
-        return {}
-    note = check_stabilisation(args.source, allow=args.allow_stabilised,
-                               single_file=args.single_file)
-    return mark_unreliable({}, [note] if note else [])
+    notes = [check_stabilisation(video, allow=args.allow_stabilised,
+                                 single_file=args.single_file)
+             for video in (args.source, args.after) if video and not is_image_file(video)]
+    return mark_unreliable({}, [note for note in notes if note])
 
 
 def _check_paths(args: argparse.Namespace, figure: str | None) -> None:
@@ -169,7 +181,8 @@ def _check_paths(args: argparse.Namespace, figure: str | None) -> None:
 
     camera = args.camera if args.camera and Path(args.camera).is_file() else None
     figure_path = default_figure_path(Path(args.output)) if figure == "auto" else figure
-    check_outputs({"the grid image or video": args.source, "--camera": camera},
+    check_outputs({"the grid image or video": args.source, "--camera": camera,
+                   "--after": args.after},
                   {"-o": args.output,
                    "the diagnostic figure" + (" (-o with .residuals.png; choose it with --plot)"
                                               if figure == "auto" else " (--plot)"):

@@ -233,7 +233,8 @@ def calibrate_file(source: str | Path, output: str | Path, spacing: float = 0.20
                    origin: str = DEFAULT_ORIGIN, fit: FitConfig | None = None,
                    detection: GridDetectionConfig | None = None,
                    progress: bool = False, single_file: bool = False,
-                   extra: dict | None = None) -> CalibrateOutcome:
+                   extra: dict | None = None,
+                   after: str | Path | None = None) -> CalibrateOutcome:
     """Calibrate from an image or a video of the lit grid and write the results
     (:func:`calibrate_source`, then ``calib.json`` and the figure).
 
@@ -267,6 +268,10 @@ def calibrate_file(source: str | Path, output: str | Path, spacing: float = 0.20
     extra
         Further top-level fields of ``calib.json`` (``reliable``, ``reliability_notes``,
         ``camera_motion``), kept by :class:`calib.Calibration` on load.
+    after
+        A second image or video of the grid (filmed after the runs): how far the camera moved
+        between the two goes to ``calib.json``'s ``camera_motion``, and to its warnings when
+        above the noise (:mod:`vass.grid_calibration.motion`).
     """
     output = Path(output)
     if output.exists() and output.is_dir():
@@ -276,6 +281,10 @@ def calibrate_file(source: str | Path, output: str | Path, spacing: float = 0.20
                                                frame=frame, max_frames=max_frames,
                                                detection=detection, progress=progress,
                                                single_file=single_file)
+    if after is not None:
+        result.calibration.extra["camera_motion"] = _motion(
+            result, lit, after, spacing=spacing, fit=fit, max_frames=max_frames,
+            progress=progress, single_file=single_file)
     figure_path = None
     if figure is not None:
         from vass.grid_calibration.figure import plot_calibration
@@ -286,3 +295,27 @@ def calibrate_file(source: str | Path, output: str | Path, spacing: float = 0.20
     result.calibration.extra.update(extra or {})
     result.calibration.save(output)
     return CalibrateOutcome(result=result, lit=lit, output=output, figure=figure_path)
+
+
+def _motion(result: GridCalibration, lit: LitImage, after: str | Path, *, spacing: float,
+            fit: FitConfig | None, max_frames: int, progress: bool, single_file: bool) -> dict:
+    """``camera_motion`` between the calibration's grid and the ``after`` one; a significant
+    motion's warning is added to the calibration's warnings."""
+    from vass.grid_calibration.motion import camera_motion, fit_pose, motion_warning
+
+    later = load_lit_image(after, max_frames=max_frames, progress=progress,
+                           single_file=single_file)
+    size = result.calibration.image_size
+    later_size = (int(later.image.shape[1]), int(later.image.shape[0]))
+    if later_size != size:
+        raise InputError(f"the --after grid {Path(after).name} is {later_size[0]}x"
+                         f"{later_size[1]} and the calibration's is {size[0]}x{size[1]}: give "
+                         "a frame of the same camera in the same mode")
+    height = fit.check_height if fit is not None else LED_HEIGHT_M
+    poses = [fit_pose(image.image, result.calibration, image.describe(), spacing=spacing,
+                      height=height, what=Path(image.source).name) for image in (lit, later)]
+    motion = camera_motion(*poses, height)
+    warning = motion_warning(motion)
+    if warning is not None:
+        result.calibration.fit.setdefault("warnings", []).append(warning)
+    return motion
