@@ -92,3 +92,48 @@ def test_an_after_grid_of_another_size_is_refused(grids, small_profile, tmp_path
     err = capfd.readouterr().err
     assert err.startswith("vass: error: the --after grid half.png is 480x360")
     assert not (tmp_path / "c.json").exists()
+
+
+def _video(path, pictures) -> None:
+    """H.264 (near-lossless) of RGB ``pictures`` at 30 fps."""
+    import av
+
+    height, width = pictures[0].shape[:2]
+    with av.open(str(path), "w") as out:
+        stream = out.add_stream("libx264", rate=30)
+        stream.width, stream.height, stream.pix_fmt = width, height, "yuv420p"
+        stream.options = {"preset": "ultrafast", "crf": "4"}
+        for k, picture in enumerate(pictures):
+            frame = av.VideoFrame.from_ndarray(np.ascontiguousarray(picture), format="rgb24")
+            frame.pts = k
+            for packet in stream.encode(frame):
+                out.mux(packet)
+        for packet in stream.encode():
+            out.mux(packet)
+
+
+def test_a_video_s_first_and_last_lit_frames(grids, small_profile, tmp_path, capfd):
+    """Lights on over the grid, the dark run, the lights on again after the camera was
+    knocked: --after-last measures the knock from one video."""
+    root, camera, turned = grids
+    before = cv2.imread(str(root / "before.png"))[:, :, ::-1]
+    after = cv2.imread(str(root / "after.png"))[:, :, ::-1]
+    dark = np.full_like(before, 4)
+    _video(tmp_path / "session.mp4", [before] * 4 + [dark] * 6 + [after] * 4)
+    capfd.readouterr()
+    assert main(["calibrate", str(tmp_path / "session.mp4"), "--camera", str(small_profile),
+                 "--after-last", "-o", str(tmp_path / "c.json"), "--no-plot", "--quiet"]) == 0
+    data = json.loads((tmp_path / "c.json").read_text())
+    motion = data["camera_motion"]
+    assert data["fit"]["source"]["frames"] == [0, 1, 2, 3]
+    assert motion["after"]["frames"] == [10, 11, 12, 13]
+    # the video's compression adds its own noise to the pose fits: 0.05 mrad (0.07 px) allowed
+    assert motion["rotation_mrad"] == pytest.approx(1000 * ANGLE, abs=0.05)
+    assert motion["significant"] is True
+    # one lit run only: refused, nothing written
+    _video(tmp_path / "once.mp4", [before] * 4 + [dark] * 4)
+    capfd.readouterr()
+    assert main(["calibrate", str(tmp_path / "once.mp4"), "--camera", str(small_profile),
+                 "--after-last", "-o", str(tmp_path / "d.json"), "--no-plot", "--quiet"]) == 2
+    assert "one run of lit frames" in capfd.readouterr().err
+    assert not (tmp_path / "d.json").exists()

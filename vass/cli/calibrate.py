@@ -70,6 +70,10 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                              "video whose lit frames show it): how far the camera moved "
                              "between the two (mrad, px, mm on the LED's plane) goes to "
                              "calib.json's camera_motion, as a warning when above the noise")
+    parser.add_argument("--after-last", action="store_true",
+                        help="the same with the video's last run of lit frames as the second "
+                             "grid (the grid filmed again at the end of the recording; the "
+                             "calibration comes from the first run)")
     video = parser.add_argument_group("video input")
     video.add_argument("--frame", type=int, default=None, metavar="N",
                        help="use frame N (0-based) instead of searching for lit frames")
@@ -117,13 +121,18 @@ def run(args: argparse.Namespace) -> int:
                        check_height=args.check_height, error_bound_mm=args.error_bound)
     figure = None if args.no_plot else (args.plot or "auto")
     _check_paths(args, figure)
+    if args.after and args.after_last:
+        from vass_base.errors import InputError
+
+        raise InputError("--after gives the second grid and --after-last takes it from the "
+                         "video's end: give one of them")
     extra = _stabilisation_record(args)
     outcome = calibrate_file(args.source, args.output, spacing=args.spacing,
                              camera=args.camera, figure=figure,
                              frame=args.frame, max_frames=args.max_frames, origin=args.origin,
                              single_file=args.single_file,
                              fit=config, progress=not args.quiet, extra=extra,
-                             after=args.after)
+                             after=args.after, after_last=args.after_last)
     stats = outcome.calibration.fit or {}
     for text in stats.get("warnings", []):
         print(f"vass: warning: {text}", file=sys.stderr)
@@ -149,7 +158,8 @@ def run(args: argparse.Namespace) -> int:
                   "the grid refined its focal length, centre and distortion")
         motion = outcome.calibration.extra.get("camera_motion")
         if motion:
-            print(f"camera motion to {args.after}: {motion['rotation_mrad']:.3f} mrad, "
+            second = args.after or "the last lit frames"
+            print(f"camera motion to {second}: {motion['rotation_mrad']:.3f} mrad, "
                   f"{motion['image_px']['centre']:.2f} px at the centre, up to "
                   f"{motion['image_px']['max']:.2f} px; up to "
                   f"{motion['led_plane_mm']['max']:.2f} mm on the LED's plane (noise "

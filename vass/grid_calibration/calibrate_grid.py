@@ -234,7 +234,8 @@ def calibrate_file(source: str | Path, output: str | Path, spacing: float = 0.20
                    detection: GridDetectionConfig | None = None,
                    progress: bool = False, single_file: bool = False,
                    extra: dict | None = None,
-                   after: str | Path | None = None) -> CalibrateOutcome:
+                   after: str | Path | None = None,
+                   after_last: bool = False) -> CalibrateOutcome:
     """Calibrate from an image or a video of the lit grid and write the results
     (:func:`calibrate_source`, then ``calib.json`` and the figure).
 
@@ -272,6 +273,9 @@ def calibrate_file(source: str | Path, output: str | Path, spacing: float = 0.20
         A second image or video of the grid (filmed after the runs): how far the camera moved
         between the two goes to ``calib.json``'s ``camera_motion``, and to its warnings when
         above the noise (:mod:`vass.grid_calibration.motion`).
+    after_last
+        Video only: the same, with the video's last run of lit frames as the second grid
+        (the calibration is made from its first run).
     """
     output = Path(output)
     if output.exists() and output.is_dir():
@@ -281,10 +285,11 @@ def calibrate_file(source: str | Path, output: str | Path, spacing: float = 0.20
                                                frame=frame, max_frames=max_frames,
                                                detection=detection, progress=progress,
                                                single_file=single_file)
-    if after is not None:
-        result.calibration.extra["camera_motion"] = _motion(
-            result, lit, after, spacing=spacing, fit=fit, max_frames=max_frames,
-            progress=progress, single_file=single_file)
+    if after is not None or after_last:
+        later = _after_grid(source, after, lit, max_frames=max_frames, progress=progress,
+                            single_file=single_file)
+        result.calibration.extra["camera_motion"] = _motion(result, lit, later,
+                                                            spacing=spacing, fit=fit)
     figure_path = None
     if figure is not None:
         from vass.grid_calibration.figure import plot_calibration
@@ -297,18 +302,37 @@ def calibrate_file(source: str | Path, output: str | Path, spacing: float = 0.20
     return CalibrateOutcome(result=result, lit=lit, output=output, figure=figure_path)
 
 
-def _motion(result: GridCalibration, lit: LitImage, after: str | Path, *, spacing: float,
-            fit: FitConfig | None, max_frames: int, progress: bool, single_file: bool) -> dict:
-    """``camera_motion`` between the calibration's grid and the ``after`` one; a significant
+def _after_grid(source: str | Path, after: str | Path | None, lit: LitImage, *,
+                max_frames: int, progress: bool, single_file: bool) -> LitImage:
+    """The second grid: ``after`` (image or video), else the source video's last lit run."""
+    from vass.grid_calibration.frames import pick_lit_frames
+
+    if after is not None:
+        return load_lit_image(after, max_frames=max_frames, progress=progress,
+                              single_file=single_file)
+    if lit.kind != "video":
+        raise InputError("--after-last takes the last lit frames of a video; the grid is an "
+                         "image: give the second grid with --after IMAGE")
+    later = pick_lit_frames(source, max_frames=max_frames, progress=progress,
+                            single_file=single_file, last_run=True)
+    if later.lit_runs < 2:
+        raise InputError(f"{Path(source).name} has one run of lit frames (frames "
+                         f"{lit.frames[0]}-{lit.frames[-1]}), so its first and last are the "
+                         "same: film the grid again with the lights on after the runs, or give "
+                         "that grid with --after")
+    return later
+
+
+def _motion(result: GridCalibration, lit: LitImage, later: LitImage, *, spacing: float,
+            fit: FitConfig | None) -> dict:
+    """``camera_motion`` between the calibration's grid and the ``later`` one; a significant
     motion's warning is added to the calibration's warnings."""
     from vass.grid_calibration.motion import camera_motion, fit_pose, motion_warning
 
-    later = load_lit_image(after, max_frames=max_frames, progress=progress,
-                           single_file=single_file)
     size = result.calibration.image_size
     later_size = (int(later.image.shape[1]), int(later.image.shape[0]))
     if later_size != size:
-        raise InputError(f"the --after grid {Path(after).name} is {later_size[0]}x"
+        raise InputError(f"the --after grid {Path(later.source).name} is {later_size[0]}x"
                          f"{later_size[1]} and the calibration's is {size[0]}x{size[1]}: give "
                          "a frame of the same camera in the same mode")
     height = fit.check_height if fit is not None else LED_HEIGHT_M

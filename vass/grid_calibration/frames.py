@@ -52,6 +52,8 @@ class LitImage:
         Their presentation times (s).
     scanned
         Video frames decoded to find them.
+    lit_runs
+        Runs of lit frames met in the frames decoded (video only).
     """
 
     image: np.ndarray
@@ -60,6 +62,7 @@ class LitImage:
     frames: list[int] = field(default_factory=list)
     times: list[float] = field(default_factory=list)
     scanned: int = 0
+    lit_runs: int = 0
 
     def describe(self) -> dict:
         """JSON-ready description for ``calib.json``."""
@@ -112,7 +115,7 @@ def _frame_level(luma: np.ndarray, black: float, scale: float) -> tuple[float, f
 
 def pick_lit_frames(path: str | Path, frame: int | None = None,
                     max_frames: int = DEFAULT_MAX_FRAMES, progress: bool = False,
-                    single_file: bool = False) -> LitImage:
+                    single_file: bool = False, last_run: bool = False) -> LitImage:
     """The average of the lit frames at the start of a video (or one chosen frame).
 
     Parameters
@@ -127,6 +130,9 @@ def pick_lit_frames(path: str | Path, frame: int | None = None,
         Show a progress bar on stderr while scanning (if stderr is a terminal).
     single_file
         Read only ``path``, not every chapter of its GoPro recording.
+    last_run
+        Average the last run of lit frames instead of the first (the grid filmed again after
+        the runs; the whole video is decoded).  ``lit_runs`` of the result counts the runs.
 
     Raises
     ------
@@ -154,6 +160,7 @@ def pick_lit_frames(path: str | Path, frame: int | None = None,
         times: list[float] = []
         scanned = 0
         brightest = 0.0
+        runs, in_run = 0, False
         try:
             for item in video.frames():
                 scanned += 1
@@ -170,15 +177,23 @@ def pick_lit_frames(path: str | Path, frame: int | None = None,
                 brightest = max(brightest, level)
                 lit = level >= LIT_LEVEL and contrast >= LIT_CONTRAST
                 if lit:
-                    kept.append(item.luma.copy())
-                    levels.append(level)
-                    indices.append(item.index)
-                    times.append(item.time)
+                    if not in_run:
+                        runs += 1
+                        if last_run:  # a later run replaces the earlier one
+                            kept, levels, indices, times = [], [], [], []
+                    in_run = True
                     # Keep a few more than needed so the tolerance can drop the dim ones.
-                    if len(kept) >= 2 * max_frames:
+                    if len(kept) < 2 * max_frames:
+                        kept.append(item.luma.copy())
+                        levels.append(level)
+                        indices.append(item.index)
+                        times.append(item.time)
+                    if len(kept) >= 2 * max_frames and not last_run:
                         break
-                elif kept:
-                    break  # the lights went out: the lit run is over
+                else:
+                    in_run = False
+                    if kept and not last_run:
+                        break  # the lights went out: the lit run is over
         finally:
             bar.close()
     if video.stop is not None and not kept:
@@ -197,7 +212,7 @@ def pick_lit_frames(path: str | Path, frame: int | None = None,
     image = ((total_image / len(chosen) - black) / scale).clip(0.0, 1.0).astype(np.float32)
     return LitImage(image=image, source=str(path), kind="video",
                     frames=[indices[k] for k in chosen], times=[times[k] for k in chosen],
-                    scanned=scanned)
+                    scanned=scanned, lit_runs=runs)
 
 
 def load_lit_image(path: str | Path, frame: int | None = None,
