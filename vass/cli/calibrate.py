@@ -25,6 +25,8 @@ examples:
   vass calibrate grid.png -o calib.json
   vass calibrate calibration.mp4 --spacing 0.20 --camera-height 3.02 -o calib.json
   vass calibrate grid.png --camera my_gyroflow_profile.json --origin px:412,1290 -o calib.json
+  vass calibrate before.png --after after.png -o calib.json   # did the camera move?
+  vass calibrate session.mp4 --after-last -o calib.json      # its first vs last lit frames
 
 What is refined: the pose, fx, fy, cx, cy and every distortion coefficient, each intrinsic
 under a prior saying how far a unit may be from its profile (1.5 % in focal length, 15 px in
@@ -32,7 +34,14 @@ principal point, 10 px at the image corner per distortion term).  In a view from
 straight above, the focal length and the camera's height trade off against each other; the
 fit measures how well the grid separates them and warns when positions on the plane of the
 LED (0.3 m up) are uncertain by more than 1 mm.  Then measure the height of the lens above
-the floor to 1 cm and pass --camera-height."""
+the floor to 1 cm and pass --camera-height.
+
+Camera motion (--after, --after-last): the pose alone is fitted to both grids with the first
+one's intrinsics; calib.json's camera_motion gives the rotation (mrad), the image motion (px) at
+the centre and corners and what it means on the LED's plane (mm), with the noise; above 3 times
+the noise it is a warning.  A video whose GoPro telemetry says stabilisation was on is refused
+unless --allow-stabilised (calib.json then says reliable: false).  How to film:
+docs/filming.md."""
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
