@@ -1,4 +1,5 @@
-"""The bad-input matrix of stabilised recordings (issue 20, item 5).
+"""The bad-input matrix of stabilised recordings (issue 20, item 5) and of ``vass calibrate
+--after`` (item 4's calibrate half).
 
 A recording whose GoPro telemetry says electronic stabilisation is on (the real HERO7 Black MP4
 header: ``EISE Y``, ``EISA HS EIS``, beside real HERO7 payloads; :mod:`helpers.stabilised_files`)
@@ -109,6 +110,35 @@ CASES = [
                   "rep/log_aligned.tum"),
          check=reliable(False, "the track: " + Path(STAB_VIDEO).name),
          doc="track.json's note carried into alignment.json"),
+]
+
+
+def _unmoved(ws: Path, result) -> None:
+    motion = json.loads((ws / "calib.json").read_text())["camera_motion"]
+    # the same pixels fitted twice by the same deterministic fit: the same pose
+    assert motion["rotation_mrad"] < 1e-6 and motion["significant"] is False
+    assert "camera moved" not in result.stderr
+
+
+AFTER = ["calibrate", "grid/grid.png", "-o", "calib.json", *CAMERA, "--no-plot", *Q]
+CASES += [
+    Case("calibrate: --after a file that is not there", [*AFTER, "--after", "nothere.png"], 2,
+         "--after 'nothere.png' is not a file", uses=("grid",)),
+    Case("calibrate: --after and --after-last", [*AFTER, "--after", "grid/grid.png",
+                                                 "--after-last"], 2, "give one of them",
+         uses=("grid",)),
+    Case("calibrate: --after-last on an image", [*AFTER, "--after-last"], 2,
+         "--after-last takes the last lit frames of a video", uses=("grid",)),
+    Case("calibrate: --after a grid of another size",
+         [*AFTER, "--after", "clip/grid.png"], 2, "--after grid grid.png is 676x380 and the "
+         "calibration's is 2704x1520", uses=("grid", "clip"),
+         doc="refused after the first grid's fit, nothing written"),
+    Case("calibrate: --after a grid video with HyperSmooth on",
+         [*AFTER, "--after", GRID_VIDEO], 2, REFUSED, uses=("grid",), setup=_copy(GRID_VIDEO)),
+    Case("calibrate: --after the same grid (camera unmoved)",
+         [*AFTER, "--after", "grid/grid.png"], 0, uses=("grid",), creates=("calib.json",),
+         check=_unmoved,
+         doc="camera_motion in calib.json: 0 mrad, not significant, no warning"),
 ]
 
 

@@ -130,11 +130,7 @@ def run(args: argparse.Namespace) -> int:
                        check_height=args.check_height, error_bound_mm=args.error_bound)
     figure = None if args.no_plot else (args.plot or "auto")
     _check_paths(args, figure)
-    if args.after and args.after_last:
-        from vass_base.errors import InputError
-
-        raise InputError("--after gives the second grid and --after-last takes it from the "
-                         "video's end: give one of them")
+    _check_after(args)
     extra = _stabilisation_record(args)
     outcome = calibrate_file(args.source, args.output, spacing=args.spacing,
                              camera=args.camera, figure=figure,
@@ -176,6 +172,24 @@ def run(args: argparse.Namespace) -> int:
         if outcome.figure is not None:
             print(f"figure: {outcome.figure}")
     return 0
+
+
+def _check_after(args: argparse.Namespace) -> None:
+    """--after names a file that is there, --after-last a video, not both (before any work)."""
+    from pathlib import Path
+
+    from vass.grid_calibration.frames import is_image_file
+    from vass_base.errors import InputError
+
+    if args.after and args.after_last:
+        raise InputError("--after gives the second grid and --after-last takes it from the "
+                         "video's end: give one of them")
+    if args.after and not Path(args.after).is_file():
+        raise InputError(f"--after {args.after!r} is not a file; give the image or video of "
+                         "the grid filmed after the runs")
+    if args.after_last and is_image_file(args.source):
+        raise InputError("--after-last takes the last lit frames of a video and the grid is "
+                         "an image: give the second grid with --after IMAGE")
 
 
 def _stabilisation_record(args: argparse.Namespace) -> dict:
