@@ -181,6 +181,12 @@ def _summary(result: GridCalibration) -> str:
     if stats.get("camera_height_measured_m") is not None:
         lines.append(f"measured h     {stats['camera_height_measured_m']:.3f} m "
                      f"+- {100 * stats['camera_height_sigma_m']:.1f} cm (used in the fit)")
+    motion = result.calibration.extra.get("camera_motion")
+    if motion:  # vass calibrate --after: the camera's motion to the second grid
+        lines += [f"camera motion  {motion['rotation_mrad']:.3f} mrad, up to "
+                  f"{motion['image_px']['max']:.2f} px (second grid)",
+                  f"               up to {motion['led_plane_mm']['max']:.2f} mm at "
+                  f"{motion['plane_height_m']:g} m, noise {motion['noise_mm']:.3f} mm"]
     warnings = stats.get("warnings", [])
     lines.append("")
     lines.append("warnings:" if warnings else "no warnings")
