@@ -43,11 +43,11 @@ def grids(small_grid, tmp_path_factory):
     return root, camera, turned
 
 
-def _calibrate(root, profile, after: str, capfd) -> tuple[dict, str, str]:
+def _calibrate(root, profile, after: str, capfd, plot: bool = False) -> tuple[dict, str, str]:
     capfd.readouterr()
     assert main(["calibrate", str(root / "before.png"), "--camera", str(profile),
                  "--after", str(root / f"{after}.png"), "-o", str(root / f"{after}.json"),
-                 "--no-plot"]) == 0
+                 *([] if plot else ["--no-plot"])]) == 0
     out, err = capfd.readouterr()
     return json.loads((root / f"{after}.json").read_text())["camera_motion"], out, err
 
@@ -75,7 +75,8 @@ def test_a_knock_of_one_mrad_is_measured(grids, small_profile, capfd):
 
 def test_an_unmoved_camera_is_not_reported(grids, small_profile, capfd):
     root, _, _ = grids
-    motion, _, err = _calibrate(root, small_profile, "still", capfd)
+    motion, _, err = _calibrate(root, small_profile, "still", capfd, plot=True)
+    assert (root / "still.residuals.png").stat().st_size > 0  # its summary lists the motion
     assert motion["significant"] is False
     assert motion["image_px"]["max"] < 0.03  # px: the knock above is 50 times that
     assert "camera moved" not in err
