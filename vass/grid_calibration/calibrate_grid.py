@@ -232,7 +232,10 @@ def calibrate_file(source: str | Path, output: str | Path, spacing: float = 0.20
                    frame: int | None = None, max_frames: int = DEFAULT_MAX_FRAMES,
                    origin: str = DEFAULT_ORIGIN, fit: FitConfig | None = None,
                    detection: GridDetectionConfig | None = None,
-                   progress: bool = False, single_file: bool = False) -> CalibrateOutcome:
+                   progress: bool = False, single_file: bool = False,
+                   extra: dict | None = None,
+                   after: str | Path | None = None,
+                   after_last: bool = False) -> CalibrateOutcome:
     """Calibrate from an image or a video of the lit grid and write the results
     (:func:`calibrate_source`, then ``calib.json`` and the figure).
 
@@ -263,6 +266,16 @@ def calibrate_file(source: str | Path, output: str | Path, spacing: float = 0.20
         Progress bar while scanning a video.
     single_file
         Video only: read that file, not every chapter of its GoPro recording.
+    extra
+        Further top-level fields of ``calib.json`` (``reliable``, ``reliability_notes``,
+        ``camera_motion``), kept by :class:`calib.Calibration` on load.
+    after
+        A second image or video of the grid (filmed after the runs): how far the camera moved
+        between the two goes to ``calib.json``'s ``camera_motion``, and to its warnings when
+        above the noise (:mod:`vass.grid_calibration.motion`).
+    after_last
+        Video only: the same, with the video's last run of lit frames as the second grid
+        (the calibration is made from its first run).
     """
     output = Path(output)
     if output.exists() and output.is_dir():
@@ -272,6 +285,11 @@ def calibrate_file(source: str | Path, output: str | Path, spacing: float = 0.20
                                                frame=frame, max_frames=max_frames,
                                                detection=detection, progress=progress,
                                                single_file=single_file)
+    if after is not None or after_last:
+        later = _after_grid(source, after, lit, max_frames=max_frames, progress=progress,
+                            single_file=single_file)
+        result.calibration.extra["camera_motion"] = _motion(result, lit, later,
+                                                            spacing=spacing, fit=fit)
     figure_path = None
     if figure is not None:
         from vass.grid_calibration.figure import plot_calibration
@@ -279,5 +297,49 @@ def calibrate_file(source: str | Path, output: str | Path, spacing: float = 0.20
         figure_path = default_figure_path(output) if figure == "auto" else Path(figure)
         title = f"{Path(source).name}: grid calibration ({intrinsics.name}, spacing {spacing:g} m)"
         plot_calibration(result, lit.image, figure_path, title=title)
+    result.calibration.extra.update(extra or {})
     result.calibration.save(output)
     return CalibrateOutcome(result=result, lit=lit, output=output, figure=figure_path)
+
+
+def _after_grid(source: str | Path, after: str | Path | None, lit: LitImage, *,
+                max_frames: int, progress: bool, single_file: bool) -> LitImage:
+    """The second grid: ``after`` (image or video), else the source video's last lit run."""
+    from vass.grid_calibration.frames import pick_lit_frames
+
+    if after is not None:
+        return load_lit_image(after, max_frames=max_frames, progress=progress,
+                              single_file=single_file)
+    if lit.kind != "video":
+        raise InputError("--after-last takes the last lit frames of a video; the grid is an "
+                         "image: give the second grid with --after IMAGE")
+    later = pick_lit_frames(source, max_frames=max_frames, progress=progress,
+                            single_file=single_file, last_run=True)
+    if later.lit_runs < 2:
+        raise InputError(f"{Path(source).name} has one run of lit frames (frames "
+                         f"{lit.frames[0]}-{lit.frames[-1]}), so its first and last are the "
+                         "same: film the grid again with the lights on after the runs, or give "
+                         "that grid with --after")
+    return later
+
+
+def _motion(result: GridCalibration, lit: LitImage, later: LitImage, *, spacing: float,
+            fit: FitConfig | None) -> dict:
+    """``camera_motion`` between the calibration's grid and the ``later`` one; a significant
+    motion's warning is added to the calibration's warnings."""
+    from vass.grid_calibration.motion import camera_motion, fit_pose, motion_warning
+
+    size = result.calibration.image_size
+    later_size = (int(later.image.shape[1]), int(later.image.shape[0]))
+    if later_size != size:
+        raise InputError(f"the --after grid {Path(later.source).name} is {later_size[0]}x"
+                         f"{later_size[1]} and the calibration's is {size[0]}x{size[1]}: give "
+                         "a frame of the same camera in the same mode")
+    height = fit.check_height if fit is not None else LED_HEIGHT_M
+    poses = [fit_pose(image.image, result.calibration, image.describe(), spacing=spacing,
+                      height=height, what=Path(image.source).name) for image in (lit, later)]
+    motion = camera_motion(*poses, height)
+    warning = motion_warning(motion)
+    if warning is not None:
+        result.calibration.fit.setdefault("warnings", []).append(warning)
+    return motion
