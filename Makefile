@@ -19,12 +19,18 @@ $(STAMP): pyproject.toml | $(BIN)/python
 demo: $(STAMP)
 	$(BIN)/vass demo -o $(DEMO_DIR)
 
+# Tests on every core (pytest-xdist): a module's tests, and tests/batch's, run on one worker
+# each (tests/conftest.py groups them, long groups first); every test has a timeout
+# (pyproject.toml); the 15 slowest are listed.  PYTEST_WORKERS=0 runs them in one process.
+PYTEST_WORKERS ?= auto
+PYTEST_XDIST = -n $(PYTEST_WORKERS) --dist loadgroup --no-loadscope-reorder
+
 test: $(STAMP)
 	$(BIN)/ruff check .
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q $(PYTEST_XDIST) --durations=15
 
 test-quick: $(STAMP)
-	$(BIN)/python -m pytest -q -m "not slow"
+	$(BIN)/python -m pytest -q $(PYTEST_XDIST) -m "not slow"
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

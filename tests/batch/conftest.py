@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from helpers.render_cache import CLI_RENDER, cached_folder
 
 from vass.cli.main import main
 
@@ -53,9 +54,11 @@ def write_campaign(path: Path, clips: dict[str, Path], runs: dict, extra: str = 
 
 
 @pytest.fixture(scope="session")
-def footage(tmp_path_factory) -> Footage:
+def footage(tmp_path_factory, render_cache) -> Footage:
     folder = tmp_path_factory.mktemp("campaign")
-    clips = {c: _make_clip(folder / c, c) for c in ("host", "st")}
+    clips = {c: cached_folder(render_cache, f"batch-{c}", _make_clip, folder / c,
+                              args={"controller": c}, files=CLI_RENDER)
+             for c in ("host", "st")}
     campaign = write_campaign(folder / "campaign.csv", clips, RUNS)
     return Footage(folder, clips, campaign)
 

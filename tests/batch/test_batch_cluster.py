@@ -1,6 +1,6 @@
 """A campaign on a real Dask cluster (``dask scheduler`` and two ``dask worker`` processes on
 127.0.0.1): one worker is killed mid-run, the campaign still completes with the same summary as
-the runs done one by one, and a second invocation finishes in seconds doing nothing."""
+the runs done one by one, and a second invocation does nothing."""
 
 from __future__ import annotations
 
@@ -15,6 +15,9 @@ from pathlib import Path
 import pandas as pd
 import pytest
 from helpers.campaign_compare import assert_same_headline
+
+# a campaign on the cluster, after the footage and the runs one by one when run first
+pytestmark = [pytest.mark.cluster, pytest.mark.timeout(600)]
 
 #: Bounds on every wait, so that a broken cluster fails the test instead of hanging it (s).
 START_TIMEOUT_S = 60
@@ -77,6 +80,7 @@ def cluster(tmp_path):
             log.close()
 
 
+@pytest.mark.slow
 def test_a_lost_worker_is_retried_and_a_resume_does_nothing(cluster, footage, one_by_one,
                                                             tmp_path):
     address, processes = cluster
@@ -111,12 +115,9 @@ def test_a_lost_worker_is_retried_and_a_resume_does_nothing(cluster, footage, on
     assert not list((out / "runs").glob(".*"))  # the lost worker's staging folder is gone
 
     stamps = {p: p.stat().st_mtime_ns for p in (out / "runs").rglob("*") if p.is_file()}
-    start = time.perf_counter()
     again = subprocess.run(command, capture_output=True, text=True, timeout=60)
-    seconds = time.perf_counter() - start
     assert again.returncode == 0, again.stderr
-    # interpreter start and imports are most of it; nothing is submitted
-    assert seconds < 10.0, seconds
+    # nothing is run again (how fast a resume is belongs to benchmarks/, not to a test)
     assert {p: p.stat().st_mtime_ns for p in stamps} == stamps
     pd.testing.assert_frame_equal(pd.read_csv(out / "summary.csv", dtype={"repetition": str}),
                                   summary)

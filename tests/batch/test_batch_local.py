@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import re
-import time
 
 import numpy as np
 import pandas as pd
@@ -77,19 +76,24 @@ def test_report_is_self_contained(local_campaign):
     assert "broken: failed" in page
 
 
-def test_a_second_invocation_does_nothing(local_campaign):
+def test_a_second_invocation_does_nothing(local_campaign, monkeypatch):
     summary, out, first_seconds, campaign = local_campaign
     stamps = {p: p.stat().st_mtime_ns for p in (out / "runs").rglob("*") if p.is_file()}
-    start = time.perf_counter()
+    import distributed
+
+    def no_cluster(*args, **kwargs):
+        raise AssertionError("a cluster was started for a campaign with nothing to do")
+
+    # no cluster is started: hashing and the report only (what a wall-clock bound stood for)
+    monkeypatch.setattr(distributed, "LocalCluster", no_cluster)
+    monkeypatch.setattr(distributed, "Client", no_cluster)
     again = vass.batch(campaign, out, workers=2)
-    seconds = time.perf_counter() - start
     # the broken run keeps its recorded failure: same inputs, same failure
     assert again.attrs["outcome"] == {**again.attrs["outcome"], "skipped": 5, "done": 0,
                                       "failed": 0}
     assert {p: p.stat().st_mtime_ns for p in stamps} == stamps
     pd.testing.assert_frame_equal(again.drop(columns="seconds"),
                                   summary.drop(columns="seconds"))
-    assert seconds < 2.0, seconds  # no cluster is started: hashing and the report only
 
 
 def test_a_changed_option_or_input_reruns_only_what_changed(local_campaign, tmp_path):

@@ -13,6 +13,7 @@ from vass.cli.main import main
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(900)  # 6 s of 2.7K two-robot footage rendered and tracked
 def test_a_marker_run_is_tracked_with_its_lights_and_aligned_with_its_heading(tmp_path):
     scene, video = tmp_path / "scene", tmp_path / "footage" / "video.mp4"
     assert main(["simulate", "--scene", "two-robots", "--duration", "6", "-o", str(scene),

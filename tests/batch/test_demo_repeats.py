@@ -9,6 +9,7 @@ from vass.cli.main import main
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(1200)  # two 2.7K demo renders and tracks, a campaign, twice
 def test_demo_repeats_runs_seeds_as_a_campaign(tmp_path, capsys):
     out = tmp_path / "demo"
     assert main(["demo", "--quick", "--repeats", "2", "--controllers", "st", "--workers", "2",

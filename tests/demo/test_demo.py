@@ -12,7 +12,8 @@ import pytest
 
 from vass.cli.main import main
 
-pytestmark = pytest.mark.slow
+# the first test makes the quick demo (8 s of 2.7K footage, the whole chain)
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(900)]
 
 
 @pytest.fixture(scope="module")

@@ -10,6 +10,7 @@ NOTEBOOK = Path(__file__).resolve().parents[2] / "notebooks" / "walkthrough.ipyn
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(900)  # 12 s of 2.7K footage rendered and tracked
 def test_walkthrough_notebook_runs(tmp_path, monkeypatch, capsys):
     import matplotlib
 

@@ -8,6 +8,7 @@ from vass.demo.scene import run_scene_demo
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(900)  # 6 s of 2.7K two-robot footage, the whole chain
 def test_the_two_robot_scene_demo_measures_pose_identity_and_heading(tmp_path):
     outcome = run_scene_demo(tmp_path / "demo", "two-robots", duration=6.0)
     numbers = json.loads((tmp_path / "demo" / "scene.json").read_text())

@@ -17,34 +17,45 @@ import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import pandas as pd
 import pytest
+from helpers.render_cache import CLI_RENDER, cached_folder
 from helpers.sim_tracks import CLOCK_OFFSET_S, LED_OFFSET, track_from_truth
 
 
+def _render_short(folder: Path) -> None:
+    """The short run (``short/``), its quarter-size clip (``clip/``) and lit grid (``grid/``)."""
+    import sim
+    from vass.cli.main import main
+
+    short = sim.simulate("host", duration=3.0, led_offset=LED_OFFSET, seed=1)
+    sim.write_run(short, folder / "short")
+    assert main(["render", str(folder / "short"), "-o", str(folder / "clip" / "video.mp4"),
+                 "--scale", "4", "--duration", "3", "--clock-offset", "0.3", "--quiet"]) == 0
+    assert main(["render", str(folder / "short"), "-o", str(folder / "grid" / "render.mp4"),
+                 "--duration", "0.05", "--quiet"]) == 0
+    for name in ("render.mp4", "truth_px.csv", "render.json"):
+        (folder / "grid" / name).unlink()
+
+
 @pytest.fixture(scope="session")
-def world(tmp_path_factory) -> Path:
+def world(tmp_path_factory, render_cache) -> Path:
     """The session's inputs (see the module's docstring); never written by a case."""
     import sim
     from vass.cli.main import main
 
-    root = tmp_path_factory.mktemp("world")
+    root = cached_folder(render_cache, "reliability-world", _render_short,
+                         tmp_path_factory.mktemp("world") / "world", files=CLI_RENDER)
     for controller in ("host", "pid"):
         run = sim.simulate(controller, led_offset=LED_OFFSET, seed=0)
         sim.write_run(run, root / controller)
         track = track_from_truth(run.truth, CLOCK_OFFSET_S)
         track.to_csv(root / controller / "track.csv", index=False)
-    short = sim.simulate("host", duration=3.0, led_offset=LED_OFFSET, seed=1)
-    sim.write_run(short, root / "short")
-    track_from_truth(short.truth, CLOCK_OFFSET_S).to_csv(root / "short" / "track.csv", index=False)
-    assert main(["render", str(root / "short"), "-o", str(root / "clip" / "video.mp4"),
-                 "--scale", "4", "--duration", "3", "--clock-offset", "0.3", "--quiet"]) == 0
+    short = pd.read_csv(root / "short" / "truth.csv")
+    track_from_truth(short, CLOCK_OFFSET_S).to_csv(root / "short" / "track.csv", index=False)
     assert main(["track", str(root / "clip" / "video.mp4"), "--calib",
                  str(root / "clip" / "camera.json"), "-o", str(root / "clip" / "track.csv"),
                  "--quiet"]) == 0
-    assert main(["render", str(root / "short"), "-o", str(root / "grid" / "render.mp4"),
-                 "--duration", "0.05", "--quiet"]) == 0
-    for name in ("render.mp4", "truth_px.csv", "render.json"):
-        (root / "grid" / name).unlink()
     return root
 
 

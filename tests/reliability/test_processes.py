@@ -5,7 +5,6 @@ frame 25, so the signal lands mid-run on any machine, however loaded."""
 from __future__ import annotations
 
 import json
-import os
 import shutil
 import signal
 import subprocess
@@ -52,8 +51,8 @@ def _vass(script: str, *args: str, cwd: Path) -> subprocess.CompletedProcess:
 
 
 @pytest.mark.parametrize("name, status", [("SIGTERM", 143), ("SIGHUP", 129), ("SIGINT", 130)])
-def test_a_stop_signal_keeps_the_rows_done_under_the_partial_name(world, tmp_path, name,
-                                                                  status):
+def test_a_stop_signal_keeps_the_rows_done_under_the_partial_name(world, tmp_path, monkeypatch,
+                                                                  name, status):
     shutil.copytree(world / "clip", tmp_path / "clip")
     complete = (tmp_path / "clip" / "track.csv").read_bytes()
     result = _vass(SIGNAL_AT_FRAME.format(name=name), "track", "clip/video.mp4", "--calib",
@@ -71,7 +70,7 @@ def test_a_stop_signal_keeps_the_rows_done_under_the_partial_name(world, tmp_pat
     # and vass align refuses it
     from vass.cli.main import main
 
-    os.chdir(tmp_path)
+    monkeypatch.chdir(tmp_path)  # restored after the test
     assert main(["align", "clip/track.partial.csv", "clip/track.csv", "-o", "rep",
                  "--quiet"]) == 2
     assert not (tmp_path / "rep").exists()

@@ -14,6 +14,7 @@ OFFSET = 0.6  # the camera starts 0.6 s before the robot's clock
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(600)  # a long 2.7K render
 def test_simulated_host_run_renders_with_a_trackable_led(tmp_path, gopro_camera):
     run = tmp_path / "run"
     sim.write_run(sim.simulate("host", duration=2.5), run)

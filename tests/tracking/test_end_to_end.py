@@ -15,20 +15,28 @@ import json
 import numpy as np
 import pandas as pd
 import pytest
+from helpers.render_cache import CLI_RENDER, cached_folder
 
 from vass.cli.main import main
 
 OCCLUSION = (2.0, 2.5)  # robot time (s)
+# the first test makes the footage (7 s of 2.7K rendered, calibrated and tracked)
+pytestmark = pytest.mark.timeout(600)
+
+
+def _render(folder):
+    """The simulated run (``run/``) and its footage (``render/``)."""
+    assert main(["simulate", "--controller", "host", "-o", str(folder / "run"), "--quiet"]) == 0
+    assert main(["render", str(folder / "run"), "--duration", "7", "--reflection",
+                 "--second-light", "--occlude", f"{OCCLUSION[0]}:{OCCLUSION[1]}", "-o",
+                 str(folder / "render" / "video.mp4"), "--quiet"]) == 0
 
 
 @pytest.fixture(scope="session")
-def footage(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("e2e")
+def footage(tmp_path_factory, render_cache):
+    folder = cached_folder(render_cache, "tracking-e2e", _render,
+                           tmp_path_factory.mktemp("e2e") / "e2e", files=CLI_RENDER)
     run, video = folder / "run", folder / "render" / "video.mp4"
-    assert main(["simulate", "--controller", "host", "-o", str(run), "--quiet"]) == 0
-    assert main(["render", str(run), "--duration", "7", "--reflection", "--second-light",
-                 "--occlude", f"{OCCLUSION[0]}:{OCCLUSION[1]}", "-o", str(video),
-                 "--quiet"]) == 0
     calib = folder / "calib.json"
     assert main(["calibrate", str(video.parent / "grid.png"), "-o", str(calib), "--quiet",
                  "--no-plot"]) == 0

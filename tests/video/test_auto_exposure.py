@@ -11,11 +11,10 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
+from helpers.keyframes import encode_with_keyframes
 from helpers.synthetic import Scene, camera, render
 
 import vass
-
-from .conftest import encode_with_keyframes
 
 
 def test_a_4x_exposure_step_with_gain_is_held(tmp_path):

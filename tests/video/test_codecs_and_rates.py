@@ -12,11 +12,10 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
+from helpers.keyframes import encode_with_keyframes
 
 import vass
 from vass.video import VideoSource
-
-from .conftest import encode_with_keyframes
 
 
 @pytest.fixture(scope="module")

@@ -7,10 +7,9 @@ import json
 
 import numpy as np
 import pandas as pd
+from helpers.keyframes import write_circle_truth
 
 from vass.cli.main import main
-
-from .conftest import write_circle_truth
 
 
 def test_render_entry_hevc_rate_exposure_and_chapters_then_track(tmp_path):

@@ -1,0 +1,73 @@
+"""Suite-wide fixtures and scheduling.
+
+``render_cache``: the folder of footage that fixtures render once and keep (see
+``tests/helpers/render_cache.py``): the pytest cache's ``vass-renders`` folder, shared by the
+xdist workers and kept between runs.  ``VASS_RENDER_CACHE=off`` (or ``-p no:cacheprovider``)
+keeps it to the run: the workers of one run still share it, nothing outlives the run.
+
+Scheduling under ``pytest -n N --dist loadgroup --no-loadscope-reorder`` (``make test``):
+every test is in an xdist group, its module's, so a module's fixtures are made on one worker
+only; the modules that share costly session fixtures (tests/batch's campaign on an embedded
+cluster and its runs one by one) are one group.  The groups known to be long are sent
+first, so that no worker is left with a long one at the end.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+from helpers.render_cache import CACHE_NAME
+
+#: Modules that share costly session fixtures (tests/batch/conftest.py's campaign on an
+#: embedded cluster and its runs one by one): one xdist group, so that those are made once.
+SHARED = {"batch/test_batch_local.py": "tests/batch/campaign",
+          "batch/test_batch_cluster.py": "tests/batch/campaign",
+          "batch/test_batch_split.py": "tests/batch/campaign",
+          "batch/test_report_browser.py": "tests/batch/campaign"}
+#: The longest groups (from ``--durations``; a minute or more on 2 cores), longest first: they
+#: start first.  The groups not listed follow in pytest's order.
+LONG_GROUPS = ("tests/batch/test_demo_repeats.py", "tests/batch/campaign",
+               "tests/demo/test_notebook.py", "tests/demo/test_scene_demo.py",
+               "tests/batch/test_batch_marker.py", "tests/demo/test_demo.py",
+               "tests/tracking/test_end_to_end.py", "tests/reliability/test_matrix.py",
+               "tests/grid_calibration/test_accuracy.py", "tests/render/test_long_clip.py",
+               "tests/markers/test_marker_tracking.py")
+
+
+@pytest.fixture(scope="session")
+def render_cache(request, tmp_path_factory) -> Path:
+    """The folder of kept renders (see the module's docstring)."""
+    cache = getattr(request.config, "cache", None)
+    if cache is not None and os.environ.get("VASS_RENDER_CACHE", "on") != "off":
+        return cache.mkdir(CACHE_NAME)
+    base = tmp_path_factory.getbasetemp()
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        base = base.parent  # the run's folder, common to its workers
+    folder = base / CACHE_NAME
+    folder.mkdir(parents=True, exist_ok=True)
+    return folder
+
+
+def _group(item: pytest.Item, tests: Path) -> str:
+    path = Path(item.path)
+    try:
+        name = path.relative_to(tests).as_posix()
+    except ValueError:
+        return str(path)
+    return SHARED.get(name, f"tests/{name}")
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """On an xdist worker: the groups, long ones first (a run without xdist keeps pytest's
+    order and marks nothing)."""
+    if not os.environ.get("PYTEST_XDIST_WORKER"):
+        return
+    tests = Path(__file__).resolve().parent
+    groups = {id(item): _group(item, tests) for item in items}
+    rank = {name: k for k, name in enumerate(LONG_GROUPS)}
+    # a stable sort: the order within a group, and of the groups not listed, is pytest's
+    items.sort(key=lambda item: rank.get(groups[id(item)], len(rank)))
+    for item in items:
+        item.add_marker(pytest.mark.xdist_group(groups[id(item)]))
