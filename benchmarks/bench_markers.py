@@ -66,7 +66,7 @@ def main() -> None:
     args = parser.parse_args()
 
     import vass
-    from vass.metrics.identity import identity_swaps, pose_errors
+    from vass.metrics.identity import identity_swaps, robot_pose_errors
 
     folder = args.folder or Path(tempfile.mkdtemp(prefix="bench_markers_"))
     video = _scene(folder, args.duration)
@@ -84,7 +84,7 @@ def main() -> None:
     truth = pd.read_csv(video.parent / "truth_pose.csv")
     truth_px = pd.read_csv(video.parent / "truth_px.csv")
     print(f"{frames} frames, {track['robot'].nunique()} robots, folder {folder}")
-    for robot, row in pose_errors(track, truth).items():
+    for robot, row in robot_pose_errors(track, truth).items():
         print(f"  {robot}: position RMS {1e3 * row['position_rms_m']:.3f} mm (max "
               f"{1e3 * row['position_max_m']:.3f}), heading RMS "
               f"{1e3 * row['heading_rms_rad']:.3f} mrad (max {1e3 * row['heading_max_rad']:.3f}),"

@@ -3,7 +3,7 @@
 import numpy as np
 import pandas as pd
 
-from vass.metrics.identity import identity_swaps, pose_errors
+from vass.metrics.identity import identity_swaps, robot_pose_errors
 
 
 def _truth(frames=20):
@@ -30,7 +30,7 @@ def test_a_faithful_track_has_no_error_and_no_swap():
     truth = _truth()
     track = _track(truth)
     track.loc[track["robot"] == "alpha", "x"] += 0.001
-    errors = pose_errors(track, truth)
+    errors = robot_pose_errors(track, truth)
     assert abs(errors["alpha"]["position_rms_m"] - 0.001) < 1e-12
     assert errors["beta"]["position_rms_m"] == 0.0
     assert identity_swaps(track, truth) == {"swap_events": 0, "swapped_frames": 0,

@@ -423,11 +423,11 @@ def align_files(track_csv: str | os.PathLike[str], log_path: Any, out_dir: str |
         from vass.alignment.upstream import with_track_reliability
 
         result = with_track_reliability(result, track_csv)
-        write_report(result, out_dir, figures=figures, bag_format=bag_format, step=step)
+        write_alignment_report(result, out_dir, figures=figures, bag_format=bag_format, step=step)
     return result
 
 
-def write_report(result: AlignmentResult, out_dir: str | os.PathLike[str], *,
+def write_alignment_report(result: AlignmentResult, out_dir: str | os.PathLike[str], *,
                  figures: bool = True, bag_format: str | None = "ros2",
                  step: Callable[[str], None] | None = None) -> Path:
     """Write an alignment's report folder (see :func:`align_files`), whole or not at all.
@@ -548,4 +548,4 @@ def heading_agrees(fit: Any, log_model: Any, video_t: np.ndarray, camera_theta: 
 
 
 __all__ = ["ALIGN_STEPS", "AlignmentResult", "AlignmentWarning", "align", "align_files",
-           "align_steps", "heading_agrees", "measured_heading", "write_report"]
+           "align_steps", "heading_agrees", "measured_heading", "write_alignment_report"]

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from vass.formats.track_csv import read_track, track_robots
+from vass.formats.track_csv import read_track, robots_in_track
 from vass_base.errors import InputError
 
 #: Least ratio of the runner-up's cost to the assigned one's for an assignment to stand: the
@@ -102,7 +102,7 @@ def assign_logs(track: Any, logs: Mapping[str, Any], *, look_alike: bool | None 
 
     _check_distinct(logs)
     table = track if isinstance(track, pd.DataFrame) else pd.read_csv(track)
-    robots = track_robots(table) or [None]
+    robots = robots_in_track(table) or [None]
     if len(logs) < len(robots):
         raise InputError(f"the track holds {len(robots)} robots but {len(logs)} logs were "
                          "given; give one NAME=LOG per robot")

@@ -152,7 +152,7 @@ def _robots_in(track: str) -> list[str]:
     be read here (reading it for the alignment then says what is wrong)."""
     import pandas as pd
 
-    from vass.formats.track_csv import track_robots
+    from vass.formats.track_csv import robots_in_track
 
     try:
         names = pd.read_csv(track, skipinitialspace=True,
@@ -160,7 +160,7 @@ def _robots_in(track: str) -> list[str]:
     except (OSError, ValueError, pd.errors.ParserError, UnicodeDecodeError):
         return []
     names.columns = [str(c).strip() for c in names.columns]
-    return track_robots(names)
+    return robots_in_track(names)
 
 
 #: Names a report folder holds besides one folder per log: a log may not take them.
@@ -231,7 +231,7 @@ def _align_several(args: argparse.Namespace, options: dict[str, Any]) -> int:
     """Several robots: match each to its log, then write one report folder per log."""
     import pandas as pd
 
-    from vass.alignment.align_log import write_report
+    from vass.alignment.align_log import write_alignment_report
     from vass.alignment.identity import assign_logs
     from vass_base.atomic import check_writable_location, ensure_writable_dir, write_json_atomic
 
@@ -246,7 +246,7 @@ def _align_several(args: argparse.Namespace, options: dict[str, Any]) -> int:
 
     for name, result in assignment.results.items():  # each assigned pair's own alignment
         result = with_track_reliability(result, args.track)
-        write_report(result, out / name, figures=not args.no_figures,
+        write_alignment_report(result, out / name, figures=not args.no_figures,
                      bag_format=None if args.bag == "none" else args.bag)
     write_json_atomic(assignment.to_json(), out / "assignment.json")
     if not args.quiet:

@@ -191,7 +191,7 @@ def _markdown(outcome, rows: list[dict[str, Any]], figure: Path | None) -> str:
     return "\n".join(lines)
 
 
-def write_report(outcome) -> Path:
+def write_demo_report(outcome) -> Path:
     """Write ``report.md``, ``demo.json``, ``accuracy.csv`` and ``summary.png``."""
     from vass.figures.demo import plot_demo_summary, tracking_error_series
 

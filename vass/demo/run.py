@@ -82,7 +82,7 @@ def run_demo(folder: str | Path, config: DemoConfig | None = None, progress: boo
     """
     from sim.render.grid import floor_map
     from sim.render.placement import default_camera
-    from vass.demo.report import write_report
+    from vass.demo.report import write_demo_report
 
     config = config if config is not None else DemoConfig()
     out = ensure_writable_dir(folder)
@@ -114,7 +114,7 @@ def run_demo(folder: str | Path, config: DemoConfig | None = None, progress: boo
                     break  # nothing downstream can run without a calibration
     finally:
         outcome.seconds = time.perf_counter() - start
-        write_report(outcome)
+        write_demo_report(outcome)
     if first_error is not None:
         raise InputError(f"the demo stopped on a stage: {first_error}; what was done is in "
                          f"{out}")

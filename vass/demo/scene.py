@@ -91,7 +91,7 @@ def run_scene_demo(folder: str | Path, scene: str = "two-robots", *, quick: bool
         _strobe(outcome, calibration, track)
     finally:
         outcome.seconds["total"] = time.perf_counter() - start
-        _write_report(outcome)
+        _write_scene_report(outcome)
     return outcome
 
 
@@ -205,17 +205,17 @@ def _track(outcome: SceneOutcome, calibration, progress: bool, say) -> pd.DataFr
 def _accuracy(outcome: SceneOutcome, track: pd.DataFrame) -> None:
     """The track against the truth, each track robot taken as the robot whose log it fits
     (identical markers: the tracker's names are arbitrary, the logs tell)."""
-    from vass.metrics.identity import identity_swaps, pose_errors, truth_in_track_frame
+    from vass.metrics.identity import identity_swaps, robot_pose_errors, truth_in_track_frame
 
     names = outcome.numbers.get("identity", {}).get("pairs") or {}
     truth = pd.read_csv(outcome.folder / "footage" / "truth_pose.csv")
     moved = truth_in_track_frame(track, truth, names)
-    outcome.numbers["pose_vs_truth"] = pose_errors(track, moved, names)
+    outcome.numbers["pose_vs_truth"] = robot_pose_errors(track, moved, names)
     outcome.numbers["identity_vs_truth"] = identity_swaps(track, moved, names)
 
 
 def _align(outcome: SceneOutcome, track: pd.DataFrame, say) -> None:
-    from vass.alignment.align_log import write_report
+    from vass.alignment.align_log import write_alignment_report
     from vass.alignment.identity import assign_logs
     from vass.alignment.validation import against_truth
 
@@ -238,7 +238,7 @@ def _align(outcome: SceneOutcome, track: pd.DataFrame, say) -> None:
     per_robot = {}
     for robot, log_name in assignment.pairs.items():
         result = assignment.results[log_name]
-        write_report(result, align_dir / log_name)
+        write_alignment_report(result, align_dir / log_name)
         truth = pd.read_csv(runs[log_name] / "truth.csv")
         checked = against_truth(result, truth, clock_offset_s=clock_offset)
         report = result.report
@@ -288,7 +288,7 @@ def _fmt(value: Any, scale: float = 1.0, digits: int = 3) -> str:
     return f"{value * scale:.{digits}f}"
 
 
-def _write_report(outcome: SceneOutcome) -> None:
+def _write_scene_report(outcome: SceneOutcome) -> None:
     numbers = outcome.numbers
     lines = [f"# vass demo --scene {outcome.scene}", ""]
     pose = numbers.get("pose_vs_truth", {})

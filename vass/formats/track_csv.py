@@ -157,7 +157,7 @@ def measured_heading_rows(table: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
 _LOG_ONLY_COLUMNS = ("theta", "v_r", "omega_r", "x_r", "y_r", "omega")
 
 
-def track_robots(track: pd.DataFrame) -> list[str]:
+def robots_in_track(track: pd.DataFrame) -> list[str]:
     """The robots a track holds, in order of first appearance (empty: a single-LED track).
 
     Parameters
@@ -171,7 +171,7 @@ def track_robots(track: pd.DataFrame) -> list[str]:
 
 
 def _one_robot(table: pd.DataFrame, robot: str | None, source: str) -> pd.DataFrame:
-    names = track_robots(table)
+    names = robots_in_track(table)
     if robot is None:
         if len(names) > 1:
             raise InputError(f"{source} holds several robots ({', '.join(names)}); choose one "

@@ -43,7 +43,7 @@ def truth_in_track_frame(track: pd.DataFrame, truth: pd.DataFrame,
     return moved
 
 
-def pose_errors(track: pd.DataFrame, truth: pd.DataFrame,
+def robot_pose_errors(track: pd.DataFrame, truth: pd.DataFrame,
                 names: dict[str, str] | None = None) -> dict[str, dict[str, Any]]:
     """Each robot's position and heading error against its truth (both in one frame: see
     :func:`truth_in_track_frame`).
@@ -92,7 +92,7 @@ def identity_swaps(track: pd.DataFrame, truth: pd.DataFrame,
     Parameters
     ----------
     track, truth, names
-        As :func:`pose_errors`.
+        As :func:`robot_pose_errors`.
 
     Returns
     -------
