@@ -1,0 +1,89 @@
+"""A robot's pose from its tags' corners: each corner's ray met with the tag's plane, then one
+weighted planar rigid fit of every corner of every tag the robot shows.
+
+A tag lies flat at its height ``z`` on the robot, so each refined corner (distorted px) maps
+through the calibration to a point on the plane ``z`` (:meth:`calib.Calibration.to_floor`):
+parallax is exact, whatever the tag's place in the image.  The corners' body-frame positions
+(the tag's pose on the robot and its size) against those points is the same planar rigid fit
+as a marker's lights (:func:`vass.markers.pose.rigid_pose`: weighted Procrustes with propagated
+sigmas); each corner's sigma is :data:`vass.tags.detect.CORNER_SIGMA_PX` times the metres per
+pixel on its plane there.
+
+Before a tag counts, its corners must form a square of the file's size on that plane (each
+edge within :data:`SIZE_TOLERANCE`): a tag misread as another id of another size, a tag
+higher or lower than the file says (or a floor tag taken for a robot's) fails this.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from calib.calibration import Calibration
+from vass.markers.pose import Pose, rigid_pose
+from vass.tags.detect import CORNER_SIGMA_PX, Detection
+from vass_base.tag_file import Tag
+
+#: Largest relative error of a tag's edge on its plane: 5 % of 10 cm is 5 mm, 2.5 px at 3 m,
+#: twenty times the corners' scatter; a tag 0.3 m off its plane is 11 % off at 3 m.
+SIZE_TOLERANCE = 0.05
+
+
+@dataclass(frozen=True)
+class TagOnPlane:
+    """One detected tag met with its plane.
+
+    Attributes
+    ----------
+    tag
+        Its entry in ``tags.json``.
+    detection
+        What the detector saw.
+    points : (4, 2) array
+        Its corners on the plane ``tag.z`` (floor frame, m).
+    sigma : (4,) array
+        Each point's standard deviation per axis (m).
+    edge_error
+        Largest relative error of its four edges against ``tag.size``.
+    """
+
+    tag: Tag
+    detection: Detection
+    points: np.ndarray
+    sigma: np.ndarray
+    edge_error: float
+
+    @property
+    def plausible(self) -> bool:
+        return bool(np.isfinite(self.edge_error) and self.edge_error <= SIZE_TOLERANCE)
+
+
+def metres_per_pixel(calibration: Calibration, uv: np.ndarray, height: float) -> np.ndarray:
+    """Size (m) of one pixel on the plane ``height`` at pixels ``uv`` (N, 2): the mean of the
+    plane's displacement for a pixel step in u and in v."""
+    uv = np.asarray(uv, dtype=float).reshape(-1, 2)
+    base = calibration.to_floor(uv, height)
+    du = calibration.to_floor(uv + [1.0, 0.0], height) - base
+    dv = calibration.to_floor(uv + [0.0, 1.0], height) - base
+    return 0.5 * (np.linalg.norm(du, axis=1) + np.linalg.norm(dv, axis=1))
+
+
+def on_plane(calibration: Calibration, tag: Tag, detection: Detection,
+             corner_sigma_px: float = CORNER_SIGMA_PX) -> TagOnPlane:
+    """The detection's corners on the tag's plane, their sigmas and the size check."""
+    points = calibration.to_floor(detection.corners, tag.z)
+    sigma = corner_sigma_px * metres_per_pixel(calibration, detection.corners, tag.z)
+    edges = np.linalg.norm(points - np.roll(points, -1, axis=0), axis=1)
+    error = float(np.max(np.abs(edges / tag.size - 1.0))) if np.all(np.isfinite(edges)) \
+        else float("nan")
+    return TagOnPlane(tag, detection, points, sigma, error)
+
+
+def robot_pose(seen: list[TagOnPlane]) -> Pose:
+    """A robot's pose from all its tags seen in one frame (one weighted rigid fit of their
+    corners; the tags must be the same robot's)."""
+    body = np.concatenate([np.array(t.tag.corners_in_parent()) for t in seen])
+    measured = np.concatenate([t.points for t in seen])
+    sigma = np.concatenate([t.sigma for t in seen])
+    return rigid_pose(body, measured, sigma)

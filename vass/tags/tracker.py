@@ -1,0 +1,337 @@
+"""Tag tracking of a video: every robot's pose per frame from its tags, and every tag seen.
+
+Per frame: detect (:class:`vass.tags.detect.TagDetector`), keep the tags ``tags.json`` names
+(others are counted, not used), check each tag's bits (hamming, decision margin) and its size
+on its plane (:mod:`vass.tags.pose`), and fit each robot's pose to all its plausible tags'
+corners.  Each corner has its own capture time (its row's read-out delay plus half the
+exposure, :class:`vass.tracking.frame_timing.FrameTiming`); the robot's row takes their mean.
+Within one tag the rows differ by a few hundred microseconds, in which a robot at 0.2 m/s
+moves ~0.1 mm: enough to shear the tag's image and tilt the heading by ~1 mrad.  So a second
+pass moves every corner to the row's time with the robot's velocity and yaw rate from the
+first pass (central differences of the neighbouring frames) before fitting again.
+
+Output: the marker-track table (``track.csv`` columns, one row per frame per robot) and the
+per-tag table (``tags.csv``: ``frame, t, tag, robot, u0, v0 .. u3, v3, hamming, margin,
+edge_error, flag``; ``robot`` empty for a floor tag; ``flag`` ``ok``, ``floor``,
+``untrusted`` (bits), ``implausible`` (size on its plane), ``unnamed`` (an id the file does
+not name)).
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from calib.calibration import Calibration
+from vass.markers.pose import HEADING_MISSING, HEADING_OK
+from vass.tags.detect import Detection, TagDetector
+from vass.tags.pose import TagOnPlane, on_plane, robot_pose
+from vass.tracking.frame_timing import resolve_timing
+from vass.tracking.track_markers import MARKER_TRACK_COLUMNS
+from vass.video.chapters import open_recording
+from vass_base.errors import InputError, VassWarning
+from vass_base.tag_file import TagSet, read_tag_file
+
+TAG_COLUMNS = ("frame", "t", "tag", "robot", "u0", "v0", "u1", "v1", "u2", "v2", "u3", "v3",
+               "hamming", "margin", "edge_error", "flag")
+#: Seconds of video in which at least one named tag must show, or tracking stops.
+FIRST_SECONDS = 5.0
+
+
+class TagTrackWarning(VassWarning):
+    """Something about a tag track the user should know."""
+
+
+@dataclass
+class TagTrackResult:
+    """What :func:`track_tags` found.
+
+    Attributes
+    ----------
+    table
+        ``track.csv`` (marker-track columns).
+    tags
+        ``tags.csv`` (see the module).
+    info
+        What ``track.json`` holds.
+    """
+
+    table: pd.DataFrame
+    tags: pd.DataFrame
+    info: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class _FrameFit:
+    frame: int
+    time: float
+    seen: list[TagOnPlane]
+    times: np.ndarray  # (4 * len(seen),) corner capture times
+
+
+def _as_tags(tags: TagSet | str | Path) -> TagSet:
+    return tags if isinstance(tags, TagSet) else read_tag_file(tags)
+
+
+def _as_calibration(calibration: Calibration | str | Path) -> Calibration:
+    return calibration if isinstance(calibration, Calibration) else Calibration.load(calibration)
+
+
+def track_tags(video: str | Path, calibration: Calibration | str | Path,
+               tags: TagSet | str | Path, *, progress: bool = False,
+               max_frames: int | None = None, first_seconds: float = FIRST_SECONDS,
+               motion_correction: bool = True, single_file: bool = False) -> TagTrackResult:
+    """Track every robot of ``tags.json`` through a (lit) video.
+
+    Parameters
+    ----------
+    video
+        The recording.
+    calibration
+        The camera (``calib.json`` or a :class:`calib.Calibration`).
+    tags
+        ``tags.json`` or a :class:`vass_base.tag_file.TagSet`; it must name at least one
+        robot's tag.
+    progress
+        A progress bar on stderr.
+    max_frames
+        Track only the first N frames.
+    first_seconds
+        If no tag the file names shows in this many seconds of video, stop with one error.
+    motion_correction
+        Move each corner to the robot row's time before the fit (see the module).
+    single_file
+        Read only this file, not every chapter of its GoPro recording.
+
+    Raises
+    ------
+    InputError
+        A tags file without robots, a video of another size than the calibration, or no named
+        tag in the first ``first_seconds``.
+    """
+    from vass_base.progress import progress_bar
+
+    tag_set = _as_tags(tags)
+    calib = _as_calibration(calibration)
+    if not tag_set.robots:
+        raise InputError("the tags file names no robot's tag (only floor tags); add the "
+                         "robots' tags (id, robot, size, x, y, z, yaw) to track them")
+    camera_height = float(calib.camera.pose.height)
+    high = max(t.z for t in tag_set.tags)
+    if high >= camera_height:
+        raise InputError(f"a tag of the tags file is {high:g} m up, at or above the camera "
+                         f"({camera_height:.2f} m above the floor); heights are in metres")
+    by_id = tag_set.by_id()
+    detector = TagDetector(tag_set.family)
+    fits: dict[str, list[_FrameFit]] = {name: [] for name in tag_set.robots}
+    rows: list[tuple] = []
+    frame_times: list[float] = []
+    unnamed: dict[int, int] = {}
+    named_seen = False
+    with open_recording(video, single_file=single_file) as source:
+        info = source.info
+        calib.intrinsics.check_image_size(info.width, info.height, f"the video {source.path!r}")
+        timing = resolve_timing(calib, video, None)
+        total = info.frame_count if max_frames is None else min(info.frame_count or max_frames,
+                                                                max_frames)
+        bar = progress_bar(total, "tracking tags", "frame", enabled=progress, leave=False)
+        try:
+            for frame in source.frames():
+                if max_frames is not None and frame.index >= max_frames:
+                    break
+                bar.update(1)
+                frame_times.append(frame.time)
+                luma = frame.luma
+                if luma.dtype != np.uint8:
+                    luma = (luma >> (8 * luma.itemsize - 8)).astype(np.uint8)
+                found = detector.detect(np.ascontiguousarray(luma))
+                per_robot = _frame_tags(found, by_id, calib, frame.index, frame.time, timing,
+                                        rows, unnamed)
+                named_seen = named_seen or any(d.id in by_id for d in found)
+                for name, (seen, times) in per_robot.items():
+                    fits[name].append(_FrameFit(frame.index, frame.time, seen, times))
+                if not named_seen and frame.time >= first_seconds:
+                    raise InputError(_none_seen(video, first_seconds, tag_set, unnamed))
+        finally:
+            bar.close()
+    if not frame_times:
+        raise InputError(f"{str(video)!r} has no decodable video frame")
+    if not named_seen:
+        raise InputError(_none_seen(video, frame_times[-1], tag_set, unnamed))
+    table = _robot_rows(fits, tag_set, frame_times, calib, timing, motion_correction)
+    tag_table = pd.DataFrame(rows, columns=list(TAG_COLUMNS))
+    for name in tag_set.robots:
+        if not (table.loc[table["robot"] == name, "flag"] == "ok").any():
+            warnings.warn(f"robot {name!r} of the tags file was never seen: its rows are all "
+                          "missing", TagTrackWarning, stacklevel=2)
+    info_out = _summary(video, table, tag_table, tag_set, unnamed, timing, motion_correction,
+                        len(frame_times))
+    table.attrs["summary"] = info_out
+    return TagTrackResult(table=table, tags=tag_table, info=info_out)
+
+
+def _none_seen(video: str | Path, seconds: float, tag_set: TagSet,
+               unnamed: dict[int, int]) -> str:
+    others = (f" (ids seen that it does not name: {', '.join(map(str, sorted(unnamed)))})"
+              if unnamed else " (no tag of the family at all)")
+    ids = ", ".join(str(t.id) for t in tag_set.tags)
+    return (f"no tag of the tags file (ids {ids}) was seen in the first {seconds:.1f} s of "
+            f"{str(video)!r}{others}; check the ids and family ({tag_set.family}), that the "
+            "tags are in view and lit, and that they are printed large enough")
+
+
+def _frame_tags(found: list[Detection], by_id: dict, calib: Calibration, index: int,
+                time: float, timing, rows: list, unnamed: dict[int, int]
+                ) -> dict[str, tuple[list[TagOnPlane], np.ndarray]]:
+    """The frame's tags checked and written to ``rows``; each robot's plausible tags."""
+    per_robot: dict[str, tuple[list[TagOnPlane], list[float]]] = {}
+    exposure = timing.exposure(index, time)
+    for det in found:
+        corners = det.corners.ravel().tolist()
+        tag = by_id.get(det.id)
+        if tag is None:
+            unnamed[det.id] = unnamed.get(det.id, 0) + 1
+            rows.append((index, time, det.id, "", *corners, det.hamming, det.margin,
+                         np.nan, "unnamed"))
+            continue
+        placed = on_plane(calib, tag, det)
+        if not det.trusted:
+            flag = "untrusted"
+        elif not placed.plausible:
+            flag = "implausible"
+        else:
+            flag = "floor" if tag.on_floor else "ok"
+        t_corners = time + timing.row_delay(det.corners[:, 1]) + 0.5 * exposure
+        rows.append((index, float(np.mean(t_corners)), det.id, tag.robot or "", *corners,
+                     det.hamming, det.margin, placed.edge_error, flag))
+        if flag == "ok":
+            seen, times = per_robot.setdefault(tag.robot, ([], []))
+            seen.append(placed)
+            times.extend(t_corners.tolist())
+    return {name: (seen, np.array(times)) for name, (seen, times) in per_robot.items()}
+
+
+def _robot_rows(fits: dict[str, list[_FrameFit]], tag_set: TagSet, frame_times: list[float],
+                calib: Calibration, timing, motion_correction: bool) -> pd.DataFrame:
+    """One row per frame per robot (missing where the robot showed no plausible tag)."""
+    tables = []
+    n = len(frame_times)
+    for name in tag_set.robots:
+        by_frame = {f.frame: f for f in fits[name]}
+        first = _fit_all(by_frame, None)
+        if motion_correction and len(first) >= 3:
+            first = _fit_all(by_frame, _rates(first))
+        z = float(np.mean([t.z for t in tag_set.robot_tags(name)]))
+        out = np.full((n, 7), np.nan)
+        flags = np.array(["missing"] * n, dtype=object)
+        times = np.array(frame_times, dtype=float) + timing.row_delay(
+            calib.intrinsics.height / 2) + 0.5 * np.array(
+            [timing.exposure(k, t) for k, t in enumerate(frame_times)])
+        for k, (t, pose) in first.items():
+            out[k] = (t, pose.x, pose.y, pose.theta, pose.sigma_x, pose.sigma_y,
+                      pose.sigma_theta)
+            times[k] = t
+            flags[k] = "ok"
+        ok = flags == "ok"
+        theta = out[:, 3]
+        if ok.any():
+            theta[ok] = np.unwrap(theta[ok])
+        uv = np.full((n, 2), np.nan)
+        if ok.any():
+            uv[ok] = calib.to_pixel(np.column_stack([out[ok, 1], out[ok, 2],
+                                                     np.full(ok.sum(), z)]))
+        tables.append(pd.DataFrame({
+            "frame": np.arange(n), "t": times, "u": uv[:, 0], "v": uv[:, 1], "x": out[:, 1],
+            "y": out[:, 2], "flag": flags, "sigma_x": out[:, 4], "sigma_y": out[:, 5],
+            "robot": name, "theta": theta, "sigma_theta": out[:, 6],
+            "heading_flag": np.where(ok, HEADING_OK, HEADING_MISSING)}))
+    table = pd.concat(tables, ignore_index=True)
+    order = {name: i for i, name in enumerate(tag_set.robots)}
+    table["_r"] = table["robot"].map(order)
+    table = table.sort_values(["frame", "_r"], kind="stable").drop(columns="_r")
+    return table[list(MARKER_TRACK_COLUMNS)].reset_index(drop=True)
+
+
+def _fit_all(by_frame: dict[int, _FrameFit], rates: dict[int, np.ndarray] | None) -> dict:
+    """Each frame's pose; with ``rates`` (per frame: vx, vy, omega, x, y) the corners moved to
+    the row's time first."""
+    out = {}
+    for k, fit in by_frame.items():
+        t_row = float(np.mean(fit.times))
+        seen = fit.seen
+        if rates is not None and k in rates:
+            vx, vy, omega, cx, cy = rates[k]
+            moved = []
+            for j, tag in enumerate(seen):
+                dt = t_row - fit.times[4 * j:4 * j + 4]
+                p = tag.points
+                # rigid motion over dt: translation plus rotation about the robot's point
+                rel = p - [cx, cy]
+                shift = np.column_stack([vx * dt - omega * dt * rel[:, 1],
+                                         vy * dt + omega * dt * rel[:, 0]])
+                moved.append(TagOnPlane(tag.tag, tag.detection, p + shift, tag.sigma,
+                                        tag.edge_error))
+            seen = moved
+        out[k] = (t_row, robot_pose(seen))
+    return out
+
+
+def _rates(poses: dict) -> dict[int, np.ndarray]:
+    """Velocity (m/s), yaw rate (rad/s) and position per frame, from the neighbouring
+    frames' poses (central differences where both exist)."""
+    frames = np.array(sorted(poses))
+    t = np.array([poses[k][0] for k in frames])
+    x = np.array([poses[k][1].x for k in frames])
+    y = np.array([poses[k][1].y for k in frames])
+    th = np.unwrap(np.array([poses[k][1].theta for k in frames]))
+    out = {}
+    for i, k in enumerate(frames):
+        lo, hi = max(i - 1, 0), min(i + 1, len(frames) - 1)
+        if frames[hi] - frames[lo] > 2 or hi == lo:
+            continue  # a gap: no velocity to trust
+        dt = t[hi] - t[lo]
+        out[int(k)] = np.array([(x[hi] - x[lo]) / dt, (y[hi] - y[lo]) / dt,
+                                (th[hi] - th[lo]) / dt, x[i], y[i]])
+    return out
+
+
+def _summary(video: str | Path, table: pd.DataFrame, tag_table: pd.DataFrame, tag_set: TagSet,
+             unnamed: dict[int, int], timing, motion_correction: bool, frames: int
+             ) -> dict[str, Any]:
+    flags = tag_table["flag"].value_counts().to_dict() if len(tag_table) else {}
+    return {
+        "video": str(video), "method": "tags", "family": tag_set.family, "frames": frames,
+        "frames_lost": 0,
+        "robots": {name: {"ok_frames": int(((table["robot"] == name)
+                                            & (table["flag"] == "ok")).sum())}
+                   for name in tag_set.robots},
+        "tag_detections": {str(k): int(v) for k, v in flags.items()},
+        "unnamed_ids": {str(k): v for k, v in sorted(unnamed.items())},
+        "motion_correction": motion_correction,
+        "timing": timing.describe(),
+        "dark_room_check": "not applicable (lit-room tag tracking)",
+        "camera_motion": None,
+    }
+
+
+def write_tags_csv(tags: pd.DataFrame, path: str | Path) -> Path:
+    """Write ``tags.csv`` atomically."""
+    from vass_base.atomic import atomic_path
+
+    out = tags.round({c: 4 for c in TAG_COLUMNS if c.startswith(("u", "v"))}
+                     | {"t": 7, "margin": 4, "edge_error": 5})
+    with atomic_path(path) as tmp:
+        out.to_csv(tmp, index=False, na_rep="")
+    return Path(path)
+
+
+def tags_csv_path(track_path: str | Path) -> Path:
+    """``track.csv`` -> ``tags.csv`` beside it; any other ``NAME.csv`` -> ``NAME.tags.csv``."""
+    path = Path(track_path)
+    return path.with_name("tags.csv") if path.name == "track.csv" else path.with_name(
+        f"{path.stem}.tags.csv")
