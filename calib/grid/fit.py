@@ -361,14 +361,39 @@ def fit_camera(indices: np.ndarray, uv: np.ndarray, spacing: float, intrinsics: 
     if len(indices) < 8:
         raise InputError(f"only {len(indices)} grid intersections found; at least 8 are needed "
                          "to fit a camera (show more of the grid)")
-    refined = _check_refine(intrinsics, config.refine if config.refine is not None
-                            else default_refined(intrinsics))
     floor = np.column_stack([(indices - np.asarray(origin)) * spacing,
                              np.zeros(len(indices))]).astype(float)
+    return fit_camera_to_points(floor, uv, intrinsics, config, spacing=spacing)
+
+
+@dataclass(frozen=True)
+class PointLabels:
+    """How :func:`fit_camera_to_points` names its points and their scale in messages (the
+    grid's wording by default; the tag calibration gives its own)."""
+
+    points: str = "grid intersections"
+    few_points: int = WARN_FEW_POINTS
+    coverage: str = "the grid covers"
+    scale: str = "grid spacing"
+
+
+def fit_camera_to_points(floor: np.ndarray, uv: np.ndarray, intrinsics: Intrinsics,
+                         config: FitConfig | None = None, *, spacing: float = 0.0,
+                         labels: PointLabels = PointLabels()) -> CameraFit:
+    """:func:`fit_camera` on points of known floor-frame position (N, 3) (m), e.g. floor
+    tags' corners; the same passes, priors and statistics."""
+    config = config or FitConfig()
+    floor = np.asarray(floor, dtype=float).reshape(-1, 3)
+    uv = np.asarray(uv, dtype=float).reshape(-1, 2)
+    if len(floor) < 8:
+        raise InputError(f"only {len(floor)} {labels.points} found; at least 8 are needed "
+                         "to fit a camera")
+    refined = _check_refine(intrinsics, config.refine if config.refine is not None
+                            else default_refined(intrinsics))
     pose0 = initial_pose(intrinsics, floor, uv)
     if pose0.height <= 0:
-        raise InputError("the grid is seen from below the floor: the image looks mirrored "
-                         "(flipped); give the camera's original frames")
+        raise InputError(f"the {labels.points} are seen from below the floor: the image looks "
+                         "mirrored (flipped); give the camera's original frames")
     model = _Model(intrinsics, refined)
     p0 = model.vector(Camera(intrinsics, pose0))
     priors = _priors(model, intrinsics, config)
@@ -390,8 +415,8 @@ def fit_camera(indices: np.ndarray, uv: np.ndarray, spacing: float, intrinsics: 
     # Pass 2 (twice: the scatter estimate from pass 1 is robust, the second is the final one).
     for _ in range(2):
         if inliers.sum() < 8:
-            raise InputError("the grid intersections do not fit one camera (fewer than 8 "
-                             "agree); check the starting camera and the grid spacing")
+            raise InputError(f"the {labels.points} do not fit one camera (fewer than 8 "
+                             f"agree); check the starting camera and the {labels.scale}")
         n_free = len(p)
         dof = max(2 * int(inliers.sum()) - n_free, 1)
         fun = _residual_function(model, floor[inliers], uv[inliers], scatter, priors, height)
@@ -413,7 +438,7 @@ def fit_camera(indices: np.ndarray, uv: np.ndarray, spacing: float, intrinsics: 
     fit = CameraFit(camera=camera, floor_points=floor, uv=uv, residuals=residuals,
                     inliers=inliers, refined=refined, scatter_px=scatter,
                     covariance=covariance, parameter_names=model.names, spacing=spacing)
-    _add_statistics(fit, model, p, intrinsics, config, priors)
+    _add_statistics(fit, model, p, intrinsics, config, priors, labels)
     return fit
 
 
@@ -450,7 +475,8 @@ def covered_fraction(uv: np.ndarray, size: tuple[int, int]) -> float:
 
 
 def _add_statistics(fit: CameraFit, model: _Model, p: np.ndarray, base: Intrinsics,
-                    config: FitConfig, priors: list[tuple[int, float, float]]) -> None:
+                    config: FitConfig, priors: list[tuple[int, float, float]],
+                    labels: PointLabels = PointLabels()) -> None:
     camera = fit.camera
     inl = fit.inliers
     res = fit.residuals[inl]
@@ -491,21 +517,25 @@ def _add_statistics(fit: CameraFit, model: _Model, p: np.ndarray, base: Intrinsi
     warnings = fit.warnings
     n = int(inl.sum())
     if not HEIGHT_RANGE_M[0] <= height <= HEIGHT_RANGE_M[1]:
+        if labels.scale != "grid spacing":
+            raise InputError(f"with the {labels.scale} the camera would be {height:.3g} m "
+                             "above the floor; check them (metres)")
         raise InputError(f"with a grid spacing of {fit.spacing:.3g} m the camera would be "
                          f"{height:.3g} m above the floor; the spacing does not match the grid "
                          "(give it in metres, e.g. 0.20)")
     if config.camera_height is not None:
         _check_height_agreement(fit, config, base, height, float(pose_sig[0]))
-    if n < WARN_FEW_POINTS:
-        warnings.append(f"only {n} grid intersections were used (fewer than {WARN_FEW_POINTS}); "
-                        "show more of the grid")
+    if n < labels.few_points:
+        warnings.append(f"only {n} {labels.points} were used (fewer than {labels.few_points}); "
+                        "show more of the grid" if labels.points == "grid intersections" else
+                        f"only {n} {labels.points} were used (fewer than {labels.few_points})")
     rms_px = float(np.sqrt(np.mean(norm ** 2)))
     if rms_px > WARN_RMS_PX:
         warnings.append(f"reprojection RMS is {rms_px:.2f} px (over {WARN_RMS_PX} px): the lens "
                         "profile may not fit this camera or the grid is not flat")
     if coverage < WARN_COVERAGE:
-        warnings.append(f"the grid covers only {100 * coverage:.0f} % of the image; positions "
-                        "outside it rely on the lens profile")
+        warnings.append(f"{labels.coverage} only {100 * coverage:.0f} % of the image; "
+                        "positions outside it rely on the lens profile")
     if 1000 * err_plane > config.error_bound_mm:
         hint = ("measure the camera height to 1 cm and give it (camera_height)"
                 if config.camera_height is None else "measure the camera height more precisely")

@@ -48,6 +48,12 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                              "not at all if the calibration fails)")
     parser.add_argument("--spacing", type=float, default=0.20, metavar="M",
                         help="grid spacing in metres (default: 0.20)")
+    parser.add_argument("--tags", default=None, metavar="TAGS.json",
+                        help="calibrate from the floor tags of a tags file instead of a grid "
+                             "(AprilTag 36h11 at measured places, lights on): 2 or more floor "
+                             "tags in view fix the pose (intrinsics from the lens profile), 4 "
+                             "or more spread over the image refine the intrinsics too; the "
+                             "floor frame is the tags file's (docs/tags.md)")
     parser.add_argument("--camera", default=None, metavar="NAME|FILE",
                         help="starting camera: 'auto' (the lens database entry the video's "
                              "GoPro telemetry names; the default for such videos), an entry of "
@@ -98,6 +104,10 @@ def run(args: argparse.Namespace) -> int:
     from calib.profiles import DEFAULT_CAMERA
     from vass.grid_calibration import calibrate_file
 
+    if args.tags is not None:
+        from vass.tags.commands import calibrate_command
+
+        return calibrate_command(args)
     refine = None
     if args.refine is not None:
         text = args.refine.strip().lower()

@@ -27,6 +27,10 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     parser.add_argument("--json", action="store_true", help="print JSON for scripts")
     parser.add_argument("--single-file", action="store_true",
                         help="describe only this file, not every chapter of its recording")
+    parser.add_argument("--tags", nargs="?", const="", default=None, metavar="TAGS.json",
+                        help="also say which AprilTag 36h11 tags the first frame shows (with a "
+                             "tags file: which robot or floor tag each is, and which named "
+                             "ones are not seen)")
     return parser
 
 
@@ -92,5 +96,11 @@ def run(args: argparse.Namespace) -> int:
     info = describe_recording(args.video, single_file=args.single_file)
     from vass.cli.cameras import print_lines
 
-    print_lines([json.dumps(info, indent=1) if args.json else format_info(info)])
+    if args.tags is not None:
+        from vass.tags.commands import info_lines
+
+        tag_lines = info_lines(args.video, args.tags or None)
+        info["tags_first_frame"] = tag_lines
+    print_lines([json.dumps(info, indent=1) if args.json else format_info(info)
+                 + ("\n" + "\n".join(tag_lines) if args.tags is not None else "")])
     return 0

@@ -63,6 +63,12 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                              "per frame per robot (columns robot, theta, sigma_theta, "
                              "heading_flag added); the per-light detections go to lights.csv "
                              "beside the track (NAME.lights.csv for another name)")
+    parser.add_argument("--tags", metavar="TAGS.json", default=None,
+                        help="AprilTag 36h11 robots (and floor tags) in a lit room: every "
+                             "robot's pose from its tags' corners, one row per frame per robot "
+                             "(the columns of --marker); every tag seen goes to tags.csv beside "
+                             "the track (NAME.tags.csv for another name); no dark-room check "
+                             "(docs/tags.md)")
     detect = parser.add_argument_group("detection")
     detect.add_argument("--threshold", type=float, default=None, metavar="DN",
                         help="fixed luma threshold; default: from each frame, the larger of "
@@ -243,6 +249,10 @@ def run(args: argparse.Namespace) -> int:
     from vass.tracking.track_video import TrackingInterrupted, track, track_robots
     from vass_base.atomic import partial_path
 
+    if args.tags is not None:
+        from vass.tags.commands import track_command
+
+        return track_command(args)
     _check_args(args)
     background_path = _background_path(args)
     markers = None
