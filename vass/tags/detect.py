@@ -9,12 +9,14 @@ is unbiased but scatters 0.26 px (full size) to 0.5 px (half), ``CORNER_REFINE_C
 
 What a detection must pass before it can become a pose (a misread id must never be one):
 
-- **bits**: the 8 x 8 cells are sampled through the corners' homography; the black border
-  must be black, and the 36 data bits must be the dictionary's code of the id OpenCV named
-  within :data:`MAX_HAMMING` bits (OpenCV corrects up to 3; a tag read with 3 errors is
-  closer than the family's minimum distance 11 allows to trust);
-- **decision margin**: how far, as a fraction of the white-black contrast, the least certain
-  data cell is from the threshold; below :data:`MIN_DECISION_MARGIN` a cell is a coin toss;
+- **bits**: the 8 x 8 cells are sampled through the corners' homography (the inner half of
+  each cell) and thresholded half-way between the border's black and the white cells; each
+  cell's **decision margin** is its distance from that threshold as a fraction of the
+  contrast.  A cell within :data:`MIN_DECISION_MARGIN` of the threshold is an erasure (a coin
+  toss), any other cell that disagrees with the id's code an error.  36h11's codes are at
+  least 11 bits apart, so a word with ``e`` errors and ``r`` erasures decodes to one id only if
+  ``2 e + r < 11``; a detection is trusted when ``2 e + r <=`` :data:`MAX_ERROR_BUDGET` (6),
+  with at most :data:`MAX_HAMMING` errors (OpenCV itself corrects up to 3);
 - **size and height** (in :mod:`vass.tags.pose`): the corners met with the tag's plane give
   its edge, which must be the file's size within :data:`vass.tags.pose.SIZE_TOLERANCE`.
 """
@@ -32,8 +34,10 @@ from vass_base.errors import InputError
 APRILTAG_CORNER_BIAS_PX = 0.43
 #: Most data bits a detection may differ from its id's code by.
 MAX_HAMMING = 2
-#: Least decision margin (fraction of the tag's contrast) of the least certain data cell.
+#: A cell nearer the threshold than this (fraction of the tag's contrast) is an erasure.
 MIN_DECISION_MARGIN = 0.15
+#: Most ``2 errors + erasures`` of a trusted detection: 36h11's distance 11 needs < 11.
+MAX_ERROR_BUDGET = 6
 #: Standard deviation of one refined corner coordinate (px), measured as above on rendered
 #: tags with sensor noise and H.264 (0.16 px without); the pose's weights.
 CORNER_SIGMA_PX = 0.2
@@ -56,6 +60,8 @@ class Detection:
         Data bits that differ from the id's code.
     margin
         Decision margin (fraction of the contrast) of the least certain data cell.
+    uncertain
+        Cells (border and data) within :data:`MIN_DECISION_MARGIN` of the threshold.
     contrast
         White minus black (code values).
     """
@@ -65,11 +71,13 @@ class Detection:
     hamming: int
     margin: float
     contrast: float
+    uncertain: int = 0
 
     @property
     def trusted(self) -> bool:
-        """Whether its bits are read well enough to take its id."""
-        return self.hamming <= MAX_HAMMING and self.margin >= MIN_DECISION_MARGIN
+        """Whether its bits are read well enough to take its id (see the module)."""
+        return (self.contrast > 0 and self.hamming <= MAX_HAMMING
+                and 2 * self.hamming + self.uncertain <= MAX_ERROR_BUDGET)
 
     @property
     def centre(self) -> np.ndarray:
@@ -110,15 +118,16 @@ class TagDetector:
         out = []
         for quad, tag_id in zip(corners, ids.ravel(), strict=True):
             uv = quad.reshape(4, 2).astype(float)
-            hamming, margin, contrast = self._read_bits(gray, uv, int(tag_id))
+            hamming, margin, contrast, uncertain = self._read_bits(gray, uv, int(tag_id))
             out.append(Detection(int(tag_id), uv - APRILTAG_CORNER_BIAS_PX, hamming, margin,
-                                 contrast))
+                                 contrast, uncertain))
         return out
 
     def _read_bits(self, gray: np.ndarray, uv: np.ndarray, tag_id: int
-                   ) -> tuple[int, float, float]:
-        """Hamming distance to the id's code, decision margin and contrast of the cells
-        sampled through the corners (the raw quad corners, in OpenCV's pixel convention)."""
+                   ) -> tuple[int, float, float, int]:
+        """Errors against the id's code (cells that disagree, not counting erasures), the
+        least decision margin, the contrast and the erasures of the cells sampled through the
+        corners (the raw quad corners, in OpenCV's pixel convention)."""
         half = TAG_CELLS / 2.0
         square = np.array([[-half, -half], [half, -half], [half, half], [-half, half]],
                           np.float32)
@@ -141,11 +150,12 @@ class TagDetector:
         white = float(np.median(white_cells)) if white_cells.size else black
         contrast = white - black
         if contrast <= 0:
-            return 36, 0.0, contrast
+            return 36, 0.0, contrast, 64
         threshold = 0.5 * (white + black)
-        read = inner > threshold
-        hamming = int(np.sum(read != code[1:-1, 1:-1]))
-        if np.any(cells[border] > threshold):
-            hamming += int(np.sum(cells[border] > threshold))
-        margin = float(np.min(np.abs(inner - threshold)) / contrast)
-        return hamming, margin, contrast
+        margins = np.abs(cells - threshold) / contrast
+        sure = margins >= MIN_DECISION_MARGIN
+        wrong = (cells > threshold) != code  # the border's code is black
+        hamming = int(np.sum(wrong & sure))
+        uncertain = int(np.sum(~sure))
+        margin = float(np.min(margins[1:-1, 1:-1]))
+        return hamming, margin, contrast, uncertain

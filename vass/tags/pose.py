@@ -9,9 +9,11 @@ as a marker's lights (:func:`vass.markers.pose.rigid_pose`: weighted Procrustes 
 sigmas); each corner's sigma is :data:`vass.tags.detect.CORNER_SIGMA_PX` times the metres per
 pixel on its plane there.
 
-Before a tag counts, its corners must form a square of the file's size on that plane (each
-edge within :data:`SIZE_TOLERANCE`): a tag misread as another id of another size, a tag
-higher or lower than the file says (or a floor tag taken for a robot's) fails this.
+Before a tag counts, its corners must give the file's size on that plane: the mean of its four
+edges within :data:`SIZE_TOLERANCE`.  A tag misread as another id of another size, a tag
+higher or lower than the file says (0.3 m off is 11 % from 3 m), or a floor tag taken for a
+robot's fails this.  (The mean edge, not each: one edge of a 25 px tag scatters ~1 % with the
+corners' 0.2 px; the mean half that, so 5 % is eight of its sigmas.)
 """
 
 from __future__ import annotations
@@ -25,8 +27,7 @@ from vass.markers.pose import Pose, rigid_pose
 from vass.tags.detect import CORNER_SIGMA_PX, Detection
 from vass_base.tag_file import Tag
 
-#: Largest relative error of a tag's edge on its plane: 5 % of 10 cm is 5 mm, 2.5 px at 3 m,
-#: twenty times the corners' scatter; a tag 0.3 m off its plane is 11 % off at 3 m.
+#: Largest relative error of a tag's mean edge on its plane (see the module).
 SIZE_TOLERANCE = 0.05
 
 
@@ -45,7 +46,7 @@ class TagOnPlane:
     sigma : (4,) array
         Each point's standard deviation per axis (m).
     edge_error
-        Largest relative error of its four edges against ``tag.size``.
+        Relative error of its mean edge against ``tag.size``.
     """
 
     tag: Tag
@@ -75,7 +76,7 @@ def on_plane(calibration: Calibration, tag: Tag, detection: Detection,
     points = calibration.to_floor(detection.corners, tag.z)
     sigma = corner_sigma_px * metres_per_pixel(calibration, detection.corners, tag.z)
     edges = np.linalg.norm(points - np.roll(points, -1, axis=0), axis=1)
-    error = float(np.max(np.abs(edges / tag.size - 1.0))) if np.all(np.isfinite(edges)) \
+    error = float(abs(np.mean(edges) / tag.size - 1.0)) if np.all(np.isfinite(edges)) \
         else float("nan")
     return TagOnPlane(tag, detection, points, sigma, error)
 

@@ -11,8 +11,8 @@ pass moves every corner to the row's time with the robot's velocity and yaw rate
 first pass (central differences of the neighbouring frames) before fitting again.
 
 Output: the marker-track table (``track.csv`` columns, one row per frame per robot) and the
-per-tag table (``tags.csv``: ``frame, t, tag, robot, u0, v0 .. u3, v3, hamming, margin,
-edge_error, flag``; ``robot`` empty for a floor tag; ``flag`` ``ok``, ``floor``,
+per-tag table (``tags.csv``: ``frame, t, tag, robot, u0, v0 .. u3, v3, hamming,
+uncertain, margin, edge_error, flag``; ``robot`` empty for a floor tag; ``flag`` ``ok``, ``floor``,
 ``untrusted`` (bits), ``implausible`` (size on its plane), ``unnamed`` (an id the file does
 not name)).
 """
@@ -38,7 +38,7 @@ from vass_base.errors import InputError, VassWarning
 from vass_base.tag_file import TagSet, read_tag_file
 
 TAG_COLUMNS = ("frame", "t", "tag", "robot", "u0", "v0", "u1", "v1", "u2", "v2", "u3", "v3",
-               "hamming", "margin", "edge_error", "flag")
+               "hamming", "uncertain", "margin", "edge_error", "flag")
 #: Seconds of video in which at least one named tag must show, or tracking stops.
 FIRST_SECONDS = 5.0
 
@@ -196,8 +196,8 @@ def _frame_tags(found: list[Detection], by_id: dict, calib: Calibration, index: 
         tag = by_id.get(det.id)
         if tag is None:
             unnamed[det.id] = unnamed.get(det.id, 0) + 1
-            rows.append((index, time, det.id, "", *corners, det.hamming, det.margin,
-                         np.nan, "unnamed"))
+            rows.append((index, time, det.id, "", *corners, det.hamming, det.uncertain,
+                         det.margin, np.nan, "unnamed"))
             continue
         placed = on_plane(calib, tag, det)
         if not det.trusted:
@@ -208,7 +208,7 @@ def _frame_tags(found: list[Detection], by_id: dict, calib: Calibration, index: 
             flag = "floor" if tag.on_floor else "ok"
         t_corners = time + timing.row_delay(det.corners[:, 1]) + 0.5 * exposure
         rows.append((index, float(np.mean(t_corners)), det.id, tag.robot or "", *corners,
-                     det.hamming, det.margin, placed.edge_error, flag))
+                     det.hamming, det.uncertain, det.margin, placed.edge_error, flag))
         if flag == "ok":
             seen, times = per_robot.setdefault(tag.robot, ([], []))
             seen.append(placed)
