@@ -33,11 +33,14 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     parser.add_argument("--controllers", default="host,st,pid", metavar="LIST",
                         help="comma-separated controllers (default: host,st,pid)")
     parser.add_argument("--seed", type=int, default=0, help="noise seed (default: 0)")
-    parser.add_argument("--scene", choices=("two-robots", "two-robots-twins"), default=None,
+    parser.add_argument("--scene", choices=("two-robots", "two-robots-twins", "tags"),
+                        default=None,
                         help="instead of the three controllers: several robots with two-light "
                              "markers in one video (vass simulate --scene), tracked with their "
                              "marker file, told apart by their logs, aligned with heading; "
-                             "DIR/scene_report.md (twins: identical markers)")
+                             "DIR/scene_report.md (twins: identical markers; tags: the "
+                             "two-robot scene in a lit room with AprilTags, calibrated from "
+                             "floor tags, 20 s by default, docs/tags.md)")
     campaign = parser.add_argument_group("as a campaign")
     campaign.add_argument("--repeats", type=int, default=None, metavar="K",
                           help="run K seeds per controller (seed, seed+1, ...) as a campaign "
@@ -87,8 +90,15 @@ def _scene(args: argparse.Namespace) -> int:
     if args.repeats is not None or args.controllers != "host,st,pid":
         raise InputError("--scene runs the scene's own robots; it takes neither --repeats nor "
                          "--controllers")
-    outcome = run_scene_demo(args.output, args.scene, quick=args.quick, seed=args.seed,
-                             progress=not args.quiet, say=None if args.quiet else print_line)
+    if args.scene == "tags":
+        from vass.demo.tag_scene import run_tag_scene_demo
+
+        outcome = run_tag_scene_demo(args.output, quick=args.quick, seed=args.seed,
+                                     progress=not args.quiet,
+                                     say=None if args.quiet else print_line)
+    else:
+        outcome = run_scene_demo(args.output, args.scene, quick=args.quick, seed=args.seed,
+                                 progress=not args.quiet, say=None if args.quiet else print_line)
     if not args.quiet:
         for line in (outcome.folder / "scene_report.md").read_text().splitlines():
             if line.startswith("|") or line.startswith("Identity") or \
