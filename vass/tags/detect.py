@@ -110,18 +110,45 @@ class TagDetector:
             self._codes[tag_id] = image > 127
         return self._codes[tag_id]
 
-    def detect(self, gray: np.ndarray) -> list[Detection]:
-        """Every tag OpenCV finds in ``gray`` (uint8 (H, W)), with its bit checks."""
-        corners, ids, _ = self.detector.detectMarkers(gray)
-        if ids is None:
-            return []
+    def detect(self, gray: np.ndarray,
+               windows: list[tuple[int, int, int, int]] | None = None) -> list[Detection]:
+        """Every tag OpenCV finds in ``gray`` (uint8 (H, W)), with its bit checks.
+
+        Parameters
+        ----------
+        gray
+            The frame.
+        windows
+            Search only these ``(u0, v0, u1, v1)`` boxes (px; their corners are moved to
+            multiples of 4 so that the detector's decimated grid is the full frame's); a tag
+            found in two boxes is kept once.  None: the whole frame.
+        """
+        quads: list[tuple[np.ndarray, int]] = []
+        if windows is None:
+            quads = self._quads(gray, 0, 0)
+        else:
+            height, width = gray.shape
+            for u0, v0, u1, v1 in windows:
+                u0, v0 = max(int(u0) // 4 * 4, 0), max(int(v0) // 4 * 4, 0)
+                u1, v1 = min(int(u1), width), min(int(v1), height)
+                if u1 - u0 < 16 or v1 - v0 < 16:
+                    continue
+                crop = np.ascontiguousarray(gray[v0:v1, u0:u1])
+                seen = {tag_id for _, tag_id in quads}
+                quads += [q for q in self._quads(crop, u0, v0) if q[1] not in seen]
         out = []
-        for quad, tag_id in zip(corners, ids.ravel(), strict=True):
-            uv = quad.reshape(4, 2).astype(float)
+        for uv, tag_id in quads:
             hamming, margin, contrast, uncertain = self._read_bits(gray, uv, int(tag_id))
             out.append(Detection(int(tag_id), uv - APRILTAG_CORNER_BIAS_PX, hamming, margin,
                                  contrast, uncertain))
         return out
+
+    def _quads(self, gray: np.ndarray, u0: int, v0: int) -> list[tuple[np.ndarray, int]]:
+        corners, ids, _ = self.detector.detectMarkers(gray)
+        if ids is None:
+            return []
+        return [(quad.reshape(4, 2).astype(float) + [u0, v0], int(tag_id))
+                for quad, tag_id in zip(corners, ids.ravel(), strict=True)]
 
     def _read_bits(self, gray: np.ndarray, uv: np.ndarray, tag_id: int
                    ) -> tuple[int, float, float, int]:

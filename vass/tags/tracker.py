@@ -10,6 +10,12 @@ moves ~0.1 mm: enough to shear the tag's image and tilt the heading by ~1 mrad. 
 pass moves every corner to the row's time with the robot's velocity and yaw rate from the
 first pass (central differences of the neighbouring frames) before fitting again.
 
+Search: the whole frame every :data:`FULL_SEARCH_EVERY` frames (new robots, the floor tags)
+and whenever a robot was lost in the frame before (at most every :data:`LOST_SEARCH_EVERY`
+frames); in between only a window around each robot's tags where its last poses put them
+(:data:`SEARCH_REACH_M` of motion around them).  So the floor tags appear in ``tags.csv`` on the
+full searches only.
+
 Output: the marker-track table (``track.csv`` columns, one row per frame per robot) and the
 per-tag table (``tags.csv``: ``frame, t, tag, robot, u0, v0 .. u3, v3, hamming,
 uncertain, margin, edge_error, flag``; ``robot`` empty for a floor tag; ``flag`` ``ok``, ``floor``,
@@ -41,6 +47,66 @@ TAG_COLUMNS = ("frame", "t", "tag", "robot", "u0", "v0", "u1", "v1", "u2", "v2",
                "hamming", "uncertain", "margin", "edge_error", "flag")
 #: Seconds of video in which at least one named tag must show, or tracking stops.
 FIRST_SECONDS = 5.0
+#: Frames between searches of the whole frame (one second at 29.97 fps).
+FULL_SEARCH_EVERY = 30
+#: Frames between whole-frame searches while a robot is lost.
+LOST_SEARCH_EVERY = 5
+#: How far (m) around its predicted place a robot's tags are looked for: 2.5 m/s (the LED
+#: tracker's re-acquisition speed) over one frame at 29.97 fps is 8 cm; 0.15 m leaves room.
+SEARCH_REACH_M = 0.15
+
+
+class _SearchPlan:
+    """Where to look for the robots' tags in the next frame (see the module)."""
+
+    def __init__(self, tag_set: TagSet, calib: Calibration) -> None:
+        self.tag_set = tag_set
+        self.calib = calib
+        self.last: dict[str, list[tuple[int, float, float, float]]] = {
+            name: [] for name in tag_set.robots}
+        self.last_full = -10 ** 9
+        self.lost = True
+
+    def windows(self, index: int) -> list[tuple[int, int, int, int]] | None:
+        """None (the whole frame) or the boxes to search in frame ``index``."""
+        due = index - self.last_full >= FULL_SEARCH_EVERY
+        if due or (self.lost and index - self.last_full >= LOST_SEARCH_EVERY):
+            self.last_full = index
+            return None
+        boxes = []
+        for name, history in self.last.items():
+            if not history:
+                continue
+            k, x, y, th = history[-1]
+            if len(history) >= 2 and history[-2][0] < k:
+                k0, x0, y0, th0 = history[-2]
+                steps = (index - k) / (k - k0)
+                x, y, th = (x + (x - x0) * steps, y + (y - y0) * steps,
+                            th + (th - th0) * steps)
+            for tag in self.tag_set.robot_tags(name):
+                c, s = np.cos(th), np.sin(th)
+                reach = tag.size * 0.75 + SEARCH_REACH_M
+                cx = x + c * tag.x - s * tag.y
+                cy = y + s * tag.x + c * tag.y
+                box = np.array([[cx - reach, cy - reach, tag.z], [cx + reach, cy - reach, tag.z],
+                                [cx + reach, cy + reach, tag.z], [cx - reach, cy + reach, tag.z]])
+                uv = self.calib.to_pixel(box)
+                if not np.all(np.isfinite(uv)):
+                    continue
+                boxes.append((int(np.floor(uv[:, 0].min())), int(np.floor(uv[:, 1].min())),
+                              int(np.ceil(uv[:, 0].max())) + 1, int(np.ceil(uv[:, 1].max())) + 1))
+        return boxes
+
+    def update(self, index: int, seen: dict[str, list[TagOnPlane]]) -> None:
+        """Record the robots found in frame ``index``."""
+        self.lost = False
+        for name in self.tag_set.robots:
+            if name in seen and seen[name]:
+                pose = robot_pose(seen[name])
+                self.last[name] = (self.last[name] + [(index, pose.x, pose.y, pose.theta)])[-2:]
+            else:
+                self.last[name] = []
+                self.lost = True
 
 
 class TagTrackWarning(VassWarning):
@@ -128,6 +194,7 @@ def track_tags(video: str | Path, calibration: Calibration | str | Path,
                          f"({camera_height:.2f} m above the floor); heights are in metres")
     by_id = tag_set.by_id()
     detector = TagDetector(tag_set.family)
+    plan = _SearchPlan(tag_set, calib)
     fits: dict[str, list[_FrameFit]] = {name: [] for name in tag_set.robots}
     rows: list[tuple] = []
     frame_times: list[float] = []
@@ -149,9 +216,10 @@ def track_tags(video: str | Path, calibration: Calibration | str | Path,
                 luma = frame.luma
                 if luma.dtype != np.uint8:
                     luma = (luma >> (8 * luma.itemsize - 8)).astype(np.uint8)
-                found = detector.detect(np.ascontiguousarray(luma))
+                found = detector.detect(np.ascontiguousarray(luma), plan.windows(frame.index))
                 per_robot = _frame_tags(found, by_id, calib, frame.index, frame.time, timing,
                                         rows, unnamed)
+                plan.update(frame.index, {name: seen for name, (seen, _) in per_robot.items()})
                 named_seen = named_seen or any(d.id in by_id for d in found)
                 for name, (seen, times) in per_robot.items():
                     fits[name].append(_FrameFit(frame.index, frame.time, seen, times))
