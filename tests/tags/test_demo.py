@@ -1,5 +1,6 @@
-"""``vass demo --scene tags`` end to end, short: 2 s of motion at half size after 0.3 s of the
-robots standing (the video starts before they move)."""
+"""``vass demo --scene tags`` end to end, short: 2 s of motion at half size, after 0.3 s of
+the robots standing (the video starts before they move).  Too short for the alignment's
+time-offset search, which the report says; the rest of the chain runs as in the full demo."""
 
 from __future__ import annotations
 
@@ -19,9 +20,9 @@ def test_the_tag_scene_chain(tmp_path):
     track = pd.read_csv(folder / "track.csv")
     assert set(track["robot"]) == {"alpha", "beta"}
     numbers = json.loads((folder / "scene.json").read_text())
-    assert numbers["calibration"]["floor_tags"]  # calibrated from floor tags alone
-    # the identity is the tag's id; the logs' assignment agrees with it
-    assert numbers["identity"]["pairs"] == {"alpha": "alpha", "beta": "beta"}
+    assert len(numbers["calibration"]["floor_tags"]) >= 5  # calibrated from floor tags alone
+    assert "cannot overlap" in numbers["alignment_not_run"]
+    assert (track["flag"] == "ok").mean() > 0.99
     for robot, row in numbers["pose_vs_truth"].items():
         # a calibration from floor tags at half size: a few mm (the focal length and height
         # trade off; the camera height measured to 4 mm pins them)

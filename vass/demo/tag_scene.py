@@ -10,7 +10,9 @@ In ``DIR/``:
    lens profile refined, the camera height a tape measure gives: the true one + 4 mm);
 4. ``track.csv``, ``tags.csv``, ``track.json`` — every robot's pose from its tag;
 5. ``align/`` — each log aligned with heading (the identity is free: the tag's id names the
-   robot, and the logs' assignment confirms it);
+   robot, and the logs' assignment confirms it); a scene shorter than the time-offset search
+   needs (a few seconds) is not aligned, and ``scene.json`` says why
+   (``alignment_not_run``);
 6. ``scene_report.md`` and ``scene.json`` — against the truth, as ``--scene two-robots``.
 """
 
@@ -34,6 +36,7 @@ from vass.demo.scene import (
     _write_report,
 )
 from vass_base.atomic import ensure_writable_dir
+from vass_base.errors import InputError
 
 #: Seconds of the scene by default: 2.7K tag footage renders at ~0.5 fps on one core.
 DEFAULT_DURATION = 20.0
@@ -79,7 +82,11 @@ def run_tag_scene_demo(folder: str | Path, *, quick: bool = False, seed: int = 0
         _render(outcome, seconds, offset, seed, scale, progress, say)
         calibration = _calibrate(outcome, say)
         track = _track(outcome, calibration, progress, say)
-        _align(outcome, track, say)
+        try:
+            _align(outcome, track, say)
+        except InputError as exc:  # a scene too short for the time-offset search
+            outcome.numbers["alignment_not_run"] = str(exc)
+            say(f"[tags] align: not run ({exc})")
         _accuracy(outcome, track)
     finally:
         outcome.seconds["total"] = time.perf_counter() - start
