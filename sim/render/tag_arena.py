@@ -6,8 +6,12 @@ floor tags sit at the corners and edge middles of the paper's floor rectangle (x
 10 cm tag 0.30 m up at its reference point, its x axis along the heading.
 
 The robots' paths here are kinematic (no controller): ``alpha`` a circle of 0.6 m radius at
-``speed`` about (-0.1, -0.1), ``beta`` a straight line back and forth across the view, both
-starting at robot time 0.
+``speed`` about (-0.1, -0.1) starting at its leftmost point, ``beta`` a weaving line along +x
+at y = 0.45 m, both starting at robot time 0.  Their centres stay 0.59 m or more apart (for
+20 s at 0.2 m/s), so neither robot's plate ever covers the other's tag.  (The first version
+started alpha at its rightmost point: the two met at (-0.1, 0.5) after 3.5 s and alpha's
+plate hid beta's tag for 1.7 s; the full-size figures in ``docs/tags.md`` were measured on
+that version and say so.)
 """
 
 from __future__ import annotations
@@ -65,5 +69,5 @@ def line_path(duration: float, speed: float = 0.2, start: tuple[float, float] = 
 
 def arena_robots(duration: float, speed: float = 0.2) -> list[RobotPath]:
     """``alpha`` on the circle, ``beta`` on the line (see the module)."""
-    return [RobotPath("alpha", circle_path(duration, speed)),
+    return [RobotPath("alpha", circle_path(duration, speed, phase=np.pi)),
             RobotPath("beta", line_path(duration, speed))]

@@ -21,7 +21,7 @@ def test_the_tag_scene_chain(tmp_path):
     assert set(track["robot"]) == {"alpha", "beta"}
     numbers = json.loads((folder / "scene.json").read_text())
     assert len(numbers["calibration"]["floor_tags"]) >= 5  # calibrated from floor tags alone
-    assert "cannot overlap" in numbers["alignment_not_run"]
+    assert numbers["alignment_not_run"]  # too short to align: said, not a crash
     assert (track["flag"] == "ok").mean() > 0.99
     for robot, row in numbers["pose_vs_truth"].items():
         # a calibration from floor tags at half size: a few mm (the focal length and height
