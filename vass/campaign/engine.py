@@ -1,7 +1,8 @@
 """Running a campaign's runs on Dask distributed.
 
 The cluster is an embedded :class:`distributed.LocalCluster` by default (worker processes with
-one thread each, sized to the machine: tracking is decode-bound, so one worker per core), or an
+one task thread each, as many as :mod:`vass.campaign.shape` chooses from the machine, each run's
+decoder with that shape's threads), or an
 existing cluster given by its scheduler's address (``--scheduler tcp://HOST:PORT`` or
 ``DASK_SCHEDULER_ADDRESS``) that a lab started with ``dask scheduler`` and ``dask worker``.
 

@@ -24,14 +24,17 @@ from __future__ import annotations
 import math
 import os
 import signal
+import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 import pandas as pd
 
-from vass.campaign.engine import Outcome, dask_client, plan, run_campaign
+from vass.campaign.engine import Outcome, dask_client, plan, run_campaign, scheduler_address
 from vass.campaign.manifest import Campaign, read_campaign
+from vass.campaign.shape import engine_shape
 from vass.campaign.tasks import DEFAULT_SPLIT_MINUTES, RunOptions
 from vass_base.atomic import ensure_writable_dir
 from vass_base.errors import InputError
@@ -44,6 +47,7 @@ CAMPAIGN_OUTPUTS = ("summary.csv", "summary.parquet", "statistics.csv", "control
 
 def batch(campaign: str | os.PathLike[str], output: str | os.PathLike[str],
           scheduler: str | None = None, *, workers: int | None = None,
+          threads_per_worker: int | None = None,
           track_options: dict[str, Any] | None = None,
           align_options: dict[str, Any] | None = None, figures: bool = True,
           bag_format: str | None = "ros2", progress: bool = False,
@@ -62,9 +66,11 @@ def batch(campaign: str | os.PathLike[str], output: str | os.PathLike[str],
     scheduler
         Address of an existing Dask scheduler (``tcp://HOST:PORT``); None uses
         ``DASK_SCHEDULER_ADDRESS`` if set, else an embedded local cluster.
-    workers
-        Worker processes of the embedded cluster (default: one per core); ignored with a
-        scheduler.
+    workers, threads_per_worker
+        Worker processes of the embedded cluster and decoder threads of each run (default:
+        chosen from the cores and the machine's measured scaling, or ``VASS_ENGINE_SHAPE``:
+        :func:`vass.campaign.shape.engine_shape`; said on stderr with ``progress``); ignored
+        with a scheduler.
     track_options
         Keywords of :func:`vass.track` for every run (``threshold``, ``method``, ...).
     align_options
@@ -109,7 +115,15 @@ def batch(campaign: str | os.PathLike[str], output: str | os.PathLike[str],
     started = time.perf_counter()
     if len(done) < len(checked.runs):
         _remove_stale(out)
-        with dask_client(scheduler, workers, tasks=parallel_tasks(checked, done, options),
+        tasks = parallel_tasks(checked, done, options)
+        if scheduler_address(scheduler) is None:
+            shape = engine_shape(workers=workers, threads=threads_per_worker, tasks=tasks,
+                                 quiet=not progress)
+            if progress:
+                print(shape.line(), file=sys.stderr, flush=True)
+            workers = shape.workers
+            options = replace(options, decoder_threads=shape.threads_per_worker)
+        with dask_client(scheduler, workers, tasks=tasks,
                          what="runs or chunks to do") as client:
             outcome = run_campaign(client, checked, out, options, hashes, done,
                                    progress=progress)

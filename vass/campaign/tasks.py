@@ -69,7 +69,7 @@ class RunOptions:
     align: dict[str, Any] = field(default_factory=dict)
     figures: bool = True
     bag_format: str | None = "ros2"
-    decoder_threads: bool = False
+    decoder_threads: bool | int = False
     split_minutes: float | None = DEFAULT_SPLIT_MINUTES
 
     def __post_init__(self) -> None:

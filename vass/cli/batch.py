@@ -9,7 +9,9 @@ from typing import Any
 
 DESCRIPTION = """\
 Track and align every run of a campaign at once, on Dask distributed: an embedded local cluster
-of one single-threaded worker process per core by default, or an existing cluster with
+shaped to the machine by default (workers x decoder threads per worker, chosen from the cores
+and from how one run scales here, measured once and cached; said on a 'vass: engine:' line),
+or an existing cluster with
 --scheduler (or DASK_SCHEDULER_ADDRESS) started with 'dask scheduler' and 'dask worker' on
 machines that see the same files.
 
@@ -60,9 +62,13 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
                              "(handshake and identity) within 10 s (default: "
                              "DASK_SCHEDULER_ADDRESS, else an embedded local cluster)")
     engine.add_argument("--workers", type=int, default=None, metavar="N",
-                        help="worker processes of the embedded cluster (default: one per "
-                             "core; at most one per core and per run or chunk to do, with a "
-                             "warning)")
+                        help="worker processes of the embedded cluster (default: chosen from "
+                             "the cores and how tracking scales on this machine, measured once "
+                             "and cached; VASS_ENGINE_SHAPE=WxT sets it; at most one per core "
+                             "and per run or chunk to do, with a warning)")
+    engine.add_argument("--threads-per-worker", type=int, default=None, metavar="T",
+                        help="decoder threads of each run on the embedded cluster (default: "
+                             "chosen with --workers' default)")
     engine.add_argument("--split-minutes", type=float, default=None, metavar="M",
                         help="track a run whose video is longer than M minutes in chunks of at "
                              "most M minutes on several workers, stitched into the one-pass "
@@ -111,6 +117,9 @@ def _check_args(args: argparse.Namespace) -> None:
 
     if args.workers is not None and args.workers < 1:
         raise InputError(f"--workers must be at least 1 (got {args.workers})")
+    if args.threads_per_worker is not None and args.threads_per_worker < 1:
+        raise InputError(f"--threads-per-worker must be at least 1 (got "
+                         f"{args.threads_per_worker})")
     if args.interpolate_gaps is not None and args.interpolate_gaps < 0:
         raise InputError("--interpolate-gaps must be >= 0")
     if args.max_speed is not None and not args.max_speed > 0:
@@ -128,6 +137,7 @@ def run(args: argparse.Namespace) -> int:
     _check_args(args)
     try:
         table = batch(args.campaign, args.output, args.scheduler, workers=args.workers,
+                      threads_per_worker=args.threads_per_worker,
                       track_options=_track_options(args), align_options=_align_options(args),
                       figures=not args.no_figures,
                       bag_format=None if args.bag == "none" else args.bag,

@@ -90,8 +90,10 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     detect.add_argument("--workers", type=int, default=1, metavar="N",
                         help="track the recording in N chunks on N local Dask worker processes "
                              "(at least a minute each), stitched into the one-pass track; at "
-                             "most one per core and per chunk, with a warning (default: 1, one "
-                             "pass; not with action shots)")
+                             "most one per core and per chunk, with a warning; one pass with a "
+                             "threaded decoder, with a warning, where this machine's measured "
+                             "scaling says chunks cannot finish sooner (default: 1, one pass; "
+                             "not with action shots)")
     timing = parser.add_argument_group("recording and timing")
     timing.add_argument("--single-file", action="store_true",
                         help="track only VIDEO, not every chapter of its GoPro recording")
@@ -414,7 +416,36 @@ def _worker_plan(args: argparse.Namespace) -> tuple[int, float]:
     seconds, count = worker_chunks(duration, min(args.workers, machine_cores()))
     what = (f"chunk{'s' * (count != 1)} of at least a minute in the {duration:.0f} s "
             "recording")
-    return bounded_workers(args.workers, tasks=count, what=what), seconds
+    workers = bounded_workers(args.workers, tasks=count, what=what)
+    if workers > 1 and not chunks_can_win(workers, quiet=args.quiet):
+        return 1, seconds
+    return workers, seconds
+
+
+def chunks_can_win(workers: int, *, quiet: bool = False) -> bool:
+    """Whether ``workers`` single-threaded chunk workers beat one pass with a threaded decoder
+    on this machine (its measured scaling, :mod:`vass.campaign.shape`; ``VASS_ENGINE_SHAPE``
+    decides when set); a warning says so when they do not."""
+    import os
+    import warnings
+
+    from vass.campaign.engine import machine_cores
+    from vass.campaign.shape import SHAPE_ENV, choose, machine_scaling, parse_shape
+    from vass_base.errors import VassWarning
+
+    if os.environ.get(SHAPE_ENV):
+        chosen, why = parse_shape(os.environ[SHAPE_ENV])[0], SHAPE_ENV
+    else:
+        scaling = machine_scaling(machine_cores(), quiet=quiet)
+        chosen = choose(scaling, machine_cores(), tasks=workers)[0]
+        why = (f"on this machine two decoder threads track {scaling.thread_speedup:.2f}x as "
+               f"fast as one, two workers {scaling.worker_speedup:.2f}x")
+    if chosen > 1:
+        return True
+    warnings.warn(f"--workers {workers}: tracking in one pass with a threaded decoder instead "
+                  f"of chunks on {workers} workers ({why}: chunks would not finish sooner)",
+                  VassWarning, stacklevel=2)
+    return False
 
 
 def _track_on_workers(args: argparse.Namespace, calibration, options: dict, workers: int,

@@ -363,7 +363,7 @@ def plan_recording(video: str | Path, fps: float | None = None,
 
 
 # -- one chunk -----------------------------------------------------------------------------
-def _segment_frames(segments: tuple[Segment, ...], stream: int | None, threads: bool
+def _segment_frames(segments: tuple[Segment, ...], stream: int | None, threads: bool | int
                     ) -> Iterator[LumaFrame]:
     """The frames of ``segments``, numbered and timed as a one-pass decode numbers them."""
     for seg in segments:

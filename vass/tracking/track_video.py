@@ -96,7 +96,7 @@ class TrackOptions:
     max_frames
         Stop after this many frames (None: the whole video).
     threads
-        Decoder threads on.
+        Decoder threads on (True: as many as FFmpeg picks; a number: that many; False: one).
     single_file
         Track only the file given, not every chapter of its GoPro recording.
     exposure_file
@@ -122,7 +122,7 @@ class TrackOptions:
     pixel_sigma_floor: float = 0.028
     stream: int | None = None
     max_frames: int | None = None
-    threads: bool = True
+    threads: bool | int = True
     single_file: bool = False
     exposure_file: str | None = None
     camera_profile: str | None = None

@@ -306,7 +306,7 @@ class ChapteredSource:
     """
 
     def __init__(self, paths: list[Path], stream: int | None = None,
-                 threads: bool = True) -> None:
+                 threads: bool | int = True) -> None:
         self.paths = [Path(p) for p in paths]
         self.path = str(self.paths[0])
         self._stream_index = stream
@@ -350,7 +350,7 @@ class ChapteredSource:
         self.close()
 
 
-def open_recording(path: str | Path, stream: int | None = None, threads: bool = True,
+def open_recording(path: str | Path, stream: int | None = None, threads: bool | int = True,
                    single_file: bool = False) -> VideoSource | ChapteredSource:
     """A video, or the whole chaptered recording it is a chapter of (``single_file`` off)."""
     chapters = [Path(path)] if single_file else find_chapters(path)

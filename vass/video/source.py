@@ -195,6 +195,16 @@ def _luma_dtype(pixel_format: str) -> tuple[np.dtype | None, int]:
     return None, 8
 
 
+def decoder_thread_count(threads: bool | int) -> int:
+    """FFmpeg's ``thread_count`` for a ``threads`` option: 0 (FFmpeg's own choice) for True,
+    1 for False, else the number given (at least 1)."""
+    if threads is True:
+        return 0
+    if threads is False:
+        return 1
+    return max(1, int(threads))
+
+
 class VideoSource:
     """A video file opened for luma decoding.
 
@@ -206,9 +216,10 @@ class VideoSource:
         Index of the video stream to decode; default: the largest video stream that is not a
         cover picture.
     threads
-        Let the decoder use frame and slice threads (``thread_type = "AUTO"``); False decodes
-        on one thread (``thread_count = 1``: FFmpeg's default would slice-thread), for a
-        worker that shares the machine with one worker per core.
+        Let the decoder use frame and slice threads (``thread_type = "AUTO"``, as many as
+        FFmpeg picks); a number N > 1: N such threads; False (or 1) decodes on one thread
+        (``thread_count = 1``: FFmpeg's default would slice-thread), for a worker that shares
+        the machine with one worker per core.
 
     Raises
     ------
@@ -216,7 +227,8 @@ class VideoSource:
         If the file is missing, is not a video FFmpeg can read, or has no video stream.
     """
 
-    def __init__(self, path: str | Path, stream: int | None = None, threads: bool = True) -> None:
+    def __init__(self, path: str | Path, stream: int | None = None,
+                 threads: bool | int = True) -> None:
         self.path = str(path)
         self.stop: DecodeStop | None = None
         self.missing_timestamps = 0
@@ -242,8 +254,11 @@ class VideoSource:
                 raise InputError(f"{self.path!r} is a still image, not a video; give the "
                                  "tracker the dark-room video")
             self._stream = _pick_video_stream(self._container, self.path, stream)
-            if threads:
+            count = decoder_thread_count(threads)
+            if count != 1:
                 self._stream.thread_type = "AUTO"
+                if count:
+                    self._stream.codec_context.thread_count = count
             else:  # one thread: FFmpeg's default would still slice-thread over every core
                 self._stream.codec_context.thread_count = 1
             self.info = self._read_info()
