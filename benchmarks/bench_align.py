@@ -21,6 +21,7 @@ import time
 
 import numpy as np
 import pandas as pd
+from results import emit  # benchmarks/results.py: the RESULT lines
 
 CLOCK_OFFSET_S = 2.345
 LED_OFFSET = (0.05, 0.02)
@@ -98,6 +99,12 @@ def main() -> None:
               f"(reported sigma {result.report['time_offset_sigma_s'] * 1e3:.3f} ms; "
               "target 2 ms)")
         print(f"  lever arm error   {check['lever_arm_error_mm']:.2f} mm (target 2 mm)")
+        emit(f"align_seconds_{feedback}", elapsed, "s", baseline=BUDGET_S,
+             what=f"vass align of a {duration:.0f} s run ({feedback}-fed), offset search "
+                  f"included, against its {BUDGET_S:g} s budget (ratio <= 1)")
+        emit(f"align_offset_error_{feedback}", abs(check["time_offset_error_ms"]), "ms",
+             baseline=2.0, what="clock offset recovered from motion, error against the 2 ms "
+                                "target")
         print(f"  ATE RMSE          {result.ate_rmse_m * 1e3:.2f} mm "
               f"(camera noise alone: {NOISE_M * np.sqrt(2) * 1e3:.2f} mm)")
         d = check["drift_end_mm"]
@@ -139,6 +146,9 @@ def sweep() -> None:
     print(f"  drift error: median {np.median(errors):.2f} mm, max {errors.max():.2f} mm, "
           f"{np.mean(errors < 2.0) * 100:.0f} % of runs within 2 mm; RMS error / mean sigma = "
           f"{np.sqrt(np.mean(errors ** 2)) / np.mean(sigmas):.2f}")
+    emit("align_drift_error_median", float(np.median(errors)), "mm", baseline=2.0,
+         what=f"odometry end drift recovered, median error over {len(errors)} odometry-fed "
+              "runs, against the 2 mm target")
 
 
 if __name__ == "__main__":

@@ -19,7 +19,8 @@ Printed, each against a baseline timed in the same run:
 
 The machine is shared: the load average is printed before and after.
 
-Run: ``.venv/bin/python benchmarks/bench_batch.py``
+Run: ``.venv/bin/python benchmarks/bench_batch.py [--quick]`` (``--quick``: the first two runs,
+once each)
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ import time
 from pathlib import Path
 
 import pandas as pd
+from results import emit  # benchmarks/results.py: the RESULT lines
 
 #: (name, controller, seed, seconds of video)
 RUNS = (("host-5s", "host", 0, 5.0), ("st-10s", "st", 0, 10.0), ("pid-15s", "pid", 0, 15.0),
@@ -95,7 +97,7 @@ def campaign(path: Path, out: Path, workers: int) -> tuple[float, pd.DataFrame]:
 
     shutil.rmtree(out, ignore_errors=True)
     start = time.perf_counter()
-    summary = vass.batch(path, out, workers=workers)
+    summary = vass.batch(path, out, workers=workers, threads_per_worker=1)
     seconds = time.perf_counter() - start
     bad = summary[summary["status"] != "ok"]
     if len(bad):
@@ -104,7 +106,15 @@ def campaign(path: Path, out: Path, workers: int) -> tuple[float, pd.DataFrame]:
 
 
 def main() -> None:
+    import argparse
     import warnings
+
+    global RUNS, REPEATS
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--quick", action="store_true",
+                        help="the 5 s and 10 s runs only, each measurement once")
+    if parser.parse_args().quick:
+        RUNS, REPEATS = RUNS[:2], 1
 
     warnings.simplefilter("ignore")  # the alignment's notes on short runs are not the point
     BENCH_DIR.mkdir(parents=True, exist_ok=True)
@@ -143,6 +153,12 @@ def main() -> None:
     print(f"campaign, 1 worker:                                  {one:6.1f} s   "
           f"engine overhead {(one - serial_1) / n:+.2f} s per run = "
           f"{100 * (one - serial_1) / serial_1:+.1f} % (target <= 5 %)")
+    emit("batch_2_workers_vs_serial", serial / two, "x", baseline=serial, ratio=serial / two,
+         what=f"campaign of {n} 2.7K runs on 2 single-threaded workers, speed against the "
+              "same runs one after another in one process (baseline, s)")
+    emit("batch_1_worker_overhead", 100 * (one - serial_1) / serial_1, "%", baseline=serial_1,
+         what="a 1-worker campaign's time over the same work one after another with one "
+              "decoder thread (target <= 5 %)")
     print(f"  of the 1-worker campaign's {one:.1f} s, the runs' own work (track + align, timed "
           f"inside the tasks) took {inside_one:.1f} s: engine time outside the runs "
           f"{(one - inside_one) / n:.2f} s per run = {100 * (one - inside_one) / one:.1f} %")
@@ -175,6 +191,8 @@ def main() -> None:
     assert again.attrs["outcome"]["skipped"] == n
     print(f"\nresume of the finished campaign: {command:.2f} s as a command (interpreter start "
           f"and imports included), {inside:.2f} s inside Python (target <= 5 s)")
+    emit("batch_resume_s", command, "s", baseline=5.0,
+         what="vass batch of a finished campaign as a command (nothing to do), against 5 s")
     print(f"load average after: {os.getloadavg()[0]:.2f}")
 
 

@@ -14,11 +14,13 @@ Every figure is printed with a ratio to a baseline measured in the same run:
   curve (the published profiles of the same lens disagree by ~3 px), calibrated from the 16:9
   profile, with the distortion trusted (held fixed) or refined under its prior.
 
-Run: ``.venv/bin/python benchmarks/bench_calibrate.py`` (renders seven 2.7K grids: ~2 min).
+Run: ``.venv/bin/python benchmarks/bench_calibrate.py [--quick]`` (renders seven 2.7K grids: ~2 min;
+``--quick``: three).
 """
 
 from __future__ import annotations
 
+import argparse
 import sys
 import time
 from dataclasses import replace
@@ -38,6 +40,7 @@ from helpers.grid_setups import (  # noqa: E402
     match_to_truth,
     setups,
 )
+from results import emit  # noqa: E402 - benchmarks/results.py: the RESULT lines
 
 from calib import Camera, Pose  # noqa: E402
 from calib.grid import FitConfig, GridDetectionConfig, calibrate_image, detect_grid  # noqa: E402
@@ -80,6 +83,9 @@ def bench_speed_and_precision(camera: Camera, scene: GridScene, image: np.ndarra
     print("== speed (one 2704x1520 frame, median of 3)")
     print(f"  calibrate_image (detect + fit)  {total:6.2f} s   = {total / BUDGET_S:.2f} x the "
           f"{BUDGET_S:g} s budget")
+    emit("calibrate_seconds", total, "s", baseline=BUDGET_S,
+         what=f"calibration of one 2.7K grid frame (detect + fit) against the {BUDGET_S:g} s "
+              "budget")
     print(f"  detection alone                 {t_detect:6.2f} s")
     print(f"  cv2.cornerSubPix of the same {len(det.uv)} crossings {t_subpix:6.3f} s  "
           f"(detection = {t_detect / max(t_subpix, 1e-9):.0f} x that)")
@@ -100,6 +106,9 @@ def bench_speed_and_precision(camera: Camera, scene: GridScene, image: np.ndarra
     for name, value, n in rows:
         print(f"  {name:34s} {value:7.4f} px RMS  ({n} points)  = {value / base:6.1f} x default")
     print(f"  fit: reprojection RMS {result.calibration.fit['rms_px']:.4f} px")
+    emit("grid_crossings_px", base, "px", baseline=rows[3][1],
+         what="grid intersections against the renderer's truth, RMS; baseline "
+              "cv2.cornerSubPix on the same crossings")
 
 
 def bench_accuracy(rendered: dict) -> None:
@@ -107,6 +116,7 @@ def bench_accuracy(rendered: dict) -> None:
           "0.3 m plane 1 mm, reprojection 0.3 px)")
     print(f"  {'set-up':20s} {'height':>8s} {'floor mm':>9s} {'0.3 m mm':>9s} {'(pred)':>7s} "
           f"{'reproj px':>10s}   ratios floor/plane/reproj  warnings")
+    worst = 0.0
     for name, (camera, scene, image) in rendered.items():
         for label, offset in (("none", None), ("+1 cm", 0.01), ("-1 cm", -0.01)):
             config = FitConfig() if offset is None else FitConfig(
@@ -120,6 +130,10 @@ def bench_accuracy(rendered: dict) -> None:
                   f"{fit['predicted_error_mm']['plane_rms']:7.2f} {fit['rms_px']:10.4f}   "
                   f"{floor / BOUNDS['floor_mm']:.3f} / {plane / BOUNDS['plane_mm']:.2f} / "
                   f"{fit['rms_px'] / BOUNDS['reprojection_px']:.3f}   {len(fit['warnings'])}")
+            worst = max(worst, plane) if offset is None else worst
+    emit("calibrate_plane_mm_worst", worst, "mm", baseline=BOUNDS["plane_mm"],
+         what=f"calibration error at the LED's 0.3 m plane, RMS, worst of {len(rendered)} "
+              "set-ups without a measured height, against the 1 mm bound")
 
 
 def bench_lens_unlike_profile() -> None:
@@ -149,7 +163,14 @@ def bench_lens_unlike_profile() -> None:
 
 
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--quick", action="store_true",
+                        help="the default and the hidden-30 set-ups only, no lens unlike its "
+                             "profile (about a third of the time)")
+    args = parser.parse_args()
     named = setups()
+    if args.quick:
+        named = {k: v for k, v in named.items() if k in ("default", "hidden-30")}
     rendered = {}
     start = time.perf_counter()
     for name, (camera, scene) in named.items():
@@ -157,7 +178,8 @@ def main() -> None:
     print(f"(rendered {len(rendered)} set-ups in {time.perf_counter() - start:.0f} s)")
     bench_speed_and_precision(*rendered["default"])
     bench_accuracy(rendered)
-    bench_lens_unlike_profile()
+    if not args.quick:
+        bench_lens_unlike_profile()
 
 
 if __name__ == "__main__":

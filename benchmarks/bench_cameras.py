@@ -19,6 +19,7 @@ Run: ``.venv/bin/python benchmarks/bench_cameras.py`` (renders four grids, two a
 
 from __future__ import annotations
 
+import argparse
 import sys
 import time
 from pathlib import Path
@@ -28,6 +29,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.append(str(ROOT / "tests"))
 
 from helpers.grid_setups import lattice_floor_points  # noqa: E402
+from results import emit  # noqa: E402 - benchmarks/results.py: the RESULT lines
 
 from calib.camera import Camera  # noqa: E402
 from calib.grid import FitConfig, calibrate_image  # noqa: E402
@@ -69,8 +71,12 @@ def run_case(entry: str, size: tuple[int, int]) -> dict:
 
 
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--quick", action="store_true",
+                        help="the baseline and the Wide 4K profile at 2.7K only (no 4K render)")
+    cases = CASES[::3] if parser.parse_args().quick else CASES
     results = {}
-    for label, entry, size in CASES:
+    for label, entry, size in cases:
         results[label] = run_case(entry, size)
         r = results[label]
         print(f"{label:32s} {size[0]}x{size[1]}: floor {r['floor']:.4f} mm, 0.3 m "
@@ -85,6 +91,13 @@ def main() -> None:
               f"{r['plane'] / BOUNDS_MM['plane']:.2f} x bound, "
               f"{r['plane'] / base['plane']:.2f} x baseline; with --camera-height "
               f"{r['plane_h'] / BOUNDS_MM['plane']:.2f} x bound")
+        emit(f"camera_plane_mm_{_slug(label)}", r["plane"], "mm", baseline=base["plane"],
+             what=f"{label}: calibration error at 0.3 m, RMS, against the built-in Linear "
+                  f"2.7K baseline (bound {BOUNDS_MM['plane']:g} mm)")
+
+
+def _slug(label: str) -> str:
+    return "".join(c if c.isalnum() else "_" for c in label.split(" (")[0].lower()).strip("_")
 
 
 if __name__ == "__main__":

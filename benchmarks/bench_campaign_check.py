@@ -22,6 +22,8 @@ import sys
 import time
 from pathlib import Path
 
+from results import emit  # benchmarks/results.py: the RESULT lines
+
 ROOT = Path(__file__).resolve().parents[1]
 BENCH_DIR = Path(os.environ.get("VASS_BENCH_DIR", "/tmp/vass-bench-campaign"))
 ROWS = int(os.environ.get("VASS_BENCH_ROWS", "10000"))
@@ -89,6 +91,9 @@ def main() -> None:
     print(f"videos opened: {counts.get('VideoSource', 0)}, calibrations loaded: "
           f"{counts.get('load', 0)} (in the last repeat)")
     print(f"error: {message[:100]}...")
+    emit("campaign_check_s", best, "s",
+         what=f"vass batch's check of a {ROWS}-row campaign file until its one-line error "
+              f"(videos opened: {counts.get('VideoSource', 0)})")
     print(f"load average after: {os.getloadavg()[0]:.1f}")
 
 

@@ -21,7 +21,7 @@ The machine is shared (2 cores, other engineers' jobs): the load average is prin
 after; a ratio near 1 under load says the other jobs had the second core, not that chunks are
 slow.
 
-Run: ``.venv/bin/python benchmarks/bench_chunked.py``
+Run: ``.venv/bin/python benchmarks/bench_chunked.py [--quick]`` (``--quick``: each timing once)
 """
 
 from __future__ import annotations
@@ -33,6 +33,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from results import emit  # benchmarks/results.py: the RESULT lines
 
 ROOT = Path(__file__).resolve().parents[1]
 BENCH_DIR = Path(os.environ.get("VASS_BENCH_DIR", "/tmp/vass-bench-chunked"))
@@ -72,6 +73,13 @@ def same_track(one, chunks) -> bool:
 
 
 def main() -> None:
+    import argparse
+
+    global REPEATS
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--quick", action="store_true", help="each timing once")
+    if parser.parse_args().quick:
+        REPEATS = 1
     sys.path.insert(0, str(ROOT))
     from vass.campaign.engine import dask_client
     from vass.tracking.chunked import ChunkOptions, plan_recording, stitch, track_chunk
@@ -126,6 +134,11 @@ def main() -> None:
                 for c in ("t", "u", "v", "x", "y", "sigma_x", "sigma_y"))
     print(f"stitched track equals one pass:    {same_track(one, table)} "
           f"(largest difference {worst:.3g})")
+    emit("chunked_2_workers_vs_one_pass", one_s / chunk_s, "x", baseline=one_s,
+         ratio=one_s / chunk_s,
+         what=f"a 60 s recording tracked in chunks on 2 single-threaded workers, speed "
+              f"against one single-threaded pass (baseline, s); stitched track equals the "
+              f"one pass: {same_track(one, table)}")
     print(f"load average after: {os.getloadavg()}")
 
 

@@ -17,11 +17,13 @@ reported sigma) and the error of the odometry frame's rotation (the synthetic ca
 frame is the simulator's world, the frame the odometry started in: its true rotation is 0).
 Then medians, maxima and counts within the issue's targets (2 mm, 1 mrad).
 
-Run: ``python benchmarks/bench_heading.py`` (about 3 minutes on one core).
+Run: ``python benchmarks/bench_heading.py [--quick]`` (about 3 minutes on one core; ``--quick``:
+one seed, a third of it).
 """
 
 from __future__ import annotations
 
+import argparse
 import sys
 import warnings
 from pathlib import Path
@@ -39,6 +41,7 @@ from helpers.sim_tracks import (  # noqa: E402
     marker_track_from_truth,
     track_from_truth,
 )
+from results import emit  # noqa: E402 - benchmarks/results.py: the RESULT lines
 
 import sim  # noqa: E402
 from vass.alignment import align  # noqa: E402
@@ -92,9 +95,13 @@ def measure(run, track, led_offset) -> dict:
 
 
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--quick", action="store_true",
+                        help="simulator seed 0 only: 3 runs instead of 9")
+    seeds = (0,) if parser.parse_args().quick else (0, 1, 2)
     figures: dict[str, list[dict]] = {}
     for controller in ("host", "st", "pid"):
-        for seed in (0, 1, 2):
+        for seed in seeds:
             run = sim.simulate(controller, led_offset=LED_OFFSET, seed=seed)
             for label, (track, led) in tracks(run, seed).items():
                 m = measure(run, track, led)
@@ -123,6 +130,15 @@ def main() -> None:
                      f"{int(np.sum(heading < HEADING_TARGET_MRAD))}/{len(heading)}; |frame "
                      f"rotation| max {frame.max():.2f} mrad")
         print(line)
+        emit(f"heading_drift_mm_{_slug(label)}", float(np.median(drift)), "mm",
+             baseline=DRIFT_TARGET_MM,
+             what=f"odometry end drift recovered by vass align, {label}, median error over "
+                  f"{len(drift)} runs ({int(np.sum(drift < DRIFT_TARGET_MM))} within the "
+                  f"{DRIFT_TARGET_MM:g} mm target)")
+
+
+def _slug(label: str) -> str:
+    return "".join(c if c.isalnum() else "_" for c in label.lower()).strip("_")
 
 
 if __name__ == "__main__":

@@ -20,6 +20,7 @@ runs it (a subprocess, publishing over Zenoh and Foxglove, recording the session
 Run::
 
     .venv/bin/python benchmarks/bench_live.py                 # renders 15 s, ~2 minutes
+    .venv/bin/python benchmarks/bench_live.py --quick         # 8 s
     .venv/bin/python benchmarks/bench_live.py --seconds 30 --bitrate 16
     .venv/bin/python benchmarks/bench_live.py VIDEO --calib camera.json
 """
@@ -38,6 +39,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from results import emit  # benchmarks/results.py: the RESULT lines
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -138,6 +140,13 @@ def report(session: Path, calib: Path, run: dict) -> None:
     print(f"arrival -> publication, after catch-up:  {_stats(steady)} "
           f"(caught up at frame {caught})")
     print("targets: median <= 15 ms, p99 <= 33 ms, no frame dropped")
+    if len(steady):
+        emit("live_latency_median_ms", float(np.median(steady)), "ms", baseline=15.0,
+             what="vass live, arrival to publication after catch-up, median, against the "
+                  "15 ms target")
+        emit("live_latency_p99_ms", float(np.percentile(steady, 99)), "ms", baseline=33.0,
+             what=f"the same, 99th percentile, against 33 ms ({live['frames_dropped']} frames "
+                  "dropped)")
     if done_offline.returncode:
         print(f"offline vass track failed: {done_offline.stderr.strip()}")
         return
@@ -167,7 +176,10 @@ def main() -> None:
     parser.add_argument("--decoder-threads", type=int, default=1, metavar="N",
                         help="vass live's --decoder-threads (default 1)")
     parser.add_argument("--keep", metavar="DIR", help="work in DIR and keep it")
+    parser.add_argument("--quick", action="store_true", help="render and stream 8 s")
     args = parser.parse_args()
+    if args.quick and not args.video:
+        args.seconds = min(args.seconds, 8.0)
     folder = Path(args.keep or tempfile.mkdtemp(prefix="bench_live_"))
     folder.mkdir(parents=True, exist_ok=True)
     print(f"load average before: {os.getloadavg()[0]:.1f} (2 cores)", flush=True)

@@ -12,7 +12,7 @@ file and prints, against the renderer's truth (``truth_pose.csv``, ``truth_px.cs
   same run (ratios of medians; the machine's load moves both; the single-LED figures are
   ``benchmarks/bench_recordings.py``'s).
 
-Run: ``python benchmarks/bench_markers.py [--duration 20] [--folder DIR] [--repeats 3]``.
+Run: ``python benchmarks/bench_markers.py [--duration 20] [--folder DIR] [--repeats 3] [--quick]``.
 The true camera (``camera.json``) is used, so the figures are the tracker's, not the
 calibration's (``vass demo --scene two-robots`` runs the chain with a fitted calibration).
 """
@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from results import emit  # benchmarks/results.py: the RESULT lines
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -63,7 +64,10 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=20.0)
     parser.add_argument("--folder", type=Path, default=None)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--quick", action="store_true", help="a 10 s scene, 2 repeats")
     args = parser.parse_args()
+    if args.quick:
+        args.duration, args.repeats = min(args.duration, 10.0), min(args.repeats, 2)
 
     import vass
     from vass.metrics.identity import identity_swaps, pose_errors
@@ -116,6 +120,13 @@ def main() -> None:
           f"{frames / statistics.median(tracking):.1f} fps: tracking at {ratio:.2f}x a bare "
           f"decode (median of {args.repeats} alternating pairs; each: "
           + ", ".join(f"{d / t:.2f}" for d, t in zip(decode, tracking, strict=True)) + ")")
+    emit("markers_vs_decode", ratio, "x", baseline=statistics.median(decode), ratio=ratio,
+         what=f"vass track of two robots (four lights), {args.duration:g} s 2.7K scene, speed "
+              "against a bare decode of the same file (baseline, s; target >= 0.9x)")
+    worst = max(1e3 * row["position_rms_m"] for row in pose_errors(track, truth).values())
+    emit("markers_position_mm", worst, "mm", baseline=0.1,
+         what=f"two robots' positions against the truth, RMS, worst robot, against 0.1 mm; "
+              f"{swaps['swap_events']} identity swaps")
 
 
 if __name__ == "__main__":

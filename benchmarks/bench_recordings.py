@@ -34,6 +34,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from bench_track import decode_luma  # noqa: E402
+from results import emit  # noqa: E402 - benchmarks/results.py: the RESULT lines
 
 import vass  # noqa: E402
 from calib.calibration import Calibration  # noqa: E402
@@ -99,7 +100,11 @@ def main() -> None:
     parser.add_argument("--cases", default="h264-29.97,hevc-29.97,h264-59.94,hevc-59.94",
                         help="comma-separated codec-rate cases of part 1")
     parser.add_argument("--part1-only", action="store_true", help="skip parts 2 and 3")
+    parser.add_argument("--quick", action="store_true",
+                        help="H.264 at 29.97 and 59.94 only (no HEVC), 2 speed runs")
     args = parser.parse_args()
+    if args.quick:
+        args.cases, args.repeats = "h264-29.97,h264-59.94", min(args.repeats, 2)
     cases = [c.strip() for c in args.cases.split(",") if c.strip()]
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
@@ -119,6 +124,10 @@ def main() -> None:
                   f"position {acc['mm']:.3f} mm RMS, capture time max error "
                   f"{acc['dt_us']:.1f} us; bare decode {decode_fps:.1f} frames/s, "
                   f"tracking {ratio:.2f} x decode", flush=True)
+            emit(f"track_vs_decode_{name.replace('.', '_').replace('-', '_')}", ratio, "x",
+                 ratio=ratio, what=f"vass track of a {args.seconds:g} s 2.7K {name} clip, speed "
+                                   f"against a bare decode ({decode_fps:.1f} frames/s; target "
+                                   ">= 0.9x)")
 
         if args.part1_only:
             return
@@ -139,6 +148,9 @@ def main() -> None:
               f"{own['dt_us']:.1f} us, position {own['mm']:.3f} mm RMS")
         print(f"calib.json's exposure : capture time max error {nominal['dt_us'] / 1e3:.2f} ms "
               f"(baseline; {nominal['dt_us'] / max(own['dt_us'], 1e-3):.0f} x larger)")
+        emit("capture_time_exposure_step_us", own["dt_us"], "us", baseline=nominal["dt_us"],
+             what="capture time through a 4x exposure step, max error, against one nominal "
+                  "exposure (baseline; target 100 us)")
 
         print("\n== 3. chapters (H.264 29.97 footage in three GoPro-named chapters)")
         single = clips.get("h264-29.97") or render(run, tmp / "h264-29.97" / "video.mp4",

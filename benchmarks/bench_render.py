@@ -23,7 +23,10 @@ and, as the baseline, against a global-shutter truth (the LED at the frame's tim
 half the exposure), to show what the rolling-shutter fixed point is worth.  The issue's bounds:
 0.05 px noise-free, 0.3 px median with noise.
 
-Run: ``.venv/bin/python benchmarks/bench_render.py [--frames N] [--repeats R]``
+Run: ``.venv/bin/python benchmarks/bench_render.py [--frames N] [--repeats R] [--quick]``
+
+Also timed (``--command-seconds``, default 10): ``vass render`` as a command on a run of that
+length, against the encoder alone on as many frames, in the same run.
 """
 
 from __future__ import annotations
@@ -35,6 +38,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from results import emit  # benchmarks/results.py: the RESULT lines
 
 from sim.render.dark_room import render_background
 from sim.render.encoder import open_h264, yuv420p_frame
@@ -125,13 +129,43 @@ def accuracy(camera, path: LedPath, seconds: float = 1.0) -> None:
               f"(ratio to ours {np.median(base) / np.median(ours):.0f}x)")
 
 
+def whole_command(seconds: float, buffers, camera, options) -> tuple[float, float]:
+    """``vass render`` as a command (a ``seconds`` run of the paper's HOST scenario at 2.7K,
+    start-up, floor, grid image and sidecars included) and the encoder alone on as many
+    frames: both in frames per second."""
+    import subprocess
+    import sys
+
+    vass = [sys.executable, "-m", "vass.cli.main"]
+    with tempfile.TemporaryDirectory() as tmp:
+        run = Path(tmp) / "run"
+        subprocess.run([*vass, "simulate", "-o", str(run), "--duration", f"{seconds + 3:g}",
+                        "--quiet"], check=True)
+        start = time.perf_counter()
+        subprocess.run([*vass, "render", str(run), "-o", str(Path(tmp) / "clip.mp4"),
+                        "--duration", f"{seconds:g}", "--quiet"], check=True)
+        command_s = time.perf_counter() - start
+        import pandas as pd
+
+        frames = len(pd.read_csv(Path(tmp) / "truth_px.csv"))
+        encode_fps = encode(buffers, frames, Path(tmp) / "enc.mp4", camera, options)
+    return frames / command_s, encode_fps
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=45, help="frames per timed run")
     parser.add_argument("--repeats", type=int, default=3, help="alternating timed runs each")
     parser.add_argument("--no-accuracy", dest="accuracy", action="store_false",
                         help="skip the accuracy clips")
+    parser.add_argument("--command-seconds", type=float, default=10.0,
+                        help="seconds of video of the whole-command run (0: none)")
+    parser.add_argument("--quick", action="store_true",
+                        help="2 alternating runs, a 5 s whole-command run, no accuracy clips")
     args = parser.parse_args()
+    if args.quick:
+        args.repeats, args.accuracy = min(args.repeats, 2), False
+        args.command_seconds = min(args.command_seconds, 5.0)
 
     options = RenderOptions()
     camera = effective_camera(default_camera(), options.clock)
@@ -180,6 +214,20 @@ def main() -> None:
     print(f"compose speed-up over naive: {compose_fps / naive_fps:.1f}x")
     print(f"real time at {float(options.clock.fps):.2f} fps: "
           f"{statistics.median(ren) / float(options.clock.fps):.2f}x")
+    emit("render_vs_encode", statistics.median(ratios), "x",
+         baseline=statistics.median(enc), ratio=statistics.median(ratios),
+         what=f"compose + encode of {args.frames} 2.7K frames against encoding them alone "
+              "(baseline, frames/s; steady state)")
+    if args.command_seconds > 0:
+        command_fps, encode_fps = whole_command(args.command_seconds, buffers, camera, options)
+        print(f"vass render, whole command, {args.command_seconds:g} s: {command_fps:6.2f} "
+              f"frames/s; encoding as many frames alone {encode_fps:6.2f} frames/s: "
+              f"{command_fps / encode_fps:.3f}x (target >= 0.9)")
+        emit("render_command_vs_encode", command_fps / encode_fps, "x", baseline=encode_fps,
+             ratio=command_fps / encode_fps,
+             what=f"vass render as a command ({args.command_seconds:g} s 2.7K run, start-up "
+                  "and sidecars included) against encoding as many frames alone (baseline, "
+                  "frames/s; target >= 0.9x)")
     if args.accuracy:
         accuracy(camera, path)
 

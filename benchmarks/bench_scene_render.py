@@ -21,6 +21,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from results import emit  # noqa: E402 - benchmarks/results.py: the RESULT lines
+
 from sim.render.footage import RenderOptions, render_run  # noqa: E402
 from sim.render.grid import floor_map  # noqa: E402
 from sim.render.placement import default_camera  # noqa: E402
@@ -34,7 +36,10 @@ def main() -> None:
     parser.add_argument("--frames", type=int, default=60)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--seconds", type=float, default=12.0)
+    parser.add_argument("--quick", action="store_true", help="40 frames, 2 repeats")
     args = parser.parse_args()
+    if args.quick:
+        args.frames, args.repeats = min(args.frames, 40), min(args.repeats, 2)
     camera = default_camera()
     clock = VideoClock(offset=-5.0)  # footage from robot time 5 s: both robots moving
     options = RenderOptions(clock=clock, duration=args.frames * clock.period + 1e-6)
@@ -59,6 +64,10 @@ def main() -> None:
         print(f"{label:17s}: {value:6.1f} frames/s  ({each})")
     print(f"scene / single   : {statistics.median(ratios):.2f}x (median of pairs; "
           f"{min(ratios):.2f}-{max(ratios):.2f})")
+    emit("scene_render_vs_single", statistics.median(ratios), "x", baseline=single,
+         ratio=statistics.median(ratios),
+         what="rendering the two-robot scene (four lights) against a single-LED run (baseline, "
+              "frames/s), 2.7K")
 
 
 if __name__ == "__main__":

@@ -13,6 +13,8 @@ import math
 import os
 import time
 
+from results import emit  # benchmarks/results.py: the RESULT lines
+
 from sim import simulate
 from sim.api import build_config
 from sim.control import make_controller
@@ -43,11 +45,13 @@ def main() -> None:
           f"{args.repeats} repeats; load average {os.getloadavg()[0]:.1f} on "
           f"{os.cpu_count()} cores")
     single = {}
+    t_host = math.nan
     for name in ("host", "st", "pid"):
         ctrl = make_controller(name)
         simulate(name)  # warm-up (first-call imports)
         t_api = best_of(lambda c=name: simulate(c), args.repeats)
         single[name] = best_of(lambda c=ctrl: run_batch(c, scen, config, n=1), args.repeats)
+        t_host = t_api if name == "host" else t_host
         print(f"  {name:4s} one run through sim.simulate (DataFrames, metadata): {t_api:.3f} s "
               f"wall, {scen.duration / t_api:.0f}x faster than real time; the loop alone "
               f"(1 kHz truth kept) {single[name]:.3f} s")
@@ -58,6 +62,12 @@ def main() -> None:
         print(f"Monte Carlo {name}: {args.batch} robots in one batch (per-run metrics included) "
               f"{batch:.1f} s (best of {args.batch_repeats}), {per_run * 1e3:.1f} ms per run = "
               f"{single[name] / per_run:.0f}x cheaper than a single run's loop (target >= 50x)")
+        emit("sim_monte_carlo_per_run", single[name] / per_run, "x",
+               baseline=single[name], ratio=single[name] / per_run,
+               what=f"Monte Carlo ST, batch of {args.batch}: a single run's loop time (the "
+                    "baseline, s) over the batch's per-run time (target >= 50x)")
+    emit("sim_one_run", t_host, "s", what="one 75 s paper run (HOST) through sim.simulate, "
+           "wall (target well under 1 s)")
 
 
 if __name__ == "__main__":

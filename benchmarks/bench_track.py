@@ -57,6 +57,8 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from results import emit  # noqa: E402 - benchmarks/results.py: the RESULT lines
+
 import vass  # noqa: E402
 from calib.calibration import Calibration  # noqa: E402
 from vass.actionshot import TrailRecorder  # noqa: E402
@@ -258,7 +260,12 @@ def main() -> None:
                         help="use only the first N frames (all parts)")
     parser.add_argument("--speed-only", action="store_true",
                         help="measure speed only (no memory, no accuracy)")
+    parser.add_argument("--quick", action="store_true",
+                        help="6 s of footage, 2 speed runs, trackpy on every 15th frame")
     args = parser.parse_args()
+    if args.quick:
+        args.seconds, args.repeats = min(args.seconds, 6.0), min(args.repeats, 2)
+        args.trackpy_every = max(args.trackpy_every, 15)
 
     with tempfile.TemporaryDirectory() as tmp:
         if args.video is None:
@@ -302,6 +309,10 @@ def main() -> None:
               f"{', '.join(f'{x:.1f}' for x in track_runs)})")
         print(f"track / decode   : median {statistics.median(ratios):.3f} (runs "
               f"{', '.join(f'{x:.3f}' for x in ratios)}; target >= 0.9)")
+        emit("track_vs_decode", statistics.median(ratios), "x", baseline=median_decode,
+             ratio=statistics.median(ratios),
+             what="vass.track of 2.7K footage (one LED) against a bare threaded luma decode "
+                  "(baseline, frames/s; target >= 0.9x)")
         print(f"with action shots: {shot_fps:7.1f}  ({shot_fps / median_decode:.3f} x decode)")
         print(f"decode via to_ndarray(gray): {gray_fps:.1f} ({gray_fps / median_decode:.3f} x "
               "the plane view)")
@@ -360,12 +371,18 @@ def main() -> None:
             oko = (mo.visible == 1) & (mo.flag == "ok")
             print(f"{label}: {_stats(np.hypot(mo.u - mo.u_true, mo.v - mo.v_true)[oko])}")
         frames = m.frame[ok].tolist()[:: args.trackpy_every]
+        best_trackpy = np.inf
         for diameter in (7, 11, 15):
             tp = trackpy_errors(video, truth_px, frames, diameter)
             print(f"trackpy.locate d={diameter:2d}   : {_stats(tp)}"
                   f"  ({int(np.isnan(tp).sum())} frames not found)")
+            best_trackpy = min(best_trackpy, float(np.sqrt(np.nanmean(np.square(tp)))))
         ours_same = err_px[m.frame.isin(frames)]
         print(f"vass on those frames   : {_stats(ours_same)}")
+        emit("led_centre_px", float(np.sqrt(np.mean(np.square(ours_same)))), "px",
+             baseline=best_trackpy,
+             what=f"LED centre against the renderer's truth, RMS over {len(frames)} frames, "
+                  "against trackpy.locate's best diameter handed a window at the true position")
         print("(trackpy is given a 64 px window around the true position; vass finds the LED "
               "itself)")
         whole = trackpy_whole_frame_seconds(video, frames[0])
