@@ -1,5 +1,7 @@
 # Two commands on a fresh machine: `make demo` and `make test`.
 # Both create .venv if it is missing and install the project into it.
+# `make bench` runs every benchmark (their --quick modes, under 10 minutes on 2 idle cores) and
+# writes the generated table of docs/results.md (benchmarks/collect.py).
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
@@ -31,7 +33,7 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python -m pip install --quiet -e '.[test,bench]'
-	for b in benchmarks/bench_*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done
+	$(BIN)/python benchmarks/collect.py --quick
 
 clean:
 	rm -rf $(VENV) $(DEMO_DIR) .pytest_cache .ruff_cache

@@ -7,7 +7,8 @@ alternation, cancels most of that: each pair sees about the same load.  The earl
 temporary folder and imported from there in a subprocess; this checkout is imported from the
 repository.  Prints each pair's frames/s and the median ratio (this / earlier).
 
-Run: ``.venv/bin/python benchmarks/bench_against_commit.py COMMIT VIDEO CALIB [--pairs 9]``.
+Run: ``.venv/bin/python benchmarks/bench_against_commit.py [COMMIT [VIDEO CALIB]] [--pairs 9]``
+(default: HEAD~1 on a 4 s 2.7K clip rendered for it).
 """
 
 from __future__ import annotations
@@ -18,6 +19,8 @@ import subprocess
 import sys
 import tempfile
 from pathlib import Path
+
+from results import emit  # benchmarks/results.py: the RESULT lines
 
 ROOT = Path(__file__).resolve().parents[1]
 CHILD = """
@@ -41,12 +44,22 @@ def frames_per_second(source: Path, video: str, calib: str) -> float:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("commit", help="the earlier commit (e.g. the branch point)")
-    parser.add_argument("video")
-    parser.add_argument("calib")
+    parser.add_argument("commit", nargs="?", default="HEAD~1",
+                        help="the earlier commit (e.g. the branch point; default HEAD~1)")
+    parser.add_argument("video", nargs="?", help="default: a 4 s 2.7K clip rendered here")
+    parser.add_argument("calib", nargs="?")
     parser.add_argument("--pairs", type=int, default=9)
+    parser.add_argument("--quick", action="store_true", help="3 pairs")
     args = parser.parse_args()
+    if args.quick:
+        args.pairs = min(args.pairs, 3)
     with tempfile.TemporaryDirectory() as tmp:
+        if args.video is None:
+            sys.path.insert(0, str(ROOT))
+            from vass.campaign.shape import render_clip
+
+            video, calib = render_clip(Path(tmp), seconds=4.0)
+            args.video, args.calib = str(video), str(calib)
         archive = subprocess.run(["git", "-C", str(ROOT), "archive", args.commit, "calib",
                                   "vass", "vass_base", "sim"], check=True,
                                  capture_output=True).stdout
@@ -62,6 +75,10 @@ def main() -> None:
                   f"frames/s, ratio {ratios[-1]:.2f}", flush=True)
     print(f"median ratio this / {args.commit}: {statistics.median(ratios):.2f} over "
           f"{len(ratios)} pairs (min {min(ratios):.2f}, max {max(ratios):.2f})")
+    emit("track_vs_earlier_commit", statistics.median(ratios), "x",
+         ratio=statistics.median(ratios),
+         what=f"vass.track speed of this checkout against {args.commit} on the same file, "
+              f"median of {len(ratios)} alternating pairs (>= 1: no regression)")
 
 
 if __name__ == "__main__":

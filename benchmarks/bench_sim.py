@@ -37,7 +37,11 @@ def main() -> None:
     parser.add_argument("--batch", type=int, default=1000)
     parser.add_argument("--repeats", type=int, default=5, help="repeats of each single run")
     parser.add_argument("--batch-repeats", type=int, default=2, help="repeats of the batch")
+    parser.add_argument("--quick", action="store_true",
+                        help="2 repeats of each single run, the batch once")
     args = parser.parse_args()
+    if args.quick:
+        args.repeats, args.batch_repeats = min(args.repeats, 2), 1
     scen = make_scenario("paper")
     config = build_config()
     print(f"paper run: {scen.duration:.1f} s simulated, "

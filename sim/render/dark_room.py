@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from calib.camera import Camera
+from sim.render.bands import for_each_band
 from sim.render.grid import FloorMap, GridScene, floor_map
 from sim.render.led import LedModel, led_patch
 from sim.render.yuv import noise_sigmas, rgb_to_ycbcr, subsample, transfer
@@ -147,7 +148,8 @@ def render_background(camera: Camera, room: DarkRoom, floor: GridScene,
     if floor_pixels is None:
         floor_pixels = floor_map(camera, floor, progress=progress)
     linear = np.empty((height, width, 3), np.float32)
-    for v0 in range(0, height, _BAND_ROWS):
+
+    def light(v0: int) -> None:
         band = slice(v0, v0 + _BAND_ROWS)
         light = room.ambient * floor_pixels.cos_field[band] ** room.vignetting
         value = floor_pixels.albedo[band] * light[..., None]
@@ -157,6 +159,8 @@ def render_background(camera: Camera, room: DarkRoom, floor: GridScene,
             d2 = (xy[..., 0] - r.x) ** 2 + (xy[..., 1] - r.y) ** 2
             value = value + (r.level * np.exp(-0.5 * d2 / r.radius**2))[..., None]
         linear[band] = value
+
+    for_each_band(light, range(0, height, _BAND_ROWS))
     if room.second_light is not None:
         s = room.second_light
         xyz = np.array([s.x, s.y, s.z])
@@ -178,7 +182,8 @@ def background_from_linear(linear: np.ndarray, room: DarkRoom) -> Background:
     sy = np.zeros((height, width), np.float32)
     scb_full = np.zeros((height, width), np.float32)
     scr_full = np.zeros((height, width), np.float32)
-    for v0 in range(0, height, _BAND_ROWS * 4):
+
+    def convert(v0: int) -> None:
         band = linear[v0:v0 + _BAND_ROWS * 4].astype(float)
         yy, cb, cr = rgb_to_ycbcr(transfer(band))
         y[v0:v0 + len(band)], cb_full[v0:v0 + len(band)], cr_full[v0:v0 + len(band)] = yy, cb, cr
@@ -188,6 +193,8 @@ def background_from_linear(linear: np.ndarray, room: DarkRoom) -> Background:
             # a 2 x 2 chroma average of independent noise has half the sigma
             scb_full[v0:v0 + len(band)] = 0.5 * s[1]
             scr_full[v0:v0 + len(band)] = 0.5 * s[2]
+
+    for_each_band(convert, range(0, height, _BAND_ROWS * 4))
     # sigma of an average: root-mean-square of the four sigmas (then halved above)
     return Background(linear=linear, y=y, cb=subsample(cb_full).astype(np.float32),
                       cr=subsample(cr_full).astype(np.float32), sigma_y=sy,

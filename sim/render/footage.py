@@ -15,6 +15,7 @@ failed render leaves nothing half-written):
 from __future__ import annotations
 
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field, is_dataclass, replace
 from fractions import Fraction
 from pathlib import Path
@@ -181,8 +182,7 @@ def render_video(path: LedPath, camera: Camera, video: str | Path, options: Rend
     camera = effective_camera(camera, options.clock)
     frames = frame_count(path, camera, options) if frames is None else frames
     width, height = camera.intrinsics.size
-    background = render_background(camera, options.room, options.floor, progress=progress,
-                                   floor_pixels=floor)
+    background = shared_background(camera, options, floor, progress=progress)
     schedule = None if options.exposure is None else options.exposure.clipped(
         options.clock.period)
     composer = FrameComposer(camera, background, options.room, options.led, path, options.clock,
@@ -195,6 +195,30 @@ def render_video(path: LedPath, camera: Camera, video: str | Path, options: Rend
     bitrate = 8.0 * size / (frames * options.clock.period)
     return RenderResult(video=Path(video), truth_px=None, camera_json=None, grid_png=None,
                         render_json=None, frames=frames, bitrate=bitrate, seconds=seconds)
+
+
+#: The last background made from a given floor map: (weak reference to the map, room, floor
+#: scene, background).  Renders through one camera with one floor map (the demo's controllers)
+#: share it instead of computing the same frame again.
+_LAST_BACKGROUND: list[tuple[Any, Any, Any, Any]] = []
+
+
+def shared_background(camera: Camera, options: RenderOptions, floor: FloorMap | None,
+                      progress: bool = False):
+    """:func:`sim.render.dark_room.render_background` of the camera, room and floor, reused when
+    the same floor map (the same object: it is of one camera) was rendered in the same room
+    last time; computed afresh without a floor map."""
+    import weakref
+
+    if floor is None:
+        return render_background(camera, options.room, options.floor, progress=progress)
+    for ref, room, scene, background in _LAST_BACKGROUND:
+        if ref() is floor and room == options.room and scene == options.floor:
+            return background
+    background = render_background(camera, options.room, options.floor, progress=progress,
+                                   floor_pixels=floor)
+    _LAST_BACKGROUND[:] = [(weakref.ref(floor), options.room, options.floor, background)]
+    return background
 
 
 def compose_and_encode(composer: FrameComposer, writer: H264Writer, frames: int,
@@ -253,8 +277,15 @@ def render_run(run: str | Path, video: str | Path, camera: Camera,
     table = truth_table(camera, path, options, frames)  # cheap; fails before the long part
     if floor is None:
         floor = floor_map(camera, options.floor, progress=progress)
-    result = render_video(path, camera, video, options, progress=progress, frames=frames,
-                          floor=floor)
+    # the lit grid image needs only the floor: drawn on a thread of its own while the video is
+    # set up and encoded (the set-up is one thread's numpy work, and x264 leaves part of the
+    # second core idle), instead of after it
+    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="vass-grid") as pool:
+        grid_image = pool.submit(render_grid_image, camera,
+                                 grid_scene_for_run(path, options.floor), floor)
+        result = render_video(path, camera, video, options, progress=progress, frames=frames,
+                              floor=floor)
+        grid = grid_image.result()
 
     names = sidecar_paths(video)
     if options.exposure is not None:
@@ -270,7 +301,6 @@ def render_run(run: str | Path, video: str | Path, camera: Camera,
     camera_json = Calibration(camera, extra={"source": "vass render (true camera)"}).save(
         names["camera.json"])
     grid_png = names["grid.png"]
-    grid = render_grid_image(camera, grid_scene_for_run(path, options.floor), floor)
     with atomic_path(grid_png) as tmp:
         if not cv2.imwrite(str(tmp), cv2.cvtColor(grid, cv2.COLOR_RGB2BGR)):
             raise InputError(f"cannot write {str(grid_png)!r}")

@@ -151,6 +151,23 @@ class _Static:
         return cls(background, None, None, None, quiet)
 
 
+#: The last noise banks drawn: ((seed, height, width), (luma bank, chroma bank)).
+_LAST_BANKS: list[tuple[tuple[int, int, int], tuple[NoiseBank, NoiseBank]]] = []
+
+
+def noise_banks(seed: int, height: int, width: int) -> tuple[NoiseBank, NoiseBank]:
+    """The luma and chroma noise banks of a frame size and seed (drawn from the seed alone, so
+    renders of several runs with one seed, as the demo's, draw them once; read-only)."""
+    key = (int(seed), int(height), int(width))
+    for drawn, banks in _LAST_BANKS:
+        if drawn == key:
+            return banks
+    rng = np.random.default_rng([seed, 1])
+    banks = (NoiseBank.draw(height, width, rng), NoiseBank.draw(height // 2, width // 2, rng))
+    _LAST_BANKS[:] = [(key, banks)]
+    return banks
+
+
 class FrameComposer:
     """Builds frame n's Y'CbCr buffer from a precomputed background.
 
@@ -181,9 +198,7 @@ class FrameComposer:
         width, height = camera.intrinsics.size
         self.width, self.height = width, height
         if room.noise:
-            rng = np.random.default_rng([seed, 1])
-            self.bank_y = NoiseBank.draw(height, width, rng)
-            self.bank_c = NoiseBank.draw(height // 2, width // 2, rng)
+            self.bank_y, self.bank_c = noise_banks(seed, height, width)
         # The static frame per light gain (1 = the nominal exposure), most recent last.
         self._statics: dict[float, _Static] = {1.0: _Static.of(background, room.noise)}
 

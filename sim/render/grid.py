@@ -22,6 +22,7 @@ import numpy as np
 from matplotlib.path import Path as PolygonPath
 
 from calib.camera import Camera
+from sim.render.bands import for_each_band
 from sim.render.footprint import Footprint, interval_coverage, plane_footprint
 from sim.render.robot_body import RobotBox
 from sim.render.sensor import add_sensor_noise, srgb_encode
@@ -238,13 +239,15 @@ def floor_map(camera: Camera, scene: GridScene, progress: bool = False) -> Floor
     cos_field = np.empty((height, width), np.float32)
     bands = range(0, height, _BAND_ROWS)
     bar = progress_bar(len(bands), "floor", "band", enabled=progress, leave=False)
-    for v0 in bands:
-        bar.update(1)
+
+    def band(v0: int) -> None:
         rows = min(_BAND_ROWS, height - v0)
         fp = plane_footprint(camera, 0, v0, width, rows)
         albedo[v0:v0 + rows] = floor_albedo(fp, scene, texture)
         xy[v0:v0 + rows] = fp.xy
         cos_field[v0:v0 + rows] = vignetting(camera, fp, 1.0)
+
+    for_each_band(band, bands, done=lambda: bar.update(1))
     return FloorMap(albedo=albedo, xy=xy, cos_field=cos_field)
 
 
