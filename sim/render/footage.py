@@ -217,7 +217,8 @@ def shared_background(camera: Camera, options: RenderOptions, floor: FloorMap | 
             return background
     background = render_background(camera, options.room, options.floor, progress=progress,
                                    floor_pixels=floor)
-    _LAST_BACKGROUND[:] = [(weakref.ref(floor), options.room, options.floor, background)]
+    _LAST_BACKGROUND[:] = [(weakref.ref(floor, lambda _: _LAST_BACKGROUND.clear()), options.room,
+                            options.floor, background)]
     return background
 
 

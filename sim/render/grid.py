@@ -17,6 +17,7 @@ frame (the simulator's world frame and ``truth.csv``'s) moved by ``offset`` and 
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 from matplotlib.path import Path as PolygonPath
@@ -267,15 +268,39 @@ def render_grid_linear(camera: Camera, scene: GridScene,
         A :func:`floor_map` of the same camera and scene, or None to compute it.
     """
     floor = floor if floor is not None else floor_map(camera, scene)
-    out = np.empty(floor.albedo.shape, np.float32)
-    for v0 in range(0, out.shape[0], _BAND_ROWS):
-        band = slice(v0, v0 + _BAND_ROWS)
-        light = (scene.lighting.exposure
-                 * floor_irradiance(floor.xy[band].astype(float), scene.lighting)
-                 * floor.cos_field[band].astype(float) ** scene.lighting.vignetting)
-        out[band] = floor.albedo[band] * light[..., None]
+    out = lit_floor(floor, scene.lighting).copy()
     if scene.robot is not None:
         _draw_robot(out, camera, scene)
+    return out
+
+
+#: The last lit floor: (weak reference to its floor map, lighting, image).  Grid images of
+#: several runs through one camera (the demo's controllers: only the robot moves) light the
+#: floor once.
+_LAST_LIT: list[tuple[Any, Lighting, np.ndarray]] = []
+
+
+def lit_floor(floor: FloorMap, lighting: Lighting) -> np.ndarray:
+    """The floor's linear image (H, W, 3) float32 under ``lighting``, nothing standing on it
+    (read-only: shared between the grid images made from ``floor``)."""
+    import weakref
+
+    for ref, lit_by, image in _LAST_LIT:
+        if ref() is floor and lit_by == lighting:
+            return image
+    out = np.empty(floor.albedo.shape, np.float32)
+
+    def band(v0: int) -> None:
+        rows = slice(v0, v0 + _BAND_ROWS)
+        light = (lighting.exposure
+                 * floor_irradiance(floor.xy[rows].astype(float), lighting)
+                 * floor.cos_field[rows].astype(float) ** lighting.vignetting)
+        out[rows] = floor.albedo[rows] * light[..., None]
+
+    for_each_band(band, range(0, out.shape[0], _BAND_ROWS))
+    out.setflags(write=False)
+    # forgotten with the floor map (the callback runs when the map is collected)
+    _LAST_LIT[:] = [(weakref.ref(floor, lambda _: _LAST_LIT.clear()), lighting, out)]
     return out
 
 

@@ -9,6 +9,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+
 from calib.camera import Camera
 from sim.render import bands
 from sim.render.dark_room import DarkRoom, render_background
@@ -86,3 +87,17 @@ def test_renders_sharing_a_floor_map_write_the_files_a_lone_render_writes(tmp_pa
         for name in ("clip.mp4", "grid.png", "truth_px.csv"):
             assert (result.video.parent / name).read_bytes() == \
                 (alone.video.parent / name).read_bytes(), name
+
+
+def test_the_lit_floor_is_shared_between_grid_images_and_the_robot_drawn_on_a_copy(small_camera):
+    from sim.render.grid import RobotBox, lit_floor, render_grid_linear
+
+    scene = GridScene()
+    floor = floor_map(small_camera, scene)
+    bare = render_grid_linear(small_camera, scene, floor)
+    with_robot = render_grid_linear(small_camera, replace(scene, robot=RobotBox(0.2, 0.1, 0.5)),
+                                    floor)
+    assert lit_floor(floor, scene.lighting) is lit_floor(floor, scene.lighting)
+    assert not np.array_equal(bare, with_robot)  # the robot is there ...
+    assert np.array_equal(render_grid_linear(small_camera, scene, floor), bare)  # ... only there
+    assert np.array_equal(bare, render_grid_linear(small_camera, scene))  # a fresh floor map
