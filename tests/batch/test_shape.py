@@ -148,3 +148,17 @@ def test_a_measurement_under_load_is_taken_again_when_the_machine_is_calmer(monk
     assert shape.machine_scaling(2, quiet=True).load == 7.5
     monkeypatch.setattr(shape, "machine_load", lambda: 0.4)
     assert shape.machine_scaling(2, quiet=True) == THREADS_WIN
+
+
+def test_a_failed_measurement_warns_and_falls_back_to_a_worker_per_core(monkeypatch, tmp_path):
+    cache = tmp_path / "engine.json"
+    monkeypatch.setenv(shape.CACHE_ENV, str(cache))
+
+    def broken(cores):
+        raise OSError("no space left on device")
+
+    monkeypatch.setattr(shape, "measure", broken)
+    with pytest.warns(VassWarning, match="cannot measure how tracking scales"):
+        scaling = shape.machine_scaling(2, quiet=True)
+    assert choose(scaling, 2) == (2, 1)
+    assert not cache.exists()

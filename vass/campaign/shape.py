@@ -189,14 +189,27 @@ def machine_load() -> float:
 
 
 def machine_scaling(cores: int, *, quiet: bool = False) -> Scaling:
-    """The cached measurement, measured (about half a minute) and cached when there is none."""
+    """The cached measurement, measured (about half a minute) and cached when there is none;
+    when the measurement itself fails, a warning and figures that choose one single-threaded
+    worker per core (the engine's shape before it was measured), not cached."""
     cached = read_cached(cores)
     if cached is not None and not (cached.provisional() and machine_load() < cores):
         return cached
     if not quiet:
         print(f"vass: measuring how tracking scales on this machine (once; kept in "
               f"{cache_path()})", file=sys.stderr, flush=True)
-    scaling = measure(cores)
+    try:
+        scaling = measure(cores)
+    except (OSError, RuntimeError, ValueError, subprocess.SubprocessError) as exc:
+        import warnings
+
+        from vass_base.errors import VassWarning
+
+        warnings.warn(f"cannot measure how tracking scales on this machine ({exc}); assuming "
+                      "two single-threaded workers beat one two-threaded (set "
+                      f"{SHAPE_ENV}=WxT to choose)", VassWarning, stacklevel=2)
+        return Scaling(cores=cores, one_thread_s=2.0, two_threads_s=2.0, two_workers_s=2.0,
+                       load=float(cores))  # provisional: measured again next time
     write_cache(scaling)
     return scaling
 
@@ -251,25 +264,17 @@ print(time.perf_counter() - start, flush=True)
 
 
 def render_clip(folder: Path, seconds: float = CLIP_SECONDS) -> tuple[Path, Path]:
-    """A short 2.7K clip of an LED circling (default camera, noise and encoder) and its
-    camera.json: the footage the measurement tracks."""
-    import numpy as np
-
-    from calib.calibration import Calibration
-    from sim.render.footage import RenderOptions, effective_camera, frame_count, render_video
-    from sim.render.placement import default_camera
-    from sim.render.truth import LedPath
-
-    t = np.arange(0.0, seconds + 3.0, 0.001)
-    x, y, theta = 0.8 * np.cos(0.3 * t), 0.8 * np.sin(0.3 * t), 0.3 * t + np.pi / 2
-    led = np.stack([x + 0.1 * np.cos(theta), y + 0.1 * np.sin(theta), np.full_like(t, 0.3)],
-                   axis=1)
-    path = LedPath(t=t, led=led, pose=np.stack([x, y, theta], axis=1))
-    options = RenderOptions(duration=seconds)
-    camera = effective_camera(default_camera(), options.clock)
-    video = folder / "clip.mp4"
-    render_video(path, camera, video, options, frames=frame_count(path, camera, options))
-    return video, Calibration(camera).save(folder / "camera.json")
+    """A short 2.7K clip of the paper's HOST run (default camera, noise and encoder) and its
+    camera.json: the footage the measurement tracks.  Made by ``vass simulate`` and ``vass
+    render`` in a subprocess (the campaign engine does not import the simulator)."""
+    command = [sys.executable, "-m", "vass.cli.main"]
+    run, video = folder / "run", folder / "clip.mp4"
+    subprocess.run([*command, "simulate", "-o", str(run), "--duration", f"{seconds + 2:g}",
+                    "--quiet"], check=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    subprocess.run([*command, "render", str(run), "-o", str(video), "--duration", f"{seconds:g}",
+                    "--clock-offset=-1", "--quiet"], check=True, stdout=subprocess.DEVNULL,
+                   stderr=subprocess.PIPE)
+    return video, folder / "camera.json"
 
 
 def _start(video: Path, calibration: Path, threads: int) -> subprocess.Popen:
