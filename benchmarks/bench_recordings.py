@@ -101,10 +101,11 @@ def main() -> None:
                         help="comma-separated codec-rate cases of part 1")
     parser.add_argument("--part1-only", action="store_true", help="skip parts 2 and 3")
     parser.add_argument("--quick", action="store_true",
-                        help="H.264 at 29.97 and 59.94 only (no HEVC), 2 speed runs")
+                        help="H.264 at 59.94 only (the case nearest its bound), 2 speed "
+                             "runs, no chapters part")
     args = parser.parse_args()
     if args.quick:
-        args.cases, args.repeats = "h264-29.97,h264-59.94", min(args.repeats, 2)
+        args.cases, args.repeats = "h264-59.94", min(args.repeats, 2)
     cases = [c.strip() for c in args.cases.split(",") if c.strip()]
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
@@ -152,6 +153,8 @@ def main() -> None:
              what="capture time through a 4x exposure step, max error, against one nominal "
                   "exposure (baseline; target 100 us)")
 
+        if args.quick:
+            return
         print("\n== 3. chapters (H.264 29.97 footage in three GoPro-named chapters)")
         single = clips.get("h264-29.97") or render(run, tmp / "h264-29.97" / "video.mp4",
                                                    "29.97", "libx264", args.seconds)

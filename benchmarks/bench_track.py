@@ -261,7 +261,8 @@ def main() -> None:
     parser.add_argument("--speed-only", action="store_true",
                         help="measure speed only (no memory, no accuracy)")
     parser.add_argument("--quick", action="store_true",
-                        help="6 s of footage, 2 speed runs, trackpy on every 15th frame")
+                        help="6 s of footage, 2 speed runs, trackpy on every 15th frame, no "
+                             "memory part")
     args = parser.parse_args()
     if args.quick:
         args.seconds, args.repeats = min(args.seconds, 6.0), min(args.repeats, 2)
@@ -331,17 +332,18 @@ def main() -> None:
         if args.speed_only:
             return
 
-        # -- memory --------------------------------------------------------------------
+        # -- memory (not in --quick: three fresh processes) ----------------------------
         n = len(table)
-        third = max(n // 3, 30)
-        decode_mb = peak_memory_mb("decode", video, calib_path, n)
-        short_mb = peak_memory_mb("track", video, calib_path, third)
-        long_mb = peak_memory_mb("track", video, calib_path, n)
-        print("\n== peak memory (resident high-water mark, fresh process)")
-        print(f"bare decode, {n} frames : {decode_mb:7.1f} MB")
-        print(f"track, {third} frames      : {short_mb:7.1f} MB")
-        print(f"track, {n} frames     : {long_mb:7.1f} MB  ({long_mb / short_mb:.3f} x the "
-              "short run: flat in length)")
+        if not args.quick:
+            third = max(n // 3, 30)
+            decode_mb = peak_memory_mb("decode", video, calib_path, n)
+            short_mb = peak_memory_mb("track", video, calib_path, third)
+            long_mb = peak_memory_mb("track", video, calib_path, n)
+            print("\n== peak memory (resident high-water mark, fresh process)")
+            print(f"bare decode, {n} frames : {decode_mb:7.1f} MB")
+            print(f"track, {third} frames      : {short_mb:7.1f} MB")
+            print(f"track, {n} frames     : {long_mb:7.1f} MB  ({long_mb / short_mb:.3f} x "
+                  "the short run: flat in length)")
 
         # -- accuracy ------------------------------------------------------------------
         truth_px_path = video.parent / "truth_px.csv"

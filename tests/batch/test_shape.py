@@ -162,3 +162,21 @@ def test_a_failed_measurement_warns_and_falls_back_to_a_worker_per_core(monkeypa
         scaling = shape.machine_scaling(2, quiet=True)
     assert choose(scaling, 2) == (2, 1)
     assert not cache.exists()
+
+
+@pytest.mark.cluster
+def test_vass_batch_says_the_shape_it_chose_and_runs_with_it(footage, tmp_path, capfd):
+    import vass
+
+    # the suite's seeded scaling (tests/conftest.py): two workers beat a two-threaded decoder,
+    # but with one run to do the spare core is its decoder's
+    clip = footage.clips["host"]
+    campaign = tmp_path / "campaign.csv"
+    campaign.write_text("name,video,log,calibration\n"
+                        f"one,{clip}/footage/video.mp4,{clip}/run/log.csv,"
+                        f"{clip}/footage/camera.json\n", encoding="utf-8")
+    summary = vass.batch(campaign, tmp_path / "out", progress=True, figures=False)
+    lines = [line for line in capfd.readouterr().err.splitlines()
+             if line.startswith("vass: engine:")]
+    assert len(lines) == 1 and lines[0].startswith("vass: engine: 1 worker x 2 decoder threads")
+    assert list(summary["status"]) == ["ok"]
