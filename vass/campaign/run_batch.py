@@ -160,8 +160,8 @@ def _check_options(options: RunOptions) -> None:
     from vass.tracking.track_video import TrackOptions
 
     if "threads" in options.track or "marker_height" in options.track:
-        raise InputError("track options may not set threads (one decoder thread per worker) "
-                         "or marker_height (a column of the campaign)")
+        raise InputError("track options may not set threads (the engine shape's, or "
+                         "threads_per_worker) or marker_height (a column of the campaign)")
     try:
         TrackOptions.from_keywords(**options.track)
     except TypeError as exc:

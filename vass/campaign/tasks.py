@@ -56,8 +56,8 @@ class RunOptions:
     bag_format
         ROS bag of the camera ground truth: ``"ros2"``, ``"ros1"`` or None.
     decoder_threads
-        Let each run's decoder use several threads.  Off by default: a campaign runs one worker
-        per core, and threads within a worker would only compete with the other workers.
+        Each run's decoder threads: False (one), True (FFmpeg's choice) or a number; the
+        embedded cluster's engine shape sets it (:mod:`vass.campaign.shape`).
     split_minutes
         A run whose video is longer than this (minutes) is tracked in chunks of at most this
         length, one task each, and stitched into its one-pass track
