@@ -96,9 +96,10 @@ def main() -> None:
         f"{f.name},{f}/footage/video.mp4,{f}/run/log.csv,{f}/footage/camera.json\n"
         for f in folders))
     from vass.campaign.engine import machine_cores
-    from vass.campaign.shape import machine_scaling
+    from vass.campaign.shape import SHAPE_ENV, machine_scaling
 
-    machine_scaling(machine_cores())  # measured (once) before anything is timed
+    if not os.environ.get(SHAPE_ENV):
+        machine_scaling(machine_cores())  # measured (once) before anything is timed
     loops, batches, shape = [], [], ""
     for _ in range(max(1, args.repeats)):
         loops.append(loop(folders, BENCH_DIR / "out-loop"))
