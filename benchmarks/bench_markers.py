@@ -123,7 +123,7 @@ def main() -> None:
     emit("markers_vs_decode", ratio, "x", baseline=statistics.median(decode), ratio=ratio,
          what=f"vass track of two robots (four lights), {args.duration:g} s 2.7K scene, speed "
               "against a bare decode of the same file (baseline, s; target >= 0.9x)")
-    worst = max(1e3 * row["position_rms_m"] for row in pose_errors(track, truth).values())
+    worst = max(1e3 * row["position_rms_m"] for row in robot_pose_errors(track, truth).values())
     emit("markers_position_mm", worst, "mm", baseline=0.1,
          what=f"two robots' positions against the truth, RMS, worst robot, against 0.1 mm; "
               f"{swaps['swap_events']} identity swaps")
