@@ -68,7 +68,9 @@ class LineProgress:
         units = self.unit if self.unit.endswith("s") else f"{self.unit}s"
         share = f"{100 * self.n / self.total:.0f}% ({self.n}/{self.total} {units})" \
             if self.total else f"{self.n} {units}"
-        print(f"{self.desc}: {share}", file=self.file, flush=True)
+        # every line vass prints on stderr is a "vass:" line, progress included
+        label = self.desc if self.desc.startswith("vass:") else f"vass: {self.desc}"
+        print(f"{label}: {share}", file=self.file, flush=True)
 
     def close(self) -> None:
         pass

@@ -505,7 +505,7 @@ def render_tag_footage(robots: list[RobotPath], tags: TagSet, camera: Camera,
     bank = NoiseBank.draw(height, width, rng, banks=4) if arena.noise else None
     buffer = np.full((height * 3 // 2, width), 128, np.uint8)
     started = time.perf_counter()
-    bar = progress_bar(frames, "vass render (tags)", "frame", enabled=progress)
+    bar = progress_bar(frames, "render (tags)", "frame", enabled=progress)
     with open_h264(video, width, height, clock.fps, options.encoder) as writer:
         for frame in range(frames):
             bar.update(1)

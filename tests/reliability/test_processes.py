@@ -92,7 +92,8 @@ def test_progress_in_a_log_file_is_a_line_every_tenth(world, tmp_path):
     assert result.returncode == 0, result.stderr
     assert "\r" not in result.stderr  # no bar redraws in a file
     lines = result.stderr.strip().splitlines()
-    assert 5 <= len(lines) <= 11 and all(line.startswith("tracking: ") for line in lines), lines
+    assert 5 <= len(lines) <= 11, lines
+    assert all(line.startswith("vass: tracking: ") for line in lines), lines
     assert "vass track: " in result.stdout  # the summary goes to stdout
 
 
@@ -104,7 +105,8 @@ def test_line_progress_counts_tenths(capsys, monkeypatch):
     for _ in range(200):
         bar.update(1)
     lines = capsys.readouterr().err.strip().splitlines()
-    assert lines[0] == "work: 10% (20/200 frames)" and lines[-1] == "work: 100% (200/200 frames)"
+    assert lines[0] == "vass: work: 10% (20/200 frames)"
+    assert lines[-1] == "vass: work: 100% (200/200 frames)"
     assert len(lines) == 10
 
 

@@ -29,6 +29,11 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                                    formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("-o", "--output", default="demo-output", metavar="DIR",
                         help="report folder (default: demo-output)")
+    parser.add_argument("--realism", action="store_true",
+                        help="film the runs as real footage is (vass render --realism: a status "
+                             "light beside the LED, a glossy floor, static lights, a camera "
+                             "bump, sharpening, noise reduction, vignetting, hand-laid tape) and "
+                             "report the same accuracy tables on it")
     parser.add_argument("--quick", action="store_true",
                         help="shorter runs (the first 8 s), same chain")
     parser.add_argument("--controllers", default="host,st,pid", metavar="LIST",
@@ -69,9 +74,13 @@ def run(args: argparse.Namespace) -> int:
 
     # the controllers are checked once, by DemoConfig
     controllers = tuple(c for c in args.controllers.split(",") if c.strip())
-    config = replace(DemoConfig(), controllers=controllers, seed=args.seed)
+    config = replace(DemoConfig(), controllers=controllers, seed=args.seed,
+                     realism=args.realism)
     if args.quick:
         config = quick(config)
+    if args.realism and (args.live or args.scene is not None or args.repeats is not None):
+        raise InputError("--realism applies to the three controllers' demo; it takes neither "
+                         "--live, --scene nor --repeats")
     if args.live:
         return _live(args)
     if args.scene is not None:

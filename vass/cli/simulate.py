@@ -255,7 +255,7 @@ def _compare(args, out: Path, names: list[str]) -> int:
     from vass_base.progress import progress_bar
 
     results = {}
-    bar = progress_bar(len(names), "vass simulate", "controller", enabled=not args.quiet)
+    bar = progress_bar(len(names), "simulate", "controller", enabled=not args.quiet)
     for name in names:
         bar.update(1)
         results[name] = sim.simulate(name, perturbation=args.perturbation,

@@ -43,6 +43,12 @@ class DemoConfig:
         Video time minus robot time, per controller (s).
     camera_height_error
         What the user's tape measure is off by (m), added to the true camera height.
+    realism
+        Film the runs with the effects real footage has and the default render leaves out
+        (``vass render --realism``: a blinking status light beside the LED, unclipped colour, a
+        glossy floor's reflection, static reference lights, the camera bumped part-way, GoPro
+        sharpening and noise reduction, vignetting, hand-laid tape): the chain is measured on
+        that footage against the same truth.
     """
 
     controllers: tuple[str, ...] = CONTROLLERS
@@ -53,6 +59,7 @@ class DemoConfig:
     clock_offsets: dict[str, float] = field(
         default_factory=lambda: {"host": DEFAULT_CLOCK_OFFSET_S, "st": 1.4826, "pid": 3.0519})
     camera_height_error: float = 0.004
+    realism: bool = False
 
     def __post_init__(self) -> None:
         controllers = tuple(str(c).strip().lower() for c in self.controllers)

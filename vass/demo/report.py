@@ -91,6 +91,15 @@ def _markdown(outcome, rows: list[dict[str, Any]], figure: Path | None) -> str:
         "against the simulator's truth, which the chain never sees.",
         "",
     ]
+    if cfg.realism:
+        lines += [
+            "**Realistic footage** (`vass demo --realism`, `vass render --realism`): a blinking "
+            "status light beside the LED, unclipped colour, a glossy floor's reflection, static "
+            "reference lights, the camera bumped part-way through, GoPro sharpening and noise "
+            "reduction, vignetting and hand-laid tape (docs/renderer.md). The figures below are "
+            "what the chain measures on it, whatever they are.",
+            "",
+        ]
     if cal:
         lines += [
             "## Calibration (once, from the first run's grid.png)",

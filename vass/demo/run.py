@@ -137,7 +137,15 @@ def _timed(result: ControllerOutcome, stage: str, say: Callable[[str], None], wh
 def _render_options(config: DemoConfig):
     from sim.render.footage import RenderOptions
 
-    return RenderOptions(seed=config.seed)
+    options = RenderOptions(seed=config.seed)
+    if config.realism:
+        from sim.render.preset import realistic_options
+        from sim.scenario import make_scenario
+
+        duration = (config.duration if config.duration is not None
+                    else make_scenario("paper").duration)
+        options = realistic_options(options, duration)
+    return options
 
 
 def _simulate(result: ControllerOutcome, config: DemoConfig, say) -> None:
