@@ -25,6 +25,7 @@ import numpy as np
 
 from vass.detection.bandpass import bandpass_centre
 from vass.detection.centroid import CENTROID_METHODS, Spot, SpotPixels, measure
+from vass.detection.companion import split_centre
 from vass.detection.threshold import DarkLevel, auto_threshold, dark_level, robust_level
 from vass.detection.transfer import TRANSFERS, light_table
 from vass_base.errors import InputError
@@ -240,6 +241,8 @@ def find_spots_in_window(luma: np.ndarray, levels: FrameLevels, config: Detectio
             spot = measure(pixels, config.method)
             if config.method == "bandpass" and not clipped:
                 spot = _refine_bandpass(spot, luma, levels, config)
+            if not clipped:
+                spot = _apart_from_neighbours(spot, luma, levels, config)
             spots.append(replace(spot, clipped=True) if clipped else spot)
     spots.sort(key=lambda s: -s.flux)
     return spots, cut
@@ -343,6 +346,16 @@ def _refine_bandpass(spot: Spot, luma: np.ndarray, levels: FrameLevels,
         return spot
     return replace(spot, u=refined.u, v=refined.v, sigma_u=refined.sigma_u,
                    sigma_v=refined.sigma_v, method="bandpass")
+
+
+def _apart_from_neighbours(spot: Spot, luma: np.ndarray, levels: FrameLevels,
+                           config: DetectionConfig) -> Spot:
+    """The spot's centre with the core of a light beside it left out (a status LED a few
+    pixels away, :mod:`vass.detection.companion`); the spot as measured when it is alone."""
+    reach = max(float(config.bandpass_radius), 3.0 * spot.radius)
+    split = split_centre(luma, spot, reach=reach, saturation=levels.saturation,
+                         near=np.array([spot.u, spot.v]))
+    return spot if split is None else split.spot
 
 
 def _other_light_near(luma: np.ndarray, spot: Spot, levels: FrameLevels,

@@ -36,6 +36,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from vass.detection.centroid import Spot
+from vass.tracking.companions import CompanionModel
+from vass.tracking.companions import tolerance as companion_tolerance
 from vass.tracking.flags import AMBIGUOUS, MISSING, OK
 from vass.tracking.motion import (
     MotionState,
@@ -47,6 +49,8 @@ from vass.tracking.motion import (
 )
 from vass_base.errors import InputError
 
+#: Rows kept that may be cleared once a companion is learned (a few seconds).
+MEMORY_DOUBTFUL = 300
 #: Fastest a tracked robot may be set to move (m/s): ten times a fast lab robot (2 m/s).
 MAX_PLAUSIBLE_SPEED = 20.0
 
@@ -85,6 +89,13 @@ class TrackerConfig:
     confirm_frames
         Consecutive frames a moving light must be seen in before it is taken as the LED (noise
         that happens to line up does not last).
+    companion_reach
+        Farthest a companion (the robot's own status light, moving rigidly with the LED) may be
+        from the LED to be learned as one (m): "several centimetres" of a robot's top.
+    companion_frames
+        Frames a light must be seen at the same distance from the LED, while the LED moves by
+        ``min_travel``, before it is learned as a companion (a third of a second at 30 fps: a
+        light that happens to pass at a fixed distance does not keep it while the LED moves).
     """
 
     max_speed: float = 2.5
@@ -99,10 +110,12 @@ class TrackerConfig:
     static_time: float = 2.0
     min_travel: float = 0.03
     confirm_frames: int = 5
+    companion_reach: float = 0.08
+    companion_frames: int = 10
 
     def __post_init__(self) -> None:
         for name in ("max_speed", "accel_sigma", "gate_sigma", "min_gate", "measurement_sigma_px",
-                     "static_radius_px", "min_travel"):
+                     "static_radius_px", "min_travel", "companion_reach"):
             value = getattr(self, name)
             if not (value > 0 and math.isfinite(value)):
                 raise InputError(f"tracker setting {name} must be a finite number > 0, not "
@@ -111,9 +124,10 @@ class TrackerConfig:
             raise InputError(f"max_speed {self.max_speed:g} m/s is beyond any planar robot "
                              f"(at most {MAX_PLAUSIBLE_SPEED:g} m/s): the gate would take any "
                              "light for the LED; speeds are in m/s")
-        if self.survey_interval < 1 or self.coast_frames < 0 or self.confirm_frames < 1:
-            raise InputError("survey_interval and confirm_frames must be >= 1, coast_frames "
-                             ">= 0")
+        if self.survey_interval < 1 or self.coast_frames < 0 or self.confirm_frames < 1 \
+                or self.companion_frames < 1:
+            raise InputError("survey_interval, confirm_frames and companion_frames must be >= 1, "
+                             "coast_frames >= 0")
 
 
 @dataclass(frozen=True)
@@ -186,6 +200,11 @@ class LedTracker:
         self.lights: list[_Light] = []  # other lights from the whole-frame searches
         # How the LED was identified: "moving", "moving, among several", "steady" or "none".
         self.acquisition = "none"
+        self.companions = CompanionModel(config.companion_reach * px_per_m,
+                                         config.companion_frames, self.min_travel_px)
+        # Rows flagged ambiguous only for lights beside the LED: (index, spot, their distances).
+        self._doubtful: list[tuple[int, Spot, list[float]]] = []
+        self._pending: list[tuple[int, Spot, str]] = []
 
     # -- where to look ---------------------------------------------------------------------
     @property
@@ -246,15 +265,64 @@ class LedTracker:
                 return StepResult(merged, AMBIGUOUS, state.position.copy())
             return StepResult(None, MISSING, state.position.copy())
         flag = OK
+        beside = self._beside(chosen, spots)
+        self.companions.observe(index, np.array([chosen.u, chosen.v]), beside)
+        others = [o for o in others if not self._is_companion_of(chosen, o.u, o.v)]
         if others or chosen.clipped or self._near_light(chosen):
             flag = AMBIGUOUS
+            if not chosen.clipped and beside and not any(
+                    np.hypot(o.u - chosen.u, o.v - chosen.v) > self.companions.reach_px
+                    for o in others):
+                self._doubtful.append((index, chosen, beside))
+                del self._doubtful[:-MEMORY_DOUBTFUL]
         # A doubtful centre may be off by up to the spot's size: it must not steer the filter.
         sigma = self.config.measurement_sigma_px if flag == OK else max(
             self.config.measurement_sigma_px, chosen.radius)
         self.state = update(state, np.array([chosen.u, chosen.v]), sigma)
         self.last_seen = (time, np.array([chosen.u, chosen.v]))
         self.misses = 0
-        return StepResult(chosen, flag, state.position.copy())
+        return StepResult(chosen, flag, state.position.copy(), self._take_pending())
+
+    # -- companions ------------------------------------------------------------------------
+    def _beside(self, chosen: Spot, spots: list[Spot]) -> list[float]:
+        """Distances (px) of the other spots within a companion's reach of the LED."""
+        distances = [float(np.hypot(s.u - chosen.u, s.v - chosen.v)) for s in spots
+                     if s is not chosen]
+        return [d for d in distances if 0 < d <= self.companions.reach_px]
+
+    def _rigid_with(self, light: _Light, led: _Light) -> bool:
+        """True if ``light`` kept one distance from ``led`` in every frame both were seen in
+        during acquisition (a companion; its distances are learnt)."""
+        mine = dict(led.history)
+        pairs = [(i, float(np.hypot(s.u - mine[i].u, s.v - mine[i].v)), mine[i])
+                 for i, s in light.history if i in mine]
+        if len(pairs) < self.config.confirm_frames:
+            return False
+        distances = np.array([d for _, d, _ in pairs])
+        middle = float(np.median(distances))
+        if not middle <= self.companions.reach_px \
+                or np.ptp(distances) > 2 * companion_tolerance(middle):
+            return False
+        for i, d, spot in pairs:
+            self.companions.observe(i, np.array([spot.u, spot.v]), [d])
+        return True
+
+    def _is_companion_of(self, chosen: Spot, u: float, v: float) -> bool:
+        return self.companions.is_companion(float(np.hypot(u - chosen.u, v - chosen.v)))
+
+    def _take_pending(self) -> tuple[tuple[int, Spot, str], ...]:
+        """Earlier rows now known to be ``ok``: ambiguous only for a light since learned as a
+        companion."""
+        if self._doubtful and self.companions.learned:
+            keep = []
+            for index, spot, distances in self._doubtful:
+                if all(self.companions.is_companion(d) for d in distances):
+                    self._pending.append((index, spot, OK))
+                else:
+                    keep.append((index, spot, distances))
+            self._doubtful = keep
+        pending, self._pending = tuple(self._pending), []
+        return pending
 
     def _gate(self, state: MotionState, time: float, spots: list[Spot]
               ) -> tuple[Spot | None, list[Spot]]:
@@ -284,6 +352,7 @@ class LedTracker:
         if not moving:
             return StepResult(None, MISSING)
         led = max(moving, key=lambda c: np.mean([s.flux for _, s in c.history[-10:]]))
+        doubt = any(c is not led and not self._rigid_with(c, led) for c in moving)
         self.candidates.remove(led)
         for light in self.candidates:  # the rest are other lights; keep what was learnt
             self.lights.append(light)
@@ -292,8 +361,8 @@ class LedTracker:
         self.state = led.state
         self.last_seen = (time, np.array([spot.u, spot.v]))
         self.misses = 0
-        # Two lights moved: the brighter is taken, but which is the LED is a guess until now.
-        doubt = len(moving) > 1
+        # Two lights moved: the brighter is taken, but which is the LED is a guess until now
+        # (``doubt`` above: unless the other kept its distance from it, the robot's own light).
         self.acquisition = "moving, among several" if doubt else "moving"
         flag = AMBIGUOUS if (doubt or spot.clipped) else OK
         backfill = tuple((i, s, AMBIGUOUS if (doubt or s.clipped) else OK) for i, s in earlier)
@@ -377,9 +446,11 @@ class LedTracker:
                    <= self.config.static_radius_px for light in self._static_lights())
 
     def _near_light(self, spot: Spot) -> bool:
-        """True if another known light is close enough to mix its light into ``spot``'s."""
+        """True if another known light (not a companion) is close enough to mix its light into
+        ``spot``'s."""
         reach = 2.5 * spot.radius + self.config.static_radius_px
         return any(np.hypot(spot.u - light.position[0], spot.v - light.position[1]) <= reach
+                   and not self._is_companion_of(spot, *light.position)
                    for light in self.lights)
 
     def _merged_spot(self, state: MotionState, spots: list[Spot]) -> Spot | None:
