@@ -109,3 +109,59 @@ def test_a_companion_4px_away_does_not_pull_the_centre():
     alone = _frame([(*led, 1.1, 600.0)])
     alone_spots, _ = find_spots(alone, frame_levels(alone, config), config)
     assert split_centre(alone, alone_spots[0], reach=7, saturation=254) is None
+
+
+def _circle_truth(folder, seconds=3.0, speed=0.25):
+    """A truth.csv of a 1 m circle at ``speed`` m/s, the LED 0.1 m ahead, 0.3 m high, 1 kHz."""
+    import pandas as pd
+
+    folder.mkdir(parents=True, exist_ok=True)
+    t = np.arange(0.0, seconds + 1e-9, 0.001)
+    x, y, theta = np.cos(speed * t), np.sin(speed * t), speed * t + np.pi / 2
+    pd.DataFrame({"t": t, "x": x, "y": y, "theta": theta,
+                  "led_x": x + 0.1 * np.cos(theta), "led_y": y + 0.1 * np.sin(theta),
+                  "led_z": np.full_like(t, 0.3)}).to_csv(folder / "truth.csv", index=False)
+    return folder
+
+
+@pytest.fixture(scope="module")
+def companion_clip(tmp_path_factory):
+    """2.5 s at quarter size: a blue status light 3 cm beside the LED (~4 px, one blob with
+    it at the threshold), blinking 0.4 s at 50 %."""
+    from sim.render.dark_room import DarkRoom
+    from sim.render.footage import RenderOptions, render_run
+    from sim.render.placement import render_camera
+    from sim.render.realism import CompanionLight, Realism
+    from sim.render.timing import VideoClock
+
+    run = _circle_truth(tmp_path_factory.mktemp("companion_run"))
+    camera = render_camera("gopro-hero5-linear-2.7k", scale=4)
+    realism = Realism(companions=(CompanionLight(offset=(0.0, 0.03, 0.0), period=0.4,
+                                                 duty=0.5),))
+    out = tmp_path_factory.mktemp("companion_clip") / "video.mp4"
+    render_run(run, out, camera, RenderOptions(clock=VideoClock(offset=-0.5),
+                                               room=DarkRoom(), duration=2.5,
+                                               realism=realism))
+    return out.parent
+
+
+def test_rendered_companion_rows_are_ok_and_the_centre_is_not_pulled(companion_clip):
+    import pandas as pd
+
+    from vass.tracking import track
+
+    table = track(companion_clip / "video.mp4", companion_clip / "camera.json",
+                  marker_height=0.3)
+    truth = pd.read_csv(companion_clip / "truth_px.csv")
+    lights = pd.read_csv(companion_clip / "truth_lights.csv")
+    on = lights[lights.kind == "companion"].set_index("frame")["on"]
+    rows = table.merge(truth, on="frame", suffixes=("", "_true"))
+    error = np.hypot(rows.u - rows.u_true, rows.v - rows.v_true)
+    lit = rows.frame.map(on).to_numpy() > 0.5
+    ok = (rows.flag == OK).to_numpy()
+    assert lit.sum() > 20 and (~lit).sum() > 20  # the companion blinks in the clip
+    assert ok.mean() >= 0.95
+    # Measured: 0.62 px median where the companion is lit before it was left out of the
+    # centre, 0.08 px after (0.03 px where it is dark); 0.2 px is a third of that pull.
+    assert np.median(error[ok & lit]) < 0.2
+    assert np.median(error[ok & ~lit]) < 0.1

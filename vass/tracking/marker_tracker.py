@@ -38,6 +38,7 @@ from calib.calibration import Calibration
 from vass.detection.centroid import Spot
 from vass.detection.chroma import HaloChroma
 from vass.markers.marker_file import MarkerSet
+from vass.tracking.companions import CompanionModel
 from vass.tracking.flags import AMBIGUOUS, MISSING, OK
 from vass.tracking.motion import (
     MotionState,
@@ -138,6 +139,7 @@ class _LightState:
     height: float
     state: MotionState | None = None
     misses: int = 0
+    companions: CompanionModel | None = None  # the robot's own lights beside this one
 
 
 @dataclass
@@ -189,8 +191,11 @@ class MarkerTracker:
             indices = []
             for light in robot.lights:
                 indices.append(len(self.lights))
-                self.lights.append(_LightState(light.kind, np.array([light.x, light.y]),
-                                               light.z))
+                self.lights.append(_LightState(
+                    light.kind, np.array([light.x, light.y]), light.z,
+                    companions=CompanionModel(config.companion_reach * px_per_m,
+                                              config.companion_frames,
+                                              config.min_travel * px_per_m)))
             self.robots.append(_RobotState(robot.name, indices))
         self.colours = tuple(sorted({light.colour for robot in markers.robots
                                      for light in robot.lights if light.colour}))
@@ -256,7 +261,7 @@ class MarkerTracker:
         tracked = sorted(predicted)
         used: set[int] = set()
         if tracked and spots:
-            used = self._associate(tracked, predicted, spots, results, time)
+            used = self._associate(tracked, predicted, spots, results, time, index)
         for k in tracked:
             light = self.lights[k]
             if results[k].spot is None:
@@ -269,7 +274,8 @@ class MarkerTracker:
         return results
 
     def _associate(self, tracked: list[int], predicted: dict[int, MotionState],
-                   spots: list[LightSpot], results: list[LightResult], time: float) -> set[int]:
+                   spots: list[LightSpot], results: list[LightResult], time: float,
+                   index: int = 0) -> set[int]:
         from scipy.optimize import linear_sum_assignment  # ~1 s to import: only when needed
 
         uv = np.array([[s.spot.u, s.spot.v] for s in spots])
@@ -288,7 +294,6 @@ class MarkerTracker:
         contested = ((gates.sum(axis=0) > 1)[None, :] | (gates.sum(axis=1) > 1)[:, None]
                      | coasting[:, None])
         cost = np.full((len(tracked), len(spots)), _FORBIDDEN)
-        inside_count = gates.sum(axis=1)
         for row, k in enumerate(tracked):
             light = self.lights[k]
             for col in np.flatnonzero(gates[row]):
@@ -310,10 +315,14 @@ class MarkerTracker:
             light_spot = spots[col]
             spot = light_spot.spot
             flag = OK
-            if inside_count[row] > 1 or spot.clipped or self._near_other_light(k, spot,
-                                                                               predicted):
-                flag = AMBIGUOUS
             light = self.lights[k]
+            beside = self._beside(spot, col, uv, set(chosen.values()))
+            light.companions.observe(index, np.array([spot.u, spot.v]), beside)
+            rivals = [c for c in np.flatnonzero(gates[row]) if c != col
+                      and not light.companions.is_companion(
+                          float(np.hypot(*(uv[c] - (spot.u, spot.v)))))]
+            if rivals or spot.clipped or self._near_other_light(k, spot, predicted):
+                flag = AMBIGUOUS
             sigma = self.config.measurement_sigma_px if flag == OK else max(
                 self.config.measurement_sigma_px, spot.radius)
             light.state = update(predicted[k], np.array([spot.u, spot.v]), sigma)
@@ -321,6 +330,14 @@ class MarkerTracker:
             results[k] = LightResult(light_spot, flag)
             used.add(col)
         return used
+
+    def _beside(self, spot: Spot, col: int, uv: np.ndarray, taken: set[int]) -> list[float]:
+        """Distances (px) of the spots within a companion's reach of ``spot`` that no light
+        of the marker file took (candidates for the robot's own status lights)."""
+        distances = np.hypot(uv[:, 0] - spot.u, uv[:, 1] - spot.v)
+        reach = self.config.companion_reach * self.px_per_m
+        return [float(d) for c, d in enumerate(distances)
+                if c != col and c not in taken and 0 < d <= reach]
 
     def _near_other_light(self, k: int, spot: Spot, predicted: dict[int, MotionState]) -> bool:
         """True if another tracked light is expected close enough to mix its light (core or
