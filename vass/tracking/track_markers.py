@@ -53,6 +53,11 @@ class MarkerRows:
         self.results.append(results)
 
 
+#: ``core_radius`` of :func:`~vass.detection.chroma.halo_chroma` for a light without a clipped
+#: pixel: its ring starts half a pixel beyond it, at the centre.
+UNCLIPPED_CORE = -0.5
+
+
 def light_spots(luma: np.ndarray, chroma: tuple[np.ndarray, np.ndarray] | None,
                 spots: list[Spot], colours: tuple[str, ...], scale: float) -> list[LightSpot]:
     """Each spot, with the measurement of its halo's chroma and colour among ``colours``
@@ -62,7 +67,11 @@ def light_spots(luma: np.ndarray, chroma: tuple[np.ndarray, np.ndarray] | None,
 
     def measurer(spot: Spot):
         def measure() -> tuple[HaloChroma | None, str | None]:
-            core = max(float(np.sqrt(spot.saturated / np.pi)), 1.0)
+            # A clipped core is white whatever the light's colour: the colour is read from
+            # the halo beyond it.  A core that is not clipped (a short exposure) keeps the
+            # colour, and holds most of the light: the ring then starts at the centre.
+            core = max(float(np.sqrt(spot.saturated / np.pi)), 1.0) if spot.saturated \
+                else UNCLIPPED_CORE
             measured = halo_chroma(luma, chroma[0], chroma[1], spot.u, spot.v, core,
                                    scale=scale)
             return measured, colour_of(measured, colours)
