@@ -40,6 +40,8 @@ MAX_LIGHT_OFFSET_M = 2.0
 #: tracking, the look-alike search and ``vass align NAME=LOG`` (every robot against every log)
 #: grow with the count; a file of thousands is a generated mistake, refused before any work.
 MAX_ROBOTS = 64
+#: Most declared companions (status lights) of one robot: a few indicators, not a light bar.
+MAX_COMPANIONS = 8
 
 
 @dataclass(frozen=True)
@@ -79,10 +81,15 @@ class RobotMarker:
         The robot's name (``track.csv``'s ``robot`` column).
     lights
         Its lights.
+    companions
+        Its other lights that are not marker lights (status LEDs), ``(x, y, z)`` in the body
+        frame (m): never taken for a marker light, no reason to doubt one (optional
+        ``companions`` list of ``marker.json``; the tracker also learns them).
     """
 
     name: str
     lights: tuple[Light, ...]
+    companions: tuple[tuple[float, float, float], ...] = ()
 
     @property
     def has_heading(self) -> bool:
@@ -189,8 +196,29 @@ def marker_set_from_dict(data: Any, source: str = "the marker file") -> MarkerSe
                        for j, item in enumerate(lights))
         _check_lights_apart(parsed, f"{where} ({name})")
         _check_one_light(parsed, f"{where} ({name})")
-        out.append(RobotMarker(name, parsed))
+        out.append(RobotMarker(name, parsed, _companions(robot.get("companions"),
+                                                         f"{where} ({name})")))
     return MarkerSet(tuple(out))
+
+
+def _companions(items: Any, where: str) -> tuple[tuple[float, float, float], ...]:
+    """A robot's optional ``companions``: a list of ``{"x", "y", "z"}`` (m, body frame; a
+    ``colour`` may be given, as a note)."""
+    if items is None:
+        return ()
+    if not isinstance(items, list) or len(items) > MAX_COMPANIONS:
+        raise InputError(f"{where}: companions must be a list of at most {MAX_COMPANIONS} "
+                         'objects {"x": ..., "y": ..., "z": ...} (m, robot frame)')
+    out = []
+    for j, item in enumerate(items):
+        here = f"{where} companion {j + 1}"
+        if not isinstance(item, dict):
+            raise InputError(f"{here} is not an object with x, y, z")
+        colour = item.get("colour")
+        if colour is not None and colour not in COLOURS:
+            raise InputError(f"{here}: colour {colour!r} is not one of {', '.join(COLOURS)}")
+        out.append(_position(item, here))
+    return tuple(out)
 
 
 def _light(item: Any, where: str) -> Light:
@@ -204,6 +232,12 @@ def _light(item: Any, where: str) -> Light:
         raise InputError(f"{where}: colour {colour!r} is not one of {', '.join(COLOURS)}")
     if size is not None and size not in SIZES:
         raise InputError(f"{where}: size {size!r} is not one of {', '.join(SIZES)}")
+    x, y, z = _position(item, where)
+    return Light(x, y, z, colour, size)
+
+
+def _position(item: dict[str, Any], where: str) -> tuple[float, float, float]:
+    """``item``'s x, y, z: finite numbers within a robot's reach (m)."""
     values = [item.get(k) for k in ("x", "y", "z")]
     if not all(is_number(v) for v in values):
         shown = ", ".join(f"{k} = {json_value(v)}" for k, v in zip("xyz", values, strict=True))
@@ -221,7 +255,7 @@ def _light(item: Any, where: str) -> Light:
     if not 0.0 <= z <= MAX_LIGHT_HEIGHT_M:
         raise InputError(f"{where}: z = {z:g} m is not a height above the floor (0 to "
                          f"{MAX_LIGHT_HEIGHT_M:g} m; 30 cm is 0.30)")
-    return Light(x, y, z, colour, size)
+    return x, y, z
 
 
 def json_value(value: Any) -> str:
@@ -276,5 +310,11 @@ def marker_set_to_dict(markers: MarkerSet) -> dict[str, Any]:
         kind = {"colour": item.colour} if item.colour is not None else {"size": item.size}
         return {**kind, "x": item.x, "y": item.y, "z": item.z}
 
-    return {"robots": [{"name": robot.name, "lights": [light(item) for item in robot.lights]}
-                       for robot in markers.robots]}
+    def robot_dict(robot: RobotMarker) -> dict[str, Any]:
+        out: dict[str, Any] = {"name": robot.name,
+                               "lights": [light(item) for item in robot.lights]}
+        if robot.companions:
+            out["companions"] = [{"x": x, "y": y, "z": z} for x, y, z in robot.companions]
+        return out
+
+    return {"robots": [robot_dict(robot) for robot in markers.robots]}

@@ -69,3 +69,26 @@ def test_unreadable_files_are_one_line_errors(tmp_path):
     (tmp_path / "bad.json").write_text("{robots: [")
     with pytest.raises(InputError, match="not valid JSON"):
         read_marker_file(tmp_path / "bad.json")
+
+
+def test_declared_companions_are_read_checked_and_written_back():
+    from vass.markers.marker_file import marker_set_to_dict
+
+    robot = {"name": "a", "lights": [{"colour": "red", "x": 0.1, "y": 0.0, "z": 0.3},
+                                     {"colour": "blue", "x": -0.1, "y": 0.0, "z": 0.3}],
+             "companions": [{"x": -0.115, "y": 0.01, "z": 0.3, "colour": "blue"}]}
+    markers = marker_set_from_dict({"robots": [robot]})
+    assert markers.robots[0].companions == ((-0.115, 0.01, 0.3),)
+    back = marker_set_to_dict(markers)
+    assert back["robots"][0]["companions"] == [{"x": -0.115, "y": 0.01, "z": 0.3}]
+    # A file without companions writes none back (as before).
+    del robot["companions"]
+    assert "companions" not in marker_set_to_dict(marker_set_from_dict({"robots": [robot]}))[
+        "robots"][0]
+    for bad, message in (({"x": 0.0, "y": 0.0}, "x, y, z"), ("led", "not an object"),
+                         ({"x": 0, "y": 0, "z": 30}, "height"),
+                         ({"x": 0, "y": 0, "z": 0.3, "colour": "pink"}, "colour")):
+        with pytest.raises(InputError, match=message):
+            marker_set_from_dict({"robots": [{**robot, "companions": [bad]}]})
+    with pytest.raises(InputError, match="list"):
+        marker_set_from_dict({"robots": [{**robot, "companions": {"x": 0}}]})

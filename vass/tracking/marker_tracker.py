@@ -191,11 +191,14 @@ class MarkerTracker:
             indices = []
             for light in robot.lights:
                 indices.append(len(self.lights))
+                declared = [float(np.hypot(cx - light.x, cy - light.y)) * px_per_m
+                            for cx, cy, _ in robot.companions]
                 self.lights.append(_LightState(
                     light.kind, np.array([light.x, light.y]), light.z,
                     companions=CompanionModel(config.companion_reach * px_per_m,
                                               config.companion_frames,
-                                              config.min_travel * px_per_m)))
+                                              config.min_travel * px_per_m,
+                                              learned=declared)))
             self.robots.append(_RobotState(robot.name, indices))
         self.colours = tuple(sorted({light.colour for robot in markers.robots
                                      for light in robot.lights if light.colour}))
