@@ -24,6 +24,8 @@ from vass.detection.centroid import Spot
 CORE_LEVELS = (0.8, 0.7, 0.6, 0.5, 0.4)
 #: Closest two cores may be to count as two lights (px): nearer, a noisy plateau's pieces.
 MIN_SEPARATION_PX = 2.0
+#: A core split off must rise this many noise sigmas above the level that split it.
+MIN_DIP_SIGMA = 3.0
 #: Light below this share of the core's peak does not weigh in the centre (the companion's
 #: wings reach into the disc; the light's own wings are symmetric and cost no bias).
 WEIGHT_CUT = 0.25
@@ -49,7 +51,7 @@ class SplitCentre:
 
 
 def split_centre(luma: np.ndarray, spot: Spot, *, reach: float, saturation: float,
-                 near: np.ndarray | None = None) -> SplitCentre | None:
+                 near: np.ndarray | None = None, noise: float = 0.0) -> SplitCentre | None:
     """The centre of ``spot``'s light with any other core within ``reach`` px left out.
 
     Parameters
@@ -65,6 +67,10 @@ def split_centre(luma: np.ndarray, spot: Spot, *, reach: float, saturation: floa
     near
         (u, v) the light is expected at (px; the motion model's prediction); the core nearest
         it is the light's.  None: the brightest core.
+    noise
+        Standard deviation of a pixel's luma (DN): another core must rise
+        :data:`MIN_DIP_SIGMA` of it above the level that split it off (the dip between two
+        lights is real; a noisy plateau's pieces are not lights).
 
     Returns
     -------
@@ -83,7 +89,7 @@ def split_centre(luma: np.ndarray, spot: Spot, *, reach: float, saturation: floa
     if not top > 0:
         return None
     light = np.clip(window - background, 0.0, None)
-    cores = _cores(light, top, (u0, v0), near)
+    cores = _cores(light, top, (u0, v0), near, MIN_DIP_SIGMA * noise)
     if cores is None:
         return None
     centres, flux, mine, others, distances = cores
@@ -102,8 +108,8 @@ def split_centre(luma: np.ndarray, spot: Spot, *, reach: float, saturation: floa
     return SplitCentre(replace(spot, u=cu, v=cv, method=spot.method + "+split"), neighbours)
 
 
-def _cores(light: np.ndarray, top: float, origin: tuple[int, int], near: np.ndarray | None
-           ) -> tuple[np.ndarray, np.ndarray, int, list[int], np.ndarray] | None:
+def _cores(light: np.ndarray, top: float, origin: tuple[int, int], near: np.ndarray | None,
+           rise: float) -> tuple[np.ndarray, np.ndarray, int, list[int], np.ndarray] | None:
     """The light cores of a window at the highest of :data:`CORE_LEVELS` that splits it:
     centres (px, frame), fluxes, the index of the light's own core, the others' indices and
     their distances from it (px); None when there is one core at every level."""
@@ -114,13 +120,15 @@ def _cores(light: np.ndarray, top: float, origin: tuple[int, int], near: np.ndar
             continue
         centres = centroids + np.array(origin, dtype=np.float64)
         flux = np.array([light[labels == k].sum() for k in range(count)])
+        peaks = np.array([light[labels == k].max() for k in range(count)])
         indices = list(range(1, count))
         if near is not None:
             mine = min(indices, key=lambda k: float(np.hypot(*(centres[k] - near))))
         else:
             mine = max(indices, key=lambda k: flux[k])
         others = [k for k in indices if k != mine
-                  and np.hypot(*(centres[k] - centres[mine])) >= MIN_SEPARATION_PX]
+                  and np.hypot(*(centres[k] - centres[mine])) >= MIN_SEPARATION_PX
+                  and peaks[k] >= level * top + rise]
         if not others:
             continue
         distances = np.array([np.hypot(*(centres[k] - centres[mine])) for k in others])

@@ -354,7 +354,7 @@ def _apart_from_neighbours(spot: Spot, luma: np.ndarray, levels: FrameLevels,
     pixels away, :mod:`vass.detection.companion`); the spot as measured when it is alone."""
     reach = max(float(config.bandpass_radius), 3.0 * spot.radius)
     split = split_centre(luma, spot, reach=reach, saturation=levels.saturation,
-                         near=np.array([spot.u, spot.v]))
+                         near=np.array([spot.u, spot.v]), noise=levels.dark.noise)
     return spot if split is None else split.spot
 
 
