@@ -24,8 +24,12 @@ from vass.detection.centroid import Spot
 CORE_LEVELS = (0.8, 0.7, 0.6, 0.5, 0.4)
 #: Closest two cores may be to count as two lights (px): nearer, a noisy plateau's pieces.
 MIN_SEPARATION_PX = 2.0
-#: A core split off must rise this many noise sigmas above the level that split it.
-MIN_DIP_SIGMA = 3.0
+#: A core split off must rise this many noise sigmas above the level that split it (a piece
+#: a code over the level is a noisy plateau's, not a light's).  Measured on the two-robot
+#: scene at half size with a blue companion 5 px from the red light (blue is 7 % of luma, so
+#: its core barely clears the level): 1 sigma loses it in most frames (0.30 px median error
+#: instead of 0.14), 0.5 keeps it.
+MIN_DIP_SIGMA = 0.5
 #: Light below this share of the core's peak does not weigh in the centre (the companion's
 #: wings reach into the disc; the light's own wings are symmetric and cost no bias).
 WEIGHT_CUT = 0.25
