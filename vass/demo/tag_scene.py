@@ -33,7 +33,7 @@ from vass.demo.scene import (
     _accuracy,
     _align,
     _timed,
-    _write_report,
+    _write_scene_report,
 )
 from vass_base.atomic import ensure_writable_dir
 from vass_base.errors import InputError
@@ -90,7 +90,7 @@ def run_tag_scene_demo(folder: str | Path, *, quick: bool = False, seed: int = 0
         _accuracy(outcome, track)
     finally:
         outcome.seconds["total"] = time.perf_counter() - start
-        _write_report(outcome)
+        _write_scene_report(outcome)
     return outcome
 
 

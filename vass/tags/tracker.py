@@ -34,11 +34,11 @@ import numpy as np
 import pandas as pd
 
 from calib.calibration import Calibration
+from vass.formats.track_csv import MARKER_TRACK_COLUMNS
 from vass.markers.pose import HEADING_MISSING, HEADING_OK
 from vass.tags.detect import Detection, TagDetector
 from vass.tags.pose import TagOnPlane, on_plane, robot_pose
 from vass.tracking.frame_timing import resolve_timing
-from vass.tracking.track_markers import MARKER_TRACK_COLUMNS
 from vass.video.chapters import open_recording
 from vass_base.errors import InputError, VassWarning
 from vass_base.tag_file import TagSet, read_tag_file

@@ -74,7 +74,12 @@ def recording_stabilisation(path: str | Path, *, single_file: bool = False
     from vass.video.recording import recording_chapters, recording_telemetry
 
     chapters = recording_chapters(path, single_file)
-    telemetry = recording_telemetry(chapters, chapter_infos(chapters))
+    try:
+        telemetry = recording_telemetry(chapters, chapter_infos(chapters))
+    except InputError:
+        # damaged telemetry (a truncated file): not known; the tracker and the calibration say
+        # themselves that it cannot be read, and go on with the file's other timing sources
+        return StabilisationCheck(None, None)
     if telemetry is None or telemetry.stabilised is None:
         return StabilisationCheck(None, None)
     return StabilisationCheck(bool(telemetry.stabilised), "GoPro telemetry (EISE/EISA)")
