@@ -24,6 +24,7 @@ import warnings
 from pathlib import Path
 
 import numpy as np
+from results import emit  # benchmarks/results.py: the RESULT lines
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
@@ -81,9 +82,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--runs", type=int, default=4, help="seeds per controller (default 4)")
     parser.add_argument("--duration", type=float, default=QUICK_S, help="run length (s)")
     parser.add_argument("--noise", type=float, default=1e-4, help="camera noise per axis (m)")
+    parser.add_argument("--quick", action="store_true",
+                        help="two seeds per controller (make bench)")
     parser.add_argument("--no-walk", action="store_true",
                         help="leave the odometry's random walk out of the covariance (before)")
     args = parser.parse_args(argv)
+    if args.quick:
+        args.runs = 2
     rows = []
     for seed in range(args.runs):
         for controller in CONTROLLERS:
@@ -99,6 +104,11 @@ def main(argv: list[str] | None = None) -> int:
           f"{100 * c['within_2_sigma']:.0f} % within 2 sigma (98 %); Mahalanobis "
           f"{100 * c['mahalanobis_within_1']:.0f} % / {100 * c['mahalanobis_within_2']:.0f} % "
           f"(39 % / 86 %); median error/sigma {c['median_ratio']:.2f}")
+    emit("drift_within_1_sigma", 100 * c["within_1_sigma"], "%", baseline=63.0,
+         what=f"odometry drift at the end within its stated 1 sigma, {c['runs']} runs of "
+              f"{args.duration:g} s, against a round 2-D Gaussian's 63 %")
+    emit("drift_within_2_sigma", 100 * c["within_2_sigma"], "%", baseline=98.0,
+         what="the same within 2 sigma, against 98 %")
     return 0
 
 

@@ -149,7 +149,11 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=6.0)
     parser.add_argument("--folder", type=Path, default=None)
+    parser.add_argument("--quick", action="store_true",
+                        help="2 s of footage (make bench): every figure, on fewer frames")
     args = parser.parse_args()
+    if args.quick:
+        args.duration = 2.0
     folder = args.folder or Path(tempfile.mkdtemp(prefix="bench_tags_"))
     folder.mkdir(parents=True, exist_ok=True)
     _render(folder, args.duration)
@@ -174,7 +178,28 @@ def main() -> int:
     results["speed"] = _speed(folder)
     print(json.dumps(results, indent=1))
     (folder / "bench_tags.json").write_text(json.dumps(results, indent=1))
+    _emit_headlines(results)
     return 0
+
+
+def _emit_headlines(results: dict) -> None:
+    """The RESULT lines of the issue's targets (benchmarks/results.py)."""
+    from results import emit
+
+    poses = results["true camera"]
+    emit("tags_position_mm", max(r["position_rms_mm"] for r in poses.values()), "mm",
+         baseline=0.3, what="tag robots' position RMS against the truth, worst robot (true "
+                            "camera), against the 0.3 mm target")
+    emit("tags_heading_mrad", max(r["heading_rms_mrad"] for r in poses.values()), "mrad",
+         baseline=1.0, what="tag robots' heading RMS, worst robot, against 1 mrad")
+    emit("tags_detection_pct", 100 * min(r["detection_rate"] for r in poses.values()), "%",
+         baseline=99.0, what="frames with the robot's pose, worst robot, against 99 %")
+    emit("tags_wrong_ids", results["ids"]["wrong"], "detections", baseline=0,
+         what=f"wrong ids among {results['ids']['detections']} detections")
+    speed = results["speed"]
+    emit("tags_track_vs_decode", speed["track_vs_decode"], "x",
+         baseline=speed["decode_fps"], ratio=speed["track_vs_decode"],
+         what="tag tracking of two robots against a bare decode (baseline: decode fps)")
 
 
 if __name__ == "__main__":
