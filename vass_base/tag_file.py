@@ -1,4 +1,4 @@
-"""``tags.json`` (DESIGN section 4): AprilTag robots and floor tags.
+"""``tags.json`` (docs/design.md, "Files"): AprilTag robots and floor tags.
 
     {"family": "tag36h11",
      "tags": [{"id": 3, "robot": "alpha", "size": 0.10, "x": 0.0, "y": 0.0, "z": 0.30, "yaw": 0.0},

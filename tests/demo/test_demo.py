@@ -1,7 +1,7 @@
 """``vass demo --quick``: the whole chain runs and its report holds the issue's accuracy figures.
 
 One controller, the quick duration: simulate, render 2.7K footage, calibrate from its grid.png,
-track, align, report.  The bounds are the project's accuracy targets (DESIGN section 7: position
+track, align, report.  The bounds are the project's accuracy targets (docs/design.md: position
 RMS <= 1 mm, clock offset within 2 ms), not figures tuned to this run.
 """
 

@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 
 FPS = 30000 / 1001
-#: Camera noise per axis (m): what the tracker reports on synthetic footage (DESIGN section 7).
+#: Camera noise per axis (m): what the tracker reports on synthetic footage (docs/design.md).
 NOISE_M = 0.5e-3
 #: The LED's offset from the controlled point in the simulated runs (m, robot frame).
 LED_OFFSET = (0.05, 0.02)
@@ -48,7 +48,7 @@ def marker_track_from_truth(truth: pd.DataFrame, clock_offset_s: float, *, light
                             seed: int = 3, heading_noise_rad: float | None = None,
                             robot: str = "alpha", capture_delay_s: float = 0.004
                             ) -> pd.DataFrame:
-    """A marker track.csv-like table (DESIGN section 4): the robot's true reference point
+    """A marker track.csv-like table (docs/design.md, "Files"): the robot's true reference point
     (``truth.csv``'s ``x, y``: the point its log refers to) and heading at each frame's capture
     time, plus the noise of two lights ``MARKER_BASELINE_M`` apart centred on that point, each
     measured to ``light_noise_m`` per axis: ``light_noise_m / sqrt(2)`` on the midpoint and

@@ -89,8 +89,14 @@ def test_the_bump_is_recorded_at_the_first_frame_after_its_time(real_clip):
                                np.tile(np.radians(BUMP_DEG), (len(motion) - first, 1)),
                                rtol=1e-10)  # the CSV keeps 12 significant digits
     assert not motion.loc[:first - 1, ["rx", "ry", "rz"]].to_numpy().any()
-    # the image moves by fx * angle: 0.2 deg at fx 366 px is ~1.3 px (mostly in v)
-    assert 1.0 < np.hypot(*bump["image_shift_px"]) < 2.0
+    # the recorded image shift is the image centre's floor point moved by the bumped camera
+    # (built here on its own, _bumped), not the renderer's own number read back
+    camera = real_clip["camera"]
+    width, height = camera.intrinsics.size
+    centre = np.array([[0.5 * (width - 1), 0.5 * (height - 1)]])
+    floor = camera.to_plane(centre, 0.0)
+    expected = _bumped(camera, BUMP_DEG).project(floor)[0] - camera.project(floor)[0]
+    np.testing.assert_allclose(bump["image_shift_px"], expected, atol=1e-6)
     assert (real_clip["dir"] / "grid_end.png").is_file()
 
 

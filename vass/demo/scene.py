@@ -141,14 +141,22 @@ def _render(outcome: SceneOutcome, seed: int, progress: bool, say) -> None:
                                  "clock_offset_s": record.get("clock_offset_s")}
 
 
+def taped_camera_height(footage: Path) -> float:
+    """The camera's height as a lab's tape measure gives it (m): the true camera's
+    (``footage/camera.json``) off by ``CAMERA_HEIGHT_ERROR_M``, to the millimetre."""
+    from calib.calibration import Calibration
+
+    true_camera = Calibration.load(footage / "camera.json")
+    return round(float(true_camera.camera.pose.height) + CAMERA_HEIGHT_ERROR_M, 3)
+
+
 def _calibrate(outcome: SceneOutcome, say):
     from calib.calibration import Calibration
     from calib.grid import FitConfig
     from vass.grid_calibration.calibrate_grid import calibrate_file
 
     footage = outcome.folder / "footage"
-    true_camera = Calibration.load(footage / "camera.json")
-    measured = round(float(true_camera.camera.pose.height) + CAMERA_HEIGHT_ERROR_M, 3)
+    measured = taped_camera_height(footage)
     target = outcome.folder / "calib" / "calib.json"
 
     def work():

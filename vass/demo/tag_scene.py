@@ -27,13 +27,13 @@ from pathlib import Path
 import pandas as pd
 
 from vass.demo.scene import (
-    CAMERA_HEIGHT_ERROR_M,
     QUICK_SCENE_DURATION,
     SceneOutcome,
     _accuracy,
     _align,
     _timed,
     _write_scene_report,
+    taped_camera_height,
 )
 from vass_base.atomic import ensure_writable_dir
 from vass_base.errors import InputError
@@ -143,13 +143,11 @@ def _render(outcome: SceneOutcome, duration: float, offset: float, seed: int, sc
 
 
 def _calibrate(outcome: SceneOutcome, say):
-    from calib.calibration import Calibration
     from calib.grid import FitConfig
     from vass.tags.calibrate import calibrate_tags
 
     footage = outcome.folder / "footage"
-    true_camera = Calibration.load(footage / "camera.json")
-    measured = round(float(true_camera.camera.pose.height) + CAMERA_HEIGHT_ERROR_M, 3)
+    measured = taped_camera_height(footage)
     target = outcome.folder / "calib" / "calib.json"
 
     def work():

@@ -185,11 +185,10 @@ def calibrate_from_tags_file(source: str | Path, tags: str | Path, output: str |
 
 
 def plot_tag_residuals(image: np.ndarray, fit, path: Path, title: str) -> Path:
-    """The image with each used corner and its reprojection residual (magnified)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    """The image with each used corner and its reprojection residual (magnified).  Drawn on
+    a :class:`matplotlib.figure.Figure` of its own: no pyplot, no backend change (a notebook's
+    backend and open figures stay as they were)."""
+    from matplotlib.figure import Figure
 
     from vass_base.atomic import atomic_path
 
@@ -197,7 +196,8 @@ def plot_tag_residuals(image: np.ndarray, fit, path: Path, title: str) -> Path:
     norm = np.linalg.norm(residual, axis=1)
     gain = 100.0 / max(float(np.max(norm)), 1e-3) if len(norm) else 1.0
     gain = float(10 ** np.floor(np.log10(gain)))
-    fig, ax = plt.subplots(figsize=(10, 10 * image.shape[0] / image.shape[1]), dpi=120)
+    fig = Figure(figsize=(10, 10 * image.shape[0] / image.shape[1]), dpi=120)
+    ax = fig.subplots()
     ax.imshow(image, cmap="gray", vmin=0, vmax=255)
     ok = fit.inliers
     ax.quiver(fit.uv[:, 0], fit.uv[:, 1], residual[:, 0] * gain, residual[:, 1] * gain,
@@ -210,5 +210,4 @@ def plot_tag_residuals(image: np.ndarray, fit, path: Path, title: str) -> Path:
     fig.tight_layout()
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png")
-    plt.close(fig)
     return path
