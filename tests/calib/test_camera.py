@@ -11,7 +11,7 @@ from calib import Calibration, Camera, Intrinsics, LensDistortion, Pose
 from calib.profiles import BUILTIN_CAMERAS, DEFAULT_CAMERA, load_intrinsics
 from vass_base import InputError
 
-LENS_DIR = Path(__file__).resolve().parents[1] / "data" / "lens"  # HERO5 Gyroflow profiles (SOURCES.txt)
+LENS_DIR = Path(__file__).resolve().parents[1] / "data" / "lens"  # HERO5 profiles, SOURCES.txt
 GOPRO = BUILTIN_CAMERAS[DEFAULT_CAMERA]
 
 

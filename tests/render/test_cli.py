@@ -11,7 +11,7 @@ from sim.render import footage
 from sim.render.frames import FrameComposer
 from vass.cli.main import main
 
-LENS = Path(__file__).resolve().parents[1] / "data" / "lens"  # HERO5 Gyroflow profiles (SOURCES.txt)
+LENS = Path(__file__).resolve().parents[1] / "data" / "lens"  # HERO5 profiles, SOURCES.txt
 QUICK = ["--scale", "4", "--duration", "0.4", "--quiet"]
 
 
