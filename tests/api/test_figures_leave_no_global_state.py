@@ -64,11 +64,15 @@ def test_a_figure_function_keeps_the_backend_and_the_pyplot_figures(name, inputs
 
     previous = matplotlib.get_backend()
     matplotlib.use(NOTEBOOK_BACKEND)
-    mine = plt.figure()  # a notebook's figure that must stay open and alone
+    mine = plt.figure()  # a notebook's figure that must stay open
+    # another test in this worker may have left figures open: the function must neither add
+    # to that list nor take anything from it
+    open_before = plt.get_fignums()
     try:
         written = FIGURES[name](inputs, tmp_path)
         assert matplotlib.get_backend() == NOTEBOOK_BACKEND
-        assert plt.get_fignums() == [mine.number]
+        assert plt.get_fignums() == open_before
+        assert mine.number in open_before
         paths = written if isinstance(written, list) else [written]
         for path in paths:
             assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", path

@@ -13,15 +13,25 @@ NOTEBOOK = Path(__file__).resolve().parents[2] / "notebooks" / "walkthrough.ipyn
 @pytest.mark.timeout(900)  # 12 s of 2.7K footage rendered and tracked
 def test_walkthrough_notebook_runs(tmp_path, monkeypatch, capsys):
     import matplotlib
+    import matplotlib.pyplot as plt
 
+    previous_backend = matplotlib.get_backend()
+    open_before = set(plt.get_fignums())
     matplotlib.use("Agg")
     cells = json.loads(NOTEBOOK.read_text())["cells"]
     code = ["".join(c["source"]) for c in cells if c["cell_type"] == "code"]
     assert len(code) >= 6
     monkeypatch.chdir(tmp_path)
     scope: dict = {}
-    for source in code:
-        exec(compile(source, str(NOTEBOOK), "exec"), scope)  # noqa: S102 - our own notebook
+    try:
+        for source in code:
+            exec(compile(source, str(NOTEBOOK), "exec"), scope)  # noqa: S102 - our own notebook
+    finally:
+        # the notebook's own pyplot figures stay open, as in a kernel: close them here so the
+        # next test in this worker starts with pyplot as it found it
+        for number in set(plt.get_fignums()) - open_before:
+            plt.close(number)
+        matplotlib.use(previous_backend)
     out = capsys.readouterr().out
     assert "pixel error" in out and "clock offset" in out
     # the numbers the notebook prints are the chain's: hold them to the issue's bounds
