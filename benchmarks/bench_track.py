@@ -100,9 +100,11 @@ def per_frame_work_ms(path: Path, calibration: Calibration, frames: int,
     """Milliseconds of tracking work per frame with the decoding taken out: the tracker's loop
     over frames ``start .. start + frames`` decoded into memory beforehand (one thread, as in a
     real run).  Returns the figure and the number of whole-frame searches made."""
+    from vass.tracking.frame_loop import new_counts, run_frame_loop
     from vass.tracking.frame_timing import resolve_timing
     from vass.tracking.metric import scale_px_per_m
-    from vass.tracking.track_video import TrackOptions, _Rows, _track_frames
+    from vass.tracking.track_led import LedRows, led_step
+    from vass.tracking.track_video import TrackOptions
     from vass.tracking.tracker import LedTracker
     from vass.video import LumaFrame, open_video
 
@@ -118,11 +120,11 @@ def per_frame_work_ms(path: Path, calibration: Calibration, frames: int,
     opts = TrackOptions()
     tracker = LedTracker(opts.tracker, scale_px_per_m(calibration, opts.marker_height),
                          (info.width, info.height))
-    counts = {"lit_frames": 0, "full_frame_searches": 0}
+    counts = new_counts()
     begin = time.process_time()
     timing = resolve_timing(calibration, path)
-    _track_frames(_FramesInMemory(info, kept), timing, opts, tracker, _Rows(), counts,
-                  None, False)
+    step = led_step(info, timing, opts, tracker, LedRows(), counts)
+    run_frame_loop(_FramesInMemory(info, kept), step)
     return 1e3 * (time.process_time() - begin) / len(kept), counts["full_frame_searches"]
 
 

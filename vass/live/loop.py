@@ -2,9 +2,10 @@
 
 Per packet (taken from the receiver's queue, :mod:`.receiver`): decode it (unless the lag policy
 drops it, :mod:`.pacing`), record it as received (:mod:`.recorder`), and for each decoded frame
-either track it with the objects of ``vass track`` (:class:`~vass.tracking.track_video.
-LedFrameStep`, :class:`~vass.tracking.track_markers.MarkerFrameStep`) and publish its poses, or
-skip it (its row ``missing``).  At the end (``duration`` reached, a file played to its end, the
+either track it with the frame step of ``vass track`` (:class:`~vass.tracking.frame_loop.
+FrameStep`, with the LED's or the marker file's association: the same per-frame work as the
+frame loop of ``vass track``, called on each frame as it arrives) and publish its poses, or skip
+it (its row ``missing``).  At the end (``duration`` reached, a file played to its end, the
 stream stopped, or a signal) the rows become ``track.csv`` exactly as ``vass track`` makes them,
 with ``t`` on the host's clock (:mod:`.stamps`), and the session is written (:mod:`.session`).
 """
@@ -41,19 +42,18 @@ from vass.live.status import StatusLine
 from vass.live.zenoh_out import ZenohPublisher
 from vass.markers.pose import rigid_pose
 from vass.tracking.flags import MISSING, OK
+from vass.tracking.frame_loop import new_counts
 from vass.tracking.frame_timing import resolve_timing
 from vass.tracking.marker_tracker import LightResult, MarkerTracker
 from vass.tracking.metric import scale_px_per_m, to_metres
-from vass.tracking.track_markers import MarkerFrameStep, MarkerRows, marker_tables
+from vass.tracking.track_led import LedRows, led_step, led_table
+from vass.tracking.track_markers import MarkerRows, marker_step, marker_tables
 from vass.tracking.track_video import (
-    LedFrameStep,
     TrackOptions,
     TrackWarning,
-    _as_calibration,
-    _check_against_video,
-    _Rows,
-    _summary,
-    _table,
+    as_calibration,
+    check_against_video,
+    track_summary,
 )
 from vass.tracking.tracker import LedTracker
 from vass.video.source import LumaFrame, chroma_planes, luma_plane
@@ -172,7 +172,7 @@ def live(source: str | LiveReceiver, calibration: Calibration | str | Path, outp
         calibration's, the folder is not new, or no frame arrived.
     """
     opts = options or LiveOptions()
-    calib = _as_calibration(calibration)
+    calib = as_calibration(calibration)
     name = source.source if isinstance(source, LiveReceiver) else str(source)
     folder = prepare_folder(output, name)
     markers = opts.track.marker
@@ -192,7 +192,7 @@ def live(source: str | LiveReceiver, calibration: Calibration | str | Path, outp
         receiver.wait_open()  # started here unless it was
         info = receiver.info
         calib.intrinsics.check_image_size(info.width, info.height, f"the stream {name!r}")
-        _check_against_video(opts.track, calib, info)
+        check_against_video(opts.track, calib, info)
         if markers is not None:
             _check_marker_heights(markers, calib)
         session = _Session(receiver, publishers, calib, folder, opts, status)
@@ -253,7 +253,7 @@ class _Session:
         self.clock = HostClock(opts.latency or 0.0)
         self.status = StatusLine(status)
         self.latency = LatencyLog()
-        self.counts = {"lit_frames": 0, "full_frame_searches": 0}
+        self.counts = new_counts()
         self.undecodable = 0
         self.index = 0
         self.arrivals: dict[int, float] = {}
@@ -283,17 +283,16 @@ class _Session:
         if self.markers is None:
             self.px_per_m = scale_px_per_m(calib, topts.marker_height)
             self.tracker = LedTracker(topts.tracker, self.px_per_m, size)
-            self.rows: Any = _Rows()
-            self.step: Any = LedFrameStep(info, self.timing, topts, self.tracker, self.rows,
-                                          self.counts)
+            self.rows: Any = LedRows()
+            self.step = led_step(info, self.timing, topts, self.tracker, self.rows, self.counts)
         else:
             heights = [light.z for robot in self.markers.robots for light in robot.lights]
             self.px_per_m = scale_px_per_m(calib, float(np.mean(heights)))
             self.tracker = MarkerTracker(self.markers, calib, topts.tracker,
                                          topts.marker_tracker, self.px_per_m, size)
             self.rows = MarkerRows()
-            self.step = MarkerFrameStep(info, self.timing, topts, self.tracker, self.rows,
-                                        self.counts)
+            self.step = marker_step(info, self.timing, topts, self.tracker, self.rows,
+                                    self.counts)
             self.n_lights = sum(len(robot.lights) for robot in self.markers.robots)
             # the marker tracker imports its assignment solver at the first acquisition (~1 s):
             # now, before the stream's frames wait on it
@@ -509,9 +508,8 @@ class _Session:
 
     def _tables(self) -> tuple[pd.DataFrame, pd.DataFrame | None]:
         if self.markers is None:
-            for index, spot, flag in self.tracker.finish():
-                self.rows.set(index, spot, flag)
-            table = _table(self.rows, self.calib, self.timing, self.topts)
+            self.step.association.finish()
+            table = led_table(self.rows, self.calib, self.timing, self.topts)
             lights = None
         else:
             table, lights = marker_tables(self.rows, self.markers, self.calib, self.timing,
@@ -526,8 +524,8 @@ class _Session:
         recorded = SimpleNamespace(info=dataclasses.replace(info, path=str(video)), stop=None,
                                    skipped_packets=self.undecodable, paths=[video])
         acquisition = self.tracker.acquisition if self.markers is None else "marker"
-        summary = _summary(table, recorded, self.counts, self.topts, self.px_per_m,
-                           acquisition, signum is not None)
+        summary = track_summary(table, recorded, self.counts, self.topts, self.px_per_m,
+                                acquisition, signum is not None)
         summary["frames_lost"] = self.policy.skipped + self.policy.dropped
         summary["timing"] = {**self.timing.describe(),
                              "clock": "host (Unix epoch, s): t = frame_time + host_offset_s "

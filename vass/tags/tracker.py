@@ -39,6 +39,7 @@ from vass.markers.pose import HEADING_MISSING, HEADING_OK
 from vass.tags.detect import Detection, TagDetector
 from vass.tags.pose import TagOnPlane, on_plane, robot_pose
 from vass.tracking.frame_timing import resolve_timing
+from vass.tracking.track_video import as_calibration
 from vass.video.chapters import open_recording
 from vass_base.errors import InputError, VassWarning
 from vass_base.tag_file import TagSet, read_tag_file
@@ -144,10 +145,6 @@ def _as_tags(tags: TagSet | str | Path) -> TagSet:
     return tags if isinstance(tags, TagSet) else read_tag_file(tags)
 
 
-def _as_calibration(calibration: Calibration | str | Path) -> Calibration:
-    return calibration if isinstance(calibration, Calibration) else Calibration.load(calibration)
-
-
 def track_tags(video: str | Path, calibration: Calibration | str | Path,
                tags: TagSet | str | Path, *, progress: bool = False,
                max_frames: int | None = None, first_seconds: float = FIRST_SECONDS,
@@ -183,7 +180,7 @@ def track_tags(video: str | Path, calibration: Calibration | str | Path,
     from vass_base.progress import progress_bar
 
     tag_set = _as_tags(tags)
-    calib = _as_calibration(calibration)
+    calib = as_calibration(calibration)
     if not tag_set.robots:
         raise InputError("the tags file names no robot's tag (only floor tags); add the "
                          "robots' tags (id, robot, size, x, y, z, yaw) to track them")

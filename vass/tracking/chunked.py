@@ -48,20 +48,19 @@ import pandas as pd
 
 from calib.calibration import Calibration
 from vass.detection import Spot
+from vass.tracking.frame_loop import new_counts, run_frame_loop
 from vass.tracking.metric import scale_px_per_m
+from vass.tracking.track_led import LedRows, led_step, led_table
 from vass.tracking.track_video import (
     TrackingInterrupted,
     TrackOptions,
     TrackWarning,
-    _as_calibration,
-    _check_against_video,
-    _check_and_warn,
-    _Rows,
-    _summary,
-    _table,
-    _timing,
-    _track_frames,
+    as_calibration,
+    check_against_video,
+    check_led_track,
+    recording_timing,
     track,
+    track_summary,
 )
 from vass.tracking.tracker import LedTracker
 from vass.video.chapters import ChapteredSource, open_recording
@@ -391,7 +390,8 @@ def _segment_frames(segments: tuple[Segment, ...], stream: int | None, threads: 
 
 
 class _Window:
-    """The interface of a video source for :func:`_track_frames`: frames up to ``stop``."""
+    """The interface of a video source for :func:`~vass.tracking.frame_loop.run_frame_loop`:
+    frames up to ``stop``."""
 
     def __init__(self, info: VideoInfo, frames: Iterator[LumaFrame], stop: int) -> None:
         self.info = info
@@ -426,15 +426,22 @@ class _Snapshots:
             self.counter.add(index - self.start, luma, spot)
 
 
+def _run_or_raise(window: _Window, step: Any, opts: TrackOptions) -> None:
+    """The frame loop over a chunk's frames; Ctrl-C goes on to the chunks' runner."""
+    interrupted = run_frame_loop(window, step, max_frames=opts.max_frames)
+    if interrupted is not None:
+        raise interrupted
+
+
 def _setup(video: str | Path, calibration: Calibration | str | Path, opts: TrackOptions
            ) -> tuple[Calibration, VideoInfo, Any, float, ChapteredSource | VideoSource]:
-    calib = _as_calibration(calibration)
+    calib = as_calibration(calibration)
     with open_recording(video, stream=opts.stream, threads=False,
                         single_file=opts.single_file) as source:
         info = source.info
         calib.intrinsics.check_image_size(info.width, info.height, f"the video {source.path!r}")
-        _check_against_video(opts, calib, info)
-        timing = _timing(source, calib, video, opts)
+        check_against_video(opts, calib, info)
+        timing = recording_timing(source, calib, video, opts)
     return calib, info, timing, scale_px_per_m(calib, opts.marker_height), source
 
 
@@ -470,21 +477,20 @@ def track_chunk(video: str | Path, calibration: Calibration | str | Path, chunk:
     opts = TrackOptions.from_keywords(**(options or {}))
     calib, info, timing, px_per_m, _ = _setup(video, calibration, opts)
     tracker = LedTracker(opts.tracker, px_per_m, (info.width, info.height))
-    rows = _Rows(offset=chunk.warmup_start)
-    counts = {"lit_frames": 0, "full_frame_searches": 0}
+    rows = LedRows(offset=chunk.warmup_start)
+    counts = new_counts()
     progress = counter(chunk) if counter is not None else None
     hook = _Snapshots(tracker, counts, chunk.snapshots, chunk.start, info.height, progress)
     frames = _segment_frames(chunk.segments, opts.stream, opts.threads)
-    _track_frames(_Window(info, frames, chunk.end), timing, opts, tracker, rows, counts, hook,
-                  False)
+    step = led_step(info, timing, opts, tracker, rows, counts, hook)
+    _run_or_raise(_Window(info, frames, chunk.end), step, opts)
     if progress is not None and hasattr(progress, "flush"):
         progress.flush()
     if len(rows.flag) != chunk.end - chunk.warmup_start:
         raise ChunkingUnsafe(f"chunk {chunk.number} gave {len(rows.flag)} rows for frames "
                              f"{chunk.warmup_start}-{chunk.end - 1}")
     skip = chunk.start - chunk.warmup_start
-    at_start = hook.taken[chunk.start - 1][2] if chunk.start > 0 else \
-        {"lit_frames": 0, "full_frame_searches": 0}
+    at_start = hook.taken[chunk.start - 1][2] if chunk.start > 0 else new_counts()
     own = {key: counts[key] - at_start[key] for key in counts}
     return ChunkResult(chunk, rows.frame_time[skip:], rows.spot[skip:], rows.flag[skip:],
                        rows.threshold[skip:], hook.taken, own, time.perf_counter() - began)
@@ -496,7 +502,7 @@ def _lights_agree(a: LedTracker, b: LedTracker) -> bool:
     if len(a.lights) != len(b.lights):
         return False
     radius = a.config.static_radius_px
-    static_a, static_b = a._static_lights(), b._static_lights()
+    static_a, static_b = a.static_lights(), b.static_lights()
     unmatched = list(b.lights)
     for light in a.lights:
         near = [o for o in unmatched if np.hypot(*(o.position - light.position)) <= radius]
@@ -560,9 +566,8 @@ class Seam:
 
 @dataclass
 class _Stitched:
-    rows: _Rows = field(default_factory=_Rows)
-    counts: dict[str, int] = field(default_factory=lambda: {"lit_frames": 0,
-                                                            "full_frame_searches": 0})
+    rows: LedRows = field(default_factory=LedRows)
+    counts: dict[str, int] = field(default_factory=new_counts)
     seams: list[Seam] = field(default_factory=list)
 
     def extend(self, frame_time: list[float], spot: list[Spot | None], flag: list[str],
@@ -586,15 +591,15 @@ def _repair(result: ChunkResult, chain: _Chain, out: _Stitched, info: VideoInfo,
     """Continue the previous tracker through the chunk until it agrees with one of the chunk's
     copies (then the chunk's rows follow), or to the chunk's end."""
     plan = result.plan
-    rows = _Rows(offset=plan.start)
-    counts = {"lit_frames": 0, "full_frame_searches": 0}
+    rows = LedRows(offset=plan.start)
+    counts = new_counts()
     frames = _segment_frames(plan.own_segments, opts.stream, opts.threads)
-    tracker, last_v = chain.tracker, chain.last_v
+    tracker = chain.tracker
+    step = led_step(info, timing, opts, tracker, rows, counts, start_v=chain.last_v)
     marks = [m for m in sorted(result.snapshots) if m >= plan.start]
     handover = None
     for mark in marks:
-        last_v = _track_frames(_Window(info, frames, mark + 1), timing, opts, tracker, rows,
-                               counts, None, False, start_v=last_v)
+        _run_or_raise(_Window(info, frames, mark + 1), step, opts)
         if len(rows.flag) != mark + 1 - plan.start:
             raise ChunkingUnsafe(f"repairing chunk {plan.number}: frames ended early")
         copy = pickle.loads(result.snapshots[mark][0])
@@ -607,7 +612,7 @@ def _repair(result: ChunkResult, chain: _Chain, out: _Stitched, info: VideoInfo,
     out.count(counts)
     if handover is None:
         out.seams.append(Seam(plan.number, plan.start, plan.frames))
-        chain.advance(tracker, last_v)
+        chain.advance(tracker, step.last_v)
         return
     skip = handover + 1 - plan.start
     out.extend(result.frame_time[skip:], result.spot[skip:], result.flag[skip:],
@@ -671,8 +676,8 @@ def stitch(results: list[ChunkResult], video: str | Path, calibration: Calibrati
         out.backfill(list(chain.tracker.finish()))
         if chain.tracker.acquisition == "steady":
             acquisition = "steady"
-    table = _table(out.rows, calib, timing, opts)
-    summary = _summary(table, source, out.counts, opts, px_per_m, acquisition, interrupted)
+    table = led_table(out.rows, calib, timing, opts)
+    summary = track_summary(table, source, out.counts, opts, px_per_m, acquisition, interrupted)
     summary["timing"] = timing.describe()
     summary["chunks"] = [{"chunk": r.plan.number, "warmup_start": r.plan.warmup_start,
                           "start": r.plan.start, "end": r.plan.end,
@@ -747,7 +752,7 @@ def check_stitched(table: pd.DataFrame, video: str | Path, opts: TrackOptions) -
               "full_frame_searches": summary["full_frame_searches"]}
     with open_recording(video, stream=opts.stream, threads=False,
                         single_file=opts.single_file) as source:
-        _check_and_warn(table, source, counts, summary, opts)
+        check_led_track(table, source, counts, summary, opts)
 
 
 class _Interrupted(Exception):

@@ -1,9 +1,11 @@
 """``track(video, calibration, marker=...)``: every robot's pose in a video, from its marker.
 
-Per frame (the hot loop): the spots in windows around every tracked light's prediction (or in
+Per frame, the one frame loop (:mod:`vass.tracking.frame_loop`) with
+:class:`MarkerAssociation`: the spots in windows around every tracked light's prediction (or in
 the whole frame while a robot is sought), each with its halo's colour
-(:func:`vass.detection.chroma.halo_chroma`), and the marker tracker's decision
-(:class:`vass.tracking.marker_tracker.MarkerTracker`).  Then, vectorised per light: capture
+(:func:`vass.detection.chroma.halo_chroma`, measured where it decides), and the marker tracker's
+decision (:class:`vass.tracking.marker_tracker.MarkerTracker`).  Then, vectorised per light
+(:func:`vass.tracking.light_table.measure_light`, the single LED's table writer too): capture
 times (rolling shutter: each light at its own row), metres on the light's own plane (its height
 from the marker file) and their uncertainty; per robot: the lights brought to one instant (each
 moved along its own velocity to the mean of their capture times: two lights 100 rows apart are
@@ -27,18 +29,19 @@ import numpy as np
 import pandas as pd
 
 from calib.calibration import Calibration
-from vass.detection import Spot, find_spots, find_spots_around, frame_levels
+from vass.detection import Spot
 from vass.detection.chroma import HaloChroma, colour_of, halo_chroma
 from vass.formats.track_csv import LIGHT_COLUMNS
 from vass.markers.marker_file import MarkerSet
 from vass.markers.pose import HEADING_MISSING, pose_track
 from vass.markers.spacing_check import PairCheck, check_pair
 from vass.tracking.flags import AMBIGUOUS, MISSING, OK
+from vass.tracking.frame_loop import FrameHook, FrameStep
 from vass.tracking.frame_timing import FrameTiming
+from vass.tracking.light_table import measure_light
 from vass.tracking.marker_tracker import LightResult, LightSpot, MarkerTracker
-from vass.tracking.metric import plane_jacobian, scale_px_per_m, to_metres
-from vass.tracking.uncertainty import calibration_sigma, position_sigma
-from vass_base.progress import progress_bar
+from vass.tracking.metric import scale_px_per_m, to_metres
+from vass.tracking.uncertainty import calibration_sigma
 
 
 @dataclass
@@ -80,91 +83,76 @@ def light_spots(luma: np.ndarray, chroma: tuple[np.ndarray, np.ndarray] | None,
     return [LightSpot(spot, measurer(spot)) for spot in spots]
 
 
-def track_marker_frames(source: Any, timing: FrameTiming, opts: Any, tracker: MarkerTracker,
-                        rows: MarkerRows, counts: dict[str, int], progress: bool,
-                        recorder: Any = None) -> None:
-    """The per-frame loop with a marker file (see module docs); ``recorder.add(index, luma,
-    None)`` is called for every frame when given (the light trail of the action shots)."""
-    info = source.info
-    total = info.frame_count
-    if opts.max_frames is not None:
-        total = min(total or opts.max_frames, opts.max_frames)
-    step = MarkerFrameStep(info, timing, opts, tracker, rows, counts, recorder)
-    bar = progress_bar(total, "tracking", "frame", enabled=progress, dynamic_ncols=True,
-                       leave=False)
-    try:
-        for frame in source.frames():
-            if opts.max_frames is not None and frame.index >= opts.max_frames:
-                break
-            step(frame)
-            bar.update(1)
-    finally:
-        bar.close()
+class MarkerAssociation:
+    """The marker tracker behind the frame loop (:class:`~vass.tracking.frame_loop.Association`):
+    each spot with its halo's colour (measured where the tracker asks for it), and every
+    light's decision.
+
+    Parameters
+    ----------
+    tracker
+        The marker tracker.
+    rows
+        Where its decisions go.
+    scale
+        The video's luma range over 8 bits (``(luma_max + 1) / 256``).
+    """
+
+    #: A spot cut by its widened window: the spots of the windows are kept.
+    whole_frame_if_cut = False
+
+    def __init__(self, tracker: MarkerTracker, rows: MarkerRows, scale: float) -> None:
+        self.tracker, self.rows, self.scale = tracker, rows, scale
+
+    def needs_full_frame(self, index: int) -> bool:
+        return self.tracker.needs_full_frame(index)
+
+    def search_boxes(self, time: float) -> list[tuple[int, int, int, int]] | None:
+        return self.tracker.search_boxes(time)
+
+    def decide(self, frame: Any, threshold: float, time: float, spots: list[Spot],
+               full_frame: bool) -> list[LightResult]:
+        tracker, rows = self.tracker, self.rows
+        found = light_spots(frame.luma, frame.chroma, spots, tracker.colours, self.scale)
+        results = tracker.step(frame.index, time, found, full_frame=full_frame)
+        for light_spot in found:
+            light_spot.settle()
+        rows.add(frame.time, results)
+        for index, k, result in tracker.take_backfill():
+            rows.results[index][k] = result
+        return results
+
+    def seen_row(self, result: list[LightResult]) -> float | None:
+        seen = [r.spot.spot.v for r in result if r.spot is not None]
+        return float(np.mean(seen)) if seen else None
+
+    def hook_spot(self, result: list[LightResult]) -> None:
+        return None
 
 
-class MarkerFrameStep:
-    """One frame of the marker loop (see module docs), callable frame by frame (by
-    :func:`track_marker_frames`, and by ``vass live`` as frames arrive).
+def marker_step(info: Any, timing: FrameTiming, opts: Any, tracker: MarkerTracker,
+                rows: MarkerRows, counts: dict[str, int] | None = None,
+                hook: FrameHook | None = None) -> FrameStep:
+    """The frame step with a marker file (:class:`~vass.tracking.frame_loop.FrameStep`).
 
     Parameters
     ----------
     info
         The video's :class:`~vass.video.VideoInfo`.
-    timing, opts, tracker, rows, counts, recorder
-        As :func:`track_marker_frames`.
+    timing
+        The frames' read-out and exposures.
+    opts
+        The :class:`~vass.tracking.track_video.TrackOptions` (its ``detection``).
+    tracker, rows
+        The marker tracker and the rows it fills.
+    counts
+        Counters of lit frames and whole-frame searches, added to.
+    hook
+        Optional ``hook.add(index, luma, None)`` after each frame (the light trail of the
+        action shots).
     """
-
-    def __init__(self, info: Any, timing: FrameTiming, opts: Any, tracker: MarkerTracker,
-                 rows: MarkerRows, counts: dict[str, int], recorder: Any = None) -> None:
-        self.info, self.timing, self.opts, self.tracker = info, timing, opts, tracker
-        self.rows, self.counts, self.recorder = rows, counts, recorder
-        self.scratch = np.empty((info.height, info.width), np.uint8)
-        self.scale = (info.luma_max + 1) / 256.0
-        self.last_v = info.height / 2.0
-
-    def __call__(self, frame: Any) -> list[LightResult]:
-        """Track one decoded frame (``index``, ``time``, ``luma``, ``chroma``); returns every
-        light's result, already added to the rows."""
-        info, detection, tracker, rows = self.info, self.opts.detection, self.tracker, self.rows
-        luma = frame.luma
-        levels = frame_levels(luma, detection, info.luma_max, info.full_range)
-        time = frame.time + self.timing.capture_delay(frame.index, frame.time, self.last_v)
-        full = tracker.needs_full_frame(frame.index) or levels.lit
-        spots: list[Spot] = []
-        if not full:
-            boxes = tracker.search_boxes(time)
-            if boxes is None:
-                full = True
-            else:
-                for box in boxes:
-                    spots.extend(find_spots_around(luma, levels, detection, box)[0])
-                spots = _unique(spots)
-        if full:
-            self.counts["full_frame_searches"] += 1
-            spots, lit = find_spots(luma, levels, detection, self.scratch)
-            self.counts["lit_frames"] += int(lit)
-        found_lights = light_spots(luma, frame.chroma, spots, tracker.colours, self.scale)
-        results = tracker.step(frame.index, time, found_lights, full_frame=full)
-        for light_spot in found_lights:
-            light_spot.settle()
-        rows.add(frame.time, results)
-        for index, k, result in tracker.take_backfill():
-            rows.results[index][k] = result
-        if self.recorder is not None:
-            self.recorder.add(frame.index, luma, None)
-        seen = [r.spot.spot.v for r in results if r.spot is not None]
-        if seen:
-            self.last_v = float(np.mean(seen))
-        return results
-
-
-def _unique(spots: list[Spot]) -> list[Spot]:
-    """Spots found twice (in two windows) counted once."""
-    out: list[Spot] = []
-    for spot in spots:
-        if not any(abs(spot.u - s.u) < 0.5 and abs(spot.v - s.v) < 0.5 for s in out):
-            out.append(spot)
-    return out
+    association = MarkerAssociation(tracker, rows, (info.luma_max + 1) / 256.0)
+    return FrameStep(info, timing, opts.detection, association, counts, hook)
 
 
 def marker_tables(rows: MarkerRows, markers: MarkerSet, calib: Calibration,
@@ -266,40 +254,21 @@ def _light_table(rows: MarkerRows, k: int, robot: str, index: int, height: float
                  pixel_sigma_floor: float) -> pd.DataFrame:
     n = len(frame_time)
     spots = [r[k].spot for r in rows.results]
-    flags = np.array([r[k].flag for r in rows.results], dtype=object)
-
-    def column(name: str) -> np.ndarray:
-        return np.array([getattr(s.spot, name) if s is not None else np.nan for s in spots],
-                        dtype=float) if n else np.zeros(0)
-
-    uv = np.stack([column("u"), column("v")], axis=1) if n else np.zeros((0, 2))
-    sigma_uv = np.sqrt(np.stack([column("sigma_u"), column("sigma_v")], axis=1) ** 2
-                       + pixel_sigma_floor ** 2) if n else np.zeros((0, 2))
-    t, _exposure = timing.capture_times(frame_time, uv[:, 1])
-    xy = to_metres(calib, uv, height)
-    sigma_x = np.full(n, np.nan)
-    sigma_y = np.full(n, np.nan)
-    pixel_sigma = np.full(n, np.nan)
-    finite = np.all(np.isfinite(uv), axis=1)
-    common = calibration_sigma(calib, height)
-    if finite.any():
-        jac = plane_jacobian(calib, uv[finite], height)
-        sx, sy = position_sigma(jac, sigma_uv[finite, 0], sigma_uv[finite, 1])
-        pixel_sigma[finite] = np.hypot(sx, sy) / np.sqrt(2)
-        sigma_x[finite] = np.hypot(sx, common)
-        sigma_y[finite] = np.hypot(sy, common)
+    light = measure_light([s.spot if s is not None else None for s in spots],
+                          [r[k].flag for r in rows.results], frame_time, calib, timing, height,
+                          pixel_sigma_floor)
     chroma = [s.chroma if s is not None and s.measured else None for s in spots]
     return pd.DataFrame({
-        "frame": np.arange(n, dtype=np.int64), "t": t, "robot": robot, "light": index,
-        "u": uv[:, 0], "v": uv[:, 1], "x": xy[:, 0], "y": xy[:, 1],
-        "flag": pd.Series(flags, dtype=object).astype(str), "sigma_x": sigma_x,
-        "sigma_y": sigma_y,
+        "frame": np.arange(n, dtype=np.int64), "t": light["t"], "robot": robot, "light": index,
+        "u": light["u"], "v": light["v"], "x": light["x"], "y": light["y"],
+        "flag": pd.Series(light["flag"], dtype=object).astype(str),
+        "sigma_x": light["sigma_x"], "sigma_y": light["sigma_y"],
         "colour": [s.colour if s is not None and s.measured and s.colour else ""
                    for s in spots],
         "cb": [c.cb if c is not None else np.nan for c in chroma],
         "cr": [c.cr if c is not None else np.nan for c in chroma],
-        "flux": column("flux"), "height": height, "pixel_sigma": pixel_sigma,
-        "calibration_sigma": common})
+        "flux": light["flux"], "height": height, "pixel_sigma": light["pixel_sigma"],
+        "calibration_sigma": light["calibration_sigma"]})
 
 
 def synchronise(t: np.ndarray, xy: np.ndarray, target: np.ndarray) -> np.ndarray:

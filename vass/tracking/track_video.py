@@ -1,17 +1,14 @@
-"""``track(video, calibration)``: the LED's path in a video, one row per frame (``track.csv``).
+"""``track(video, calibration)``: the LED's path in a video, one row per frame (``track.csv``);
+with a marker file, every robot's pose (:mod:`vass.tracking.track_markers`).
 
-Per frame (the hot loop, kept small next to the decoder's work):
-
-1. the luma plane's dark level and threshold (:func:`vass.detection.frame_levels`, a histogram of
-   a 1/256 subsample);
-2. the spots in a window around the motion model's prediction, or in the whole frame when the
-   LED is not yet known, has been lost, or a survey of the other lights is due;
-3. the tracker's decision (:class:`vass.tracking.tracker.LedTracker`): which spot is the LED, and
-   the flag.
-
-Then, for all rows at once: rows whose exposure an occlusion cut short
-(:mod:`vass.tracking.exposure`), capture times (rolling shutter, mid-exposure), optional gap
-filling, metres on the marker's plane and their uncertainty.
+The recording is opened and checked (:func:`checked_recording`), its frames' timing resolved
+(:func:`recording_timing`), and its frames fed to the one frame loop
+(:func:`vass.tracking.frame_loop.run_frame_loop`) with the LED's step
+(:func:`vass.tracking.track_led.led_step`: the tracker's decision per frame, which spot is the
+LED and the flag).  Then, for all rows at once (:func:`vass.tracking.track_led.led_table`):
+rows whose exposure an occlusion cut short (:mod:`vass.tracking.exposure`), capture times
+(rolling shutter, mid-exposure), optional gap filling, metres on the marker's plane and their
+uncertainty.
 
 Bad input raises :class:`vass_base.errors.InputError`; a video that stops decoding part-way gives
 the rows decoded so far and a :class:`TrackWarning`; an interrupted run raises
@@ -33,19 +30,18 @@ import pandas as pd
 
 from calib.calibration import Calibration
 from calib.marker import LED_HEIGHT_M
-from vass.detection import DetectionConfig, Spot, find_spots, find_spots_around, frame_levels
+from vass.detection import DetectionConfig
 from vass.markers.marker_file import MarkerSet, read_marker_file
 from vass.markers.spacing_check import describe_mismatch
 from vass.tracking.darkroom import check_dark_room, not_dark_message
-from vass.tracking.exposure import flag_partial_exposures_by_setting
-from vass.tracking.flags import AMBIGUOUS, FLAGS, MISSING, OK
+from vass.tracking.flags import AMBIGUOUS, FLAGS, OK
+from vass.tracking.frame_loop import new_counts, run_frame_loop
 from vass.tracking.frame_timing import FrameTiming, resolve_timing
-from vass.tracking.interpolate import interpolate_gaps
 from vass.tracking.marker_tracker import MarkerTracker, MarkerTrackerConfig
-from vass.tracking.metric import plane_jacobian, scale_px_per_m, to_metres
-from vass.tracking.track_markers import MarkerRows, marker_tables, track_marker_frames
+from vass.tracking.metric import scale_px_per_m
+from vass.tracking.track_led import LedRows, led_step, led_table
+from vass.tracking.track_markers import MarkerRows, marker_step, marker_tables
 from vass.tracking.tracker import LedTracker, TrackerConfig
-from vass.tracking.uncertainty import calibration_sigma, position_sigma
 from vass.video import VideoSource
 from vass.video.chapters import ChapteredSource, open_recording
 from vass.video.recording import recording_telemetry
@@ -164,37 +160,8 @@ class TrackOptions:
         return cls(detection=detection, tracker=tracker, **mine)
 
 
-@dataclass
-class _Rows:
-    """Per-frame results, grown as the video is decoded (a few numbers per frame).
-
-    ``offset`` is the recording's index of the first row (a chunk of a recording starts
-    later than 0); a decision about an earlier frame (an acquisition's backfill reaching back
-    before the chunk) goes to ``before``.
-    """
-
-    frame_time: list[float] = field(default_factory=list)
-    spot: list[Spot | None] = field(default_factory=list)
-    flag: list[str] = field(default_factory=list)
-    threshold: list[float] = field(default_factory=list)
-    offset: int = 0
-    before: list[tuple[int, Spot | None, str]] = field(default_factory=list)
-
-    def add(self, time: float, threshold: float) -> None:
-        self.frame_time.append(time)
-        self.spot.append(None)
-        self.flag.append(MISSING)
-        self.threshold.append(threshold)
-
-    def set(self, index: int, spot: Spot | None, flag: str) -> None:
-        if index < self.offset:
-            self.before.append((index, spot, flag))
-            return
-        self.spot[index - self.offset] = spot
-        self.flag[index - self.offset] = flag
-
-
-def _as_calibration(calibration: Calibration | str | Path) -> Calibration:
+def as_calibration(calibration: Calibration | str | Path) -> Calibration:
+    """A :class:`calib.Calibration`, loaded when given as a path."""
     if isinstance(calibration, Calibration):
         return calibration
     return Calibration.load(calibration)
@@ -237,37 +204,34 @@ def track(video_path: str | Path, calibration: Calibration | str | Path, *,
         On Ctrl-C, with the rows tracked so far.
     """
     opts = TrackOptions.from_keywords(**options)
-    calib = _as_calibration(calibration)
-    with _checked_recording(video_path, calib, opts) as (source, timing):
+    calib = as_calibration(calibration)
+    with checked_recording(video_path, calib, opts) as (source, timing):
         info = source.info
         if opts.marker is not None:
             return _track_markers(source, calib, timing, opts, progress, recorder)[0]
         px_per_m = scale_px_per_m(calib, opts.marker_height)
         tracker = LedTracker(opts.tracker, px_per_m, (info.width, info.height))
-        rows = _Rows()
-        counts = {"lit_frames": 0, "full_frame_searches": 0}
-        interrupted: KeyboardInterrupt | None = None
-        try:
-            _track_frames(source, timing, opts, tracker, rows, counts, recorder, progress)
-        except KeyboardInterrupt as exc:  # Ctrl-C, or a stop signal raised as one
-            interrupted = exc
-        for index, spot, flag in tracker.finish():
-            rows.set(index, spot, flag)
-        table = _table(rows, calib, timing, opts)
-        summary = _summary(table, source, counts, opts, px_per_m, tracker.acquisition,
-                           interrupted is not None)
+        rows = LedRows()
+        counts = new_counts()
+        step = led_step(info, timing, opts, tracker, rows, counts, recorder)
+        interrupted = run_frame_loop(source, step, max_frames=opts.max_frames,
+                                     progress=progress)
+        step.association.finish()
+        table = led_table(rows, calib, timing, opts)
+        summary = track_summary(table, source, counts, opts, px_per_m, tracker.acquisition,
+                                interrupted is not None)
         summary["timing"] = timing.describe()
         table.attrs["summary"] = summary
     if interrupted is not None:
         raise TrackingInterrupted(table) from interrupted
-    _check_and_warn(table, source, counts, summary, opts)
+    check_led_track(table, source, counts, summary, opts)
     return table
 
 
-def _check_and_warn(table: pd.DataFrame, source: VideoSource | ChapteredSource,
+def check_led_track(table: pd.DataFrame, source: VideoSource | ChapteredSource,
                     counts: dict[str, int], summary: dict[str, Any], opts: TrackOptions) -> None:
     """Refuse a track without a frame or an LED; warn about what the user should know (the
-    warnings point at the caller of :func:`track`)."""
+    warnings point at the caller of :func:`track`, two frames up)."""
     info, stop = source.info, source.stop
     n_frames = len(table)
     if n_frames == 0:
@@ -341,13 +305,13 @@ def track_robots(video_path: str | Path, calibration: Calibration | str | Path,
         On Ctrl-C, with the rows tracked so far (``partial`` and ``lights``).
     """
     opts = TrackOptions.from_keywords(marker=marker, **options)
-    calib = _as_calibration(calibration)
-    with _checked_recording(video_path, calib, opts) as (source, timing):
+    calib = as_calibration(calibration)
+    with checked_recording(video_path, calib, opts) as (source, timing):
         return _track_markers(source, calib, timing, opts, progress, recorder)
 
 
 @contextlib.contextmanager
-def _checked_recording(video_path: str | Path, calib: Calibration, opts: TrackOptions
+def checked_recording(video_path: str | Path, calib: Calibration, opts: TrackOptions
                        ) -> Iterator[tuple[VideoSource | ChapteredSource, FrameTiming]]:
     """The recording opened and checked against the calibration and the options (a lit or
     foreign-size video refused before any work), with its frames' timing."""
@@ -361,8 +325,8 @@ def _checked_recording(video_path: str | Path, calib: Calibration, opts: TrackOp
         if (info.width, info.height) != calib.intrinsics.size:
             check_dark_room(video_path, opts.detection, stream=opts.stream)
         calib.intrinsics.check_image_size(info.width, info.height, f"the video {source.path!r}")
-        _check_against_video(opts, calib, info)
-        yield source, _timing(source, calib, video_path, opts)
+        check_against_video(opts, calib, info)
+        yield source, recording_timing(source, calib, video_path, opts)
 
 
 def _track_markers(source: VideoSource | ChapteredSource, calib: Calibration,
@@ -381,15 +345,12 @@ def _track_markers(source: VideoSource | ChapteredSource, calib: Calibration,
     tracker = MarkerTracker(markers, calib, opts.tracker, opts.marker_tracker, px_per_m,
                             (info.width, info.height))
     rows = MarkerRows()
-    counts = {"lit_frames": 0, "full_frame_searches": 0}
-    interrupted: KeyboardInterrupt | None = None
-    try:
-        track_marker_frames(source, timing, opts, tracker, rows, counts, progress, recorder)
-    except KeyboardInterrupt as exc:
-        interrupted = exc
+    counts = new_counts()
+    step = marker_step(info, timing, opts, tracker, rows, counts, recorder)
+    interrupted = run_frame_loop(source, step, max_frames=opts.max_frames, progress=progress)
     table, lights = marker_tables(rows, markers, calib, timing, opts.pixel_sigma_floor)
-    summary = _summary(table, source, counts, opts, px_per_m,
-                       "marker", interrupted is not None)
+    summary = track_summary(table, source, counts, opts, px_per_m, "marker",
+                            interrupted is not None)
     summary["frames"] = len(rows.frame_time)
     summary["robots"] = {
         robot.name: {"flags": {f: int(((table["robot"] == robot.name) & (table["flag"] == f))
@@ -438,8 +399,8 @@ def _period(info) -> float | None:
     return 1.0 / info.fps if info.fps else None
 
 
-def _timing(source: VideoSource | ChapteredSource, calib: Calibration, video_path: str | Path,
-            opts: TrackOptions) -> FrameTiming:
+def recording_timing(source: VideoSource | ChapteredSource, calib: Calibration,
+                     video_path: str | Path, opts: TrackOptions) -> FrameTiming:
     """The read-out and per-frame exposures of the recording (:mod:`frame_timing`)."""
     paths = getattr(source, "paths", [Path(source.path)])
     infos = getattr(source, "chapter_infos", [source.info])
@@ -459,130 +420,7 @@ def _timing(source: VideoSource | ChapteredSource, calib: Calibration, video_pat
                           frame_period=_period(source.info))
 
 
-def _track_frames(source: VideoSource | ChapteredSource, timing: FrameTiming,
-                  opts: TrackOptions,
-                  tracker: LedTracker, rows: _Rows, counts: dict[str, int], recorder: Any,
-                  progress: bool, start_v: float | None = None) -> float:
-    """The per-frame loop (see module docs).  ``start_v`` is the row of the last detection
-    before the first frame (a chunk continuing a tracker); returns the last detection's row."""
-    from vass_base.progress import progress_bar
-
-    info = source.info
-    total = info.frame_count
-    if opts.max_frames is not None:
-        total = min(total or opts.max_frames, opts.max_frames)
-    step = LedFrameStep(info, timing, opts, tracker, rows, counts, recorder, start_v=start_v)
-    bar = progress_bar(total, "tracking", "frame", enabled=progress, dynamic_ncols=True,
-                       leave=False)
-    try:
-        for frame in source.frames():
-            if opts.max_frames is not None and frame.index >= opts.max_frames:
-                break
-            step(frame)
-            bar.update(1)
-    finally:
-        bar.close()
-    return step.last_v
-
-
-class LedFrameStep:
-    """One frame of the single-LED loop (see module docs), callable frame by frame (by
-    :func:`_track_frames`, and by ``vass live`` as frames arrive).
-
-    Parameters
-    ----------
-    info
-        The video's :class:`~vass.video.VideoInfo` (size, luma range).
-    timing, opts, tracker, rows, counts, recorder
-        As :func:`_track_frames`: the frames' timing, the options, the LED tracker, the rows
-        and counters it fills, and an optional ``recorder.add(index, luma, spot)``.
-    start_v
-        Row of the last detection before the first frame (px); None: mid-frame.
-    """
-
-    def __init__(self, info: Any, timing: FrameTiming, opts: TrackOptions, tracker: LedTracker,
-                 rows: _Rows, counts: dict[str, int], recorder: Any = None, *,
-                 start_v: float | None = None) -> None:
-        self.info, self.timing, self.opts, self.tracker = info, timing, opts, tracker
-        self.rows, self.counts, self.recorder = rows, counts, recorder
-        self.scratch = np.empty((info.height, info.width), np.uint8)
-        self.last_v = info.height / 2.0 if start_v is None else start_v
-
-    def __call__(self, frame: Any) -> Any:
-        """Track one decoded frame (``index``, ``time``, ``luma``); returns the tracker's
-        result (``spot``, ``flag``, ``backfill``), already written to the rows."""
-        info, detection, tracker, rows = self.info, self.opts.detection, self.tracker, self.rows
-        luma = frame.luma
-        levels = frame_levels(luma, detection, info.luma_max, info.full_range)
-        rows.add(frame.time, levels.threshold)
-        # The motion model runs on capture times; the LED's row moves < 10 px per frame, so
-        # the last detection's row gives this frame's delay to ~0.1 ms.
-        time = frame.time + self.timing.capture_delay(frame.index, frame.time, self.last_v)
-        full = tracker.needs_full_frame(frame.index) or levels.lit
-        spots: list[Spot] = []
-        if not full:
-            spots, full = find_spots_around(luma, levels, detection, tracker.search_box(time))
-        if full:
-            self.counts["full_frame_searches"] += 1
-            spots, lit = find_spots(luma, levels, detection, self.scratch)
-            self.counts["lit_frames"] += int(lit)
-        result = tracker.step(frame.index, time, spots, full_frame=full)
-        rows.set(frame.index, result.spot, result.flag)
-        for index, spot, flag in result.backfill:
-            rows.set(index, spot, flag)
-        if result.spot is not None:
-            self.last_v = result.spot.v
-        if self.recorder is not None:
-            self.recorder.add(frame.index, luma, result.spot)
-        return result
-
-
-def _table(rows: _Rows, calib: Calibration, timing: FrameTiming,
-           opts: TrackOptions) -> pd.DataFrame:
-    """All rows as the ``track.csv`` table: times, metres and uncertainties, vectorised."""
-    n = len(rows.flag)
-    nan = np.full(n, np.nan)
-
-    def column(name: str) -> np.ndarray:
-        return np.array([getattr(s, name) if s is not None else np.nan for s in rows.spot],
-                        dtype=float) if n else nan.copy()
-
-    frame_time = np.asarray(rows.frame_time, dtype=float)
-    flags = np.asarray(rows.flag, dtype=object)
-    uv = np.stack([column("u"), column("v")], axis=1) if n else np.zeros((0, 2))
-    floor = opts.pixel_sigma_floor
-    sigma_uv = np.sqrt(np.stack([column("sigma_u"), column("sigma_v")], axis=1) ** 2
-                       + floor ** 2) if n else np.zeros((0, 2))
-    t, exposure = timing.capture_times(frame_time, uv[:, 1])
-    flags = flag_partial_exposures_by_setting(flags, column("flux"), exposure)
-    if opts.interpolate_gaps > 0:
-        # Each frame's mid-exposure offset goes into its "frame time", the row delay is left.
-        t, uv, sigma_uv, flags = interpolate_gaps(frame_time + 0.5 * exposure, t, uv, sigma_uv,
-                                                  flags, opts.interpolate_gaps,
-                                                  timing.row_delay)
-    xy = to_metres(calib, uv, opts.marker_height)
-    sigma_x = nan.copy()
-    sigma_y = nan.copy()
-    finite = np.all(np.isfinite(uv), axis=1)
-    if finite.any():
-        jac = plane_jacobian(calib, uv[finite], opts.marker_height)
-        sx, sy = position_sigma(jac, sigma_uv[finite, 0], sigma_uv[finite, 1],
-                                calibration_sigma(calib, opts.marker_height))
-        sigma_x[finite], sigma_y[finite] = sx, sy
-    table = pd.DataFrame({
-        "frame": np.arange(n, dtype=np.int64), "t": t, "u": uv[:, 0], "v": uv[:, 1],
-        "x": xy[:, 0], "y": xy[:, 1], "flag": pd.Series(flags, dtype=object).astype(str),
-        "sigma_x": sigma_x, "sigma_y": sigma_y, "frame_time": frame_time, "exposure": exposure,
-        "sigma_u": sigma_uv[:, 0], "sigma_v": sigma_uv[:, 1], "flux": column("flux"),
-        "peak": column("peak"), "area": column("area"), "saturated": column("saturated"),
-        "radius": column("radius"), "background": column("background"),
-        "threshold": np.asarray(rows.threshold, dtype=float)})
-    missing = table["flag"] == MISSING
-    table.loc[missing, ["sigma_u", "sigma_v"]] = np.nan
-    return table
-
-
-def _check_against_video(opts: TrackOptions, calib: Calibration, info: Any) -> None:
+def check_against_video(opts: TrackOptions, calib: Calibration, info: Any) -> None:
     """Options that only the camera and the video can refute: a marker above the camera (a
     height in cm typed for m), a threshold beyond the video's white."""
     camera_height = float(calib.camera.pose.height)
@@ -609,9 +447,11 @@ def _frames_lost(decoded: int, in_index: int | None, source: VideoSource | Chapt
     return lost
 
 
-def _summary(table: pd.DataFrame, source: VideoSource | ChapteredSource, counts: dict[str, int],
-             opts: TrackOptions, px_per_m: float, acquisition: str,
-             interrupted: bool) -> dict[str, Any]:
+def track_summary(table: pd.DataFrame, source: VideoSource | ChapteredSource,
+                  counts: dict[str, int], opts: TrackOptions, px_per_m: float, acquisition: str,
+                  interrupted: bool) -> dict[str, Any]:
+    """``track.json``'s description of a track: the video, the flags' counts, the loop's
+    counters and the settings (``acquisition``: how the LED was identified, or ``marker``)."""
     info = source.info
     flags = table["flag"].value_counts().to_dict() if len(table) else {}
     return {

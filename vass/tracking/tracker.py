@@ -436,14 +436,15 @@ class LedTracker:
         patience = 3 if into is not None else 10
         lights[:] = [light for light in lights if light.misses < patience]
 
-    def _static_lights(self) -> list[_Light]:
+    def static_lights(self) -> list[_Light]:
+        """The lights taken as static (still for ``static_time``): never the LED."""
         return [light for light in self.lights
                 if light.travel <= self.config.static_radius_px
                 and light.last_time - light.first_time >= self.config.static_time]
 
     def _is_static(self, spot: Spot) -> bool:
         return any(np.hypot(spot.u - light.origin[0], spot.v - light.origin[1])
-                   <= self.config.static_radius_px for light in self._static_lights())
+                   <= self.config.static_radius_px for light in self.static_lights())
 
     def _near_light(self, spot: Spot) -> bool:
         """True if another known light (not a companion) is close enough to mix its light into
