@@ -19,6 +19,8 @@ Cases (the footage is made once into ``DIR/footage`` and reused):
   ``track_chunk``, then ``stitch``), and in one pass (``led-chunked-one-pass``);
 - ``markers-two-robots``, ``markers-twins``: the marker tests' two robots with distinct
   markers on circles (one light hidden for a while), and identical markers passing each other;
+- ``markers-fitted-calibration``, ``led-fitted-calibration``: the two robots and the LED with a
+  calibration whose ``fit.rms_mm`` (1.7 mm) adds its error to every sigma;
 - ``led-2.7k`` (not with ``--quick``): ``vass simulate`` (HOST) rendered at 2.7K for
   ``--seconds`` with the reflection, the second light and an occlusion, tracked by ``vass
   track`` with the true camera and an action shot;
@@ -150,7 +152,10 @@ def _trail_digest(recorder) -> str | None:
 def track_cases(folder: Path, quick: bool, seconds: float) -> dict[str, dict]:
     """Every case's tables: ``{case: {"track": DataFrame, "lights": DataFrame | None,
     "extra": dict}}``."""
+    import dataclasses
+
     import vass
+    from calib.calibration import Calibration
     from vass.actionshot import TrailRecorder
     from vass.tracking.chunked import ChunkOptions, plan_recording, stitch, track_chunk
 
@@ -184,6 +189,17 @@ def track_cases(folder: Path, quick: bool, seconds: float) -> dict[str, dict]:
         track, lights = vass.track_robots(video, calib, marker)
         out[f"markers-{name}"] = {"track": track, "lights": lights,
                                   "extra": {"summary": track.attrs["summary"]}}
+    # A fitted calibration's error (fit.rms_mm) adds to every sigma: the LED's and the lights'.
+    video, calib, marker = _marker_clips(footage)["two-robots"]
+    fitted = dataclasses.replace(Calibration.load(calib), fit={"rms_mm": 1.7})
+    track, lights = vass.track_robots(video, fitted, marker)
+    out["markers-fitted-calibration"] = {"track": track, "lights": lights,
+                                         "extra": {"summary": track.attrs["summary"]}}
+    video, calib = _led_clip(footage)
+    fitted = dataclasses.replace(Calibration.load(calib), fit={"rms_mm": 1.7})
+    table = vass.track(video, fitted)
+    out["led-fitted-calibration"] = {"track": table, "lights": None,
+                                     "extra": {"summary": table.attrs["summary"]}}
 
     if not quick:
         from vass.cli.main import main
