@@ -119,7 +119,7 @@ def _marker_clips(folder: Path) -> dict[str, tuple[Path, Path, object]]:
     return out
 
 
-def _rendered(folder: Path, seconds: float) -> dict[str, Path]:
+def rendered_footage(folder: Path, seconds: float) -> dict[str, Path]:
     from vass.cli.main import main
 
     led = folder / "host" / "render" / "video.mp4"
@@ -204,7 +204,7 @@ def track_cases(folder: Path, quick: bool, seconds: float) -> dict[str, dict]:
     if not quick:
         from vass.cli.main import main
 
-        rendered = _rendered(footage, seconds)
+        rendered = rendered_footage(footage, seconds)
         led = rendered["led"]
         work = folder / "work"
         work.mkdir(exist_ok=True)

@@ -3,6 +3,11 @@
 :func:`track` (``vass.track``) runs the whole chain on a video and returns the ``track.csv``
 table; the modules hold its parts as functions on arrays:
 
+- :mod:`~vass.tracking.frame_loop` — the one frame loop and its per-frame step, for the LED and
+  for marker files (``vass track``, the chunked tracker, ``vass live``);
+- :mod:`~vass.tracking.track_led`, :mod:`~vass.tracking.track_markers` — the LED's and the
+  marker file's association behind the step, their rows and tables;
+- :mod:`~vass.tracking.light_table` — one light's rows to times, metres and sigmas;
 - :mod:`~vass.tracking.motion` — constant-velocity Kalman filter in the image;
 - :mod:`~vass.tracking.tracker` — which spot is the LED, frame by frame, and the flags;
 - :mod:`~vass.tracking.timing` — capture time of a detection with one exposure for all frames;
