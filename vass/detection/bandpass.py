@@ -20,6 +20,7 @@ disc's weights where the filtered image is positive and ``F`` their total; each 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import cv2
 import numpy as np
@@ -33,6 +34,15 @@ class BandpassCentre:
     v: float
     sigma_u: float
     sigma_v: float
+
+
+@lru_cache(maxsize=16)
+def _pixel_grid(size: int) -> tuple[np.ndarray, np.ndarray]:
+    """Column and row coordinates of a (size, size) window (read-only: shared by calls)."""
+    axis = np.arange(size, dtype=np.float64)
+    xx, yy = np.meshgrid(axis, axis)
+    xx.flags.writeable = yy.flags.writeable = False
+    return xx, yy
 
 
 def bandpass_filter(window: np.ndarray, radius: int, smoothing: float) -> np.ndarray:
@@ -78,8 +88,7 @@ def bandpass_centre(luma: np.ndarray, u: float, v: float, noise: float,
         return None
     raw = luma[iv - half:iv + half + 1, iu - half:iu + half + 1]
     filtered = np.maximum(bandpass_filter(raw, radius, smoothing), 0.0)
-    axis = np.arange(2 * half + 1, dtype=np.float64)
-    xx, yy = np.meshgrid(axis, axis)
+    xx, yy = _pixel_grid(2 * half + 1)
     start_u, start_v = cu, cv = u - (iu - half), v - (iv - half)
     size = 2 * half + 1
     for _ in range(max(1, iterations)):
