@@ -5,7 +5,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from vass.tracking.frame_loop import FrameStep, new_counts, run_frame_loop, unique_spots
+from vass.tracking.frame_loop import (
+    FrameStep,
+    combined_hooks,
+    new_counts,
+    run_frame_loop,
+    unique_spots,
+)
 from vass.tracking.frame_timing import resolve_timing
 from vass.tracking.metric import scale_px_per_m
 from vass.tracking.track_led import LedRows, led_step
@@ -34,11 +40,13 @@ def _led(source, calib, hook=None):
 
 
 def test_the_hook_sees_every_frame_with_the_leds_spot(default_clip):
-    hook = _Hook()
+    hook, other = _Hook(), _Hook()
+    assert combined_hooks(None, hook) is hook and combined_hooks(None) is None
     with VideoSource(default_clip.path) as source:
-        step, rows, _ = _led(source, default_clip.scene.calibration, hook)
+        step, rows, _ = _led(source, default_clip.scene.calibration, combined_hooks(hook, other))
         assert run_frame_loop(source, step, max_frames=60) is None
     assert [index for index, _, _ in hook.seen] == list(range(60))
+    assert other.seen == hook.seen
     assert len(rows.flag) == 60
     assert all(shape == (360, 640) for _, shape, _ in hook.seen)
     # the hook gets the frame's own decision (an acquisition's backfill comes later, to the

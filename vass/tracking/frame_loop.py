@@ -13,7 +13,8 @@ Per frame (:class:`FrameStep`, the hot loop, kept small next to the decoder's wo
    :class:`~vass.tracking.tracker.LedTracker` or a marker file's
    :class:`~vass.tracking.marker_tracker.MarkerTracker`), written into its rows;
 5. the per-frame hook, ``hook.add(index, luma, spot)`` (the action shot's trail, a chunk's
-   tracker copies, a static-light monitor; ``spot`` the LED's, None with a marker file).
+   tracker copies, a static-light monitor; ``spot`` the LED's, None with a marker file;
+   :func:`combined_hooks` makes several one).
 
 :func:`run_frame_loop` feeds a recording's decoded frames to a step, with a progress bar, up to
 ``max_frames``, and stops cleanly on Ctrl-C (or a stop signal raised as one).  ``vass track``
@@ -76,6 +77,26 @@ class FrameHook(Protocol):
 
     def add(self, index: int, luma: np.ndarray, spot: Spot | None) -> None:
         """Frame ``index``'s luma (a view, valid during the call) and the LED's spot."""
+
+
+class _Hooks:
+    """Several per-frame hooks called in turn."""
+
+    def __init__(self, hooks: list[FrameHook]) -> None:
+        self.hooks = hooks
+
+    def add(self, index: int, luma: np.ndarray, spot: Spot | None) -> None:
+        for hook in self.hooks:
+            hook.add(index, luma, spot)
+
+
+def combined_hooks(*hooks: FrameHook | None) -> FrameHook | None:
+    """One per-frame hook calling each of ``hooks`` (None ones left out) in turn; None when
+    there is none (e.g. an action shot's recorder and a static-light monitor on one loop)."""
+    given = [hook for hook in hooks if hook is not None]
+    if not given:
+        return None
+    return given[0] if len(given) == 1 else _Hooks(given)
 
 
 class FrameStep:
