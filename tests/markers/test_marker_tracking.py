@@ -25,10 +25,11 @@ from helpers.marker_clips import (
 
 import vass
 from vass.detection.chroma import HaloChroma, colour_of
+from vass.geometry import wrap_angle
 
 
 def _wrap(angle):
-    return (np.asarray(angle) + np.pi) % (2 * np.pi) - np.pi
+    return wrap_angle(angle)
 
 
 def _calibration():
