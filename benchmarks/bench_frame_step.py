@@ -31,6 +31,29 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 
+class _Timed:
+    """A step timed frame by frame (process time), frames searched whole kept apart."""
+
+    def __init__(self, step) -> None:
+        self.step, self.windowed, self.whole = step, [], []
+
+    def __call__(self, frame):
+        before = self.step.counts["full_frame_searches"]
+        begin = time.process_time()
+        result = self.step(frame)
+        spent = time.process_time() - begin
+        (self.whole if self.step.counts["full_frame_searches"] > before
+         else self.windowed).append(spent)
+        return result
+
+    def figures(self) -> tuple[float, float, int]:
+        """ms per frame over all frames, ms per frame searched in windows only, and the number
+        of frames searched whole."""
+        every = self.windowed + self.whole
+        return (1e3 * sum(every) / len(every),
+                1e3 * sum(self.windowed) / max(len(self.windowed), 1), len(self.whole))
+
+
 class _InMemory:
     """A frame source over frames decoded beforehand."""
 
@@ -65,7 +88,7 @@ def _decode_ms(video: Path) -> float:
     return 1e3 * (time.process_time() - begin) / max(n, 1)
 
 
-def _led_ms(video: Path, frames) -> float:
+def _led_ms(video: Path, frames) -> tuple[float, float, int]:
     from calib.calibration import Calibration
     from vass.tracking.frame_loop import run_frame_loop
     from vass.tracking.frame_timing import resolve_timing
@@ -80,12 +103,12 @@ def _led_ms(video: Path, frames) -> float:
     tracker = LedTracker(opts.tracker, scale_px_per_m(calib, opts.marker_height),
                          (info.width, info.height))
     step = led_step(info, resolve_timing(calib, video), opts, tracker, LedRows())
-    begin = time.process_time()
-    run_frame_loop(_InMemory(info, kept), step)
-    return 1e3 * (time.process_time() - begin) / len(kept)
+    timed = _Timed(step)
+    run_frame_loop(_InMemory(info, kept), timed)
+    return timed.figures()
 
 
-def _marker_ms(video: Path, marker: Path, frames) -> float:
+def _marker_ms(video: Path, marker: Path, frames) -> tuple[float, float, int]:
     from calib.calibration import Calibration
     from vass.markers import read_marker_file
     from vass.tracking.frame_loop import run_frame_loop
@@ -103,9 +126,9 @@ def _marker_ms(video: Path, marker: Path, frames) -> float:
     tracker = MarkerTracker(markers, calib, opts.tracker, opts.marker_tracker,
                             scale_px_per_m(calib, height), (info.width, info.height))
     step = marker_step(info, resolve_timing(calib, video), opts, tracker, MarkerRows())
-    begin = time.process_time()
-    run_frame_loop(_InMemory(info, kept), step)
-    return 1e3 * (time.process_time() - begin) / len(kept)
+    timed = _Timed(step)
+    run_frame_loop(_InMemory(info, kept), timed)
+    return timed.figures()
 
 
 def main() -> None:
@@ -127,23 +150,34 @@ def main() -> None:
         marker = scene.parents[1] / "scene" / "marker.json"
         led_frames, scene_frames = _decoded(led, False), _decoded(scene, True)
         decode, led_ms, marker_ms, scene_decode = [], [], [], []
+        led_windowed, marker_windowed = [], []
         for _ in range(args.repeats):
             decode.append(_decode_ms(led))
-            led_ms.append(_led_ms(led, led_frames))
+            ms, windowed, led_full = _led_ms(led, led_frames)
+            led_ms.append(ms)
+            led_windowed.append(windowed)
             scene_decode.append(_decode_ms(scene))
-            marker_ms.append(_marker_ms(scene, marker, scene_frames))
+            ms, windowed, marker_full = _marker_ms(scene, marker, scene_frames)
+            marker_ms.append(ms)
+            marker_windowed.append(windowed)
     d, s = statistics.median(decode), statistics.median(scene_decode)
     one, four = statistics.median(led_ms), statistics.median(marker_ms)
+    one_w, four_w = statistics.median(led_windowed), statistics.median(marker_windowed)
     print(f"bare decode {d:.2f} ms/frame (LED clip), {s:.2f} ms/frame (scene); step: LED "
-          f"{one:.2f} ms/frame, two robots {four:.2f} ms/frame (median of {args.repeats})")
+          f"{one:.2f} ms/frame, two robots {four:.2f} ms/frame (median of {args.repeats}); "
+          f"whole-frame searches: LED {led_full} of {len(led_frames[1])} frames, two robots "
+          f"{marker_full} of {len(scene_frames[1])}; the frames searched in windows only: LED "
+          f"{one_w:.2f} ms/frame, two robots {four_w:.2f} ms/frame")
     emit("frame_step_led_vs_decode", one / d, "x", baseline=d, ratio=one / d,
          what="the single LED's frame step, process time per frame (ms) over a bare decode's "
               "of the same 2.7K file (baseline, ms/frame)")
     emit("frame_step_markers_vs_decode", four / s, "x", baseline=s, ratio=four / s,
          what="the frame step of two robots (four lights), process time per frame over a bare "
               "decode's of the same 2.7K file (baseline, ms/frame)")
-    emit("frame_step_markers_vs_led", four / one, "x", baseline=one, ratio=four / one,
-         what="the two robots' frame step over the single LED's (baseline, ms/frame)")
+    emit("frame_step_markers_vs_led_windowed", four_w / one_w, "x", baseline=one_w,
+         ratio=four_w / one_w,
+         what="the two robots' frame step over the single LED's, frames searched in windows "
+              "only (tracking, no survey or acquisition; baseline: the LED's, ms/frame)")
 
 
 if __name__ == "__main__":
