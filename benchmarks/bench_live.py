@@ -23,6 +23,7 @@ Run::
     .venv/bin/python benchmarks/bench_live.py --quick         # 8 s
     .venv/bin/python benchmarks/bench_live.py --seconds 30 --bitrate 16
     .venv/bin/python benchmarks/bench_live.py VIDEO --calib camera.json
+    .venv/bin/python benchmarks/bench_live.py --quick --speed 0.25   # equality, loaded machine
 """
 
 from __future__ import annotations
@@ -79,7 +80,7 @@ def render(folder: Path, seconds: float, bitrate: float | None) -> tuple[Path, P
 
 
 def live_session(video: Path, calib: Path, session: Path, duration: float,
-                 decoder_threads: int) -> dict:
+                 decoder_threads: int, speed: float = 1.0) -> dict:
     """``vass live`` on the streamed video; returns its exit status, output and wall time."""
     from vass.live.camera_sim import StreamedFile, udp_port_bound
 
@@ -98,7 +99,7 @@ def live_session(video: Path, calib: Path, session: Path, duration: float,
         if process.poll() is not None:
             raise SystemExit(process.communicate())
         time.sleep(0.01)
-    camera = StreamedFile(video, udp).start()
+    camera = StreamedFile(video, udp, speed=speed).start()
     out, err = process.communicate(timeout=duration + 120)
     camera.stop()
     return {"status": process.returncode, "stdout": out, "stderr": err,
@@ -113,6 +114,9 @@ def _stats(values_ms: np.ndarray) -> str:
 
 
 def report(session: Path, calib: Path, run: dict) -> None:
+    if not (session / "track.json").exists():
+        raise SystemExit(f"vass live exit status {run['status']}, no session:\n"
+                         f"{run['stderr']}")
     info = json.loads((session / "track.json").read_text())
     live = info["live"]
     latency = pd.read_csv(session / "latency.csv")
@@ -135,7 +139,8 @@ def report(session: Path, calib: Path, run: dict) -> None:
           f"{run['sent']} packets sent")
     print(f"decoder threads: {live['decoder_threads']}")
     print(f"frames: in {live['frames_in']}, tracked {live['frames_tracked']}, skipped "
-          f"{live['frames_skipped']}, dropped {live['frames_dropped']}")
+          f"{live['frames_skipped']}, dropped {live['frames_dropped']}; UDP datagrams lost "
+          f"{live.get('udp_datagrams_lost')}")
     print(f"arrival -> publication, whole session:   {_stats(ms)}")
     print(f"arrival -> publication, after catch-up:  {_stats(steady)} "
           f"(caught up at frame {caught})")
@@ -156,7 +161,7 @@ def report(session: Path, calib: Path, run: dict) -> None:
     both = track["flag"].eq("ok") & offline["flag"].eq("ok")
     du = np.abs(track.loc[both, "u"] - offline.loc[both, "u"]).max()
     dv = np.abs(track.loc[both, "v"] - offline.loc[both, "v"]).max()
-    shift = (track["t"] - offline["t"]).to_numpy()
+    shift = (track.loc[both, "t"] - offline.loc[both, "t"]).to_numpy()
     same_flags = bool((track["flag"].to_numpy() == offline["flag"].to_numpy()).all())
     print(f"live vs offline vass track of video.ts ({offline_s:.0f} s): {rows} rows, "
           f"flags equal: {same_flags} (live rows skipped or dropped are missing), on the rows "
@@ -175,6 +180,9 @@ def main() -> None:
                         help="render at this H.264 bitrate (Mbit/s; default the renderer's 60)")
     parser.add_argument("--decoder-threads", type=int, default=1, metavar="N",
                         help="vass live's --decoder-threads (default 1)")
+    parser.add_argument("--speed", type=float, default=1.0,
+                        help="stream at this fraction of the frame rate (0.25: a loaded "
+                             "machine keeps up, for the equality with vass track)")
     parser.add_argument("--keep", metavar="DIR", help="work in DIR and keep it")
     parser.add_argument("--quick", action="store_true", help="render and stream 8 s")
     args = parser.parse_args()
@@ -188,7 +196,8 @@ def main() -> None:
     else:
         video, calib = render(folder, args.seconds, args.bitrate)
     session = folder / "session"
-    run = live_session(video, calib, session, args.seconds - 0.5, args.decoder_threads)
+    run = live_session(video, calib, session, (args.seconds - 0.5) / args.speed,
+                       args.decoder_threads, args.speed)
     report(session, calib, run)
     print(f"load average after: {os.getloadavg()[0]:.1f}")
 

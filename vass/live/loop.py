@@ -38,6 +38,7 @@ from vass.live.recorder import Recorder
 from vass.live.session import LatencyLog, create_folder, latency_summary, prepare_folder
 from vass.live.stamps import HostClock
 from vass.live.status import StatusLine
+from vass.live.udp_loss import rmem_max
 from vass.live.zenoh_out import ZenohPublisher
 from vass.markers.pose import rigid_pose
 from vass.tracking.flags import MISSING, OK
@@ -543,6 +544,7 @@ class _Session:
             "frames_in": self.status.frames_in, "frames_tracked": self.policy.tracked,
             "frames_skipped": self.policy.skipped, "frames_dropped": self.policy.dropped,
             "undecodable_packets": self.undecodable,
+            "udp_datagrams_lost": self.receiver.datagrams_lost(),
             "decoder_threads": self.receiver.decoder_threads,
             "latency_arrival_to_publication": lat,
             "caught_up_at_frame": self.steady_from,
@@ -583,6 +585,16 @@ def _write_track(table: pd.DataFrame, lights: pd.DataFrame | None, summary: dict
         warnings.warn(f"{summary['frames_lost']} frames were not tracked to stay live (the "
                       "recording has them: 'vass track' on it tracks every frame)",
                       TrackWarning, stacklevel=3)
+    lost = summary["live"]["udp_datagrams_lost"]
+    if lost:
+        cap = rmem_max()
+        warnings.warn(f"{lost} UDP datagrams of the stream were lost before vass read them (its "
+                      "socket's receive buffer overflowed"
+                      + (f", capped at {cap} bytes by net.core.rmem_max" if cap else "")
+                      + "): the frames they belonged to are damaged, in video.ts too, and "
+                      "'vass track' of it may not give the same rows there; raise the cap "
+                      "('sudo sysctl -w net.core.rmem_max=8388608')", TrackWarning,
+                      stacklevel=3)
 
 
 def _main_thread() -> bool:

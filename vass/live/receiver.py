@@ -23,6 +23,7 @@ from pathlib import Path
 
 import av
 
+from vass.live.udp_loss import udp_drops, udp_port
 from vass.video.source import VideoInfo, _describe_stream, _ffmpeg_reason, _luma_dtype
 from vass_base.errors import InputError
 
@@ -37,6 +38,12 @@ STALL_TIMEOUT_S = 2.0
 _PREROLL_MAX = 1000
 #: How much of a live stream FFmpeg reads to find its size and rate (us).
 PROBE_US = 100_000
+#: Receive buffer asked of a UDP source's socket (bytes; FFmpeg's default is 384 KiB).  The
+#: datagrams of a frame arrive in a burst, and a 2.7K H.264 key frame at 60 Mbit/s is up to
+#: 1.5 MB: what does not fit while the reader is off the core is lost, and the frame damaged
+#: (its recording too; the decoders of ``vass live`` and ``vass track`` conceal the damage
+#: differently).  The system caps it at ``net.core.rmem_max``.
+UDP_BUFFER_BYTES = 8 * 1024 * 1024
 #: Sources that are files on disk: without ``realtime`` they would arrive all at once.
 _NETWORK_PREFIXES = ("udp:", "rtp:", "rtsp:", "rtsps:", "srt:", "tcp:", "http:", "https:",
                      "rtmp:", "/dev/video")
@@ -183,6 +190,14 @@ class LiveReceiver:
             self.container = None
             raise
 
+    def datagrams_lost(self) -> int | None:
+        """UDP datagrams of the stream the kernel dropped since the source was opened (its
+        socket's receive buffer was full: those frames are damaged); None for other sources,
+        or where it cannot be read (:mod:`vass.live.udp_loss`).  Read it before
+        :meth:`close`."""
+        port = udp_port(self.source)
+        return udp_drops(port) if port is not None else None
+
     def begin(self) -> None:
         """The session is ready for packets: from now on every packet is queued (before, only
         those since the last key frame are kept, see :meth:`_receive`)."""
@@ -257,6 +272,7 @@ def _open(source: str, is_file: bool, open_timeout: float, stall_timeout: float
     options: dict[str, str] = {} if is_file else {"analyzeduration": str(PROBE_US)}
     if source.startswith("udp:"):
         options["overrun_nonfatal"] = "1"  # a burst that overflows FFmpeg's buffer is a loss
+        options["buffer_size"] = str(UDP_BUFFER_BYTES)
     fmt = "v4l2" if source.startswith("/dev/video") else None
     started = time.monotonic()
     try:

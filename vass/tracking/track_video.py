@@ -520,8 +520,12 @@ class LedFrameStep:
         time = frame.time + self.timing.capture_delay(frame.index, frame.time, self.last_v)
         full = tracker.needs_full_frame(frame.index) or levels.lit
         spots: list[Spot] = []
+        # no window either when the prediction's gate outgrew the frame (a long gap: frames a
+        # live session skipped)
+        box = None if full else tracker.search_box(time)
+        full = full or box is None
         if not full:
-            spots, full = find_spots_around(luma, levels, detection, tracker.search_box(time))
+            spots, full = find_spots_around(luma, levels, detection, box)
         if full:
             self.counts["full_frame_searches"] += 1
             spots, lit = find_spots(luma, levels, detection, self.scratch)
