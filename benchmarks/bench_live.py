@@ -11,6 +11,8 @@ runs it (a subprocess, publishing over Zenoh and Foxglove, recording the session
   while the command started; ``track.json``'s ``caught_up_at_frame``), against the targets
   median <= 15 ms, p99 <= 33 ms;
 - frames in, tracked, skipped and dropped (target: none dropped or skipped);
+- where it goes (``latency.csv``'s ``decoding`` and ``decoded``): queued, decoding, tracking,
+  publishing;
 - the live track against ``vass track`` on the session's ``video.ts``: largest pixel difference
   (target 1e-6 px), flags equal, and the spread of ``t_live - t_offline`` (one constant: the
   host clock's offset);
@@ -145,6 +147,14 @@ def report(session: Path, calib: Path, run: dict) -> None:
     print(f"arrival -> publication, after catch-up:  {_stats(steady)} "
           f"(caught up at frame {caught})")
     print("targets: median <= 15 ms, p99 <= 33 ms, no frame dropped")
+    if "decoding" in latency.columns:  # where it goes, after catch-up
+        after = latency[done & (latency["frame"] >= (caught if caught is not None
+                                                     else len(latency)))]
+        for name, start, end in (("queued", "arrival", "decoding"),
+                                 ("decoding", "decoding", "decoded"),
+                                 ("tracking", "decoded", "processed"),
+                                 ("publishing", "processed", "published")):
+            print(f"  {name:11s} {_stats(((after[end] - after[start]) * 1e3).to_numpy())}")
     if len(steady):
         emit("live_latency_median_ms", float(np.median(steady)), "ms", baseline=15.0,
              what="vass live, arrival to publication after catch-up, median, against the "

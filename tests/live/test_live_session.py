@@ -101,9 +101,12 @@ def test_live_session_publishes_records_and_equals_offline(live_clip, tmp_path):
     assert info["live"]["frames_skipped"] == 0 and info["live"]["frames_dropped"] == 0
     track = pd.read_csv(session / "track.csv")
     latency = pd.read_csv(session / "latency.csv")
-    assert list(latency.columns) == ["frame", "arrival", "processed", "published", "poses"]
+    assert list(latency.columns) == ["frame", "arrival", "decoding", "decoded", "processed",
+                                     "published", "poses"]
     assert len(latency) == len(track)
-    assert (latency["arrival"] <= latency["processed"]).all()
+    assert (latency["arrival"] <= latency["decoding"]).all()
+    assert (latency["decoding"] <= latency["decoded"]).all()
+    assert (latency["decoded"] <= latency["processed"]).all()
     assert (latency["processed"] <= latency["published"]).all()
 
     # live.mcap: one PoseStamped per published pose, each the track's row of its frame; from

@@ -22,8 +22,9 @@ SESSION/ (a new or empty folder) receives the stream as received (video.ts, or v
 codecs MPEG-TS does not carry: 'vass track' on it gives the same track), track.csv and
 track.json (the schema of 'vass track'; t on the host's clock; track.json's "live" section says
 how the session went), live.mcap (a ROS 2 MCAP bag of the poses) and latency.csv (per frame:
-arrival, processed, published; host clock, s).  When processing falls behind, frames are
-skipped to stay live (counted in track.json and vass/status; the recording keeps them).
+arrival, decoding, decoded, processed, published; host clock, s).  When processing falls
+behind, frames are skipped to stay live (counted in track.json and vass/status; the recording
+keeps them).
 
 Exit status: 0 the session ended as asked (--duration, or a --realtime file played to its end);
 2 with one line 'vass: error: ...' (the source does not answer within 5 s, its size is not the

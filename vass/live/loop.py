@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import gc
 import queue
 import signal
 import sys
@@ -261,6 +262,7 @@ class _Session:
         self.first_arrival: float | None = None
         self.steady_from: int | None = None  # first frame with nothing waiting behind it
         self._outputs: list[Any] = []
+        self._to_bag: list[tuple[str, int, bytes]] = []  # poses published, not yet in the bag
         self.publishers = publishers
         self.zenoh, self.foxglove = publishers.zenoh, publishers.foxglove
         self._made_folder = not folder.exists()
@@ -303,13 +305,19 @@ class _Session:
     # -- the loop ------------------------------------------------------------------------------
     def run(self) -> LiveResult:
         end, signum = "the stream ended", None
+        # What is loaded by now (numpy, pandas, zenoh, rosbags: ~100 000 objects) is out of the
+        # collector's sight: a full collection scanned it all, a pause of 30-180 ms in a frame.
+        gc.freeze()
         try:
-            self.receiver.begin()
-            end = self._loop()
-        except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM/SIGHUP raised as one
-            signum = int(getattr(exc, "signum", signal.SIGINT))
-            end = f"signal {signum}"
-        return self._finish(end, signum)
+            try:
+                self.receiver.begin()
+                end = self._loop()
+            except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM/SIGHUP raised as one
+                signum = int(getattr(exc, "signum", signal.SIGINT))
+                end = f"signal {signum}"
+            return self._finish(end, signum)
+        finally:
+            gc.unfreeze()
 
     def _loop(self) -> str:
         duration = self.opts.duration
@@ -346,16 +354,23 @@ class _Session:
             return
         if packet.pts is not None:
             self.arrivals[packet.pts] = arrival
+        decoding = time.time()
         try:
             frames = self.receiver.codec_context.decode(packet)
         except av.error.FFmpegError:  # e.g. packets before the first key frame
             self.undecodable += 1
             frames = []
-        self.recorder.write(packet)
-        for frame in frames:
-            self._frame(frame, arrival)
+        decoded = time.time()
+        try:
+            for frame in frames:
+                self._frame(frame, arrival, (decoding, decoded))
+        finally:  # recorded once its poses are out (a 2.7K key frame is 1.5 MB to write)
+            self.recorder.write(packet)
 
-    def _frame(self, frame: av.VideoFrame, fallback_arrival: float) -> None:
+    def _frame(self, frame: av.VideoFrame, fallback_arrival: float,
+               decode: tuple[float, float]) -> None:
+        """Track one decoded frame, or skip it; ``decode`` is when the decoder call that gave
+        it began and ended (host clock, s)."""
         arrival = self.arrivals.pop(frame.pts, fallback_arrival) if frame.pts is not None \
             else fallback_arrival
         time_s = (frame.pts * self.time_base if frame.pts is not None
@@ -378,7 +393,8 @@ class _Session:
             self.foxglove.image(processed, self.clock.host_time(time_s), luma,
                                 self.info.luma_max, spots)
         published = time.time()
-        self.latency.add(index, arrival, processed, published, poses)
+        self._write_bag()
+        self.latency.add(index, arrival, processed, published, poses, decode)
         self.status.frame(arrival, published - arrival)
 
     def _skipped_row(self, time_s: float, arrival: float) -> None:
@@ -442,7 +458,13 @@ class _Session:
             self.zenoh.pose(robot, cdr)
         if self.foxglove is not None:
             self.foxglove.pose(robot, stamp, x, y, z, yaw)
-        self.mcap.pose(robot, int(now * 1e9), cdr)
+        self._to_bag.append((robot, int(now * 1e9), cdr))
+
+    def _write_bag(self) -> None:
+        """The frame's poses into ``live.mcap``, once they are published."""
+        for robot, log_time_ns, cdr in self._to_bag:
+            self.mcap.pose(robot, log_time_ns, cdr)
+        self._to_bag.clear()
 
     def _show_status(self, now: float) -> None:
         elapsed = now - (self.first_arrival or now)
@@ -476,8 +498,9 @@ class _Session:
         self._drain()
         if signum is None:  # the frames the decoder still holds (B-frames, delay)
             try:
+                decoding = time.time()
                 for frame in self.receiver.codec_context.decode(None):
-                    self._frame(frame, time.time())
+                    self._frame(frame, time.time(), (decoding, time.time()))
             except av.error.FFmpegError:
                 pass
         with contextlib.closing(self.receiver):
@@ -487,6 +510,7 @@ class _Session:
                 raise InputError(f"no video frame arrived from {self.receiver.source!r} "
                                  f"({end}); check the stream")
             video = self.recorder.close()
+            self._write_bag()
             mcap = self.mcap.close()
             table, lights = self._tables()
             partial = end not in _ASKED_ENDS

@@ -1,12 +1,14 @@
 """The session folder: what ``vass live`` leaves behind.
 
 ``video.ts`` (or ``.mp4``: the stream as received, :mod:`.recorder`), ``live.mcap`` (the poses,
-:mod:`.mcap_out`), ``latency.csv`` (per frame: ``frame, arrival, processed, published``, host
-clock, s, empty for a frame skipped; and ``poses``, how many poses the frame published: a
-robot's ``ok`` rows when it was tracked), ``track.csv`` and ``track.json`` (the schema of
-``vass track``; ``track.json`` gains a ``live`` section).  Every file is written under a hidden
-name and renamed when complete; ``track.json`` comes last.  A session that did not end as asked
-(the stream stopped, or a signal) has ``"status": "partial"`` in ``track.json``.
+:mod:`.mcap_out`), ``latency.csv`` (per frame: ``frame, arrival, decoding, decoded, processed,
+published``, host clock, s: the packet's arrival, its decode's start and end, the tracking's
+end, the publication's end, empty for a frame skipped; and ``poses``, how many poses the frame
+published: a robot's ``ok`` rows when it was tracked), ``track.csv`` and ``track.json`` (the
+schema of ``vass track``; ``track.json`` gains a ``live`` section).  Every file is written
+under a hidden name and renamed when complete; ``track.json`` comes last.  A session that did
+not end as asked (the stream stopped, or a signal) has ``"status": "partial"`` in
+``track.json``.
 """
 
 from __future__ import annotations
@@ -18,7 +20,8 @@ import numpy as np
 from vass_base.atomic import atomic_path, ensure_writable_dir
 from vass_base.errors import InputError
 
-LATENCY_COLUMNS = ("frame", "arrival", "processed", "published", "poses")
+LATENCY_COLUMNS = ("frame", "arrival", "decoding", "decoded", "processed", "published",
+                   "poses")
 
 
 def prepare_folder(folder: str | Path, source: str) -> Path:
@@ -50,12 +53,17 @@ class LatencyLog:
     """Per-frame times of the session (host clock, s)."""
 
     def __init__(self) -> None:
-        self.rows: list[tuple[int, float, float, float, int]] = []
+        self.rows: list[tuple[int, float, float, float, float, float, int]] = []
 
     def add(self, frame: int, arrival: float, processed: float | None = None,
-            published: float | None = None, poses: int = 0) -> None:
+            published: float | None = None, poses: int = 0,
+            decode: tuple[float, float] | None = None) -> None:
+        """One frame: tracked (``processed``, ``published`` and ``decode``, its decoder call's
+        start and end) or skipped (only ``arrival``)."""
         nan = float("nan")
-        self.rows.append((frame, arrival, nan if processed is None else processed,
+        decoding, decoded = decode if decode is not None else (nan, nan)
+        self.rows.append((frame, arrival, decoding, decoded,
+                          nan if processed is None else processed,
                           nan if published is None else published, poses))
 
     def table(self):
@@ -77,7 +85,7 @@ class LatencyLog:
         rows = [r for r in self.rows if r[0] >= from_frame]
         if not rows:
             return np.zeros(0)
-        times = np.array([(r[1], r[3]) for r in rows], dtype=float)
+        times = np.array([(r[1], r[5]) for r in rows], dtype=float)
         done = np.isfinite(times[:, 1])
         return times[done, 1] - times[done, 0]
 
