@@ -306,7 +306,7 @@ class _Session:
     def run(self) -> LiveResult:
         end, signum = "the stream ended", None
         # What is loaded by now (numpy, pandas, zenoh, rosbags: ~100 000 objects) is out of the
-        # collector's sight: a full collection scanned it all, a pause of 30-180 ms in a frame.
+        # collector's sight: a full collection scanned it all (186 ms on a loaded machine).
         gc.freeze()
         try:
             try:
