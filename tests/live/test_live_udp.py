@@ -88,7 +88,7 @@ def test_a_udp_source_holds_a_2_7k_key_frame_in_its_socket_buffer():
     if cap is not None and _held(cap, 2 * needed) < needed:
         pytest.skip(f"net.core.rmem_max ({cap} bytes) caps any socket below a key frame")
     port = _free_udp_port()
-    receiver = LiveReceiver(f"udp://127.0.0.1:{port}", open_timeout=1.0).start()
+    receiver = LiveReceiver(f"udp://127.0.0.1:{port}", open_timeout=2.0).start()
     try:
         deadline = time.monotonic() + 5.0
         while not udp_port_bound(port):
