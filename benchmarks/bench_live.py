@@ -11,6 +11,8 @@ runs it (a subprocess, publishing over Zenoh and Foxglove, recording the session
   while the command started; ``track.json``'s ``caught_up_at_frame``), against the targets
   median <= 15 ms, p99 <= 33 ms;
 - frames in, tracked, skipped and dropped (target: none dropped or skipped);
+- where it goes (``latency.csv``'s ``decoding`` and ``decoded``): queued, decoding, tracking,
+  publishing;
 - the live track against ``vass track`` on the session's ``video.ts``: largest pixel difference
   (target 1e-6 px), flags equal, and the spread of ``t_live - t_offline`` (one constant: the
   host clock's offset);
@@ -23,6 +25,7 @@ Run::
     .venv/bin/python benchmarks/bench_live.py --quick         # 8 s
     .venv/bin/python benchmarks/bench_live.py --seconds 30 --bitrate 16
     .venv/bin/python benchmarks/bench_live.py VIDEO --calib camera.json
+    .venv/bin/python benchmarks/bench_live.py --quick --speed 0.25   # equality, loaded machine
 """
 
 from __future__ import annotations
@@ -79,7 +82,7 @@ def render(folder: Path, seconds: float, bitrate: float | None) -> tuple[Path, P
 
 
 def live_session(video: Path, calib: Path, session: Path, duration: float,
-                 decoder_threads: int) -> dict:
+                 decoder_threads: int, speed: float = 1.0) -> dict:
     """``vass live`` on the streamed video; returns its exit status, output and wall time."""
     from vass.live.camera_sim import StreamedFile, udp_port_bound
 
@@ -98,7 +101,7 @@ def live_session(video: Path, calib: Path, session: Path, duration: float,
         if process.poll() is not None:
             raise SystemExit(process.communicate())
         time.sleep(0.01)
-    camera = StreamedFile(video, udp).start()
+    camera = StreamedFile(video, udp, speed=speed).start()
     out, err = process.communicate(timeout=duration + 120)
     camera.stop()
     return {"status": process.returncode, "stdout": out, "stderr": err,
@@ -113,6 +116,9 @@ def _stats(values_ms: np.ndarray) -> str:
 
 
 def report(session: Path, calib: Path, run: dict) -> None:
+    if not (session / "track.json").exists():
+        raise SystemExit(f"vass live exit status {run['status']}, no session:\n"
+                         f"{run['stderr']}")
     info = json.loads((session / "track.json").read_text())
     live = info["live"]
     latency = pd.read_csv(session / "latency.csv")
@@ -135,11 +141,20 @@ def report(session: Path, calib: Path, run: dict) -> None:
           f"{run['sent']} packets sent")
     print(f"decoder threads: {live['decoder_threads']}")
     print(f"frames: in {live['frames_in']}, tracked {live['frames_tracked']}, skipped "
-          f"{live['frames_skipped']}, dropped {live['frames_dropped']}")
+          f"{live['frames_skipped']}, dropped {live['frames_dropped']}; UDP datagrams lost "
+          f"{live.get('udp_datagrams_lost')}")
     print(f"arrival -> publication, whole session:   {_stats(ms)}")
     print(f"arrival -> publication, after catch-up:  {_stats(steady)} "
           f"(caught up at frame {caught})")
     print("targets: median <= 15 ms, p99 <= 33 ms, no frame dropped")
+    if "decoding" in latency.columns:  # where it goes, after catch-up
+        after = latency[done & (latency["frame"] >= (caught if caught is not None
+                                                     else len(latency)))]
+        for name, start, end in (("queued", "arrival", "decoding"),
+                                 ("decoding", "decoding", "decoded"),
+                                 ("tracking", "decoded", "processed"),
+                                 ("publishing", "processed", "published")):
+            print(f"  {name:11s} {_stats(((after[end] - after[start]) * 1e3).to_numpy())}")
     if len(steady):
         emit("live_latency_median_ms", float(np.median(steady)), "ms", baseline=15.0,
              what="vass live, arrival to publication after catch-up, median, against the "
@@ -156,7 +171,7 @@ def report(session: Path, calib: Path, run: dict) -> None:
     both = track["flag"].eq("ok") & offline["flag"].eq("ok")
     du = np.abs(track.loc[both, "u"] - offline.loc[both, "u"]).max()
     dv = np.abs(track.loc[both, "v"] - offline.loc[both, "v"]).max()
-    shift = (track["t"] - offline["t"]).to_numpy()
+    shift = (track.loc[both, "t"] - offline.loc[both, "t"]).to_numpy()
     same_flags = bool((track["flag"].to_numpy() == offline["flag"].to_numpy()).all())
     print(f"live vs offline vass track of video.ts ({offline_s:.0f} s): {rows} rows, "
           f"flags equal: {same_flags} (live rows skipped or dropped are missing), on the rows "
@@ -175,6 +190,9 @@ def main() -> None:
                         help="render at this H.264 bitrate (Mbit/s; default the renderer's 60)")
     parser.add_argument("--decoder-threads", type=int, default=1, metavar="N",
                         help="vass live's --decoder-threads (default 1)")
+    parser.add_argument("--speed", type=float, default=1.0,
+                        help="stream at this fraction of the frame rate (0.25: a loaded "
+                             "machine keeps up, for the equality with vass track)")
     parser.add_argument("--keep", metavar="DIR", help="work in DIR and keep it")
     parser.add_argument("--quick", action="store_true", help="render and stream 8 s")
     args = parser.parse_args()
@@ -188,7 +206,8 @@ def main() -> None:
     else:
         video, calib = render(folder, args.seconds, args.bitrate)
     session = folder / "session"
-    run = live_session(video, calib, session, args.seconds - 0.5, args.decoder_threads)
+    run = live_session(video, calib, session, (args.seconds - 0.5) / args.speed,
+                       args.decoder_threads, args.speed)
     report(session, calib, run)
     print(f"load average after: {os.getloadavg()[0]:.1f}")
 

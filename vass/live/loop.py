@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import gc
 import queue
 import signal
 import sys
@@ -39,6 +40,7 @@ from vass.live.recorder import Recorder
 from vass.live.session import LatencyLog, create_folder, latency_summary, prepare_folder
 from vass.live.stamps import HostClock
 from vass.live.status import StatusLine
+from vass.live.udp_loss import rmem_max
 from vass.live.zenoh_out import ZenohPublisher
 from vass.markers.pose import rigid_pose
 from vass.tracking.flags import MISSING, OK
@@ -260,6 +262,7 @@ class _Session:
         self.first_arrival: float | None = None
         self.steady_from: int | None = None  # first frame with nothing waiting behind it
         self._outputs: list[Any] = []
+        self._to_bag: list[tuple[str, int, bytes]] = []  # poses published, not yet in the bag
         self.publishers = publishers
         self.zenoh, self.foxglove = publishers.zenoh, publishers.foxglove
         self._made_folder = not folder.exists()
@@ -301,13 +304,19 @@ class _Session:
     # -- the loop ------------------------------------------------------------------------------
     def run(self) -> LiveResult:
         end, signum = "the stream ended", None
+        # What is loaded by now (numpy, pandas, zenoh, rosbags: ~100 000 objects) is out of the
+        # collector's sight: a full collection scanned it all (186 ms on a loaded machine).
+        gc.freeze()
         try:
-            self.receiver.begin()
-            end = self._loop()
-        except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM/SIGHUP raised as one
-            signum = int(getattr(exc, "signum", signal.SIGINT))
-            end = f"signal {signum}"
-        return self._finish(end, signum)
+            try:
+                self.receiver.begin()
+                end = self._loop()
+            except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM/SIGHUP raised as one
+                signum = int(getattr(exc, "signum", signal.SIGINT))
+                end = f"signal {signum}"
+            return self._finish(end, signum)
+        finally:
+            gc.unfreeze()
 
     def _loop(self) -> str:
         duration = self.opts.duration
@@ -344,16 +353,23 @@ class _Session:
             return
         if packet.pts is not None:
             self.arrivals[packet.pts] = arrival
+        decoding = time.time()
         try:
             frames = self.receiver.codec_context.decode(packet)
         except av.error.FFmpegError:  # e.g. packets before the first key frame
             self.undecodable += 1
             frames = []
-        self.recorder.write(packet)
-        for frame in frames:
-            self._frame(frame, arrival)
+        decoded = time.time()
+        try:
+            for frame in frames:
+                self._frame(frame, arrival, (decoding, decoded))
+        finally:  # recorded once its poses are out (a 2.7K key frame is 1.5 MB to write)
+            self.recorder.write(packet)
 
-    def _frame(self, frame: av.VideoFrame, fallback_arrival: float) -> None:
+    def _frame(self, frame: av.VideoFrame, fallback_arrival: float,
+               decode: tuple[float, float]) -> None:
+        """Track one decoded frame, or skip it; ``decode`` is when the decoder call that gave
+        it began and ended (host clock, s)."""
         arrival = self.arrivals.pop(frame.pts, fallback_arrival) if frame.pts is not None \
             else fallback_arrival
         time_s = (frame.pts * self.time_base if frame.pts is not None
@@ -376,7 +392,8 @@ class _Session:
             self.foxglove.image(processed, self.clock.host_time(time_s), luma,
                                 self.info.luma_max, spots)
         published = time.time()
-        self.latency.add(index, arrival, processed, published, poses)
+        self._write_bag()
+        self.latency.add(index, arrival, processed, published, poses, decode)
         self.status.frame(arrival, published - arrival)
 
     def _skipped_row(self, time_s: float, arrival: float) -> None:
@@ -440,7 +457,13 @@ class _Session:
             self.zenoh.pose(robot, cdr)
         if self.foxglove is not None:
             self.foxglove.pose(robot, stamp, x, y, z, yaw)
-        self.mcap.pose(robot, int(now * 1e9), cdr)
+        self._to_bag.append((robot, int(now * 1e9), cdr))
+
+    def _write_bag(self) -> None:
+        """The frame's poses into ``live.mcap``, once they are published."""
+        for robot, log_time_ns, cdr in self._to_bag:
+            self.mcap.pose(robot, log_time_ns, cdr)
+        self._to_bag.clear()
 
     def _show_status(self, now: float) -> None:
         elapsed = now - (self.first_arrival or now)
@@ -474,8 +497,9 @@ class _Session:
         self._drain()
         if signum is None:  # the frames the decoder still holds (B-frames, delay)
             try:
+                decoding = time.time()
                 for frame in self.receiver.codec_context.decode(None):
-                    self._frame(frame, time.time())
+                    self._frame(frame, time.time(), (decoding, time.time()))
             except av.error.FFmpegError:
                 pass
         with contextlib.closing(self.receiver):
@@ -485,6 +509,7 @@ class _Session:
                 raise InputError(f"no video frame arrived from {self.receiver.source!r} "
                                  f"({end}); check the stream")
             video = self.recorder.close()
+            self._write_bag()
             mcap = self.mcap.close()
             table, lights = self._tables()
             partial = end not in _ASKED_ENDS
@@ -541,6 +566,7 @@ class _Session:
             "frames_in": self.status.frames_in, "frames_tracked": self.policy.tracked,
             "frames_skipped": self.policy.skipped, "frames_dropped": self.policy.dropped,
             "undecodable_packets": self.undecodable,
+            "udp_datagrams_lost": self.receiver.datagrams_lost(),
             "decoder_threads": self.receiver.decoder_threads,
             "latency_arrival_to_publication": lat,
             "caught_up_at_frame": self.steady_from,
@@ -581,6 +607,16 @@ def _write_track(table: pd.DataFrame, lights: pd.DataFrame | None, summary: dict
         warnings.warn(f"{summary['frames_lost']} frames were not tracked to stay live (the "
                       "recording has them: 'vass track' on it tracks every frame)",
                       TrackWarning, stacklevel=3)
+    lost = summary["live"]["udp_datagrams_lost"]
+    if lost:
+        cap = rmem_max()
+        warnings.warn(f"{lost} UDP datagrams of the stream were lost before vass read them (its "
+                      "socket's receive buffer overflowed"
+                      + (f", capped at {cap} bytes by net.core.rmem_max" if cap else "")
+                      + "): the frames they belonged to are damaged, in video.ts too, and "
+                      "'vass track' of it may not give the same rows there; raise the cap "
+                      "('sudo sysctl -w net.core.rmem_max=8388608')", TrackWarning,
+                      stacklevel=3)
 
 
 def _main_thread() -> bool:
