@@ -4,10 +4,11 @@ Frame source, LED detection, tracking, action shots, log readers, alignment, met
 reports, campaigns and the command line.  The contract's entry points (docs/design.md):
 
 - :func:`vass.calibrate` -- the lit floor grid (image or video) to a :class:`calib.Calibration`;
-- :func:`vass.track` -- a video and a calibration to the ``track.csv`` DataFrame;
-- :func:`vass.track_robots` -- with a marker file: every robot's pose and every light's
-  detections (``track.csv`` and ``lights.csv``);
-- :func:`vass.align` -- a track and a robot log to an alignment result;
+- :func:`vass.track` -- a video and a calibration (and a marker file) to a
+  :class:`~vass.tracking.result.TrackResult`: the ``track.csv`` table, a marker track's
+  ``lights.csv`` table, what ``track.json`` records;
+- :func:`vass.align` -- a track and a robot log to an
+  :class:`~vass.alignment.align_log.AlignmentResult`;
 - :func:`vass.batch` -- a campaign of runs on Dask to its summary (:mod:`vass.campaign`);
 - :func:`vass.simulate` -- the simulator's :func:`sim.simulate`, for synthetic runs.
 
@@ -20,7 +21,7 @@ from __future__ import annotations
 from importlib import import_module
 from typing import Any
 
-__all__ = ["align", "batch", "calibrate", "simulate", "track", "track_robots"]
+__all__ = ["AlignmentResult", "TrackResult", "align", "batch", "calibrate", "simulate", "track"]
 
 #: Where each entry point lives: module and attribute.
 _ENTRY_POINTS = {
@@ -29,7 +30,8 @@ _ENTRY_POINTS = {
     "calibrate": ("vass.grid_calibration.calibrate_grid", "calibrate"),
     "simulate": ("sim.api", "simulate"),
     "track": ("vass.tracking.track_video", "track"),
-    "track_robots": ("vass.tracking.track_video", "track_robots"),
+    "AlignmentResult": ("vass.alignment.align_log", "AlignmentResult"),
+    "TrackResult": ("vass.tracking.result", "TrackResult"),
 }
 
 

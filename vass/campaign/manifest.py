@@ -53,8 +53,8 @@ class RunSpec:
     marker_height
         Height of the LED above the floor (m).
     marker
-        A marker file with the run's robot and its lights (absolute path), tracked with
-        :func:`vass.track_robots` (pose and heading); None: the single LED at ``marker_height``.
+        A marker file with the run's robot and its lights (absolute path), tracked by
+        :func:`vass.track` (pose and heading); None: the single LED at ``marker_height``.
     topic
         Bag topic of the log (None: the bag's only pose topic).
     time_offset

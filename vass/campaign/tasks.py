@@ -268,7 +268,7 @@ def _track_and_align(spec: RunSpec, calibration: str, folder: Path, options: Run
     from vass.alignment.align_log import align_files
     from vass.campaign.summary import headline
     from vass.formats.track_csv import lights_path, write_lights_csv, write_track_csv
-    from vass.tracking.track_video import track, track_robots
+    from vass.tracking.track_video import track
 
     counter = FrameCounter(spec.name)
     track_options = {**options.track, "marker_height": spec.marker_height}
@@ -277,9 +277,9 @@ def _track_and_align(spec: RunSpec, calibration: str, folder: Path, options: Run
         if spec.marker is not None:  # the robot's pose from its marker, in one pass
             marker_options = {k: v for k, v in options.track.items()
                               if k not in ("marker_height", "interpolate_gaps")}
-            table, lights = track_robots(spec.video, calibration, spec.marker,
-                                         recorder=counter, threads=options.decoder_threads,
-                                         **marker_options)
+            tracked = track(spec.video, calibration, marker=spec.marker, recorder=counter,
+                            threads=options.decoder_threads, **marker_options)
+            table, lights = tracked.table, tracked.lights
         elif _split(spec, options):
             table = _track_in_chunks(spec, calibration, options, track_options)
             record["chunks"] = len(table.attrs["summary"]["chunks"])
@@ -287,7 +287,7 @@ def _track_and_align(spec: RunSpec, calibration: str, folder: Path, options: Run
                                             for s in table.attrs["summary"]["seams"])
         else:
             table = track(spec.video, calibration, recorder=counter,
-                          threads=options.decoder_threads, **track_options)
+                          threads=options.decoder_threads, **track_options).table
     counter.flush()
     record["frames"] = int(len(table))
     flags = table["flag"].value_counts()

@@ -301,12 +301,13 @@ def _reliability_notes(args: argparse.Namespace, calibration) -> list[str]:
     return notes
 
 
-def _mark_unreliable(table, notes: list[str]) -> None:
-    """TRACK.json (the table's summary) says ``reliable: false`` with ``notes``."""
+def _mark_unreliable(result, notes: list[str]):
+    """The track whose TRACK.json says ``reliable: false`` with ``notes`` (when any)."""
     from vass.video.stabilisation import mark_unreliable
 
     if notes:
-        table.attrs["summary"] = mark_unreliable(dict(table.attrs.get("summary", {})), notes)
+        result.info = mark_unreliable(dict(result.info), notes)
+    return result
 
 
 def _remove_stale_lights(args: argparse.Namespace) -> None:
@@ -327,8 +328,8 @@ def _remove_stale_lights(args: argparse.Namespace) -> None:
 def run(args: argparse.Namespace) -> int:
 
     from calib.calibration import Calibration
-    from vass.formats.track_csv import write_track_csv, write_track_sidecar
-    from vass.tracking.track_video import TrackingInterrupted, track, track_robots
+    from vass.tracking.result import TrackResult
+    from vass.tracking.track_video import TrackingInterrupted, track
     from vass_base.atomic import partial_path
 
     if args.tags is not None:
@@ -364,32 +365,24 @@ def run(args: argparse.Namespace) -> int:
                    max_speed=args.max_speed, stream=args.stream, max_frames=args.max_frames,
                    single_file=args.single_file, exposure_file=args.exposure_file,
                    camera_profile=args.camera)
-    lights = None
+    if markers is not None:
+        options["marker"] = markers
+    else:
+        options.update(marker_height=args.marker_height, interpolate_gaps=args.interpolate_gaps)
     try:
-        if markers is not None:
-            table, lights = track_robots(args.video, calibration, markers,
-                                         progress=not args.quiet, recorder=recorder, **options)
-        elif args.workers > 1 and (plan := _worker_plan(args))[0] > 1:
-            table = _track_on_workers(args, calibration, dict(
-                options, marker_height=args.marker_height,
-                interpolate_gaps=args.interpolate_gaps), *plan)
+        if markers is None and args.workers > 1 and (plan := _worker_plan(args))[0] > 1:
+            result = TrackResult(_track_on_workers(args, calibration, options, *plan))
         else:
-            table = track(args.video, calibration, progress=not args.quiet, recorder=recorder,
-                          marker_height=args.marker_height,
-                          interpolate_gaps=args.interpolate_gaps, **options)
+            result = track(args.video, calibration, progress=not args.quiet, recorder=recorder,
+                           **options)
     except TrackingInterrupted as exc:
-        _mark_unreliable(exc.partial, unreliable)
+        _mark_unreliable(exc.result, unreliable)  # the partial rows' summary, in place
         return _keep_partial(args, exc)
-    _mark_unreliable(table, unreliable)
-    summary = table.attrs.get("summary", {})
-    if lights is None:
+    result = _mark_unreliable(result, unreliable)
+    table, summary = result.table, result.info
+    if result.lights is None:
         _remove_stale_lights(args)
-    write_track_csv(table, args.output)
-    if lights is not None:
-        from vass.formats.track_csv import lights_path, write_lights_csv
-
-        write_lights_csv(lights, lights_path(args.output))
-    write_track_sidecar(summary, args.output)
+    result.write(args.output)
     partial = partial_path(args.output)
     if partial.exists():  # an earlier interrupted run's rows: this run's are complete
         partial.unlink()
@@ -506,20 +499,10 @@ def _keep_partial(args: argparse.Namespace, exc) -> int:
     whole track, say) is left as it was."""
     import signal
 
-    from vass.formats.track_csv import write_track_csv, write_track_sidecar
-    from vass_base.atomic import partial_path
-
     table = exc.partial
-    target = partial_path(args.output)
-    cause = exc.__cause__
-    signum = getattr(cause, "signum", int(signal.SIGINT))
+    signum = getattr(exc.__cause__, "signum", int(signal.SIGINT))
     if len(table):
-        write_track_csv(table, target)
-        if exc.lights is not None:
-            from vass.formats.track_csv import lights_path, write_lights_csv
-
-            write_lights_csv(exc.lights, partial_path(lights_path(args.output)))
-        write_track_sidecar(table.attrs.get("summary", {}), target, partial=True)
+        target = exc.result.write(args.output, partial=True)
         print(f"vass: interrupted: the {len(table)} frames tracked so far are in "
               f"{str(target)!r} (marked partial; {args.output!r} was not written)",
               file=sys.stderr)

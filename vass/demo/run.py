@@ -226,7 +226,7 @@ def _track(result: ControllerOutcome, calibration: Calibration, config: DemoConf
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", TrackWarning)
             table = track(video, calibration, progress=progress, recorder=recorder,
-                          marker_height=config.led_height)
+                          marker_height=config.led_height).table
         write_track_csv(table, result.folder / "track.csv")
         result.numbers["track_warnings"] = [str(w.message) for w in caught
                                             if issubclass(w.category, TrackWarning)]

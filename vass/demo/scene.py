@@ -9,7 +9,7 @@ In ``DIR/``:
 3. ``calib/calib.json`` — the camera calibrated from the footage's lit grid (``grid.png``),
    with the camera height a tape measure would give (the true one + 4 mm);
 4. ``track.csv`` and ``lights.csv`` — every robot's pose from its marker
-   (:func:`vass.track_robots`), ``strobe.png`` — each robot's heading every second;
+   (:func:`vass.track` with its marker file), ``strobe.png`` — each robot's heading every second;
 5. ``align/`` — ``vass align track.csv NAME=LOG ...``: which robot is which from their own logs
    (the assignment and its margin) and each robot's alignment with heading;
 6. ``scene_report.md`` and ``scene.json`` — against the truth the chain never saw: each robot's
@@ -173,13 +173,7 @@ def _calibrate(outcome: SceneOutcome, say):
 
 
 def _track(outcome: SceneOutcome, calibration, progress: bool, say) -> pd.DataFrame:
-    from vass.formats.track_csv import (
-        lights_path,
-        write_lights_csv,
-        write_track_csv,
-        write_track_sidecar,
-    )
-    from vass.tracking.track_video import TrackWarning, track_robots
+    from vass.tracking.track_video import TrackWarning, track
     from vass.video import VideoSource
 
     video = outcome.folder / "footage" / "video.mp4"
@@ -188,13 +182,10 @@ def _track(outcome: SceneOutcome, calibration, progress: bool, say) -> pd.DataFr
     def work():
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", TrackWarning)
-            table, lights = track_robots(video, calibration,
-                                         outcome.folder / "scene" / "marker.json",
-                                         progress=progress)
-        write_track_csv(table, target)
-        write_lights_csv(lights, lights_path(target))
-        write_track_sidecar(table.attrs.get("summary", {}), target)
-        return table
+            result = track(video, calibration, marker=outcome.folder / "scene" / "marker.json",
+                           progress=progress)
+        result.write(target)
+        return result.table
 
     table = _timed(outcome, "track", say, str(target), work)
     frames = int(table["frame"].nunique())

@@ -1,7 +1,8 @@
 """LED tracking: motion model, gating and flags, timing, metric conversion, uncertainty.
 
-:func:`track` (``vass.track``) runs the whole chain on a video and returns the ``track.csv``
-table; the modules hold its parts as functions on arrays:
+:func:`track` (``vass.track``) runs the whole chain on a video and returns a
+:class:`~vass.tracking.result.TrackResult` (the ``track.csv`` table, a marker track's lights,
+what ``track.json`` records); the modules hold its parts as functions on arrays:
 
 - :mod:`~vass.tracking.motion` — constant-velocity Kalman filter in the image;
 - :mod:`~vass.tracking.tracker` — which spot is the LED, frame by frame, and the flags;
@@ -16,15 +17,15 @@ table; the modules hold its parts as functions on arrays:
 
 from vass.formats.track_csv import TRACK_COLUMNS
 from vass.tracking.flags import AMBIGUOUS, FLAGS, INTERPOLATED, MISSING, OK
+from vass.tracking.result import TrackResult
 from vass.tracking.track_video import (
     TrackingInterrupted,
     TrackOptions,
     TrackWarning,
     track,
-    track_robots,
 )
 from vass.tracking.tracker import LedTracker, TrackerConfig
 
 __all__ = ["AMBIGUOUS", "FLAGS", "INTERPOLATED", "MISSING", "OK", "TRACK_COLUMNS",
-           "LedTracker", "TrackerConfig", "TrackOptions", "TrackWarning", "TrackingInterrupted",
-           "track", "track_robots"]
+           "LedTracker", "TrackerConfig", "TrackOptions", "TrackResult", "TrackWarning",
+           "TrackingInterrupted", "track"]

@@ -731,7 +731,7 @@ def track_chunked(video_path: str | Path, calibration: Calibration | str | Path,
                               counter)
     except ChunkingUnsafe as exc:
         warnings.warn(f"{exc}; the recording is tracked in one pass", TrackWarning, stacklevel=2)
-        return track(video_path, calibration, progress=progress, **options)
+        return track(video_path, calibration, progress=progress, **options).table
     except _Interrupted as stop:
         table = stitch(stop.done, video_path, calibration, options, interrupted=True)
         raise TrackingInterrupted(table) from None

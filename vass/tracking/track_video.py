@@ -43,6 +43,7 @@ from vass.tracking.frame_timing import FrameTiming, resolve_timing
 from vass.tracking.interpolate import interpolate_gaps
 from vass.tracking.marker_tracker import MarkerTracker, MarkerTrackerConfig
 from vass.tracking.metric import plane_jacobian, scale_px_per_m, to_metres
+from vass.tracking.result import TrackResult
 from vass.tracking.track_markers import MarkerRows, marker_tables, track_marker_frames
 from vass.tracking.tracker import LedTracker, TrackerConfig
 from vass.tracking.uncertainty import calibration_sigma, position_sigma
@@ -69,6 +70,12 @@ class TrackingInterrupted(KeyboardInterrupt):
         super().__init__("tracking interrupted")
         self.partial = partial
         self.lights = lights
+
+    @property
+    def result(self) -> TrackResult:
+        """The rows tracked so far as a :class:`TrackResult` (``result.write(path,
+        partial=True)`` keeps them under the partial names)."""
+        return TrackResult(self.partial, self.lights)
 
 
 @dataclass(frozen=True)
@@ -109,7 +116,7 @@ class TrackOptions:
     marker
         A marker file's robots and lights (:func:`vass.markers.read_marker_file`; a path is
         read): every robot's pose from its lights, one row per frame per robot, and the lights'
-        detections in ``attrs["lights"]`` (:mod:`vass.tracking.track_markers`).  None: the
+        detections (:attr:`TrackResult.lights`, :mod:`vass.tracking.track_markers`).  None: the
         single LED, with ``marker_height``.
     marker_tracker
         Spacing gate and hidden-light settings of the marker tracker.
@@ -144,24 +151,33 @@ class TrackOptions:
 
     @classmethod
     def from_keywords(cls, **options: Any) -> TrackOptions:
-        """Options from flat keywords: any field of this class, of :class:`DetectionConfig`
-        (``threshold``, ``method``, ...) or of :class:`TrackerConfig` (``max_speed``, ...)."""
+        """Options from the keywords of :func:`track` (all but ``progress`` and
+        ``recorder``): this class's fields, and ``threshold``, ``method``, ``transfer`` and
+        ``max_speed``, which replace the field of ``detection`` or ``tracker`` they name
+        (None: the config's own).  For options kept as a dict (a campaign's, a chunk task's)."""
         own = {f.name for f in dataclasses.fields(cls)}
-        detection_fields = {f.name for f in dataclasses.fields(DetectionConfig)}
-        tracker_fields = {f.name for f in dataclasses.fields(TrackerConfig)}
-        mine, det, trk = {}, {}, {}
-        for key, value in options.items():
-            if key in own:
-                mine[key] = value
-            elif key in detection_fields:
-                det[key] = value
-            elif key in tracker_fields:
-                trk[key] = value
-            else:
-                raise TypeError(f"track() got an unknown option {key!r}")
-        detection = dataclasses.replace(mine.pop("detection", DetectionConfig()), **det)
-        tracker = dataclasses.replace(mine.pop("tracker", TrackerConfig()), **trk)
-        return cls(detection=detection, tracker=tracker, **mine)
+        detection = {k: options.pop(k) for k in DETECTION_KEYWORDS if k in options}
+        tracker = {k: options.pop(k) for k in TRACKER_KEYWORDS if k in options}
+        unknown = sorted(set(options) - own)
+        if unknown:
+            raise TypeError(f"track() got an unknown option {unknown[0]!r}")
+        return cls(**{**options,
+                      "detection": _replaced(options.get("detection") or DetectionConfig(),
+                                             **detection),
+                      "tracker": _replaced(options.get("tracker") or TrackerConfig(),
+                                           **tracker),
+                      "marker_tracker": options.get("marker_tracker") or MarkerTrackerConfig()})
+
+
+#: Keywords of :func:`track` that set one field of its ``detection`` or ``tracker``.
+DETECTION_KEYWORDS = ("threshold", "method", "transfer")
+TRACKER_KEYWORDS = ("max_speed",)
+
+
+def _replaced(config: Any, **values: Any) -> Any:
+    """``config`` with the ``values`` given (not None) in place of its own."""
+    given = {name: value for name, value in values.items() if value is not None}
+    return dataclasses.replace(config, **given) if given else config
 
 
 @dataclass
@@ -201,47 +217,109 @@ def _as_calibration(calibration: Calibration | str | Path) -> Calibration:
 
 
 def track(video_path: str | Path, calibration: Calibration | str | Path, *,
-          progress: bool = False, recorder: Any = None, **options: Any) -> pd.DataFrame:
-    """Track the LED through a video.
+          marker: MarkerSet | str | Path | None = None, marker_height: float = LED_HEIGHT_M,
+          interpolate_gaps: int = 0, threshold: float | None = None, method: str | None = None,
+          transfer: str | None = None, max_speed: float | None = None,
+          detection: DetectionConfig | None = None, tracker: TrackerConfig | None = None,
+          marker_tracker: MarkerTrackerConfig | None = None, pixel_sigma_floor: float = 0.028,
+          stream: int | None = None, max_frames: int | None = None, threads: bool | int = True,
+          single_file: bool = False, exposure_file: str | None = None,
+          camera_profile: str | None = None, progress: bool = False,
+          recorder: Any = None) -> TrackResult:
+    """Track the LED (or, with ``marker``, every robot of a marker file) through a video.
 
     Parameters
     ----------
     video_path
-        The dark-room video.
+        The dark-room video (any chapter of a GoPro recording tracks the whole recording).
     calibration
         A :class:`calib.Calibration` or the path of a ``calib.json`` (or a renderer's
         ``camera.json``); its image size must be the video's.
+    marker
+        A marker file's robots and lights (:class:`vass.markers.MarkerSet` or the path of a
+        ``marker.json``): every robot's pose from its lights, one row per frame per robot, and
+        the lights' detections in :attr:`TrackResult.lights`
+        (:mod:`vass.tracking.track_markers`).  None: the single LED at ``marker_height``.
+    marker_height
+        Height of the LED above the floor (m, default 0.30); positions are on that plane.  Not
+        used with ``marker`` (each light's ``z``).
+    interpolate_gaps
+        Fill gaps of at most this many frames between ``ok`` rows (flagged ``interpolated``);
+        0 (default) fills nothing.  A single LED only.
+    threshold
+        Fixed luma threshold (DN); None: ``detection``'s (by default set from each frame's dark
+        level).
+    method
+        Sub-pixel centre: ``"bandpass"``, ``"weighted"`` or ``"gaussian"``; None:
+        ``detection``'s (``"bandpass"`` by default).
+    transfer
+        How luma codes map back to light for the centre: ``"srgb"`` or ``"linear"``; None:
+        ``detection``'s (``"srgb"`` by default).
+    max_speed
+        Fastest the LED can move (m/s), for re-acquisition; None: ``tracker``'s (2.5 m/s by
+        default).
+    detection
+        Every detection setting (:class:`~vass.detection.DetectionConfig`); ``threshold``,
+        ``method`` and ``transfer``, when given, replace its own.  None: the defaults.
+    tracker
+        Every association setting (:class:`~vass.tracking.tracker.TrackerConfig`);
+        ``max_speed``, when given, replaces its own.  None: the defaults.
+    marker_tracker
+        Spacing gate and hidden-light settings of the marker tracker
+        (:class:`~vass.tracking.marker_tracker.MarkerTrackerConfig`); None: the defaults.
+    pixel_sigma_floor
+        Standard deviation of a centre (px, per axis) added in quadrature to the white-noise
+        formula's (see :class:`TrackOptions`; default 0.028 px).
+    stream
+        Video stream index; None picks the video stream.
+    max_frames
+        Stop after this many frames (None: the whole video).
+    threads
+        Decoder threads (True: as many as FFmpeg picks; a number: that many; False: one).
+    single_file
+        Track only the file given, not every chapter of its GoPro recording.
+    exposure_file
+        A per-frame exposure table (``frame, exposure_s``) that overrides the telemetry's.
+    camera_profile
+        The lens database entry the camera is (for its measured read-out); None: the
+        calibration's ``camera_profile``.
     progress
         Show a progress bar with frames per second on stderr.
     recorder
         Optional object with ``add(index, luma, spot)`` called for every frame (e.g. a
-        :class:`vass.actionshot.TrailRecorder` for action shots).
-    **options
-        Fields of :class:`TrackOptions`, :class:`~vass.detection.DetectionConfig` or
-        :class:`~vass.tracking.tracker.TrackerConfig`, e.g. ``marker_height=0.3``,
-        ``threshold=40``, ``method="gaussian"``, ``interpolate_gaps=5``.
+        :class:`vass.actionshot.TrailRecorder` for action shots; ``spot`` is None with a
+        marker file).
 
     Returns
     -------
-    DataFrame
-        The columns of ``track.csv`` (docs/design.md: ``frame, t, u, v, x, y, flag, sigma_x,
-        sigma_y``) and extra ones (``frame_time``, ``sigma_u``, ``sigma_v``, ``flux``, ``peak``,
-        ``area``, ``saturated``, ``radius``, ``background``, ``threshold``); ``attrs["summary"]``
-        holds counts and settings.
+    TrackResult
+        ``.table`` the ``track.csv`` table (docs/design.md: ``frame, t, u, v, x, y, flag,
+        sigma_x, sigma_y`` and, with a marker file, ``robot, theta, sigma_theta,
+        heading_flag``), ``.lights`` the per-light detections of a marker track (None for a
+        single LED), ``.info`` what ``track.json`` records (counts and settings),
+        ``.camera_motion`` (None: the camera was not checked); ``.write(path)`` writes the
+        files as ``vass track`` does.
 
     Raises
     ------
     InputError
-        Not a video, a calibration of another image size, or no LED in any frame.
+        Not a video, a calibration of another image size, bad options, or no LED (no robot)
+        in any frame.
     TrackingInterrupted
-        On Ctrl-C, with the rows tracked so far.
+        On Ctrl-C, with the rows tracked so far (``partial``, ``lights``, ``result``).
     """
-    opts = TrackOptions.from_keywords(**options)
+    opts = TrackOptions.from_keywords(
+        marker=marker, marker_height=marker_height, interpolate_gaps=interpolate_gaps,
+        threshold=threshold, method=method, transfer=transfer, max_speed=max_speed,
+        detection=detection, tracker=tracker, marker_tracker=marker_tracker,
+        pixel_sigma_floor=pixel_sigma_floor, stream=stream, max_frames=max_frames,
+        threads=threads, single_file=single_file, exposure_file=exposure_file,
+        camera_profile=camera_profile)
     calib = _as_calibration(calibration)
     with _checked_recording(video_path, calib, opts) as (source, timing):
         info = source.info
         if opts.marker is not None:
-            return _track_markers(source, calib, timing, opts, progress, recorder)[0]
+            return TrackResult(*_track_markers(source, calib, timing, opts, progress, recorder))
         px_per_m = scale_px_per_m(calib, opts.marker_height)
         tracker = LedTracker(opts.tracker, px_per_m, (info.width, info.height))
         rows = _Rows()
@@ -261,7 +339,7 @@ def track(video_path: str | Path, calibration: Calibration | str | Path, *,
     if interrupted is not None:
         raise TrackingInterrupted(table) from interrupted
     _check_and_warn(table, source, counts, summary, opts)
-    return table
+    return TrackResult(table)
 
 
 def _check_and_warn(table: pd.DataFrame, source: VideoSource | ChapteredSource,
@@ -299,51 +377,6 @@ def _check_and_warn(table: pd.DataFrame, source: VideoSource | ChapteredSource,
     if summary["acquisition"] == "steady":
         warnings.warn("no light moved during the video: the brightest steady light was taken "
                       "as the LED and its rows are flagged ambiguous", TrackWarning, stacklevel=3)
-
-
-def track_robots(video_path: str | Path, calibration: Calibration | str | Path,
-                 marker: MarkerSet | str | Path, *, progress: bool = False,
-                 recorder: Any = None, **options: Any) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """Track every robot of a marker file: their poses and their lights' detections.
-
-    Parameters
-    ----------
-    video_path
-        The dark-room video.
-    calibration
-        A :class:`calib.Calibration` or the path of a ``calib.json``.
-    marker
-        The robots and their lights (:class:`vass.markers.MarkerSet` or ``marker.json``).
-    progress
-        Show a progress bar on stderr.
-    recorder
-        Optional object with ``add(index, luma, None)`` called for every frame (a
-        :class:`vass.actionshot.TrailRecorder` for the light trail).
-    **options
-        As :func:`track` (detection, association and timing options).
-
-    Returns
-    -------
-    track : DataFrame
-        ``track.csv`` with a marker file (docs/design.md, "Files"): one row per frame per robot,
-        ``frame, t, u, v, x, y, flag, sigma_x, sigma_y, robot, theta, sigma_theta,
-        heading_flag`` (``x, y`` the robot's reference point, ``theta`` its heading, rad);
-        ``attrs["summary"]`` holds counts and settings.
-    lights : DataFrame
-        ``lights.csv``: ``frame, t, robot, light, u, v, x, y, flag`` and ``sigma_x, sigma_y,
-        colour, cb, cr, flux, height``, one row per frame per light.
-
-    Raises
-    ------
-    InputError
-        As :func:`track`, or no robot found in any frame.
-    TrackingInterrupted
-        On Ctrl-C, with the rows tracked so far (``partial`` and ``lights``).
-    """
-    opts = TrackOptions.from_keywords(marker=marker, **options)
-    calib = _as_calibration(calibration)
-    with _checked_recording(video_path, calib, opts) as (source, timing):
-        return _track_markers(source, calib, timing, opts, progress, recorder)
 
 
 @contextlib.contextmanager
