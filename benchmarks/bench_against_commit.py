@@ -30,6 +30,7 @@ from calib.calibration import Calibration
 calibration = Calibration.load(sys.argv[2])
 start = time.perf_counter()
 table = vass.track(sys.argv[1], calibration)
+table = getattr(table, "table", table)  # a TrackResult since issue 19, a DataFrame before
 print(len(table) / (time.perf_counter() - start))
 """
 

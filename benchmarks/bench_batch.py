@@ -85,7 +85,7 @@ def one_after_another(folders: dict[str, Path], out: Path, threads: bool
         run_out = out / name
         run_out.mkdir(parents=True)
         table = track(folder / "footage" / "video.mp4", folder / "footage" / "camera.json",
-                      threads=threads)
+                      threads=threads).table
         write_track_csv(table, run_out / "track.csv")
         align_files(run_out / "track.csv", folder / "run" / "log.csv", run_out)
         cpu[name] = time.process_time() - cpu_start

@@ -92,7 +92,7 @@ def main() -> None:
     print(f"footage: {video} ({plan.frames} frames, {plan.key_frames} key frames), "
           f"{len(plan.chunks)} chunks of <= {CHUNK_S:g} s, warm-up {chunks.warmup_seconds:g} s")
     print(f"load average before: {os.getloadavg()}")
-    one_s, one = best_of(REPEATS, lambda: track(video, calib, threads=False))
+    one_s, one = best_of(REPEATS, lambda: track(video, calib, threads=False).table)
     print(f"one pass, one decoder thread:      {one_s:7.2f} s  "
           f"({plan.frames / one_s:6.1f} frames/s)")
     phases: dict[str, float] = {}

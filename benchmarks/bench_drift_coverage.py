@@ -46,12 +46,14 @@ def one_run(controller: str, seed: int, duration: float, noise: float, *,
 
     import sim
     from vass import align
+    from vass.alignment import AlignOptions
 
     run = sim.simulate(controller, duration=duration, seed=seed, led_offset=DEMO_LED)
     track = track_from_truth(run.truth, CLOCK_OFFSET_S, noise_m=noise, seed=100 + seed)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        result = align(track, run, meta=run.meta, **({} if walk else NO_WALK))
+        result = align(track, run, meta=run.meta,
+                       options=AlignOptions(**({} if walk else NO_WALK)))
     report = result.report
     log, truth = run.log, run.truth
     t_end = float(report["odometry_drift_end_time_s"])

@@ -76,13 +76,14 @@ def main() -> None:
     video = _scene(folder, args.duration)
     camera = video.parent / "camera.json"
     marker = video.parent / "marker.json"
-    vass.track_robots(video, camera, marker, max_frames=10)  # imports and caches warmed
+    vass.track(video, camera, marker=marker, max_frames=10)  # imports and caches warmed
     decode, tracking = [], []
     track = lights = None
     for _ in range(args.repeats):
         decode.append(_decode_seconds(video))
         t0 = time.perf_counter()
-        track, lights = vass.track_robots(video, camera, marker)
+        result = vass.track(video, camera, marker=marker)
+        track, lights = result.table, result.lights
         tracking.append(time.perf_counter() - t0)
     frames = int(track["frame"].nunique())
     truth = pd.read_csv(video.parent / "truth_pose.csv")

@@ -87,7 +87,7 @@ def speed(video: Path, calibration: Calibration, repeats: int) -> tuple[float, f
     for _ in range(repeats):
         decode.append(decode_luma(video))
         start = time.perf_counter()
-        table = vass.track(video, calibration)
+        table = vass.track(video, calibration).table
         track.append(len(table) / (time.perf_counter() - start))
     ratios = [t / d for t, d in zip(track, decode, strict=True)]
     return statistics.median(decode), statistics.median(ratios)
@@ -119,7 +119,7 @@ def main() -> None:
         for name, video in clips.items():
             calibration = Calibration.load(video.parent / "camera.json")
             truth = pd.read_csv(video.parent / "truth_px.csv")
-            acc = accuracy(vass.track(video, calibration), truth)
+            acc = accuracy(vass.track(video, calibration).table, truth)
             decode_fps, ratio = speed(video, calibration, args.repeats)
             print(f"{name:11s} {acc['ok']}/{acc['rows']} ok, centre {acc['px']:.4f} px RMS, "
                   f"position {acc['mm']:.3f} mm RMS, capture time max error "
@@ -137,14 +137,14 @@ def main() -> None:
                        exposure="0:1/120,2:1/30")
         calibration = Calibration.load(video.parent / "camera.json")
         truth = pd.read_csv(video.parent / "truth_px.csv")
-        table = vass.track(video, calibration)
+        table = vass.track(video, calibration).table
         own = accuracy(table, truth)
         nominal_file = tmp / "nominal.csv"
         pd.DataFrame({"frame": np.arange(len(truth)),
                       "exposure_s": calibration.intrinsics.exposure_time}).to_csv(
             nominal_file, index=False)
-        nominal = accuracy(vass.track(video, calibration, exposure_file=str(nominal_file)),
-                           truth)
+        nominal = accuracy(vass.track(video, calibration,
+                                      exposure_file=str(nominal_file)).table, truth)
         print(f"each frame's exposure : {own['ok']}/{own['rows']} ok, capture time max error "
               f"{own['dt_us']:.1f} us, position {own['mm']:.3f} mm RMS")
         print(f"calib.json's exposure : capture time max error {nominal['dt_us'] / 1e3:.2f} ms "
@@ -163,8 +163,8 @@ def main() -> None:
         chapters = split_into_chapters(single, single.stat().st_size // 3 + 1, family="GH",
                                        recording=42, out_dir=folder)
         calibration = Calibration.load(single.parent / "camera.json")
-        one = vass.track(single, calibration)
-        joined = vass.track(chapters[0], calibration)
+        one = vass.track(single, calibration).table
+        joined = vass.track(chapters[0], calibration).table
         columns = ["t", "u", "v", "x", "y", "sigma_x", "sigma_y"]
         worst = max(float(np.nanmax(np.abs(joined[c].to_numpy() - one[c].to_numpy())))
                     for c in columns)

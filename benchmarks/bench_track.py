@@ -128,7 +128,7 @@ def per_frame_work_ms(path: Path, calibration: Calibration, frames: int,
 
 def track_fps(path: Path, calibration: Calibration, **options) -> tuple[float, pd.DataFrame]:
     start = time.perf_counter()
-    table = vass.track(path, calibration, **options)
+    table = vass.track(path, calibration, **options).table
     return len(table) / (time.perf_counter() - start), table
 
 

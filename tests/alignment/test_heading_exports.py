@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 from helpers.sim_tracks import CLOCK_OFFSET_S, marker_track_from_truth
 
-from vass.alignment import align, align_files
+from vass.alignment import AlignOptions, align, align_files
 from vass.metrics import wrap_angle
 
 #: Each light of the marker measured to 0.4 mm per axis: 2.3 mrad of heading noise per frame.
@@ -34,8 +34,8 @@ def marker_report(tmp_path_factory, odometry_folder, marker_track):
     # (the positions-only fit's) keep this fixture at a few seconds (test_heading.py and
     # benchmarks/bench_heading.py measure the default's accuracy)
     result = align_files(folder / "track.csv", odometry_folder / "log.csv", out,
-                         meta=odometry_folder / "meta.json", measured_heading_knot_s=5.0,
-                         distance_knot_s=0.0)
+                         meta=odometry_folder / "meta.json",
+                         options=AlignOptions(measured_heading_knot_s=5.0, distance_knot_s=0.0))
     return out, result
 
 

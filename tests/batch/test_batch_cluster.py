@@ -171,7 +171,7 @@ def test_a_chunk_on_a_lost_worker_is_retried_and_the_track_equals_one_pass(clust
     from vass.formats.track_csv import write_track_csv
 
     one = vass.track(clip / "footage" / "video.mp4", clip / "footage" / "camera.json",
-                     threads=False)
+                     threads=False).table
     expected = pd.read_csv(write_track_csv(one, tmp_path / "one-pass.csv"))
     stitched = pd.read_csv(out / "runs" / "st-1" / "track.csv")
     assert (stitched["flag"] == expected["flag"]).all()

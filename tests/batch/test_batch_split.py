@@ -39,7 +39,8 @@ def test_a_long_run_is_split_over_workers_and_equals_one_pass(footage, one_by_on
         record = json.loads((tmp_path / "out" / "runs" / name / "run.json").read_text())
         assert record["chunks"] == math.ceil(record["frames"] / (SPLIT_MINUTES * 60 * FPS)) > 1
         video = footage.clips[clip] / "footage" / "video.mp4"
-        one = vass.track(video, footage.clips[clip] / "footage" / "camera.json", threads=False)
+        one = vass.track(video, footage.clips[clip] / "footage" / "camera.json",
+                         threads=False).table
         write_track_csv(one, tmp_path / f"{name}-one-pass.csv")
         expected = pd.read_csv(tmp_path / f"{name}-one-pass.csv")
         stitched = pd.read_csv(tmp_path / "out" / "runs" / name / "track.csv")

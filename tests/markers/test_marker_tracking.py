@@ -45,8 +45,8 @@ def two_robots(tmp_path_factory):
                                        "beta": circle_pose((0.7, 0.0), 0.4, 0.3, np.pi, -1.0)},
                       frames=70, hidden={("alpha", 1): (30, 42)})
     lights_truth, poses_truth = render_clip(clip, folder / "clip.mp4")
-    track, lights = vass.track_robots(folder / "clip.mp4", calib, marker)
-    return track, lights, lights_truth, poses_truth
+    result = vass.track(folder / "clip.mp4", calib, marker=marker)
+    return result.table, result.lights, lights_truth, poses_truth
 
 
 def _merged(track, poses_truth):
@@ -128,7 +128,7 @@ def twins_passing(tmp_path_factory):
                                        "beta": line_pose((0.9, 0.15), np.pi, 0.6)},
                       frames=90)
     lights_truth, poses_truth = render_clip(clip, folder / "clip.mp4")
-    track, _ = vass.track_robots(folder / "clip.mp4", calib, marker)
+    track = vass.track(folder / "clip.mp4", calib, marker=marker).table
     return track, poses_truth
 
 
@@ -156,7 +156,7 @@ def test_lights_told_apart_by_size_give_the_heading_without_a_swap(tmp_path):
     clip = MarkerClip(calib, marker, {"solo": circle_pose((0.0, 0.0), 0.4, 0.3, 0.0, 1.0)},
                       frames=40)
     _, poses_truth = render_clip(clip, tmp_path / "clip.mp4")
-    track, _ = vass.track_robots(tmp_path / "clip.mp4", calib, marker)
+    track = vass.track(tmp_path / "clip.mp4", calib, marker=marker).table
     rows = _merged(track, poses_truth)
     ok = rows[rows["heading_flag"].isin(("ok", "swap_repaired"))]
     assert len(ok) >= 38

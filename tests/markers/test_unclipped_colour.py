@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from vass.cli.main import main
-from vass.tracking import track_robots
+from vass.tracking import track
 
 
 @pytest.fixture(scope="module")
@@ -27,8 +27,8 @@ def unclipped_scene(tmp_path_factory):
 
 def test_unclipped_lights_are_named_from_their_core(unclipped_scene):
     folder = unclipped_scene
-    _, lights = track_robots(folder / "video.mp4", folder / "camera.json",
-                             folder / "marker.json")
+    lights = track(folder / "video.mp4", folder / "camera.json",
+                   marker=folder / "marker.json").lights
     marker = json.loads((folder / "marker.json").read_text())
     for robot in marker["robots"]:
         for index, light in enumerate(robot["lights"]):

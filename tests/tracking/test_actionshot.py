@@ -26,7 +26,7 @@ from vass_base.errors import InputError
 @pytest.fixture(scope="module")
 def recorded(default_clip):
     recorder = TrailRecorder(strobe_every=10, patch_radius=12)
-    table = vass.track(default_clip.path, default_clip.scene.calibration, recorder=recorder)
+    table = vass.track(default_clip.path, default_clip.scene.calibration, recorder=recorder).table
     return recorder, table
 
 

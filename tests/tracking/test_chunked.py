@@ -74,7 +74,7 @@ def assert_same_track(one: pd.DataFrame, chunks: pd.DataFrame) -> None:
 @pytest.fixture(scope="module")
 def one_pass(clip):
     video, calib, options = clip
-    return track(video, calib, **options)
+    return track(video, calib, **options).table
 
 
 def test_chunks_start_at_key_frames_and_cover_the_recording(clip):
@@ -118,7 +118,7 @@ def test_a_chaptered_recording_split_at_a_join_and_inside_a_chapter(clip, tmp_pa
     chapters = split_into_chapters(video, video.stat().st_size // 3, family="GH",
                                    recording=7, out_dir=tmp_path)
     assert len(chapters) == 3
-    one = track(chapters[0], calib, **options)
+    one = track(chapters[0], calib, **options).table
     with VideoSource(chapters[0]) as first:
         join = len(first.packet_timestamps()[0])
     plan = plan_recording(chapters[0], chunks=CHUNKS, starts=(join, join + 40))
@@ -131,7 +131,7 @@ def test_a_chaptered_recording_split_at_a_join_and_inside_a_chapter(clip, tmp_pa
 def test_gaps_are_filled_across_a_seam(clip):
     video, calib, options = clip
     gaps = {**options, "interpolate_gaps": 25}
-    one = track(video, calib, **gaps)
+    one = track(video, calib, **gaps).table
     assert (one["flag"][HIDDEN[0]:HIDDEN[1]] == "interpolated").all()
     plan = plan_recording(video, chunks=CHUNKS, starts=(160,))
     assert_same_track(one, track_chunked(video, calib, plan=plan, **gaps))

@@ -151,7 +151,7 @@ def test_rendered_companion_rows_are_ok_and_the_centre_is_not_pulled(companion_c
     from vass.tracking import track
 
     table = track(companion_clip / "video.mp4", companion_clip / "camera.json",
-                  marker_height=0.3)
+                  marker_height=0.3).table
     truth = pd.read_csv(companion_clip / "truth_px.csv")
     lights = pd.read_csv(companion_clip / "truth_lights.csv")
     on = lights[lights.kind == "companion"].set_index("frame")["on"]

@@ -17,7 +17,7 @@ from vass_base.errors import InputError
 
 @pytest.fixture(scope="module")
 def tracked(default_clip):
-    table = vass.track(default_clip.path, default_clip.scene.calibration)
+    table = vass.track(default_clip.path, default_clip.scene.calibration).table
     merged = table.merge(default_clip.truth, on="frame", suffixes=("", "_true"))
     return table, merged
 
@@ -84,9 +84,9 @@ def test_positions_in_metres_on_the_marker_plane(tracked, default_clip):
 
 def test_marker_height_moves_positions_by_the_parallax_ratio(default_clip):
     low = vass.track(default_clip.path, default_clip.scene.calibration, marker_height=0.0,
-                     max_frames=20)
+                     max_frames=20).table
     high = vass.track(default_clip.path, default_clip.scene.calibration, marker_height=0.3,
-                      max_frames=20)
+                      max_frames=20).table
     centre = default_clip.scene.calibration.camera.pose.position[:2]
     ratio = np.hypot(*(high[["x", "y"]].to_numpy() - centre).T) / \
         np.hypot(*(low[["x", "y"]].to_numpy() - centre).T)
@@ -96,7 +96,7 @@ def test_marker_height_moves_positions_by_the_parallax_ratio(default_clip):
 
 
 def test_gaussian_centroid_option_is_as_accurate(default_clip):
-    table = vass.track(default_clip.path, default_clip.scene.calibration, method="gaussian")
+    table = vass.track(default_clip.path, default_clip.scene.calibration, method="gaussian").table
     m = table.merge(default_clip.truth, on="frame", suffixes=("", "_true"))
     ok = m[m.flag == "ok"]
     assert np.sqrt(np.mean((ok.u - ok.u_true) ** 2 + (ok.v - ok.v_true) ** 2)) < 0.1
@@ -104,7 +104,7 @@ def test_gaussian_centroid_option_is_as_accurate(default_clip):
 
 
 def test_optional_interpolation_fills_the_occlusion_and_flags_it(default_clip):
-    table = vass.track(default_clip.path, default_clip.scene.calibration, interpolate_gaps=6)
+    table = vass.track(default_clip.path, default_clip.scene.calibration, interpolate_gaps=6).table
     m = table.merge(default_clip.truth, on="frame", suffixes=("", "_true"))
     filled = m[m.visible == 0]
     assert (filled.flag == "interpolated").all()
@@ -113,7 +113,8 @@ def test_optional_interpolation_fills_the_occlusion_and_flags_it(default_clip):
     # fourth-order term, ~ (v dt)^4 / (384 R^3) in px: far under 0.5 px.
     assert error.max() < 0.5
     assert (filled.sigma_u >= m.loc[m.flag == "ok", "sigma_u"].min()).all()
-    shorter = vass.track(default_clip.path, default_clip.scene.calibration, interpolate_gaps=5)
+    shorter = vass.track(default_clip.path, default_clip.scene.calibration,
+                         interpolate_gaps=5).table
     assert (shorter.flag == "interpolated").sum() == 0  # a 6-frame gap is longer than 5
 
 
@@ -122,7 +123,7 @@ def test_truncated_video_keeps_the_decoded_frames_and_warns(default_clip, tmp_pa
     cut = tmp_path / "cut.mp4"
     cut.write_bytes(data[: int(len(data) * 0.6)])
     with pytest.warns(TrackWarning, match="decoding stopped after .* frames of the 90"):
-        table = vass.track(cut, default_clip.scene.calibration)
+        table = vass.track(cut, default_clip.scene.calibration).table
     assert 10 < len(table) < 90
     assert (table.flag == "ok").sum() >= len(table) - 6
 
@@ -159,7 +160,7 @@ def test_lit_frames_are_missing_with_a_warning(clip_factory):
     path = encode(frames, clip.path.with_name("lit-on.mp4"))
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        table = vass.track(path, scene.calibration)
+        table = vass.track(path, scene.calibration).table
     assert (table.flag.iloc[30:] == "missing").all()
     assert (table.flag.iloc[:30] == "ok").all()
     assert any("not dark" in str(w.message) for w in caught)
@@ -167,8 +168,8 @@ def test_lit_frames_are_missing_with_a_warning(clip_factory):
 
 def test_track_reads_a_calibration_file(default_clip, tmp_path):
     path = default_clip.scene.calibration.save(tmp_path / "calib.json")
-    table = vass.track(default_clip.path, path, max_frames=10)
-    in_memory = vass.track(default_clip.path, default_clip.scene.calibration, max_frames=10)
+    table = vass.track(default_clip.path, path, max_frames=10).table
+    in_memory = vass.track(default_clip.path, default_clip.scene.calibration, max_frames=10).table
     assert len(table) == 10
     # the detections do not depend on the calibration: identical; the metres are the file's
     # calibration, which JSON keeps to a double's 17 digits but which is re-derived on loading
@@ -184,7 +185,7 @@ def test_led_passing_over_a_static_light_is_flagged_never_lost_to_it(clip_factor
     on_path = scene.led_pixels(np.array([60 * 1001 / 30000]))[0]  # where the LED is at frame 60
     scene.lights = [Light(static(*on_path), amplitude=120.0, sigma=1.8)]
     clip = clip_factory(scene, "over-static")
-    table = vass.track(clip.path, scene.calibration)
+    table = vass.track(clip.path, scene.calibration).table
     m = table.merge(clip.truth, on="frame", suffixes=("", "_true"))
     distance_to_light = np.hypot(m.u_true - on_path[0], m.v_true - on_path[1])
     far = distance_to_light > 15  # spots of 1.6-1.8 px and their wings do not touch

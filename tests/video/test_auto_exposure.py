@@ -31,7 +31,7 @@ def test_a_4x_exposure_step_with_gain_is_held(tmp_path):
     pd.DataFrame({"frame": np.arange(60),
                   "exposure_s": np.r_[np.full(30, 0.005), np.full(30, 0.020)]}).to_csv(
         table_file, index=False)
-    table = vass.track(video, short, exposure_file=str(table_file))
+    table = vass.track(video, short, exposure_file=str(table_file)).table
     assert (table["flag"] == "ok").all()  # no missing, no ambiguous row at the step
     error = np.hypot(table["u"] - truth["u"], table["v"] - truth["v"])
     # A wrong row would be pixels off; 0.1 px is 4x the RMS of these clips (0.022 px).

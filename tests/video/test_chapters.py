@@ -78,13 +78,13 @@ def test_tracking_a_chaptered_recording_equals_tracking_the_single_file(chaptere
                                                                          synthetic_camera):
     single, chapters = chaptered
     calib = synthetic_camera()
-    one = vass.track(single, calib)
-    joined = vass.track(chapters[-1], calib)
+    one = vass.track(single, calib).table
+    joined = vass.track(chapters[-1], calib).table
     assert joined.attrs["summary"]["chapters"] == [str(p) for p in chapters]
     columns = ["frame", "t", "u", "v", "x", "y", "flag", "sigma_x", "sigma_y"]
     pd.testing.assert_frame_equal(joined[columns], one[columns], check_exact=False, rtol=0,
                                   atol=1e-9)
-    first_chapter = vass.track(chapters[0], calib, single_file=True)
+    first_chapter = vass.track(chapters[0], calib, single_file=True).table
     assert len(first_chapter) < len(one)
 
 

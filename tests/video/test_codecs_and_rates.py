@@ -44,7 +44,7 @@ def test_codec_and_rate_are_tracked(scene_frames, synthetic_camera, tmp_path, co
         assert source.info.bit_depth == bits
         assert source.info.codec == ("hevc" if codec == "libx265" else "h264")
         assert source.info.average_rate == rate
-    table = vass.track(path, synthetic_camera())
+    table = vass.track(path, synthetic_camera()).table
     ok = (table["flag"] == "ok").to_numpy()
     assert ok.all()
     error = np.hypot(table["u"] - truth["u"], table["v"] - truth["v"])

@@ -20,7 +20,8 @@ from vass.cli.main import main
 
 
 def _track(folder, **options):
-    return vass.track(folder / "video.mp4", Calibration.load(folder / "camera.json"), **options)
+    return vass.track(folder / "video.mp4", Calibration.load(folder / "camera.json"),
+                      **options).table
 
 
 def test_capture_times_follow_each_frame_exposure_to_a_tenth_of_a_millisecond(stepped_render):

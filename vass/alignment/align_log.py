@@ -1,6 +1,6 @@
 """Align a camera track with a robot log, and measure the log against it.
 
-:func:`align` is the contract's ``vass.align(track, log, **options)``: it finds the time
+:func:`align` is the contract's ``vass.align(track, log, ...)``: it finds the time
 mapping (coarse speed correlation over every overlap, then a joint robust fit), the planar
 transform between the log's frame and the camera's floor frame and the LED's lever arm, and
 computes the metrics of ``alignment.json``.  :func:`align_files` does the same from files and
@@ -93,6 +93,8 @@ class AlignmentResult:
         The coarse offset search (None when the offset was given).
     spatial_curve
         RMS residual of the closed-form fit against the log's start time on the video clock.
+    log
+        The robot log as read (:class:`~vass.logs.RobotLog`: its table in m, rad, s).
     warnings
         What the user should know (units, lever arm not observable, dropped rows, ...).
     reliable, reliability_notes
@@ -127,6 +129,26 @@ class AlignmentResult:
 
         return json_safe(self.report)
 
+    def write(self, out_dir: str | os.PathLike[str], *, figures: bool = True,
+              bag_format: str | None = "ros2") -> Path:
+        """Write the report folder as ``vass align`` does (:func:`write_alignment_report`:
+        ``alignment.json``, ``aligned.csv``, the TUM files, the bag, the figures), whole or
+        not at all.
+
+        Parameters
+        ----------
+        out_dir
+            Report folder (created if needed).
+        figures
+            Draw the figures.
+        bag_format
+            ``"ros2"``, ``"ros1"`` or None.
+        """
+        return write_alignment_report(self, out_dir, figures=figures, bag_format=bag_format)
+
+
+#: Keywords of :func:`align` that say how to read the log and the track (not the fit's).
+LOG_KEYWORDS = ("topic", "columns", "units", "angle_units", "meta", "robot")
 
 #: The steps of :func:`align`, in order (the progress bar's).
 ALIGN_STEPS = ("read", "search", "fit", "metrics")
@@ -135,12 +157,16 @@ ALIGN_STEPS = ("read", "search", "fit", "metrics")
 def align(track: Any, log: Any, *, topic: str | None = None,
           columns: dict[str, str] | str | None = None, units: str = "m",
           angle_units: str = "auto", meta: Any = None, robot: str | None = None,
-          progress: bool = False, **options: Any) -> AlignmentResult:
+          options: AlignOptions | None = None, time_offset_s: float | None = None,
+          fit_drift: bool | None = None, fit_scale: bool | None = None,
+          lever_arm: tuple[float, float] | None = None, odometry_model: str | None = None,
+          robust: bool | None = None, progress: bool = False) -> AlignmentResult:
     """Align a camera track with a robot log (the contract's ``vass.align``).
 
     Parameters
     ----------
     track
+        What :func:`vass.track` returned (a :class:`~vass.tracking.result.TrackResult`), or a
         ``track.csv`` path or DataFrame (columns of track.csv; ``t`` on the video clock).
     log
         Log path (csv, mat, bag), DataFrame, simulator result or :class:`RobotLog`.
@@ -149,15 +175,37 @@ def align(track: Any, log: Any, *, topic: str | None = None,
     robot
         For a track of several robots (a marker file's ``robot`` column): the robot whose rows
         to align; None for a track of one robot.
+    options
+        Every alignment setting (:class:`~vass.alignment.options.AlignOptions`); the five
+        below, when given, replace its own.  None: the defaults.
+    time_offset_s
+        Fix the offset (video time = log time + offset, s) instead of searching for it; None:
+        ``options``' (searched by default).
+    fit_drift
+        Also estimate a clock drift (ppm); None: ``options``' (off by default).
+    fit_scale
+        Sim(2) instead of SE(2); None: ``options``' (off by default).
+    lever_arm
+        Fix the LED's offset from the log's point, robot frame (m); None: ``options``'
+        (estimated by default).
+    odometry_model
+        ``"skid"``, ``"rigid"`` or ``"auto"``; None: ``options``' (``"auto"`` by default).
+    robust
+        Huber pass after least squares; None: ``options``' (on by default).
     progress
         Show a progress bar of the steps on stderr (when it is a terminal).
-    **options
-        Fields of :class:`vass.alignment.options.AlignOptions`.
+
+    Returns
+    -------
+    AlignmentResult
+        The fields of ``alignment.json``; ``.write(folder)`` writes the report folder of
+        ``vass align``.
 
     Raises
     ------
     InputError
-        Unreadable inputs, no overlap, no match between the motions, a unit mistake.
+        Unreadable inputs, no overlap, no match between the motions, a unit mistake, bad
+        options.
 
     Notes
     -----
@@ -166,9 +214,22 @@ def align(track: Any, log: Any, *, topic: str | None = None,
     the headings it measured (``heading_flag`` ok or swap_repaired, with their
     ``sigma_theta``) enter the fit.
     """
+    opts = resolved_options(options, time_offset_s=time_offset_s, fit_drift=fit_drift,
+                            fit_scale=fit_scale, lever_arm=lever_arm,
+                            odometry_model=odometry_model, robust=robust)
     with _step_bar(ALIGN_STEPS, progress) as step:
         return align_steps(track, log, step, topic=topic, columns=columns, units=units,
-                           angle_units=angle_units, meta=meta, robot=robot, **options)
+                           angle_units=angle_units, meta=meta, robot=robot, options=opts)
+
+
+def resolved_options(options: AlignOptions | None, **values: Any) -> AlignOptions:
+    """``options`` (default: :class:`AlignOptions`'s defaults) with the ``values`` given (not
+    None) in place of its own."""
+    given = {name: value for name, value in values.items() if value is not None}
+    base = options if options is not None else AlignOptions()
+    if not isinstance(base, AlignOptions):
+        raise TypeError(f"options must be an AlignOptions, not {type(base).__name__}")
+    return dataclasses.replace(base, **given) if given else base
 
 
 @contextmanager
@@ -190,7 +251,7 @@ def _step_bar(steps: tuple[str, ...], progress: bool) -> Iterator[Callable[[str]
 def align_steps(track: Any, log: Any, step: Callable[[str], None], *, topic: str | None = None,
                 columns: dict[str, str] | str | None = None, units: str = "m",
                 angle_units: str = "auto", meta: Any = None, robot: str | None = None,
-                **options: Any) -> AlignmentResult:
+                options: AlignOptions | None = None) -> AlignmentResult:
     """:func:`align`, calling ``step(name)`` as each of :data:`ALIGN_STEPS` starts (for a
     caller's own progress display).
 
@@ -204,12 +265,12 @@ def align_steps(track: Any, log: Any, step: Callable[[str], None], *, topic: str
         How to read the log (see :func:`vass.logs.read_log`).
     robot
         The robot of a track of several (see :func:`align`).
-    **options
-        Fields of :class:`vass.alignment.options.AlignOptions`.
+    options
+        The alignment's settings (None: the defaults).
     """
-    opts = AlignOptions.from_kwargs(options)
+    opts = resolved_options(options)
     step("read")
-    table = read_track(track, robot=robot)
+    table = read_track(getattr(track, "table", track), robot=robot)  # a TrackResult's table
     marker_track = has_heading(table)
     robot_log = as_robot_log(log, topic=topic, columns=columns, units=units, meta=meta,
                              angle_units=angle_units)
@@ -377,8 +438,11 @@ def _check_match(ate: float, spread: float, opts: AlignOptions) -> None:
 
 
 def align_files(track_csv: str | os.PathLike[str], log_path: Any, out_dir: str | os.PathLike[str],
-                *, figures: bool = True, bag_format: str | None = "ros2", progress: bool = False,
-                **options: Any) -> AlignmentResult:
+                *, topic: str | None = None, columns: dict[str, str] | str | None = None,
+                units: str = "m", angle_units: str = "auto", meta: Any = None,
+                robot: str | None = None, options: AlignOptions | None = None,
+                figures: bool = True, bag_format: str | None = "ros2",
+                progress: bool = False) -> AlignmentResult:
     """Align ``track_csv`` with the log and write the report folder.
 
     Writes ``alignment.json``, ``aligned.csv``, ``camera.tum``, ``log_aligned.tum``, the camera
@@ -395,14 +459,16 @@ def align_files(track_csv: str | os.PathLike[str], log_path: Any, out_dir: str |
         Inputs, as for :func:`align`.
     out_dir
         Report folder (created if needed).
+    topic, columns, units, angle_units, meta, robot
+        As for :func:`align`.
+    options
+        The alignment's settings (:class:`AlignOptions`; None: the defaults).
     figures
         Draw the figures.
     bag_format
         ``"ros2"``, ``"ros1"`` or None.
     progress
         Show a progress bar of the steps on stderr (when it is a terminal).
-    **options
-        Options of :func:`align` (log reading and :class:`AlignOptions`).
     """
     from vass_base.paths import check_outputs, files_inside, same_file
 
@@ -410,8 +476,7 @@ def align_files(track_csv: str | os.PathLike[str], log_path: Any, out_dir: str |
         raise InputError(f"unknown bag format {bag_format!r}; use ros2, ros1 or none")
     inputs = {"the track": None if isinstance(track_csv, pd.DataFrame) else track_csv,
               "the log": log_path if isinstance(log_path, (str, os.PathLike)) else None,
-              "the meta file": options.get("meta")
-              if isinstance(options.get("meta"), (str, os.PathLike)) else None}
+              "the meta file": meta if isinstance(meta, (str, os.PathLike)) else None}
     check_outputs(inputs, files_inside(out_dir, REPORT_ENTRIES))
     for role, path in inputs.items():
         if path is not None and same_file(path, out_dir):
@@ -419,7 +484,9 @@ def align_files(track_csv: str | os.PathLike[str], log_path: Any, out_dir: str |
                              "output folder")
     steps = ALIGN_STEPS + ("export",) + (("figures",) if figures else ())
     with _step_bar(steps, progress) as step:
-        result = align_steps(track_csv, log_path, step, **options)
+        result = align_steps(track_csv, log_path, step, topic=topic, columns=columns,
+                             units=units, angle_units=angle_units, meta=meta, robot=robot,
+                             options=options)
         from vass.alignment.upstream import with_track_reliability
 
         result = with_track_reliability(result, track_csv)

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from vass.alignment.options import AlignOptions
 from vass.formats.track_csv import read_track, robots_in_track
 from vass_base.errors import InputError
 
@@ -66,7 +67,9 @@ class LogAssignment:
 
 
 def assign_logs(track: Any, logs: Mapping[str, Any], *, look_alike: bool | None = None,
-                **options: Any) -> LogAssignment:
+                topic: str | None = None, columns: dict[str, str] | str | None = None,
+                units: str = "m", angle_units: str = "auto", meta: Any = None,
+                options: AlignOptions | None = None) -> LogAssignment:
     """Match each robot of a track to the log that describes its motion.
 
     Parameters
@@ -82,8 +85,11 @@ def assign_logs(track: Any, logs: Mapping[str, Any], *, look_alike: bool | None 
         None when unknown.  Unless True, a robot given the log named after another robot of
         the track is said (a :class:`~vass_base.errors.VassWarning` and a note in that
         alignment's report: ``warnings`` and ``assignment``).
-    **options
-        Options of :func:`vass.align` (the same for every pair).
+    topic, columns, units, angle_units, meta
+        How to read the logs (as for :func:`vass.align`; the same for every log).
+    options
+        The alignment's settings (:class:`~vass.alignment.options.AlignOptions`, the same
+        for every pair; None: the defaults).
 
     Returns
     -------
@@ -113,7 +119,8 @@ def assign_logs(track: Any, logs: Mapping[str, Any], *, look_alike: bool | None 
         rows = read_track(table, robot=robot)
         for j, name in enumerate(names):
             try:
-                result = align(rows, logs[name], **options)
+                result = align(rows, logs[name], topic=topic, columns=columns, units=units,
+                               angle_units=angle_units, meta=meta, options=options)
             except InputError:
                 continue  # no match at all: infinite cost
             report = result.report

@@ -265,7 +265,8 @@ def process_run(spec: RunSpec, calibration: str | dict[str, Any], out_root: str,
 
 def _track_and_align(spec: RunSpec, calibration: str, folder: Path, options: RunOptions,
                      record: dict[str, Any]) -> None:
-    from vass.alignment.align_log import align_files
+    from vass.alignment.align_log import LOG_KEYWORDS, align_files
+    from vass.alignment.options import AlignOptions
     from vass.campaign.summary import headline
     from vass.formats.track_csv import lights_path, write_lights_csv, write_track_csv
     from vass.tracking.track_video import track
@@ -295,15 +296,18 @@ def _track_and_align(spec: RunSpec, calibration: str, folder: Path, options: Run
     write_track_csv(table, folder / "track.csv")
     if lights is not None:
         write_lights_csv(lights, lights_path(folder / "track.csv"))
-    align_options = dict(options.align)
+    settings = dict(options.align)
+    reading = {key: settings.pop(key) for key in LOG_KEYWORDS if key in settings}
     if spec.topic is not None:
-        align_options["topic"] = spec.topic
+        reading["topic"] = spec.topic
     if spec.time_offset is not None:
-        align_options["time_offset_s"] = spec.time_offset
+        settings["time_offset_s"] = spec.time_offset
     said: list[str] = []
     with recorded_warnings(said, "align: "):
-        result = align_files(folder / "track.csv", spec.log, folder, figures=options.figures,
-                             bag_format=options.bag_format, progress=False, **align_options)
+        result = align_files(folder / "track.csv", spec.log, folder,
+                             options=AlignOptions.from_kwargs(settings),
+                             figures=options.figures, bag_format=options.bag_format,
+                             progress=False, **reading)
     record["warnings"] += [f"align: {' '.join(str(w).split())}" for w in result.warnings]
     record["warnings"] += [w for w in said if w not in record["warnings"]]
     record["headline"] = headline(result.report)

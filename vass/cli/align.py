@@ -111,34 +111,31 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     """Align and write the report; print a summary unless ``--quiet``."""
     from vass.alignment.align_log import align_files
+    from vass.alignment.options import AlignOptions
 
-    options: dict[str, Any] = {
+    reading: dict[str, Any] = {
         "topic": args.topic, "columns": args.columns, "units": args.units,
-        "meta": False if args.no_meta else args.meta, "angle_units": args.angle_units,
-        "time_offset_s": args.time_offset, "fit_drift": args.clock_drift,
-        "fit_scale": args.scale, "robust": not args.no_robust,
-        "odometry_model": args.odometry_model,
-        "odometry_point_offset_m": args.odometry_point_offset,
-        "min_overlap_s": args.min_overlap,
-    }
-    if args.lever_arm is not None:
-        options["lever_arm"] = tuple(args.lever_arm)
-    if args.no_lever_arm:
-        options["lever_arm"] = (0.0, 0.0)
+        "meta": False if args.no_meta else args.meta, "angle_units": args.angle_units}
+    lever_arm = tuple(args.lever_arm) if args.lever_arm is not None else None
+    options = AlignOptions(
+        time_offset_s=args.time_offset, fit_drift=args.clock_drift, fit_scale=args.scale,
+        robust=not args.no_robust, odometry_model=args.odometry_model,
+        odometry_point_offset_m=args.odometry_point_offset, min_overlap_s=args.min_overlap,
+        lever_arm=(0.0, 0.0) if args.no_lever_arm else lever_arm)
     if len(args.log) > 1 or "=" in args.log[0] and not Path(args.log[0]).exists():
         if args.robot is not None:
             raise InputError("--robot NAME aligns one robot with one LOG; with NAME=LOG pairs "
                              "every robot is matched to a log (leave out --robot)")
-        return _align_several(args, options)
+        return _align_several(args, reading, options)
     robots = _robots_in(args.track)
     if len(robots) > 1 and args.robot is None:
         raise InputError(f"track {args.track!r} holds several robots ({', '.join(robots)}); "
                          "choose one with --robot NAME, or give each robot's log as NAME=LOG "
                          "to match them all")
-    options["robot"] = args.robot
-    result = align_files(args.track, args.log[0], args.output, figures=not args.no_figures,
+    result = align_files(args.track, args.log[0], args.output, robot=args.robot,
+                         options=options, figures=not args.no_figures,
                          bag_format=None if args.bag == "none" else args.bag,
-                         progress=not args.quiet, **options)
+                         progress=not args.quiet, **reading)
     # its warnings reached stderr as they were raised (vass.cli.main prints every VassWarning)
     for note in result.reliability_notes:
         print(f"vass: warning: unreliable: {note}", file=sys.stderr)
@@ -227,11 +224,10 @@ def _report_folders(out: Path, logs: dict[str, str], args: argparse.Namespace) -
     check_outputs(inputs, outputs)
 
 
-def _align_several(args: argparse.Namespace, options: dict[str, Any]) -> int:
+def _align_several(args: argparse.Namespace, reading: dict[str, Any], options) -> int:
     """Several robots: match each to its log, then write one report folder per log."""
     import pandas as pd
 
-    from vass.alignment.align_log import write_alignment_report
     from vass.alignment.identity import assign_logs
     from vass_base.atomic import check_writable_location, ensure_writable_dir, write_json_atomic
 
@@ -240,13 +236,13 @@ def _align_several(args: argparse.Namespace, options: dict[str, Any]) -> int:
     check_writable_location(out / "assignment.json")
     _report_folders(out, logs, args)
     assignment = assign_logs(pd.read_csv(args.track), logs,
-                             look_alike=_look_alike(args.track), **options)
+                             look_alike=_look_alike(args.track), options=options, **reading)
     out = ensure_writable_dir(args.output)
     from vass.alignment.upstream import with_track_reliability
 
     for name, result in assignment.results.items():  # each assigned pair's own alignment
         result = with_track_reliability(result, args.track)
-        write_alignment_report(result, out / name, figures=not args.no_figures,
+        result.write(out / name, figures=not args.no_figures,
                      bag_format=None if args.bag == "none" else args.bag)
     write_json_atomic(assignment.to_json(), out / "assignment.json")
     if not args.quiet:
