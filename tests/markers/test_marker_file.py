@@ -72,7 +72,7 @@ def test_unreadable_files_are_one_line_errors(tmp_path):
 
 
 def test_declared_companions_are_read_checked_and_written_back():
-    from vass.markers.marker_file import marker_set_to_dict
+    from vass_base.marker_file import marker_set_to_dict
 
     robot = {"name": "a", "lights": [{"colour": "red", "x": 0.1, "y": 0.0, "z": 0.3},
                                      {"colour": "blue", "x": -0.1, "y": 0.0, "z": 0.3}],

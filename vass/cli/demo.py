@@ -146,7 +146,7 @@ def _scene(args: argparse.Namespace) -> int:
 
 def _campaign(args: argparse.Namespace, config) -> int:
     """``--repeats K``: the demo as a campaign; print the grouped statistics."""
-    from vass.demo.campaign import run_demo_campaign, statistics_lines
+    from vass.demo.repeats import run_demo_campaign, statistics_lines
     from vass.demo.run import print_line
 
     say = None if args.quiet else print_line

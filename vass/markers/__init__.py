@@ -1,9 +1,11 @@
-"""Multi-light markers: the marker file (each robot and its lights), a robot's pose from its
-lights (the one weighted rigid fit of :mod:`vass.geometry`, with propagated sigmas), and the
-check of the lights' measured spacing against the file's.  Used by the marker tracker
-(:mod:`vass.tracking`), the renderer's scenes and the alignment with heading."""
+"""Multi-light markers: the marker file (each robot and its lights; its one reader is
+:mod:`vass_base.marker_file`, shared with the renderer), a robot's pose from its lights (the one
+weighted rigid fit of :mod:`vass.geometry`, with propagated sigmas), and the check of the
+lights' measured spacing against the file's.  Used by the marker tracker (:mod:`vass.tracking`),
+the renderer's scenes and the alignment with heading."""
 
-from vass.markers.marker_file import (
+from vass.markers.pose import RobotPose, pose_from_one_light, pose_track, rigid_pose
+from vass_base.marker_file import (
     COLOURS,
     SIZES,
     Light,
@@ -12,8 +14,7 @@ from vass.markers.marker_file import (
     marker_set_from_dict,
     read_marker_file,
 )
-from vass.markers.pose import Pose, pose_from_one_light, pose_track, rigid_pose
 
-__all__ = ["COLOURS", "SIZES", "Light", "MarkerSet", "Pose", "RobotMarker",
+__all__ = ["COLOURS", "SIZES", "Light", "MarkerSet", "RobotPose", "RobotMarker",
            "marker_set_from_dict", "pose_from_one_light", "pose_track", "read_marker_file",
            "rigid_pose"]

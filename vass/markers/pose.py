@@ -38,8 +38,9 @@ SWAP_THRESHOLD_RAD = np.pi / 2
 
 
 @dataclass(frozen=True)
-class Pose:
-    """A planar pose and its one-sigma uncertainty.
+class RobotPose:
+    """A robot's planar pose on the floor and its one-sigma uncertainty (a camera's pose is
+    :class:`calib.pose.Pose`).
 
     Parameters
     ----------
@@ -59,7 +60,7 @@ class Pose:
     sigma_theta: float
 
 
-def rigid_pose(body_xy: np.ndarray, measured_xy: np.ndarray, sigma: np.ndarray) -> Pose:
+def rigid_pose(body_xy: np.ndarray, measured_xy: np.ndarray, sigma: np.ndarray) -> RobotPose:
     """Weighted least-squares planar pose of two or more lights.
 
     Parameters
@@ -73,7 +74,7 @@ def rigid_pose(body_xy: np.ndarray, measured_xy: np.ndarray, sigma: np.ndarray) 
 
     Returns
     -------
-    Pose
+    RobotPose
         With the propagated uncertainty (see the module's docstring).
     """
     w = 1.0 / np.asarray(sigma, dtype=float) ** 2
@@ -82,12 +83,12 @@ def rigid_pose(body_xy: np.ndarray, measured_xy: np.ndarray, sigma: np.ndarray) 
     var_theta = 1.0 / np.sum(w * np.sum(fit.source_centred ** 2, axis=1))
     lever = np.array([[0.0, -1.0], [1.0, 0.0]]) @ _rotation(theta) @ fit.source_mean
     var_t = 1.0 / w.sum() + var_theta * lever ** 2
-    return Pose(float(t[0]), float(t[1]), theta, float(np.sqrt(var_t[0])),
-                float(np.sqrt(var_t[1])), float(np.sqrt(var_theta)))
+    return RobotPose(float(t[0]), float(t[1]), theta, float(np.sqrt(var_t[0])),
+                     float(np.sqrt(var_t[1])), float(np.sqrt(var_theta)))
 
 
 def pose_from_one_light(body_xy: np.ndarray, measured_xy: np.ndarray, sigma: float,
-                        theta: float, sigma_theta: float) -> Pose:
+                        theta: float, sigma_theta: float) -> RobotPose:
     """The pose when one light is seen and the heading is known otherwise (predicted).
 
     Parameters
@@ -106,8 +107,8 @@ def pose_from_one_light(body_xy: np.ndarray, measured_xy: np.ndarray, sigma: flo
     t = np.asarray(measured_xy, dtype=float) - rot @ b
     lever = np.array([[0.0, -1.0], [1.0, 0.0]]) @ rot @ b
     var_t = sigma ** 2 + sigma_theta ** 2 * lever ** 2
-    return Pose(float(t[0]), float(t[1]), float(theta), float(np.sqrt(var_t[0])),
-                float(np.sqrt(var_t[1])), float(sigma_theta))
+    return RobotPose(float(t[0]), float(t[1]), float(theta), float(np.sqrt(var_t[0])),
+                     float(np.sqrt(var_t[1])), float(sigma_theta))
 
 
 def pose_track(times: np.ndarray, body_xy: np.ndarray, measured_xy: np.ndarray,
@@ -151,7 +152,7 @@ def pose_track(times: np.ndarray, body_xy: np.ndarray, measured_xy: np.ndarray,
                 pose, flag = _repair_swap(pose, body[seen], meas[k, seen], sig[k, seen],
                                           predicted[0])
             theta = pose.theta if predicted is None else _nearest_turn(pose.theta, predicted[0])
-            pose = Pose(pose.x, pose.y, theta, pose.sigma_x, pose.sigma_y, pose.sigma_theta)
+            pose = RobotPose(pose.x, pose.y, theta, pose.sigma_x, pose.sigma_y, pose.sigma_theta)
             history.append((t[k], pose.theta, pose.sigma_theta))
         elif seen.sum() == 1 and predicted is not None:
             i = int(np.flatnonzero(seen)[0])
@@ -185,8 +186,8 @@ def _predict(history: list[tuple[float, float, float]], time: float,
     return float(intercept + rate * gap), float(np.hypot(sigma_last, yaw_rate_sigma * gap ** 1.5))
 
 
-def _repair_swap(pose: Pose, body: np.ndarray, measured: np.ndarray, sigma: np.ndarray,
-                 predicted: float) -> tuple[Pose, str]:
+def _repair_swap(pose: RobotPose, body: np.ndarray, measured: np.ndarray, sigma: np.ndarray,
+                 predicted: float) -> tuple[RobotPose, str]:
     """The pose with the two lights exchanged when that agrees with the prediction and the
     fit as given does not (front taken for back)."""
     if abs(_wrap(pose.theta - predicted)) <= SWAP_THRESHOLD_RAD:

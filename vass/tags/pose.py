@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from calib.calibration import Calibration
-from vass.markers.pose import Pose, rigid_pose
+from vass.markers.pose import RobotPose, rigid_pose
 from vass.tags.detect import CORNER_SIGMA_PX, Detection
 from vass_base.tag_file import Tag
 
@@ -81,7 +81,7 @@ def on_plane(calibration: Calibration, tag: Tag, detection: Detection,
     return TagOnPlane(tag, detection, points, sigma, error)
 
 
-def robot_pose(seen: list[TagOnPlane]) -> Pose:
+def robot_pose(seen: list[TagOnPlane]) -> RobotPose:
     """A robot's pose from all its tags seen in one frame (one weighted rigid fit of their
     corners; the tags must be the same robot's)."""
     body = np.concatenate([np.array(t.tag.corners_in_parent()) for t in seen])

@@ -37,7 +37,6 @@ import numpy as np
 from calib.calibration import Calibration
 from vass.detection.centroid import Spot
 from vass.detection.chroma import HaloChroma
-from vass.markers.marker_file import MarkerSet
 from vass.tracking.companions import CompanionModel
 from vass.tracking.flags import AMBIGUOUS, MISSING, OK
 from vass.tracking.motion import (
@@ -49,6 +48,7 @@ from vass.tracking.motion import (
     update,
 )
 from vass.tracking.tracker import TrackerConfig
+from vass_base.marker_file import MarkerSet
 
 #: Cost (squared standard deviations) of giving a light a spot whose colour could not be told.
 UNKNOWN_COLOUR_COST = 4.0

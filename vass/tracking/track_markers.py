@@ -30,7 +30,6 @@ from calib.calibration import Calibration
 from vass.detection import Spot, find_spots, find_spots_around, frame_levels
 from vass.detection.chroma import HaloChroma, colour_of, halo_chroma
 from vass.formats.track_csv import LIGHT_COLUMNS
-from vass.markers.marker_file import MarkerSet
 from vass.markers.pose import HEADING_MISSING, pose_track
 from vass.markers.spacing_check import PairCheck, check_pair
 from vass.tracking.flags import AMBIGUOUS, MISSING, OK
@@ -38,6 +37,7 @@ from vass.tracking.frame_timing import FrameTiming
 from vass.tracking.marker_tracker import LightResult, LightSpot, MarkerTracker
 from vass.tracking.metric import plane_jacobian, scale_px_per_m, to_metres
 from vass.tracking.uncertainty import calibration_sigma, position_sigma
+from vass_base.marker_file import MarkerSet
 from vass_base.progress import progress_bar
 
 

@@ -34,7 +34,6 @@ import pandas as pd
 from calib.calibration import Calibration
 from calib.marker import LED_HEIGHT_M
 from vass.detection import DetectionConfig, Spot, find_spots, find_spots_around, frame_levels
-from vass.markers.marker_file import MarkerSet, read_marker_file
 from vass.markers.spacing_check import describe_mismatch
 from vass.tracking.darkroom import check_dark_room, not_dark_message
 from vass.tracking.exposure import flag_partial_exposures_by_setting
@@ -51,6 +50,7 @@ from vass.video import VideoSource
 from vass.video.chapters import ChapteredSource, open_recording
 from vass.video.recording import recording_telemetry
 from vass_base.errors import InputError, VassWarning
+from vass_base.marker_file import MarkerSet, read_marker_file
 
 #: Smallest video side the tracker takes (px): the dark level is the median of every 16th
 #: pixel (DetectionConfig.dark_stride), so a side of 64 px gives it 4 x 4 samples at least,
