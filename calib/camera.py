@@ -159,7 +159,15 @@ def image_size_of(value: object) -> tuple[int, int]:
 
 @dataclass(frozen=True)
 class Camera:
-    """A camera of known intrinsics at a known pose over the floor."""
+    """A camera of known intrinsics at a known pose over the floor.
+
+    Parameters
+    ----------
+    intrinsics
+        Focal lengths, principal point, distortion and read-out (px, s).
+    pose
+        The floor frame in the camera frame (:class:`~calib.pose.Pose`).
+    """
 
     intrinsics: Intrinsics
     pose: Pose

@@ -33,7 +33,16 @@ def rotation_about_axis(axis: np.ndarray, angle: float) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Pose:
-    """Rotation (3x3) and translation (m, 3) of the floor frame in the camera frame."""
+    """A camera's pose: the floor frame in the camera frame, ``X_camera = R X_floor + t`` (a
+    robot's pose is :class:`vass.markers.pose.RobotPose`).
+
+    Parameters
+    ----------
+    rotation
+        R, (3, 3).
+    translation
+        t, (3,) m.
+    """
 
     rotation: np.ndarray
     translation: np.ndarray

@@ -49,7 +49,11 @@ def simulate(controller: str = "host", scenario: str | Scenario = "paper", *,
              seed: int = 0, noise: str = "default", feedback: str = "odometry",
              preset: str = "paper", gains: dict[str, Any] | None = None,
              perturbation: str = "worst-corner", led_offset: tuple[float, float] = (0.0, 0.0),
-             led_height: float = LED_HEIGHT_M, **options: Any) -> SimulationResult:
+             led_height: float = LED_HEIGHT_M, d: float | None = None, delay_s: float | None = None,
+             sensors: SensorModel | None = None, limits: CommandLimits | None = None,
+             lipschitz: float | None = None, slip_gradient: float = 0.05,
+             anti_windup: bool = True, error_derivative: str = "measured",
+             sample_time_s: float = 0.01, substeps: int = 10) -> SimulationResult:
     """Simulate one run of ``controller`` on ``scenario``.
 
     Parameters
@@ -76,10 +80,29 @@ def simulate(controller: str = "host", scenario: str | Scenario = "paper", *,
         The LED in the robot frame relative to the controlled point, m.
     led_height : float
         The LED's height above the floor, m.
-    **options
-        Passed to :func:`build_config`: ``d``, ``delay_s``, ``sensors``, ``limits``,
-        ``lipschitz``, ``slip_gradient``, ``anti_windup``, ``error_derivative``,
-        ``sample_time_s``, ``substeps``.
+    d : float, optional
+        Distance of the controlled point P ahead of the robot's centre C, m (default: the
+        model's nominal 0.15 m).
+    delay_s : float, optional
+        The serial link's delay, s (default: the sensor model's).
+    sensors : SensorModel, optional
+        Encoders, odometry and link (default: :class:`sim.sensors.SensorModel`, or ideal
+        sensors with ``noise="off"``).
+    limits : CommandLimits, optional
+        Magnitude and rate limits on the commands (default: :class:`sim.limits.CommandLimits`).
+    lipschitz : float, optional
+        The Levant differentiator's bound L on the second derivative (default: 1.5 times the
+        reference's largest acceleration).
+    slip_gradient : float
+        Lateral slip angle per lateral acceleration of the plant, rad/(m/s^2).
+    anti_windup : bool
+        Hold the integrators while a command limit is active.
+    error_derivative : {"measured", "differentiator"}
+        How every controller gets de/dt (see :class:`sim.loop.LoopConfig`).
+    sample_time_s : float
+        The control period, s.
+    substeps : int
+        Plant steps per control period (10: a 1 ms grid, also the truth's sampling).
     """
     ctrl = make_controller(controller, preset, **(gains or {}))
     scen = (scenario if isinstance(scenario, Scenario)
@@ -88,7 +111,10 @@ def simulate(controller: str = "host", scenario: str | Scenario = "paper", *,
         scen = with_duration(scen, float(duration))
     if not (math.isfinite(led_height) and led_height >= 0):
         raise InputError(f"LED height must be >= 0 m (got {led_height})")
-    config = build_config(noise=noise, feedback=feedback, **options)
+    config = build_config(noise=noise, feedback=feedback, d=d, delay_s=delay_s, sensors=sensors,
+                          limits=limits, lipschitz=lipschitz, slip_gradient=slip_gradient,
+                          anti_windup=anti_windup, error_derivative=error_derivative,
+                          sample_time_s=sample_time_s, substeps=substeps)
     raw = run_batch(ctrl, scen, config, n=1, seed=seed)
     log, truth = build_frames(raw, 0, scen, tuple(led_offset), led_height)
     meta = build_meta(ctrl, scen, config, seed=seed, noise=noise, led_offset=led_offset,

@@ -17,7 +17,19 @@ from vass_base.errors import InputError
 
 @dataclass(frozen=True)
 class CommandLimits:
-    """Magnitude and rate limits on [v_r, omega_r] (m/s, rad/s, m/s^2, rad/s^2)."""
+    """Magnitude and rate limits on the commands [v_r, omega_r].
+
+    Parameters
+    ----------
+    v_max
+        Largest speed command (m/s).
+    omega_max
+        Largest yaw-rate command (rad/s).
+    accel_max
+        Largest rate of change of the speed command (m/s^2).
+    alpha_max
+        Largest rate of change of the yaw-rate command (rad/s^2).
+    """
 
     v_max: float = 0.7
     omega_max: float = math.radians(360.0)

@@ -128,6 +128,19 @@ class RawRun:
     with ``full_record=False`` only ``xy``, ``true_xy``, ``u``, ``e`` and ``limited``.
     ``truth`` holds the 1 kHz true state: ``xy`` (K m + 1, 2, N), ``theta`` (K m + 1, N),
     ``vw`` (K m + 1, 2, N).
+
+    Attributes
+    ----------
+    t
+        Control instants (K,) s.
+    record
+        The per-step arrays above, by name.
+    truth_t
+        Times of the 1 kHz truth (K m + 1,) s; None when the truth was not recorded.
+    truth
+        The 1 kHz true state above, by name; None when not recorded.
+    phase
+        The scenario's phase index at each control instant (K,).
     """
 
     t: np.ndarray

@@ -18,18 +18,28 @@ import pandas as pd
 from calib.marker import LED_HEIGHT_M
 from sim.api import build_config
 from sim.control import make_controller
+from sim.limits import CommandLimits
 from sim.loop import run_batch
 from sim.meta import build_meta
 from sim.metrics import SETTLE_HOLD_S, SETTLE_TOL_M, settling_time
 from sim.model.parameters import PARAMETER_NAMES, draw_in_box
 from sim.scenario import make_scenario, with_duration
+from sim.sensors import SensorModel
 from vass_base.chattering import total_variation_rate
 from vass_base.errors import InputError
 
 
 @dataclass
 class MonteCarloResult:
-    """Per-run metrics (``table``, one row per robot) and the batch's metadata."""
+    """A Monte Carlo batch.
+
+    Attributes
+    ----------
+    table
+        Per-run metrics, one row per robot (``run``, the drawn factors ``f_*``, the metrics).
+    meta
+        The batch's metadata (controller, scenario, ``monte_carlo``: runs, bound, chunks).
+    """
 
     table: pd.DataFrame
     meta: dict = field(default_factory=dict)
@@ -101,6 +111,17 @@ class MonteCarloChunk:
 
     The chunks of a batch and their seeds are fixed by (``seed``, ``n``, ``batch_size``) alone,
     so a chunk gives the same runs whichever process or machine steps it.
+
+    Parameters
+    ----------
+    controller, preset, gains, scenario, seed, bound, duration
+        As given to :func:`run_monte_carlo`.
+    config
+        The keywords of :func:`sim.api.build_config` (noise, feedback and the loop's options).
+    factors
+        (m, 6) cycle-2 parameter factors of the chunk's robots.
+    chunk_seed
+        Seed of the chunk's sensor noise.
     """
 
     controller: str
@@ -111,8 +132,8 @@ class MonteCarloChunk:
     bound: float
     duration: float | None
     config: dict
-    factors: np.ndarray  # (m, 6) cycle-2 parameter factors of the chunk's robots
-    chunk_seed: int  # seed of the chunk's sensor noise
+    factors: np.ndarray
+    chunk_seed: int
 
 
 def plan_monte_carlo(controller: str, n: int, *, seed: int = 0, scenario: str = "paper",
@@ -164,7 +185,12 @@ def run_monte_carlo(controller: str, n: int, *, seed: int = 0, scenario: str = "
                     duration: float | None = None, noise: str = "default",
                     feedback: str = "odometry", preset: str = "paper",
                     gains: dict | None = None, bound: float = 0.2, batch_size: int = 1000,
-                    progress: bool = False, map_chunks=None, **options) -> MonteCarloResult:
+                    progress: bool = False, map_chunks=None, d: float | None = None,
+                    delay_s: float | None = None, sensors: SensorModel | None = None,
+                    limits: CommandLimits | None = None, lipschitz: float | None = None,
+                    slip_gradient: float = 0.05, anti_windup: bool = True,
+                    error_derivative: str = "measured", sample_time_s: float = 0.01,
+                    substeps: int = 10) -> MonteCarloResult:
     """``n`` runs with cycle-2 parameters drawn uniformly in the +-``bound`` box.
 
     Parameters
@@ -186,12 +212,18 @@ def run_monte_carlo(controller: str, n: int, *, seed: int = 0, scenario: str = "
     map_chunks : callable, optional
         ``map_chunks(run_chunk, chunks) -> list of DataFrames`` in the chunks' order, to step
         the chunks elsewhere (e.g. on Dask workers); default: one after the other here.
-    **options
-        As for :func:`sim.simulate` (passed to :func:`sim.api.build_config`).
+    d, delay_s, sensors, limits, lipschitz, slip_gradient, anti_windup, error_derivative
+        As for :func:`sim.simulate`.
+    sample_time_s, substeps
+        As for :func:`sim.simulate`.
     """
     chunks = plan_monte_carlo(controller, n, seed=seed, scenario=scenario, duration=duration,
                               noise=noise, feedback=feedback, preset=preset, gains=gains,
-                              bound=bound, batch_size=batch_size, **options)
+                              bound=bound, batch_size=batch_size, d=d, delay_s=delay_s,
+                              sensors=sensors, limits=limits, lipschitz=lipschitz,
+                              slip_gradient=slip_gradient, anti_windup=anti_windup,
+                              error_derivative=error_derivative, sample_time_s=sample_time_s,
+                              substeps=substeps)
     if map_chunks is None:
         frames = [run_chunk(chunk, progress=progress) for chunk in chunks]
     else:

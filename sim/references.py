@@ -28,6 +28,19 @@ class Circle:
 
     ``phase`` (rad, the angle at t = 0) and ``clockwise`` place a second robot's circle in a
     scene (:mod:`sim.scene`) so that it meets the first at chosen times.
+
+    Parameters
+    ----------
+    radius
+        R (m).
+    rate
+        w (rad/s).
+    centre
+        (cx, cy) (m).
+    phase
+        phi, the angle at t = 0 (rad).
+    clockwise
+        Run the circle clockwise (s = -1).
     """
 
     radius: float = 1.0
@@ -59,7 +72,17 @@ class Circle:
 
 @dataclass(frozen=True)
 class FigureEight:
-    """Lemniscate of Gerono: x = cx + a sin(w t), y = cy + (a/2) sin(2 w t)."""
+    """Lemniscate of Gerono: x = cx + a sin(w t), y = cy + (a/2) sin(2 w t).
+
+    Parameters
+    ----------
+    size
+        a (m).
+    rate
+        w (rad/s).
+    centre
+        (cx, cy) (m).
+    """
 
     size: float = 1.0
     rate: float = 0.2
@@ -85,7 +108,17 @@ class FigureEight:
 
 @dataclass(frozen=True)
 class RoundedSquare:
-    """The quartic x^4 + y^4 = a^4 (a square with smoothly rounded corners), polar angle w t."""
+    """The quartic x^4 + y^4 = a^4 (a square with smoothly rounded corners), polar angle w t.
+
+    Parameters
+    ----------
+    half_side
+        a (m).
+    rate
+        w (rad/s).
+    centre
+        The square's centre (m).
+    """
 
     half_side: float = 1.0
     rate: float = 0.2

@@ -35,7 +35,19 @@ PERTURBATIONS = ("worst-corner", "random", "none")
 
 @dataclass(frozen=True)
 class Phase:
-    """One phase: its time span (s), parameter factors on c1..c6, reference centre offset (m)."""
+    """One phase of a scenario.
+
+    Parameters
+    ----------
+    name
+        Its name (``nominal``, ``perturbed``, ...).
+    start_s, end_s
+        Its time span (s).
+    parameter_factors
+        Factors on the model's parameters c1..c6 during it.
+    centre_offset
+        Offset of the reference's centre during it (m).
+    """
 
     name: str
     start_s: float
@@ -51,7 +63,24 @@ class Phase:
 
 @dataclass(frozen=True)
 class Scenario:
-    """A reference with its phases and the robot's start pose (x, y, theta)."""
+    """A reference with its phases and the robot's start pose.
+
+    Parameters
+    ----------
+    name
+        The scenario's name (``paper``, ``figure-eight``, ...).
+    reference
+        The reference path.
+    phases
+        Its phases, in time order.
+    start_pose
+        The robot's start pose (x, y in m, theta in rad).
+    perturbation
+        How the parameters differ from nominal in cycle 2 (``worst-corner``, ``random``,
+        ``none``).
+    description
+        One line for the run's meta.json.
+    """
 
     name: str
     reference: Reference

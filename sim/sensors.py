@@ -44,7 +44,26 @@ from vass_base.errors import InputError
 
 @dataclass(frozen=True)
 class SensorModel:
-    """Encoders, odometry and serial link (lengths m, times s)."""
+    """Encoders, odometry and serial link (see the module's notes).
+
+    Parameters
+    ----------
+    delay_s
+        The serial link's delay (s).
+    counts_per_rev
+        Encoder counts per wheel revolution (0: no quantisation).
+    wheel_diameter_m
+        Wheel diameter (m).
+    effective_track_m
+        The true effective track on the current path (m).
+    odometry_track_m
+        The track the firmware divides by (m).
+    distance_scale
+        Travel the encoders count per metre the wheels roll.
+    wheel_jitter_m
+        Standard deviation of a wheel's travel against the body's, per wheel per control step
+        (m).
+    """
 
     delay_s: float = 0.005
     counts_per_rev: int = 19920
@@ -92,9 +111,16 @@ class SensorModel:
 class Odometry:
     """The firmware's dead reckoning for N robots (state only; see :func:`odometry_update`).
 
-    ``wheels`` (2, N): true cumulative travel of the right and left wheels (m);
-    ``counts`` (2, N): the travel the encoders have counted (m, a multiple of one count);
-    ``xy`` (2, N): position of C as the firmware believes it (m); ``theta`` (N,): its heading.
+    Attributes
+    ----------
+    wheels
+        (2, N) true cumulative travel of the right and left wheels (m).
+    counts
+        (2, N) the travel the encoders have counted (m, a multiple of one count).
+    xy
+        (2, N) position of C as the firmware believes it (m).
+    theta
+        (N,) its heading (rad).
     """
 
     wheels: np.ndarray

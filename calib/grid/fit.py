@@ -155,6 +155,8 @@ class CameraFit:
         Covariance of the parameter vector (see :attr:`parameter_names`).
     parameter_names : tuple of str
         rx, ry, rz (rotation vector, rad), tx, ty, tz (m), then the refined intrinsics.
+    spacing : float
+        The grid's spacing the floor points are in (m; 0 when not given).
     stats : dict
         JSON-ready statistics (what ``calib.json``'s ``fit`` holds).
     warnings : list of str
@@ -369,7 +371,19 @@ def fit_camera(indices: np.ndarray, uv: np.ndarray, spacing: float, intrinsics: 
 @dataclass(frozen=True)
 class PointLabels:
     """How :func:`fit_camera_to_points` names its points and their scale in messages (the
-    grid's wording by default; the tag calibration gives its own)."""
+    grid's wording by default; the tag calibration gives its own).
+
+    Parameters
+    ----------
+    points
+        What the points are (``"grid intersections"``).
+    few_points
+        Fewest points below which the fit warns.
+    coverage
+        What covers the view, in the coverage warning (``"the grid covers"``).
+    scale
+        What sets the scale (``"grid spacing"``).
+    """
 
     points: str = "grid intersections"
     few_points: int = WARN_FEW_POINTS

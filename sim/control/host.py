@@ -149,7 +149,19 @@ def host_terms(derivs: np.ndarray | list, l: tuple[float, ...],
 
 @dataclass(frozen=True)
 class HostController(TrackingController):
-    """HOST gains for relative degree r (2 for the SSMR): kP, kI, l_1..l_r, beta_0..beta_(r-1)."""
+    """HOST gains for relative degree r (2 for the SSMR).
+
+    Parameters
+    ----------
+    kp, ki
+        Proportional and integral gains kP, kI.
+    l
+        The observer's gains l_1..l_r.
+    beta
+        The high-order sliding surface's coefficients beta_0..beta_(r-1).
+    preset_name
+        The gain preset these came from (``paper``, ``formula``), for the run's meta.json.
+    """
 
     kp: float = 0.5
     ki: float = 0.01

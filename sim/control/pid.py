@@ -20,7 +20,17 @@ from vass_base.errors import InputError
 
 @dataclass(frozen=True)
 class PidController(TrackingController):
-    """Gains of PID: kp (1/s^2), ki (1/s^3), kd (1/s)."""
+    """Gains of PID.
+
+    Parameters
+    ----------
+    kp
+        Proportional gain (1/s^2).
+    ki
+        Integral gain (1/s^3).
+    kd
+        Derivative gain (1/s).
+    """
 
     kp: float = 3.0
     ki: float = 1.0

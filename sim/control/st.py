@@ -31,7 +31,17 @@ def signed_power(x: np.ndarray, a: float) -> np.ndarray:
 
 @dataclass(frozen=True)
 class SuperTwistingController(TrackingController):
-    """Gains of ST: lambda (1/s), k1 (m^1/2 / s^3/2), k2 (m/s^3)."""
+    """Gains of ST (super-twisting).
+
+    Parameters
+    ----------
+    lam
+        The sliding surface's lambda (1/s).
+    k1
+        Gain of the square-root term (m^1/2 / s^3/2).
+    k2
+        Gain of the integral term (m/s^3).
+    """
 
     lam: float = 1.0
     k1: float = 1.5 * math.sqrt(0.5)

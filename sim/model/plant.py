@@ -37,8 +37,17 @@ from sim.model.frame import HeadingAxes
 
 @dataclass
 class PlantState:
-    """Plant states of N robots: ``xy`` (2, N) position of P (m), ``theta`` (N,) heading (rad),
-    ``vw`` (2, N) speed of C (m/s) and yaw rate (rad/s)."""
+    """Plant states of N robots.
+
+    Attributes
+    ----------
+    xy
+        (2, N) position of P (m).
+    theta
+        (N,) heading (rad).
+    vw
+        (2, N) speed of C (m/s) and yaw rate (rad/s).
+    """
 
     xy: np.ndarray
     theta: np.ndarray
@@ -59,12 +68,23 @@ class PlantCoefficients:
     their start value, of the old and of the new input's steady state (axis 0, in that order) at
     the m+1 grid points of the interval (first half of axis 2) and in their integrals from the
     interval's start (second half).
+
+    Attributes
+    ----------
+    weights
+        (3, 2, 2(m+1), N), as above.
+    inv_gain
+        (2, 2, N): 1/c4, 1/c6, for the old and for the new input.
+    coupling
+        (2, N): -c5, c3 (the weights of v and omega in c3 w^2, -c5 v w).
+    trapezoid
+        (m, m+1): cumulative trapezoid weights of the grid's rates (s).
     """
 
     weights: np.ndarray
-    inv_gain: np.ndarray  # (2, 2, N): 1/c4, 1/c6, for the old and for the new input
-    coupling: np.ndarray  # (2, N): -c5, c3 (the weights of v and omega in c3 w^2, -c5 v w)
-    trapezoid: np.ndarray  # (m, m+1): cumulative trapezoid weights of the grid's rates, s
+    inv_gain: np.ndarray
+    coupling: np.ndarray
+    trapezoid: np.ndarray
 
 
 def input_matrix(theta: np.ndarray, c1: np.ndarray | float, c2: np.ndarray | float,

@@ -107,10 +107,14 @@ class Background:
     ----------
     linear : (H, W, 3) float32
         Linear RGB light (fraction of full well).
-    y : (H, W) float32; cb, cr : (H/2, W/2) float32
-        Noise-free code values.
-    sigma_y : (H, W) float32; sigma_cb, sigma_cr : (H/2, W/2) float32
-        Noise standard deviations in code values (chroma: of the 2 x 2 averages).
+    y : (H, W) float32
+        Noise-free luma code values.
+    cb, cr : (H/2, W/2) float32
+        Noise-free chroma code values.
+    sigma_y : (H, W) float32
+        Noise standard deviation of the luma in code values.
+    sigma_cb, sigma_cr : (H/2, W/2) float32
+        Noise standard deviations of the chroma in code values (of the 2 x 2 averages).
     """
 
     linear: np.ndarray

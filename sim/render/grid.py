@@ -36,7 +36,17 @@ RGB = tuple[float, float, float]
 
 @dataclass(frozen=True)
 class Cable:
-    """A cable lying on the floor: a polyline (floor frame, m) of a given width."""
+    """A cable lying on the floor.
+
+    Parameters
+    ----------
+    points
+        Its polyline (floor frame, m).
+    width
+        Its width (m).
+    albedo
+        Its reflectance (linear RGB, 0-1).
+    """
 
     points: tuple[tuple[float, float], ...]
     width: float = 0.008
@@ -45,7 +55,15 @@ class Cable:
 
 @dataclass(frozen=True)
 class Occluder:
-    """A flat thing on the floor that hides the tape (a mat, a sheet): a polygon (floor, m)."""
+    """A flat thing on the floor that hides the tape (a mat, a sheet).
+
+    Parameters
+    ----------
+    polygon
+        Its outline (floor frame, m).
+    albedo
+        Its reflectance (linear RGB, 0-1).
+    """
 
     polygon: tuple[tuple[float, float], ...]
     albedo: RGB = (0.10, 0.12, 0.16)

@@ -372,7 +372,19 @@ class Realism:
 
 @dataclass(frozen=True)
 class ExtraLight:
-    """A light beside the marker lights: its name, kind, robot (or "") and source."""
+    """A light beside the marker lights.
+
+    Parameters
+    ----------
+    name
+        Its name in ``truth_lights.csv`` (``companion0``, ``static1``, ``alpha.reflection``).
+    kind
+        ``companion``, ``static`` or ``reflection``.
+    robot
+        The robot it rides on ("" for a light of the room).
+    source
+        Its path and emission.
+    """
 
     name: str
     kind: str

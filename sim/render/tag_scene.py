@@ -445,6 +445,20 @@ def corner_truth(camera: Camera, tags: TagSet, robots: list[RobotPath], clock: V
 
 @dataclass(frozen=True)
 class TagRenderResult:
+    """What :func:`render_tag_footage` wrote.
+
+    Attributes
+    ----------
+    video
+        The footage.
+    frames
+        Frames rendered.
+    seconds
+        Wall time the render took (s).
+    still
+        The still of the first frame (``floor.png``).
+    """
+
     video: Path
     frames: int
     seconds: float

@@ -1,6 +1,7 @@
 """The public API, checked as python-control checks its own: every public function and options
-class documents exactly the parameters its signature has (numpydoc ``Parameters``), refuses
-keywords it does not know, and validates its options when they are made, not later."""
+class documents exactly the parameters its signature has (numpydoc ``Parameters``), shows every
+option in its signature (no ``**options``), refuses keywords it does not know, and validates its
+options when they are made, not later; every result class documents every field."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import inspect
 import numpy as np
 import pandas as pd
 import pytest
-from helpers.docstrings import documented_parameters, signature_parameters
+from helpers.docstrings import documented_fields, documented_parameters, signature_parameters
 
 import calib
 import sim
@@ -21,7 +22,8 @@ from sim.render.encoder import EncoderSettings
 from sim.render.timing import VideoClock
 from vass.actionshot import draw_light_trail, draw_strobe
 from vass.alignment import AlignOptions, align_files
-from vass.alignment.align_log import align_steps
+from vass.alignment.align_log import AlignmentResult, align_steps
+from vass.alignment.identity import assign_logs
 from vass.demo.config import DemoConfig
 from vass.detection import DetectionConfig
 from vass.figures.alignment import write_alignment_figures
@@ -29,12 +31,16 @@ from vass.figures.demo import plot_demo_summary
 from vass.grid_calibration import calibrate_file
 from vass.grid_calibration.figure import plot_calibration
 from vass.logs import as_robot_log, read_log
+from vass.tracking.result import TrackResult
 from vass.tracking.track_video import TrackOptions
 from vass.tracking.tracker import TrackerConfig
 from vass_base.errors import InputError
 
 PUBLIC_FUNCTIONS = {
     "vass.track": vass.track, "vass.align": vass.align, "vass.calibrate": vass.calibrate,
+    "vass.batch": vass.batch, "vass.TrackResult.write": TrackResult.write,
+    "vass.AlignmentResult.write": AlignmentResult.write,
+    "vass.alignment.identity.assign_logs": assign_logs,
     "vass.simulate": vass.simulate, "sim.simulate": sim.simulate,
     "sim.run_monte_carlo": sim.run_monte_carlo,
     "calib.Calibration.load": calib.Calibration.load,
@@ -96,10 +102,73 @@ def test_every_exported_function_documents_its_signature(name):
     assert documented_parameters(function) == signature_parameters(function)
 
 
+@pytest.mark.parametrize("name", sorted(set(PUBLIC_FUNCTIONS) | set(EXPORTED_FUNCTIONS)))
+def test_every_option_is_in_the_signature(name):
+    """No ``**options``: ``help()`` and ``inspect.signature`` show every keyword a public
+    function takes."""
+    function = PUBLIC_FUNCTIONS.get(name) or EXPORTED_FUNCTIONS[name]
+    hidden = [p.name for p in inspect.signature(function).parameters.values()
+              if p.kind == p.VAR_KEYWORD]
+    assert not hidden, f"{name} takes **{hidden[0]}"
+
+
+def _public_dataclasses() -> dict[str, type]:
+    """Every dataclass of the product packages (vass_base, calib, sim, vass) whose name is
+    public, by its module path."""
+    import dataclasses
+    import importlib
+    import pkgutil
+
+    import vass_base
+
+    out = {}
+    for package in (vass_base, calib, sim, vass):
+        for info in pkgutil.walk_packages(package.__path__, package.__name__ + "."):
+            module = importlib.import_module(info.name)
+            for name, obj in vars(module).items():
+                if (inspect.isclass(obj) and dataclasses.is_dataclass(obj)
+                        and obj.__module__ == module.__name__ and not name.startswith("_")):
+                    out[f"{module.__name__}.{name}"] = obj
+    return out
+
+
+DATACLASSES = _public_dataclasses()
+
+
+@pytest.mark.parametrize("name", sorted(DATACLASSES))
+def test_every_dataclass_documents_every_field(name):
+    """Results and configs alike: each public field is named in the class's numpydoc
+    Parameters or Attributes section."""
+    import dataclasses
+
+    cls = DATACLASSES[name]
+    fields = {f.name for f in dataclasses.fields(cls) if not f.name.startswith("_")}
+    assert fields - documented_fields(cls) == set()
+
+
+@pytest.mark.parametrize("cls", [TrackResult, AlignmentResult], ids=lambda c: c.__name__)
+def test_the_results_of_the_entry_points_document_their_properties_too(cls):
+    properties = {name for name, value in vars(cls).items()
+                  if isinstance(value, property) and not name.startswith("_")}
+    assert properties - documented_fields(cls) == set()
+
+
+def test_track_result_says_what_it_holds():
+    import dataclasses
+
+    names = [f.name for f in dataclasses.fields(TrackResult)]
+    assert names == ["table", "lights"]
+    assert {"info", "camera_motion"} <= set(dir(TrackResult))
+    parameters = inspect.signature(vass.track).parameters
+    for option in ("marker", "marker_height", "interpolate_gaps", "threshold", "method",
+                   "detection", "tracker", "max_frames", "exposure_file"):
+        assert parameters[option].kind == inspect.Parameter.KEYWORD_ONLY
+
+
 @pytest.mark.parametrize("name", ["vass.track", "vass.align", "vass.calibrate", "vass.simulate"])
 def test_the_entry_points_are_the_real_functions(name):
     function = PUBLIC_FUNCTIONS[name]
-    # not a wrapper: its module is where the work is, and more than **options is visible
+    # not a wrapper: its module is where the work is, and its parameters are visible
     assert not function.__module__.startswith(("vass.__init__", "sim.__init__"))
     assert function.__module__ not in ("vass", "sim")
     parameters = inspect.signature(function).parameters

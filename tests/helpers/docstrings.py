@@ -1,4 +1,5 @@
-"""The names a numpy-style docstring documents in its ``Parameters`` section.
+"""The names a numpy-style docstring documents in its ``Parameters`` (and ``Attributes``)
+section.
 
 A small reader of the numpydoc layout, enough for the API checks: the section starts at a line
 ``Parameters`` underlined with dashes and ends at the next underlined heading or the end; an
@@ -14,14 +15,14 @@ import re
 _HEADING = re.compile(r"^\s*-{3,}\s*$")
 
 
-def documented_parameters(obj: object) -> list[str]:
-    """Names in the Parameters section of ``obj``'s docstring, in order (``*args`` and
-    ``**options`` keep their stars)."""
+def documented_parameters(obj: object, section: str = "Parameters") -> list[str]:
+    """Names in the ``section`` of ``obj``'s docstring, in order (``*args`` and ``**options``
+    keep their stars)."""
     doc = inspect.getdoc(obj) or ""
     lines = doc.splitlines()
     try:
         start = next(i for i in range(len(lines) - 1)
-                     if lines[i].strip() == "Parameters" and _HEADING.match(lines[i + 1]))
+                     if lines[i].strip() == section and _HEADING.match(lines[i + 1]))
     except StopIteration:
         return []
     names: list[str] = []
@@ -52,3 +53,8 @@ def signature_parameters(obj: object) -> list[str]:
         star = {inspect.Parameter.VAR_POSITIONAL: "*", inspect.Parameter.VAR_KEYWORD: "**"}
         out.append(star.get(p.kind, "") + p.name)
     return out
+
+
+def documented_fields(obj: object) -> set[str]:
+    """Names a class's docstring documents in its Parameters and Attributes sections."""
+    return set(documented_parameters(obj)) | set(documented_parameters(obj, "Attributes"))

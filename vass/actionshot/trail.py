@@ -49,6 +49,15 @@ class TrailRecorder:
         Keep a patch around the LED every this many frames (0: none).
     patch_radius
         Half-size of a strobe patch (px).
+
+    Attributes
+    ----------
+    trail
+        Every frame's luma, maximum over the frames so far (None before the first).
+    samples
+        The strobe patches kept.
+    frames
+        Frames recorded.
     """
 
     strobe_every: int = 30

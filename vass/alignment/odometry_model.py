@@ -69,7 +69,15 @@ class LogState:
 
 @dataclass(frozen=True)
 class RigidLog:
-    """The log as it is: no parameters."""
+    """The log as it is: no parameters.
+
+    Parameters
+    ----------
+    trajectory
+        The log as recorded.
+    names
+        The model's parameter names (none).
+    """
 
     trajectory: LogTrajectory
     names: tuple[str, ...] = ()
@@ -119,6 +127,13 @@ class SkidSteerOdometry:
         The intensity of the odometry's own random walks in heading and distance (the wheels'
         micro-slip), which the knots follow only in part: not a prior of the fit, but the
         process noise its covariance carries (:func:`vass.alignment.fit.odometry_walk_covariance`).
+
+    Attributes
+    ----------
+    knots, distance_knots
+        Times of the heading and distance random-walk knots from the log's start (s).
+    names
+        The model's parameter names, in the order of its parameter vector.
     """
 
     trajectory: LogTrajectory

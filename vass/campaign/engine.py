@@ -49,7 +49,25 @@ CONNECT_TIMEOUT_S = 10
 
 @dataclass
 class Outcome:
-    """What one invocation did: the records of every run in campaign order, and counts."""
+    """What one invocation did: the records of every run in campaign order, and counts.
+
+    Attributes
+    ----------
+    records
+        Each run's record (``run.json``'s content, or its failure's), in campaign order.
+    done
+        Runs finished in this invocation.
+    skipped
+        Runs not submitted: their result (or failure) stands from an earlier invocation.
+    failed
+        Runs that failed in this invocation.
+    interrupted
+        Whether the invocation was interrupted (Ctrl-C or a stop signal).
+    signum
+        The stop signal's number when interrupted (SIGINT for Ctrl-C); None otherwise.
+    skipped_names
+        The names of the skipped runs.
+    """
 
     records: list[dict[str, Any]]
     done: int

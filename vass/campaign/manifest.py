@@ -85,7 +85,17 @@ class RunSpec:
 
 @dataclass(frozen=True)
 class Campaign:
-    """A checked campaign: its file, label columns (in file order) and runs."""
+    """A checked campaign.
+
+    Attributes
+    ----------
+    path
+        The ``CAMPAIGN.csv`` read.
+    label_columns
+        Its label columns, in file order (every column the contract does not name).
+    runs
+        Its runs, each checked (:class:`RunSpec`), in file order.
+    """
 
     path: Path
     label_columns: tuple[str, ...]

@@ -58,6 +58,9 @@ class Scaling:
     load
         The machine's 1-minute load average when measured (0 where not known): a measurement
         taken while other work held every core is measured again once the machine is calmer.
+    format
+        Version of the cached measurement's format (:data:`CACHE_FORMAT`): a cache of another
+        version is measured again.
     """
 
     cores: int
@@ -84,7 +87,17 @@ class Scaling:
 
 @dataclass(frozen=True)
 class EngineShape:
-    """Worker processes and decoder threads per worker, and where that choice came from."""
+    """Worker processes and decoder threads per worker, and where that choice came from.
+
+    Attributes
+    ----------
+    workers
+        Worker processes of the embedded cluster.
+    threads_per_worker
+        Decoder threads of each run.
+    reason
+        Why (the machine's measured scaling, ``VASS_ENGINE_SHAPE``, the user's numbers).
+    """
 
     workers: int
     threads_per_worker: int

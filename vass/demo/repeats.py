@@ -31,7 +31,27 @@ from vass_base.errors import InputError
 
 @dataclass(frozen=True)
 class FilmJob:
-    """One run to simulate and film (what a worker gets: names, numbers and a folder)."""
+    """One run to simulate and film (what a worker gets: names, numbers and a folder).
+
+    Parameters
+    ----------
+    controller
+        ``host``, ``st`` or ``pid``.
+    repetition
+        Which of the controller's repetitions (1, 2, ...).
+    seed
+        Seed of the simulator's sensor noise and of the renderer's image noise.
+    folder
+        Where the run and its footage go (``run/``, ``footage/``).
+    duration
+        Seconds to simulate (None: the scenario's three cycles).
+    led_offset
+        The LED in the robot frame relative to the controlled point (m).
+    led_height
+        The LED's height above the floor (m).
+    clock_offset
+        Video time minus robot time of the footage (s).
+    """
 
     controller: str
     repetition: int

@@ -40,7 +40,21 @@ from vass_base.errors import InputError
 
 @dataclass
 class ControllerOutcome:
-    """What the chain produced and measured for one controller (paths and numbers)."""
+    """What the chain produced and measured for one controller (paths and numbers).
+
+    Attributes
+    ----------
+    controller
+        ``host``, ``st`` or ``pid``.
+    folder
+        Its folder of the demo (``run/``, ``footage/``, ``track.csv``, ``report/``).
+    seconds
+        Wall time of each step (s), by step name.
+    numbers
+        What was measured (accuracy against the truth, speeds, warnings), by name.
+    failed
+        Why the chain failed for this controller (one line); None when it did not.
+    """
 
     controller: str
     folder: Path
@@ -51,7 +65,21 @@ class ControllerOutcome:
 
 @dataclass
 class DemoOutcome:
-    """The whole demo: the calibration and one :class:`ControllerOutcome` per controller."""
+    """The whole demo: the calibration and one :class:`ControllerOutcome` per controller.
+
+    Attributes
+    ----------
+    folder
+        The demo's output folder.
+    config
+        What the demo was asked to do.
+    calibration
+        The calibration's numbers (its fit and its error against the true camera).
+    controllers
+        One outcome per controller, in the configuration's order.
+    seconds
+        Wall time of the whole demo (s).
+    """
 
     folder: Path
     config: DemoConfig

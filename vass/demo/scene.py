@@ -43,7 +43,19 @@ CAMERA_HEIGHT_ERROR_M = 0.004
 
 @dataclass
 class SceneOutcome:
-    """What the scene demo produced and measured."""
+    """What the scene demo produced and measured.
+
+    Attributes
+    ----------
+    folder
+        The demo's output folder.
+    scene
+        The scene's name (``two-robots``).
+    seconds
+        Wall time of each step (s), by step name.
+    numbers
+        What was measured (each robot's accuracy, identity, tracking speed), by name.
+    """
 
     folder: Path
     scene: str

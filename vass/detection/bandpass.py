@@ -27,7 +27,15 @@ import numpy as np
 
 @dataclass(frozen=True)
 class BandpassCentre:
-    """Centre (px, full frame) and its standard deviation from the pixel noise (px)."""
+    """A spot's band-pass centre and its standard deviation from the pixel noise.
+
+    Attributes
+    ----------
+    u, v
+        The centre in the full frame (px).
+    sigma_u, sigma_v
+        Its standard deviation from the pixel noise (px).
+    """
 
     u: float
     v: float

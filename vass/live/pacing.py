@@ -39,6 +39,11 @@ class LagPolicy:
         frame before the session was ready (:meth:`vass.live.receiver.LiveReceiver.begin`):
         a group of pictures (0.5 s for the renderer's, about 1 s for a camera's), or all of the
         start-up (2-3 s on a loaded 2-core machine) for a stream whose key frames are rarer.
+
+    Attributes
+    ----------
+    tracked, skipped, dropped
+        Frames tracked, frames skipped for a newer one, packets dropped to a key frame.
     """
 
     period: float

@@ -26,6 +26,9 @@ class HostClock:
     ----------
     latency
         The stream's latency (s): first row's exposure to the packet's arrival.
+    offset
+        The smallest arrival minus presentation time seen so far (s; infinite before the
+        first packet).
     """
 
     latency: float

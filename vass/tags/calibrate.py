@@ -28,7 +28,19 @@ from vass_base.tag_file import TagSet, read_tag_file, tag_set_to_dict
 
 @dataclass
 class TagCalibrationOutcome:
-    """What :func:`calibrate_from_tags_file` made."""
+    """What :func:`calibrate_from_tags_file` made.
+
+    Attributes
+    ----------
+    calibration
+        The camera fitted to the floor tags.
+    output
+        The ``calib.json`` written (None when none was asked for).
+    figure
+        The diagnostic figure written (None when none was drawn).
+    lines
+        The summary lines to print.
+    """
 
     calibration: Calibration
     output: Path | None

@@ -549,9 +549,18 @@ class _Chain:
 
 @dataclass
 class Seam:
-    """How chunk ``chunk`` joined the one before: ``repaired_frames`` frames from its start
-    re-tracked by the previous tracker (0: accepted as it was; the chunk's length: never
-    agreed)."""
+    """How a chunk joined the one before.
+
+    Attributes
+    ----------
+    chunk
+        The chunk's index in the plan.
+    frame
+        The recording's index of its first frame.
+    repaired_frames
+        Frames from its start re-tracked by the previous chunk's tracker (0: accepted as it
+        was; the chunk's length: the two trackers never agreed).
+    """
 
     chunk: int
     frame: int

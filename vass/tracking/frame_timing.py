@@ -50,6 +50,9 @@ class FrameTiming:
         ``(frame_indices, frame_times) -> exposures`` (s).
     height
         Image height (px), for the row delay.
+    constant_exposure
+        The one exposure of every frame (s) when it is constant, None when it varies (the
+        exposures then come from ``exposure_of``).
     """
 
     readout_time: float

@@ -126,7 +126,15 @@ class LightSpot:
 
 @dataclass(frozen=True)
 class LightResult:
-    """One light's spot and flag in one frame."""
+    """One light's spot and flag in one frame.
+
+    Attributes
+    ----------
+    spot
+        The spot taken for the light (None: not seen).
+    flag
+        ``ok``, ``missing``, ``ambiguous`` (or ``interpolated``).
+    """
 
     spot: LightSpot | None
     flag: str

@@ -43,7 +43,15 @@ from vass_base.progress import progress_bar
 
 @dataclass
 class MarkerRows:
-    """Per-frame results of the marker tracker, grown as the video is decoded."""
+    """Per-frame results of the marker tracker, grown as the video is decoded.
+
+    Attributes
+    ----------
+    frame_time
+        Each frame's presentation time (s).
+    results
+        Each frame's results, one per light in the tracker's order.
+    """
 
     frame_time: list[float] = field(default_factory=list)
     results: list[list[LightResult]] = field(default_factory=list)

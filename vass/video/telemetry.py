@@ -109,6 +109,8 @@ class Telemetry:
         Sensor read-out time (s) from SROT, None when the camera does not record it (HERO5-6).
     payloads
         Number of GPMF payloads read.
+    notes
+        What could not be read (payloads that are not GPMF), as sentences.
     """
 
     brand: str | None
