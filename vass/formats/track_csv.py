@@ -287,7 +287,7 @@ def lights_path(track_path: str | os.PathLike[str]) -> Path:
 
 
 def write_lights_csv(lights: pd.DataFrame, path: str | os.PathLike[str]) -> Path:
-    """Write a marker track's per-light detections (``attrs["lights"]`` of the track) as CSV,
+    """Write a marker track's per-light detections (``TrackResult.lights``) as CSV,
     atomically: ``frame, t, robot, light, u, v, x, y, flag`` and ``sigma_x, sigma_y, colour,
     cb, cr, flux, height``.
 
