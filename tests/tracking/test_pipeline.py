@@ -143,7 +143,7 @@ def test_calibration_of_another_image_size_is_an_input_error(default_clip):
 
 
 def test_unknown_option_and_bad_values_are_refused(default_clip):
-    with pytest.raises(TypeError, match="unknown option"):
+    with pytest.raises(TypeError, match="colour"):
         vass.track(default_clip.path, default_clip.scene.calibration, colour="red")
     with pytest.raises(InputError, match="marker height"):
         vass.track(default_clip.path, default_clip.scene.calibration, marker_height=-1.0)
