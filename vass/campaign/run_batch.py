@@ -21,14 +21,16 @@ invocation skips them).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import signal
 import sys
 import time
+from collections.abc import Mapping
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import pandas as pd
 
@@ -39,6 +41,9 @@ from vass.campaign.tasks import DEFAULT_SPLIT_MINUTES, RunOptions
 from vass_base.atomic import ensure_writable_dir
 from vass_base.errors import InputError
 
+if TYPE_CHECKING:
+    from vass.alignment.options import AlignOptions
+
 #: Campaign-level outputs, removed before new work so that a stale one never passes for the
 #: result of the campaign being run.
 CAMPAIGN_OUTPUTS = ("summary.csv", "summary.parquet", "statistics.csv", "controller_cycle.csv",
@@ -48,8 +53,8 @@ CAMPAIGN_OUTPUTS = ("summary.csv", "summary.parquet", "statistics.csv", "control
 def batch(campaign: str | os.PathLike[str], output: str | os.PathLike[str],
           scheduler: str | None = None, *, workers: int | None = None,
           threads_per_worker: int | None = None,
-          track_options: dict[str, Any] | None = None,
-          align_options: dict[str, Any] | None = None, figures: bool = True,
+          track_options: Mapping[str, Any] | None = None,
+          align_options: AlignOptions | Mapping[str, Any] | None = None, figures: bool = True,
           bag_format: str | None = "ros2", progress: bool = False,
           report: bool = True, retry_failed: bool = False,
           split_minutes: float | None = DEFAULT_SPLIT_MINUTES) -> pd.DataFrame:
@@ -72,9 +77,13 @@ def batch(campaign: str | os.PathLike[str], output: str | os.PathLike[str],
         :func:`vass.campaign.shape.engine_shape`; said on stderr with ``progress``); ignored
         with a scheduler.
     track_options
-        Keywords of :func:`vass.track` for every run (``threshold``, ``method``, ...).
+        Keywords of :func:`vass.track` for every run (``threshold``, ``method``,
+        ``detection``, ...; not ``marker``, ``marker_height`` or ``threads``, which the
+        campaign and the engine set).
     align_options
-        Keywords of :func:`vass.align` for every run (``odometry_model``, ``fit_drift``, ...).
+        The alignment's settings for every run: an :class:`~vass.alignment.options.AlignOptions`,
+        or its fields and ``columns``, ``units``, ``meta`` as keywords (``odometry_model``,
+        ``fit_drift``, ...).
     figures
         Draw each run's alignment figures (shown in the report).
     bag_format
@@ -105,7 +114,7 @@ def batch(campaign: str | os.PathLike[str], output: str | os.PathLike[str],
         Interrupted (a KeyboardInterrupt: Ctrl-C or a stop signal) while the runs ran; the runs
         finished are kept and ``summary.partial.csv`` lists them.
     """
-    options = RunOptions(track=dict(track_options or {}), align=dict(align_options or {}),
+    options = RunOptions(track=dict(track_options or {}), align=align_keywords(align_options),
                          figures=figures, bag_format=bag_format, split_minutes=split_minutes)
     _check_options(options)
     checked = read_campaign(campaign)
@@ -148,20 +157,32 @@ def parallel_tasks(campaign: Campaign, done: dict[str, Any], options: RunOptions
     return max(chunks, len(grids), 1)
 
 
+def align_keywords(options: AlignOptions | Mapping[str, Any] | None) -> dict[str, Any]:
+    """The alignment options of a campaign as the keywords its runs record and hash: an
+    :class:`AlignOptions` as the fields it sets to other than their defaults (so that it hashes
+    as the same settings given as keywords do)."""
+    from vass.alignment.options import AlignOptions
+
+    if not isinstance(options, AlignOptions):
+        return dict(options or {})
+    default = AlignOptions()
+    return {f.name: getattr(options, f.name) for f in dataclasses.fields(AlignOptions)
+            if getattr(options, f.name) != getattr(default, f.name)}
+
+
 #: Keywords of vass.align that read the log rather than configure the fit.
 LOG_READING = ("columns", "units", "meta")
 
 
 def _check_options(options: RunOptions) -> None:
     """Refuse options that every run would fail on, before any work."""
-    import dataclasses
-
     from vass.alignment.options import AlignOptions
     from vass.tracking.track_video import TrackOptions
 
-    if "threads" in options.track or "marker_height" in options.track:
+    if {"threads", "marker_height", "marker"} & set(options.track):
         raise InputError("track options may not set threads (the engine shape's, or "
-                         "threads_per_worker) or marker_height (a column of the campaign)")
+                         "threads_per_worker), marker or marker_height (columns of the "
+                         "campaign)")
     try:
         TrackOptions.from_keywords(**options.track)
     except TypeError as exc:
