@@ -165,11 +165,11 @@ def track_cases(folder: Path, quick: bool, seconds: float) -> dict[str, dict]:
 
     video, calib = _led_clip(footage)
     recorder = TrailRecorder(strobe_every=10)
-    table = vass.track(video, calib, recorder=recorder)
+    table = vass.track(video, calib, recorder=recorder).table
     out["led-synthetic"] = {"track": table, "lights": None,
                             "extra": {"summary": table.attrs["summary"],
                                       "trail": _trail_digest(recorder)}}
-    table = vass.track(video, calib, interpolate_gaps=8)
+    table = vass.track(video, calib, interpolate_gaps=8).table
     out["led-interpolated"] = {"track": table, "lights": None,
                                "extra": {"summary": table.attrs["summary"]}}
 
@@ -181,23 +181,25 @@ def track_cases(folder: Path, quick: bool, seconds: float) -> dict[str, dict]:
     table = stitch(results, video, calib, options)
     out["led-chunked"] = {"track": table, "lights": None,
                           "extra": {"summary": table.attrs["summary"]}}
-    table = vass.track(video, calib, **options)
+    table = vass.track(video, calib, **options).table
     out["led-chunked-one-pass"] = {"track": table, "lights": None,
                                    "extra": {"summary": table.attrs["summary"]}}
 
     for name, (video, calib, marker) in _marker_clips(footage).items():
-        track, lights = vass.track_robots(video, calib, marker)
+        result = vass.track(video, calib, marker=marker)
+        track, lights = result.table, result.lights
         out[f"markers-{name}"] = {"track": track, "lights": lights,
                                   "extra": {"summary": track.attrs["summary"]}}
     # A fitted calibration's error (fit.rms_mm) adds to every sigma: the LED's and the lights'.
     video, calib, marker = _marker_clips(footage)["two-robots"]
     fitted = dataclasses.replace(Calibration.load(calib), fit={"rms_mm": 1.7})
-    track, lights = vass.track_robots(video, fitted, marker)
+    result = vass.track(video, fitted, marker=marker)
+    track, lights = result.table, result.lights
     out["markers-fitted-calibration"] = {"track": track, "lights": lights,
                                          "extra": {"summary": track.attrs["summary"]}}
     video, calib = _led_clip(footage)
     fitted = dataclasses.replace(Calibration.load(calib), fit={"rms_mm": 1.7})
-    table = vass.track(video, fitted)
+    table = vass.track(video, fitted).table
     out["led-fitted-calibration"] = {"track": table, "lights": None,
                                      "extra": {"summary": table.attrs["summary"]}}
 

@@ -555,9 +555,18 @@ class _Chain:
 
 @dataclass
 class Seam:
-    """How chunk ``chunk`` joined the one before: ``repaired_frames`` frames from its start
-    re-tracked by the previous tracker (0: accepted as it was; the chunk's length: never
-    agreed)."""
+    """How a chunk joined the one before.
+
+    Attributes
+    ----------
+    chunk
+        The chunk's index in the plan.
+    frame
+        The recording's index of its first frame.
+    repaired_frames
+        Frames from its start re-tracked by the previous chunk's tracker (0: accepted as it
+        was; the chunk's length: the two trackers never agreed).
+    """
 
     chunk: int
     frame: int
@@ -736,7 +745,7 @@ def track_chunked(video_path: str | Path, calibration: Calibration | str | Path,
                               counter)
     except ChunkingUnsafe as exc:
         warnings.warn(f"{exc}; the recording is tracked in one pass", TrackWarning, stacklevel=2)
-        return track(video_path, calibration, progress=progress, **options)
+        return track(video_path, calibration, progress=progress, **options).table
     except _Interrupted as stop:
         table = stitch(stop.done, video_path, calibration, options, interrupted=True)
         raise TrackingInterrupted(table) from None

@@ -37,7 +37,6 @@ import numpy as np
 from calib.calibration import Calibration
 from vass.detection.centroid import Spot
 from vass.detection.chroma import HaloChroma
-from vass.markers.marker_file import MarkerSet
 from vass.tracking.companions import CompanionModel
 from vass.tracking.flags import AMBIGUOUS, MISSING, OK
 from vass.tracking.motion import (
@@ -49,6 +48,7 @@ from vass.tracking.motion import (
     update,
 )
 from vass.tracking.tracker import TrackerConfig
+from vass_base.marker_file import MarkerSet
 
 #: Cost (squared standard deviations) of giving a light a spot whose colour could not be told.
 UNKNOWN_COLOUR_COST = 4.0
@@ -126,7 +126,15 @@ class LightSpot:
 
 @dataclass(frozen=True)
 class LightResult:
-    """One light's spot and flag in one frame."""
+    """One light's spot and flag in one frame.
+
+    Attributes
+    ----------
+    spot
+        The spot taken for the light (None: not seen).
+    flag
+        ``ok``, ``missing``, ``ambiguous`` (or ``interpolated``).
+    """
 
     spot: LightSpot | None
     flag: str

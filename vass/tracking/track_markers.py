@@ -32,7 +32,6 @@ from calib.calibration import Calibration
 from vass.detection import Spot
 from vass.detection.chroma import HaloChroma, colour_of, halo_chroma
 from vass.formats.track_csv import LIGHT_COLUMNS
-from vass.markers.marker_file import MarkerSet
 from vass.markers.pose import HEADING_MISSING, pose_track
 from vass.markers.spacing_check import PairCheck, check_pair
 from vass.tracking.flags import AMBIGUOUS, MISSING, OK
@@ -42,11 +41,20 @@ from vass.tracking.light_table import measure_light
 from vass.tracking.marker_tracker import LightResult, LightSpot, MarkerTracker
 from vass.tracking.metric import scale_px_per_m, to_metres
 from vass.tracking.uncertainty import calibration_sigma
+from vass_base.marker_file import MarkerSet
 
 
 @dataclass
 class MarkerRows:
-    """Per-frame results of the marker tracker, grown as the video is decoded."""
+    """Per-frame results of the marker tracker, grown as the video is decoded.
+
+    Attributes
+    ----------
+    frame_time
+        Each frame's presentation time (s).
+    results
+        Each frame's results, one per light in the tracker's order.
+    """
 
     frame_time: list[float] = field(default_factory=list)
     results: list[list[LightResult]] = field(default_factory=list)
