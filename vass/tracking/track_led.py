@@ -30,9 +30,21 @@ from vass.tracking.tracker import LedTracker, StepResult
 class LedRows:
     """Per-frame results, grown as the video is decoded (a few numbers per frame).
 
-    ``offset`` is the recording's index of the first row (a chunk of a recording starts
-    later than 0); a decision about an earlier frame (an acquisition's backfill reaching back
-    before the chunk) goes to ``before``.
+    Attributes
+    ----------
+    frame_time
+        Each row's frame time (s, the video's clock).
+    spot
+        Each row's LED detection, or None (``missing``).
+    flag
+        Each row's flag (``ok``, ``ambiguous``, ``missing``).
+    threshold
+        Each frame's detection threshold (luma codes).
+    offset
+        The recording's index of the first row (a chunk of a recording starts later than 0).
+    before
+        Decisions ``(index, spot, flag)`` about frames before ``offset`` (an acquisition's
+        backfill reaching back before the chunk).
     """
 
     frame_time: list[float] = field(default_factory=list)
