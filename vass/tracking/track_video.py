@@ -36,6 +36,7 @@ from calib.marker import LED_HEIGHT_M
 from vass.detection import DetectionConfig, Spot, find_spots, find_spots_around, frame_levels
 from vass.markers.marker_file import MarkerSet, read_marker_file
 from vass.markers.spacing_check import describe_mismatch
+from vass.tracking.camera_watch import CameraWatch
 from vass.tracking.darkroom import check_dark_room, not_dark_message
 from vass.tracking.exposure import flag_partial_exposures_by_setting
 from vass.tracking.flags import AMBIGUOUS, FLAGS, MISSING, OK
@@ -113,6 +114,10 @@ class TrackOptions:
         single LED, with ``marker_height``.
     marker_tracker
         Spacing gate and hidden-light settings of the marker tracker.
+    refuse_stabilised
+        Refuse (InputError) a video whose static lights jitter from frame to frame as an
+        electronically stabilised one's do (``vass track`` without ``--allow-stabilised``);
+        False: go on, the track marked ``reliable: false``.
     """
 
     marker_height: float = LED_HEIGHT_M
@@ -128,6 +133,7 @@ class TrackOptions:
     tracker: TrackerConfig = field(default_factory=TrackerConfig)
     marker: MarkerSet | None = None
     marker_tracker: MarkerTrackerConfig = field(default_factory=MarkerTrackerConfig)
+    refuse_stabilised: bool = False
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.marker_height) and 0.0 <= self.marker_height < 100.0):
@@ -247,20 +253,27 @@ def track(video_path: str | Path, calibration: Calibration | str | Path, *,
         rows = _Rows()
         counts = {"lit_frames": 0, "full_frame_searches": 0}
         interrupted: KeyboardInterrupt | None = None
+        # the camera-motion check watches the static lights through the recorder hook
+        watch = CameraWatch(info, calib, opts.detection, opts.marker_height)
         try:
-            _track_frames(source, timing, opts, tracker, rows, counts, recorder, progress)
+            _track_frames(source, timing, opts, tracker, rows, counts,
+                          watch.recorder(recorder), progress)
         except KeyboardInterrupt as exc:  # Ctrl-C, or a stop signal raised as one
             interrupted = exc
         for index, spot, flag in tracker.finish():
             rows.set(index, spot, flag)
+        corrected = watch.after_loop(rows)
         table = _table(rows, calib, timing, opts)
         summary = _summary(table, source, counts, opts, px_per_m, tracker.acquisition,
                            interrupted is not None)
         summary["timing"] = timing.describe()
+        watch.record(summary, corrected)
         table.attrs["summary"] = summary
     if interrupted is not None:
         raise TrackingInterrupted(table) from interrupted
+    watch.check_stabilised(opts.refuse_stabilised)
     _check_and_warn(table, source, counts, summary, opts)
+    watch.warn()
     return table
 
 
@@ -383,10 +396,13 @@ def _track_markers(source: VideoSource | ChapteredSource, calib: Calibration,
     rows = MarkerRows()
     counts = {"lit_frames": 0, "full_frame_searches": 0}
     interrupted: KeyboardInterrupt | None = None
+    watch = CameraWatch(info, calib, opts.detection, float(np.mean(heights)))
     try:
-        track_marker_frames(source, timing, opts, tracker, rows, counts, progress, recorder)
+        track_marker_frames(source, timing, opts, tracker, rows, counts, progress,
+                            watch.recorder(recorder))
     except KeyboardInterrupt as exc:
         interrupted = exc
+    corrected = watch.after_loop(rows)
     table, lights = marker_tables(rows, markers, calib, timing, opts.pixel_sigma_floor)
     summary = _summary(table, source, counts, opts, px_per_m,
                        "marker", interrupted is not None)
@@ -403,9 +419,11 @@ def _track_markers(source: VideoSource | ChapteredSource, calib: Calibration,
     checks = table.attrs.get("marker_check", {})
     summary["marker_check"] = {name: [c.to_json() for c in pairs]
                                for name, pairs in checks.items()}
+    watch.record(summary, corrected)
     table.attrs["summary"] = summary
     if interrupted is not None:
         raise TrackingInterrupted(table, lights) from interrupted
+    watch.check_stabilised(opts.refuse_stabilised)
     if not len(rows.frame_time):
         stop = source.stop
         raise InputError(f"{source.path!r} has no decodable video frame"
@@ -430,6 +448,7 @@ def _track_markers(source: VideoSource | ChapteredSource, calib: Calibration,
     if counts["lit_frames"]:
         warnings.warn(f"{counts['lit_frames']} frames were not dark and are flagged missing",
                       TrackWarning, stacklevel=3)
+    watch.warn()
     return table, lights
 
 

@@ -1,0 +1,229 @@
+"""The camera-motion check of ``vass track``: the static-light monitor fed with every frame
+through the frame loop's ``recorder`` hook, its verdict, and the track's pixels corrected.
+
+:func:`watch_recorder` composes the monitor with the caller's recorder (the frame loop is not
+changed); after the loop :meth:`CameraWatch.finish` finds the motion
+(:func:`vass.tracking.camera_motion.check_camera`), :meth:`CameraWatch.correct_led_rows` and
+:meth:`CameraWatch.correct_marker_rows` take the detections after a bump back to the
+calibration's camera before the track's tables are built from them (so metres, uncertainties
+and the robots' poses are computed from the corrected pixels as from any others), and
+:meth:`CameraWatch.summarise` writes ``camera_motion`` into the summary and warns.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import warnings
+from typing import Any
+
+import numpy as np
+
+from calib.calibration import Calibration
+from vass.tracking.camera_motion import (
+    CameraCheck,
+    StaticLightConfig,
+    StaticLightMonitor,
+    pair_noise_px,
+)
+from vass.video.stabilisation import MIN_JITTER_FRAMES, mark_unreliable, static_light_jitter
+from vass_base.errors import InputError
+
+#: The warning when no static light was seen.
+UNCHECKED = ("the camera could not be checked for motion during the run: no static light was "
+             "in view (place a small LED at two corners of the arena: docs/filming.md)")
+#: The warning when the static lights jitter frame to frame.
+JITTER = ("the static lights jitter from frame to frame ({jitter:.2f} px against {noise:.2f} "
+          "px of noise): the video looks electronically stabilised (HyperSmooth/EIS), and no "
+          "calibration holds for a warped image")
+
+
+class _Both:
+    """A recorder that feeds the monitor and then the caller's recorder."""
+
+    def __init__(self, monitor: StaticLightMonitor, recorder: Any) -> None:
+        self.monitor, self.recorder = monitor, recorder
+
+    def add(self, index: int, luma: np.ndarray, spot: Any) -> None:
+        self.monitor.add(index, luma)
+        if self.recorder is not None:
+            self.recorder.add(index, luma, spot)
+
+
+class CameraWatch:
+    """The camera-motion check of one track.
+
+    Parameters
+    ----------
+    info
+        The video's :class:`~vass.video.VideoInfo`.
+    calibration
+        The camera.
+    detection
+        The tracker's detection settings.
+    height
+        The LED's plane above the floor (m), for sizes in mm.
+    config
+        The monitor's settings.
+    """
+
+    def __init__(self, info: Any, calibration: Calibration, detection: Any, height: float,
+                 config: StaticLightConfig | None = None) -> None:
+        self.calibration, self.height = calibration, height
+        self.config = config or StaticLightConfig()
+        self.monitor = StaticLightMonitor((info.width, info.height), info.fps, detection,
+                                          info.luma_max, info.full_range, self.config)
+        self.result: CameraCheck | None = None
+        self.stabilised: bool | None = None
+        self.jitter: tuple[float, float] | None = None
+
+    def recorder(self, recorder: Any = None) -> _Both:
+        """The frame loop's recorder: the monitor, then ``recorder`` (may be None)."""
+        return _Both(self.monitor, recorder)
+
+    def finish(self, frame_times: list[float] | np.ndarray) -> CameraCheck:
+        """The verdict, from the frames' times (s, by frame number)."""
+        times = np.asarray(frame_times, dtype=float)
+        series = self.monitor.series()
+        known = series.frames < len(times)
+        series = dataclasses.replace(series, frames=series.frames[known],
+                                     positions=series.positions[known])
+        self.result = result = _check(series, times[series.frames], self.calibration,
+                                      self.height, self.config, self.monitor.fps)
+        self._judge_jitter(series.positions)
+        return result
+
+    def _judge_jitter(self, positions: np.ndarray) -> bool | None:
+        """Whether the static lights jitter as under stabilisation (None: cannot tell), their
+        noise measured from the angles between them (:func:`pair_noise_px`)."""
+        if positions.shape[1] < 2 or len(positions) < MIN_JITTER_FRAMES:
+            return None
+        noise = pair_noise_px(self.calibration.intrinsics, positions)
+        if noise is None:
+            return None
+        verdict = static_light_jitter(positions, noise_px=max(noise, 1e-3))
+        self.stabilised = verdict.stabilised
+        self.jitter = (float(np.nanmedian(verdict.jitter_px)), float(noise))
+        return verdict.stabilised
+
+    def after_loop(self, rows: Any) -> int:
+        """After the frame loop: the verdict (:meth:`finish`) and the rows' detections after a
+        corrected event moved back (a single LED's ``_Rows`` or a marker track's
+        ``MarkerRows``); returns how many were."""
+        self.finish(rows.frame_time)
+        if hasattr(rows, "results"):
+            return self.correct_marker_rows(rows)
+        return self.correct_led_rows(rows)
+
+    def correct_led_rows(self, rows: Any) -> int:
+        """The single-LED tracker's spots after a corrected event moved back to the
+        calibration's camera (``rows`` a :class:`vass.tracking.track_video._Rows`); returns
+        how many were."""
+        result = self.result
+        if result is None or not result.corrects:
+            return 0
+        indices = [k for k, spot in enumerate(rows.spot) if spot is not None]
+        if not indices:
+            return 0
+        uv = np.array([[rows.spot[k].u, rows.spot[k].v] for k in indices])
+        frames = np.asarray(indices) + rows.offset
+        fixed = result.correct(frames, uv, self.calibration.intrinsics)
+        changed = 0
+        for k, (u, v), (u0, v0) in zip(indices, fixed, uv, strict=True):
+            if u != u0 or v != v0:
+                rows.spot[k] = dataclasses.replace(rows.spot[k], u=float(u), v=float(v))
+                changed += 1
+        return changed
+
+    def correct_marker_rows(self, rows: Any) -> int:
+        """Every light's spot after a corrected event moved back to the calibration's camera
+        (``rows`` a :class:`vass.tracking.track_markers.MarkerRows`; each spot object once,
+        whatever results share it); returns how many were."""
+        result = self.result
+        if result is None or not result.corrects:
+            return 0
+        done: set[int] = set()
+        found = []
+        for frame, results in enumerate(rows.results):
+            for light in results:
+                holder = light.spot
+                if holder is not None and id(holder) not in done:
+                    done.add(id(holder))
+                    found.append((frame, holder))
+        if not found:
+            return 0
+        uv = np.array([[h.spot.u, h.spot.v] for _, h in found])
+        fixed = result.correct(np.array([f for f, _ in found]), uv,
+                               self.calibration.intrinsics)
+        changed = 0
+        for (_, holder), (u, v), (u0, v0) in zip(found, fixed, uv, strict=True):
+            if u != u0 or v != v0:
+                holder.spot = dataclasses.replace(holder.spot, u=float(u), v=float(v))
+                changed += 1
+        return changed
+
+    def record(self, summary: dict[str, Any], corrected: int) -> None:
+        """``camera_motion`` (and its details, ``camera_check``) into a track's summary; from a
+        video whose static lights jitter, ``reliable: false`` with the reason."""
+        result = self.result
+        if result is None:
+            return
+        summary["camera_motion"] = result.record()
+        series = result.series
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            places = np.nanmedian(series.positions, axis=0) if len(series.frames) else \
+                np.zeros((0, 2))
+            seen = np.mean(np.all(np.isfinite(series.positions), axis=-1), axis=0) \
+                if len(series.frames) else np.zeros(0)
+        summary["camera_check"] = {
+            "static_lights": [{"u": _finite(p[0]), "v": _finite(p[1]), "seen": float(s),
+                               "noise_px": _finite(n)}
+                              for p, s, n in zip(places, seen, result.noise_px, strict=True)],
+            "corrected_detections": corrected,
+            "stabilised": self.stabilised,
+            "jitter_px": None if self.jitter is None else _finite(self.jitter[0]),
+            "pair_noise_px": None if self.jitter is None else _finite(self.jitter[1]),
+            "note": None if result.checked else UNCHECKED}
+        if self.stabilised:
+            mark_unreliable(summary, [self.jitter_text()])
+
+    def jitter_text(self) -> str:
+        jitter, noise = self.jitter or (np.nan, np.nan)
+        return JITTER.format(jitter=jitter, noise=noise)
+
+    def check_stabilised(self, refuse: bool) -> None:
+        """Refuse a track whose static lights jitter (``refuse``: ``vass track`` without
+        ``--allow-stabilised``), as a recording whose telemetry says stabilised is."""
+        if refuse and self.stabilised:
+            raise InputError(self.jitter_text() + "; film again with stabilisation off, or "
+                             "pass --allow-stabilised for results marked unreliable")
+
+    def warn(self) -> None:
+        """A warning per event, or one that the camera could not be checked, or that its
+        lights jitter (after the track's own checks, so a refused track says one line)."""
+        result = self.result
+        if result is None:
+            return
+        if not result.checked:
+            warnings.warn(UNCHECKED, _warning_class(), stacklevel=3)
+        for event in result.events:
+            warnings.warn(event.describe(), _warning_class(), stacklevel=3)
+        if self.stabilised:
+            warnings.warn("unreliable: " + self.jitter_text(), _warning_class(), stacklevel=3)
+
+
+def _check(series, times, calibration, height, config, fps) -> CameraCheck:
+    from vass.tracking.camera_motion import check_camera
+
+    return check_camera(series, times, calibration, height, config, fps=fps)
+
+
+def _finite(value: float) -> float | None:
+    value = float(value)
+    return value if np.isfinite(value) else None
+
+
+def _warning_class() -> type[Warning]:
+    from vass.tracking.track_video import TrackWarning
+
+    return TrackWarning
