@@ -105,8 +105,9 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                         help="track only VIDEO, not every chapter of its GoPro recording")
     timing.add_argument("--allow-stabilised", action="store_true",
                         help="track a video filmed with electronic stabilisation on (refused "
-                             "otherwise): TRACK.json says reliable: false with the reason, as "
-                             "it does for a calibration marked unreliable")
+                             "otherwise: said by its GoPro telemetry, or by static lights that "
+                             "jitter from frame to frame): TRACK.json says reliable: false "
+                             "with the reason, as it does for a calibration marked unreliable")
     timing.add_argument("--exposure-file", default=None, metavar="CSV",
                         help="per-frame exposure table (columns frame, exposure_s); default: "
                              "the GoPro telemetry's SHUT, else the renderer's exposure.csv "
@@ -363,7 +364,7 @@ def run(args: argparse.Namespace) -> int:
     options = dict(threshold=args.threshold, method=args.centroid, transfer=args.transfer,
                    max_speed=args.max_speed, stream=args.stream, max_frames=args.max_frames,
                    single_file=args.single_file, exposure_file=args.exposure_file,
-                   camera_profile=args.camera)
+                   camera_profile=args.camera, refuse_stabilised=not args.allow_stabilised)
     lights = None
     try:
         if markers is not None:

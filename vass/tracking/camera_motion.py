@@ -671,13 +671,21 @@ def _segment_rotation(intrinsics: Intrinsics, reference: np.ndarray, after: np.n
 
 # -- stabilisation ---------------------------------------------------------------------------
 
+def _ray_angle(intrinsics: Intrinsics, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The angle (rad) between the rays of pixels ``a`` and ``b`` (N, 2)."""
+    ra = intrinsics.pixels_to_rays(a)
+    rb = intrinsics.pixels_to_rays(b)
+    cross = np.linalg.norm(np.cross(ra, rb), axis=-1)
+    return np.arctan2(cross, np.sum(ra * rb, axis=-1))
+
+
 def pair_noise_px(intrinsics: Intrinsics, positions: np.ndarray) -> float | None:
     """The static lights' centroid noise (px, per axis) from the angles between their rays.
 
     Any rotation of the camera, a per-frame stabilisation warp included, leaves the angle
     between two lights' rays unchanged, so its frame-to-frame change is the centroid noise
-    alone: the change of a pair's angle carries the noise of two lights in two frames along
-    the line between them, hence half its robust scatter (times the focal length) per axis.
+    alone: with ``g_i`` the angle's gradient in light i's pixel (rad/px, where the lights
+    are), the change between two frames has the variance ``2 sigma^2 (|g_i|^2 + |g_j|^2)``.
 
     Parameters
     ----------
@@ -694,14 +702,27 @@ def pair_noise_px(intrinsics: Intrinsics, positions: np.ndarray) -> float | None
     frames, lights, _ = positions.shape
     if lights < 2 or frames < 2:
         return None
-    rays = intrinsics.pixels_to_rays(positions.reshape(-1, 2)).reshape(frames, lights, 3)
-    rays /= np.linalg.norm(rays, axis=-1, keepdims=True)
-    focal = 0.5 * (intrinsics.fx + intrinsics.fy)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        places = np.nanmedian(positions, axis=0)
+    steps = 0.5 * np.eye(2)
     scatter = []
     for i in range(lights):
         for j in range(i + 1, lights):
-            cross = np.linalg.norm(np.cross(rays[:, i], rays[:, j]), axis=-1)
-            angle = np.arctan2(cross, np.sum(rays[:, i] * rays[:, j], axis=-1))
-            scatter.append(float(robust_sigma(np.diff(angle))) * focal / 2.0)
+            if not np.all(np.isfinite(places[[i, j]])):
+                continue
+            angle = np.full(frames, np.nan)
+            seen = np.all(np.isfinite(positions[:, [i, j]]), axis=(1, 2))
+            if seen.sum() < 2:
+                continue
+            angle[seen] = _ray_angle(intrinsics, positions[seen, i], positions[seen, j])
+            pi, pj = np.repeat(places[[i]], 2, 0), np.repeat(places[[j]], 2, 0)
+            gi = (_ray_angle(intrinsics, pi + steps, pj) - _ray_angle(intrinsics, pi - steps,
+                                                                      pj)) / 1.0
+            gj = (_ray_angle(intrinsics, pi, pj + steps) - _ray_angle(intrinsics, pi,
+                                                                      pj - steps)) / 1.0
+            gradient = np.sqrt(np.sum(gi ** 2) + np.sum(gj ** 2))
+            if gradient > 0:
+                scatter.append(float(robust_sigma(np.diff(angle))) / (np.sqrt(2.0) * gradient))
     finite = [s for s in scatter if np.isfinite(s)]
     return float(np.median(finite)) if finite else None

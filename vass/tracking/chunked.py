@@ -74,6 +74,12 @@ STATE_VELOCITY_TOL_PX_S = 0.5
 STATE_COVARIANCE_RTOL = 1e-3
 
 
+#: track.json's note and the warning of a track in chunks: the camera-motion check
+#: (:mod:`vass.tracking.camera_watch`) watches the static lights in one pass only.
+CHUNKS_UNCHECKED = ("the camera could not be checked for motion during the run: a track in "
+                    "chunks (--workers) does not watch the static lights; track in one pass "
+                    "for the check")
+
 #: Shortest chunk ``vass track --workers`` makes (s): each chunk also decodes
 #: :attr:`ChunkOptions.warmup_seconds` before its start, 17 % more at this length.
 MIN_WORKER_CHUNK_S = 60.0
@@ -678,6 +684,9 @@ def stitch(results: list[ChunkResult], video: str | Path, calibration: Calibrati
                           "start": r.plan.start, "end": r.plan.end,
                           "seconds": round(r.seconds, 3)} for r in results]
     summary["seams"] = [vars(s) for s in out.seams]
+    # the static lights are not watched across chunks: the camera is not checked (null)
+    summary["camera_motion"] = None
+    summary["camera_check"] = {"note": CHUNKS_UNCHECKED}
     table.attrs["summary"] = summary
     return table
 
@@ -748,6 +757,7 @@ def check_stitched(table: pd.DataFrame, video: str | Path, opts: TrackOptions) -
     with open_recording(video, stream=opts.stream, threads=False,
                         single_file=opts.single_file) as source:
         _check_and_warn(table, source, counts, summary, opts)
+    warnings.warn(CHUNKS_UNCHECKED, TrackWarning, stacklevel=3)
 
 
 class _Interrupted(Exception):
