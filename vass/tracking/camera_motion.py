@@ -32,6 +32,7 @@ differently, and is corrected only as the rotation that best explains the static
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 from dataclasses import dataclass, field
 from typing import Any
@@ -41,7 +42,6 @@ import numpy as np
 from calib.calibration import Calibration
 from calib.camera import Intrinsics
 from vass.detection import DetectionConfig, FrameLevels, find_spots, frame_levels
-from vass.detection.spots import find_spots_in_window
 
 #: The tracker's bound on a centre's bias from H.264 and pixel locking (px, per axis:
 #: :attr:`vass.tracking.track_video.TrackOptions.pixel_sigma_floor`).
@@ -113,10 +113,16 @@ class _Watched:
     u: list[float] = field(default_factory=list)
     v: list[float] = field(default_factory=list)
 
+    place: np.ndarray | None = None
+
     def recent(self, count: int) -> np.ndarray:
+        """The median of its last ``count`` positions (its last sighting before any),
+        recomputed every ``count // 2`` positions (a light moves by steps, not every frame)."""
         if not self.u:
             return np.array(self.sightings[-1][1:])
-        return np.array([np.median(self.u[-count:]), np.median(self.v[-count:])])
+        if self.place is None or len(self.u) % max(1, count // 2) == 0:
+            self.place = np.array([np.median(self.u[-count:]), np.median(self.v[-count:])])
+        return self.place
 
 
 @dataclass(frozen=True)
@@ -162,6 +168,7 @@ class StaticLightMonitor:
         self.size = size
         self.fps = float(fps) if fps else 30000 / 1001
         self.detection = detection
+        self._survey_detection = dataclasses.replace(detection, method="weighted")
         self.luma_max, self.full_range = luma_max, full_range
         self.config = config or StaticLightConfig()
         self.survey_every = max(1, round(self.config.survey_s * self.fps))
@@ -184,10 +191,11 @@ class StaticLightMonitor:
         for light in self.lights:
             centre = light.recent(self.config.recent_frames)
             u0, v0 = int(round(centre[0])) - half, int(round(centre[1])) - half
-            found = (find_spots_in_window(luma, levels, self.detection,
-                                          (u0, v0, u0 + 2 * half + 1, v0 + 2 * half + 1))[0]
-                     if not levels.lit else [])
-            best = _nearest(found, centre, self.config.accept_px)
+            best = None if levels.lit else window_centre(luma, u0, v0, 2 * half + 1,
+                                                          levels.threshold)
+            if best is not None and np.hypot(best[0] - centre[0], best[1] - centre[1]) \
+                    > self.config.accept_px:
+                best = None
             if best is not None:  # the recent place rests on measured positions only
                 light.frames.append(index)
                 light.u.append(best[0])
@@ -196,7 +204,8 @@ class StaticLightMonitor:
     def _survey(self, index: int, luma: np.ndarray, levels: FrameLevels) -> None:
         if self._scratch is None or self._scratch.shape != luma.shape:
             self._scratch = np.empty(luma.shape, np.uint8)
-        spots, _ = find_spots(luma, levels, self.detection, self._scratch)
+        # a place to within a tenth of a pixel is all a survey needs: no band-pass centre
+        spots, _ = find_spots(luma, levels, self._survey_detection, self._scratch)
         config = self.config
         seen = set()
         for spot in spots:
@@ -246,6 +255,43 @@ class StaticLightMonitor:
             out[rows, j, 0] = light.u
             out[rows, j, 1] = light.v
         return StaticSeries(frames, out)
+
+
+def window_centre(luma: np.ndarray, u0: int, v0: int, size: int, threshold: float
+                  ) -> tuple[float, float] | None:
+    """The centre (px) of the one light in a square window of the frame, or None.
+
+    The light is the pixels above ``threshold`` grown by one pixel (its wings), weighted by
+    their level above the window border's mean (the local background).  None when nothing
+    is above the threshold, when the bright pixels touch the window's border (the light is not
+    whole in it, or another light passes), or when the window leaves the frame.  A few
+    microseconds: no labelling, no band-pass (the tracker's centre is for moving lights; a
+    still light's bias is the same before and after a step of a pixel or two, to the
+    0.028 px bound of :data:`CENTRE_BIAS_PX`).
+    """
+    height, width = luma.shape
+    if u0 < 0 or v0 < 0 or u0 + size > width or v0 + size > height:
+        return None
+    patch = luma[v0:v0 + size, u0:u0 + size]
+    bright = patch > threshold
+    if not bright.any():
+        return None
+    if bright[0].any() or bright[-1].any() or bright[:, 0].any() or bright[:, -1].any():
+        return None
+    values = patch.astype(np.float32)
+    border = np.concatenate([values[0], values[-1], values[1:-1, 0], values[1:-1, -1]])
+    grown = bright.copy()
+    grown[1:] |= bright[:-1]
+    grown[:-1] |= bright[1:]
+    grown[:, 1:] |= grown[:, :-1].copy()
+    grown[:, :-1] |= grown[:, 1:].copy()
+    weight = np.where(grown, values - np.float32(border.mean()), 0.0)
+    total = float(weight.sum())
+    if total <= 0:
+        return None
+    index = np.arange(size, dtype=np.float32)
+    return (u0 + float(weight.sum(axis=0) @ index) / total,
+            v0 + float(weight.sum(axis=1) @ index) / total)
 
 
 def _nearest(spots: list[Any], centre: np.ndarray, reach: float) -> tuple[float, float] | None:
