@@ -62,7 +62,8 @@ def test_image_to_calib_json_and_figure(capsys, tmp_path, small_grid, small_grid
     # A 960x720 window holds ~70 intersections: the floor bound still holds.
     assert acc.floor_rms < 0.5e-3
     png = cv2.imread(str(tmp_path / "calib.residuals.png"))
-    assert png is not None and png.shape[:2] == (1250, 1600)
+    # 16 x 20.5 in at 100 dpi: the fit above, the tape's straightness below
+    assert png is not None and png.shape[:2] == (2050, 1600)
 
 
 def test_no_plot_and_origin_choice(capsys, tmp_path, small_grid_png, small_profile):

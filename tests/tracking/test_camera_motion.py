@@ -316,3 +316,45 @@ def test_vass_track_writes_camera_motion_and_refuses_a_jittering_video(clips, tm
     record = json.loads(refused.with_suffix(".json").read_text())
     assert record["reliable"] is False
     assert any("jitter" in note for note in record["reliability_notes"])
+
+
+def _render_scene(folder: Path) -> None:
+    """Two robots with two-light markers, 8 s at quarter size, static lights, a bump at 4 s."""
+    from vass.cli.main import main
+
+    assert main(["simulate", "--scene", "two-robots", "--duration", SECONDS, "-o",
+                 str(folder / "scene"), "--quiet"]) == 0
+    assert main(["render", str(folder / "scene"), "-o", str(folder / "clip" / "video.mp4"),
+                 "--scale", "4", *STATIC, "--bump", str(BUMP_T), "--bump-rotation", BUMP_DEG,
+                 "--quiet"]) == 0
+
+
+def test_a_marker_tracks_lights_and_poses_are_corrected_after_the_bump(render_cache,
+                                                                       tmp_path_factory):
+    import vass
+
+    root = cached_folder(render_cache, "camera-motion-scene", _render_scene,
+                         tmp_path_factory.mktemp("camera-motion-scene") / "scene",
+                         files=CLI_RENDER)
+    folder = root / "clip"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        table, lights = vass.track_robots(folder / "video.mp4", folder / "camera.json",
+                                          folder / "marker.json")
+    (event,) = table.attrs["summary"]["camera_motion"]
+    assert event["corrected"] and abs(event["time_s"] - BUMP_T) < 1.0
+    assert event["plane_motion_mm"] > 1.0
+    truth = pd.read_csv(folder / "truth_pose.csv")
+    rows = table.merge(truth, on=["frame", "robot"], suffixes=("", "_true"))
+    rows = rows[rows["flag"] == "ok"]
+    error = 1e3 * np.hypot(rows["x"] - rows["x_true"], rows["y"] - rows["y_true"])
+    for robot in ("alpha", "beta"):
+        for part in (rows["frame"] < event["frame"], rows["frame"] >= event["frame"]):
+            mine = error[(rows["robot"] == robot) & part]
+            # measured: 0.10-0.18 mm; the uncorrected knock alone is ~2 mm
+            assert len(mine) > 50 and np.sqrt(np.mean(mine ** 2)) < 0.3, robot
+    # lights.csv holds the corrected pixels the poses were fitted to
+    after = lights[(lights["frame"] >= event["frame"]) & (lights["flag"] == "ok")]
+    calib = Calibration.load(folder / "camera.json")
+    xy = calib.to_floor(after[["u", "v"]].to_numpy(), after["height"].to_numpy())
+    assert np.allclose(xy, after[["x", "y"]].to_numpy(), atol=1e-9)

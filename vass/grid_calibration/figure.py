@@ -5,7 +5,8 @@ residual vectors magnified so that the larger ones span a good part of a cell, t
 grid covers (the convex hull of the intersections used) and the floor frame's axes at its
 origin.  Bottom: the residual vectors in pixels (all at one origin, with the RMS circle), the
 residual size against the distance from the principal point (a lens error grows outwards), and
-the numbers and warnings of the fit.
+the numbers and warnings of the fit.  Below: where the tape is not straight (each line's
+intersections against a straight line after undistortion, :mod:`.straightness`).
 """
 
 from __future__ import annotations
@@ -65,9 +66,9 @@ def plot_calibration(result: GridCalibration, image: np.ndarray, path: str | Pat
     if shown.ndim == 3:
         shown = shown[:, :, :3]
 
-    fig = Figure(figsize=(16, 12.5), dpi=100)
-    grid = fig.add_gridspec(2, 3, height_ratios=[2.6, 1.0], hspace=0.22, wspace=0.28,
-                            left=0.05, right=0.98, top=0.95, bottom=0.05)
+    fig = Figure(figsize=(16, 20.5), dpi=100)
+    grid = fig.add_gridspec(3, 3, height_ratios=[2.6, 1.0, 2.6], hspace=0.2, wspace=0.28,
+                            left=0.05, right=0.98, top=0.97, bottom=0.03)
     ax = fig.add_subplot(grid[0, :])
     ax.imshow(np.clip(0.2 + 0.55 * shown, 0, 1), cmap="gray", vmin=0, vmax=1,
               extent=(-0.5, width - 0.5, height - 0.5, -0.5), interpolation="antialiased")
@@ -135,10 +136,68 @@ def plot_calibration(result: GridCalibration, image: np.ndarray, path: str | Pat
     ax4.axis("off")
     ax4.text(0.0, 1.0, _summary(result), va="top", ha="left", family="monospace", fontsize=8.5,
              transform=ax4.transAxes, wrap=True)
+    _draw_straightness(fig.add_subplot(grid[2, :]), result, shown, det.cell_px)
     path = Path(path)
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png")
     return path
+
+
+def _draw_straightness(ax, result: GridCalibration, shown: np.ndarray, cell_px: float) -> None:
+    """Where the tape is not straight (:mod:`vass.grid_calibration.straightness`): each line's
+    straight fit (undistorted, drawn back through the lens) and its intersections' departures
+    from it, magnified, coloured by the line's RMS departure in mm; the worst lines named."""
+    from matplotlib import colormaps
+    from matplotlib.cm import ScalarMappable
+    from matplotlib.colors import Normalize
+
+    from vass.grid_calibration.straightness import tape_straightness
+
+    fit = result.fit
+    width, height = result.detection.image_size
+    intr = fit.camera.intrinsics
+    spacing = result.calibration.grid_spacing or 0.2
+    inl = fit.inliers
+    lines = tape_straightness(intr, fit.uv[inl], fit.floor_points[inl], spacing)
+    ax.imshow(np.clip(0.15 + 0.45 * shown, 0, 1), cmap="gray", vmin=0, vmax=1,
+              extent=(-0.5, width - 0.5, height - 0.5, -0.5), interpolation="antialiased")
+    ax.set_xlim(-0.5, width - 0.5)
+    ax.set_ylim(height - 0.5, -0.5)
+    ax.set_xlabel("u (px)")
+    ax.set_ylabel("v (px)")
+    if not lines:
+        ax.set_title("tape straightness: no line with 4 intersections or more")
+        return
+    departures = np.concatenate([np.abs(line.residual_px) for line in lines])
+    gain = _nice_magnification(departures, cell_px)
+    worst = max(line.rms_mm for line in lines)
+    norm = Normalize(0.0, max(worst, 0.1))
+    cmap = colormaps["plasma"]
+    for line in lines:
+        colour = cmap(norm(line.rms_mm))
+        t = np.linspace(0.0, 1.0, 60)[:, None]
+        ends = line.ends
+        straight = ends[0] + t * (ends[1] - ends[0])
+        drawn = intr.rays_to_pixels(np.column_stack([straight, np.ones(len(straight))]))
+        ax.plot(drawn[:, 0], drawn[:, 1], "-", color=colour, linewidth=0.8, alpha=0.7)
+        # each point's foot on the straight line, and its departure from it magnified
+        direction = (ends[1] - ends[0]) / np.linalg.norm(ends[1] - ends[0])
+        rays = intr.pixels_to_rays(line.uv)[:, :2]
+        feet = ends[0] + np.outer((rays - ends[0]) @ direction, direction)
+        feet_px = intr.rays_to_pixels(np.column_stack([feet, np.ones(len(feet))]))
+        shifted = feet_px + gain * (line.uv - feet_px)
+        ax.plot(shifted[:, 0], shifted[:, 1], "o-", color=colour, markersize=2.5,
+                linewidth=1.2)
+    for line in sorted(lines, key=lambda item: -item.max_mm)[:3]:
+        k = int(np.argmax(np.abs(line.residual_mm)))
+        ax.annotate(f"{line.family} = {line.coordinate:+.2f} m: {line.max_mm:.1f} mm",
+                    xy=line.uv[k], xytext=(8, 8), textcoords="offset points", fontsize=9,
+                    color="white", bbox={"facecolor": "black", "alpha": 0.6, "pad": 2})
+    bar = ScalarMappable(norm=norm, cmap=cmap)
+    ax.figure.colorbar(bar, ax=ax, fraction=0.025, pad=0.01,
+                       label="line's RMS departure from straight (mm on the floor)")
+    ax.set_title(f"tape straightness: each line's intersections against a straight line "
+                 f"after undistortion, departures x {gain:g} (worst RMS {worst:.2f} mm)")
 
 
 def _draw_axes(ax, result: GridCalibration) -> None:
