@@ -294,6 +294,36 @@ def window_centre(luma: np.ndarray, u0: int, v0: int, size: int, threshold: floa
             v0 + float(weight.sum(axis=1) @ index) / total)
 
 
+def merge_series(parts: list[StaticSeries], frames: int, reach: float = 4.0) -> StaticSeries:
+    """One series of a recording's frames ``0 .. frames - 1`` from the series of its chunks
+    (a track in chunks: each chunk watched its own frames): lights whose median places are
+    within ``reach`` px are one light; a frame two chunks both saw keeps the first's value."""
+    places: list[np.ndarray] = []
+    columns: list[np.ndarray] = []
+    for part in parts:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            medians = np.nanmedian(part.positions, axis=0) if len(part.frames) else \
+                np.zeros((0, 2))
+        inside = (part.frames >= 0) & (part.frames < frames)
+        for j, place in enumerate(medians):
+            if not np.all(np.isfinite(place)):
+                continue
+            match = next((k for k, other in enumerate(places)
+                          if np.hypot(*(other - place)) <= reach), None)
+            if match is None:
+                places.append(place)
+                columns.append(np.full((frames, 2), np.nan))
+                match = len(places) - 1
+            target = columns[match]
+            rows = part.frames[inside]
+            values = part.positions[inside, j]
+            empty = ~np.all(np.isfinite(target[rows]), axis=1)
+            target[rows[empty]] = values[empty]
+    positions = np.stack(columns, axis=1) if columns else np.zeros((frames, 0, 2))
+    return StaticSeries(np.arange(frames, dtype=np.int64), positions)
+
+
 def _nearest(spots: list[Any], centre: np.ndarray, reach: float) -> tuple[float, float] | None:
     best, distance = None, reach
     for spot in spots:
@@ -548,11 +578,16 @@ class MotionEvent:
 
     def describe(self) -> str:
         """The warning's text."""
-        fix = ("positions after it were corrected from the static lights" if self.corrected
-               else f"positions after it are NOT corrected ({self.note})")
-        return (f"the camera moved at {self.time_s:.2f} s (frame {self.frame}): the static "
-                f"lights moved by {self.image_motion_px:.2f} px, {self.plane_motion_mm:.1f} mm "
-                f"on the LED's plane; {fix}")
+        return describe_event(self.to_json())
+
+
+def describe_event(event: dict[str, Any]) -> str:
+    """The warning of an event of ``camera_motion`` (:meth:`MotionEvent.to_json`)."""
+    fix = ("positions after it were corrected from the static lights" if event["corrected"]
+           else f"positions after it are NOT corrected ({event['note']})")
+    return (f"the camera moved at {event['time_s']:.2f} s (frame {event['frame']}): the "
+            f"static lights moved by {event['image_motion_px']:.2f} px, "
+            f"{event['plane_motion_mm']:.1f} mm on the LED's plane; {fix}")
 
 
 @dataclass(frozen=True)

@@ -23,6 +23,8 @@ from vass.tracking.camera_motion import (
     CameraCheck,
     StaticLightConfig,
     StaticLightMonitor,
+    StaticSeries,
+    describe_event,
     pair_noise_px,
 )
 from vass.video.stabilisation import MIN_JITTER_FRAMES, mark_unreliable, static_light_jitter
@@ -35,6 +37,10 @@ UNCHECKED = ("the camera could not be checked for motion during the run: no stat
 JITTER = ("the static lights jitter from frame to frame ({jitter:.2f} px against {noise:.2f} "
           "px of noise): the video looks electronically stabilised (HyperSmooth/EIS), and no "
           "calibration holds for a warped image")
+
+#: How a refusal of jittering static lights ends.
+REFUSAL = ("; film again with stabilisation off, or pass --allow-stabilised for results "
+           "marked unreliable")
 
 
 class _Both:
@@ -82,8 +88,13 @@ class CameraWatch:
 
     def finish(self, frame_times: list[float] | np.ndarray) -> CameraCheck:
         """The verdict, from the frames' times (s, by frame number)."""
+        return self.finish_series(self.monitor.series(), frame_times)
+
+    def finish_series(self, series: StaticSeries, frame_times: list[float] | np.ndarray
+                      ) -> CameraCheck:
+        """The verdict from a series of the static lights (a track in chunks merges its
+        chunks' series, :func:`~vass.tracking.camera_motion.merge_series`)."""
         times = np.asarray(frame_times, dtype=float)
-        series = self.monitor.series()
         known = series.frames < len(times)
         series = dataclasses.replace(series, frames=series.frames[known],
                                      positions=series.positions[known])
@@ -195,21 +206,39 @@ class CameraWatch:
         """Refuse a track whose static lights jitter (``refuse``: ``vass track`` without
         ``--allow-stabilised``), as a recording whose telemetry says stabilised is."""
         if refuse and self.stabilised:
-            raise InputError(self.jitter_text() + "; film again with stabilisation off, or "
-                             "pass --allow-stabilised for results marked unreliable")
+            raise InputError(self.jitter_text() + REFUSAL)
 
     def warn(self) -> None:
         """A warning per event, or one that the camera could not be checked, or that its
         lights jitter (after the track's own checks, so a refused track says one line)."""
-        result = self.result
-        if result is None:
-            return
-        if not result.checked:
-            warnings.warn(UNCHECKED, _warning_class(), stacklevel=3)
-        for event in result.events:
-            warnings.warn(event.describe(), _warning_class(), stacklevel=3)
-        if self.stabilised:
-            warnings.warn("unreliable: " + self.jitter_text(), _warning_class(), stacklevel=3)
+        if self.result is not None:
+            summary: dict[str, Any] = {}
+            self.record(summary, 0)
+            warn_record(summary, stacklevel=4)
+
+
+def check_stabilised_record(summary: dict[str, Any], refuse: bool) -> None:
+    """:meth:`CameraWatch.check_stabilised` from a track's summary (a track in chunks)."""
+    check = summary.get("camera_check") or {}
+    if refuse and check.get("stabilised"):
+        raise InputError(JITTER.format(jitter=check["jitter_px"] or np.nan,
+                                       noise=check["pair_noise_px"] or np.nan) + REFUSAL)
+
+
+def warn_record(summary: dict[str, Any], stacklevel: int = 3) -> None:
+    """The camera-motion warnings of a track's summary (``camera_motion``, ``camera_check``):
+    a warning per event, or one that the camera could not be checked, or that its static
+    lights jitter."""
+    check = summary.get("camera_check") or {}
+    events = summary.get("camera_motion", [])
+    if events is None and check.get("note"):
+        warnings.warn(check["note"], _warning_class(), stacklevel=stacklevel)
+    for event in events or []:
+        warnings.warn(describe_event(event), _warning_class(), stacklevel=stacklevel)
+    if check.get("stabilised"):
+        warnings.warn("unreliable: " + JITTER.format(jitter=check["jitter_px"] or np.nan,
+                                                     noise=check["pair_noise_px"] or np.nan),
+                      _warning_class(), stacklevel=stacklevel)
 
 
 def _check(series, times, calibration, height, config, fps) -> CameraCheck:

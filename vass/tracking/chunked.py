@@ -48,6 +48,8 @@ import pandas as pd
 
 from calib.calibration import Calibration
 from vass.detection import Spot
+from vass.tracking.camera_motion import StaticSeries, merge_series
+from vass.tracking.camera_watch import CameraWatch, check_stabilised_record, warn_record
 from vass.tracking.metric import scale_px_per_m
 from vass.tracking.track_video import (
     TrackingInterrupted,
@@ -74,11 +76,9 @@ STATE_VELOCITY_TOL_PX_S = 0.5
 STATE_COVARIANCE_RTOL = 1e-3
 
 
-#: track.json's note and the warning of a track in chunks: the camera-motion check
-#: (:mod:`vass.tracking.camera_watch`) watches the static lights in one pass only.
-CHUNKS_UNCHECKED = ("the camera could not be checked for motion during the run: a track in "
-                    "chunks (--workers) does not watch the static lights; track in one pass "
-                    "for the check")
+#: track.json's note of a track stitched from chunk results that carry no static lights.
+CHUNKS_UNCHECKED = ("the camera could not be checked for motion during the run: the chunks "
+                    "were tracked without watching the static lights")
 
 #: Shortest chunk ``vass track --workers`` makes (s): each chunk also decodes
 #: :attr:`ChunkOptions.warmup_seconds` before its start, 17 % more at this length.
@@ -242,6 +242,9 @@ class ChunkResult:
         Lit frames and whole-frame searches of ``[start, end)``.
     seconds
         Wall time of the task (s).
+    static
+        The static lights' positions in ``[warmup_start, end)`` (the camera-motion check's,
+        :mod:`vass.tracking.camera_watch`).
     """
 
     plan: ChunkPlan
@@ -252,6 +255,7 @@ class ChunkResult:
     snapshots: dict[int, tuple[bytes, float, dict[str, int]]]
     counts: dict[str, int]
     seconds: float = 0.0
+    static: StaticSeries | None = None
 
 
 # -- planning ------------------------------------------------------------------------------
@@ -480,9 +484,10 @@ def track_chunk(video: str | Path, calibration: Calibration | str | Path, chunk:
     counts = {"lit_frames": 0, "full_frame_searches": 0}
     progress = counter(chunk) if counter is not None else None
     hook = _Snapshots(tracker, counts, chunk.snapshots, chunk.start, info.height, progress)
+    watch = CameraWatch(info, calib, opts.detection, opts.marker_height)
     frames = _segment_frames(chunk.segments, opts.stream, opts.threads)
-    _track_frames(_Window(info, frames, chunk.end), timing, opts, tracker, rows, counts, hook,
-                  False)
+    _track_frames(_Window(info, frames, chunk.end), timing, opts, tracker, rows, counts,
+                  watch.recorder(hook), False)
     if progress is not None and hasattr(progress, "flush"):
         progress.flush()
     if len(rows.flag) != chunk.end - chunk.warmup_start:
@@ -493,7 +498,8 @@ def track_chunk(video: str | Path, calibration: Calibration | str | Path, chunk:
         {"lit_frames": 0, "full_frame_searches": 0}
     own = {key: counts[key] - at_start[key] for key in counts}
     return ChunkResult(chunk, rows.frame_time[skip:], rows.spot[skip:], rows.flag[skip:],
-                       rows.threshold[skip:], hook.taken, own, time.perf_counter() - began)
+                       rows.threshold[skip:], hook.taken, own, time.perf_counter() - began,
+                       watch.monitor.series())
 
 
 # -- stitching -----------------------------------------------------------------------------
@@ -677,6 +683,14 @@ def stitch(results: list[ChunkResult], video: str | Path, calibration: Calibrati
         out.backfill(list(chain.tracker.finish()))
         if chain.tracker.acquisition == "steady":
             acquisition = "steady"
+    # the chunks' static lights as one series: the camera checked as in one pass
+    watch = CameraWatch(info, calib, opts.detection, opts.marker_height)
+    parts = [r.static for r in results if r.static is not None]
+    corrected = 0
+    if len(parts) == len(results):
+        watch.finish_series(merge_series(parts, len(out.rows.frame_time),
+                                         watch.config.accept_px), out.rows.frame_time)
+        corrected = watch.correct_led_rows(out.rows)
     table = _table(out.rows, calib, timing, opts)
     summary = _summary(table, source, out.counts, opts, px_per_m, acquisition, interrupted)
     summary["timing"] = timing.describe()
@@ -684,9 +698,11 @@ def stitch(results: list[ChunkResult], video: str | Path, calibration: Calibrati
                           "start": r.plan.start, "end": r.plan.end,
                           "seconds": round(r.seconds, 3)} for r in results]
     summary["seams"] = [vars(s) for s in out.seams]
-    # the static lights are not watched across chunks: the camera is not checked (null)
-    summary["camera_motion"] = None
-    summary["camera_check"] = {"note": CHUNKS_UNCHECKED}
+    if watch.result is not None:
+        watch.record(summary, corrected)
+    else:  # chunk results made without the static lights: the camera is not checked
+        summary["camera_motion"] = None
+        summary["camera_check"] = {"note": CHUNKS_UNCHECKED}
     table.attrs["summary"] = summary
     return table
 
@@ -757,7 +773,8 @@ def check_stitched(table: pd.DataFrame, video: str | Path, opts: TrackOptions) -
     with open_recording(video, stream=opts.stream, threads=False,
                         single_file=opts.single_file) as source:
         _check_and_warn(table, source, counts, summary, opts)
-    warnings.warn(CHUNKS_UNCHECKED, TrackWarning, stacklevel=3)
+    check_stabilised_record(summary, opts.refuse_stabilised)
+    warn_record(summary, stacklevel=3)
 
 
 class _Interrupted(Exception):
