@@ -39,6 +39,8 @@ BUMP_DEG = "0.04,-0.02,0"  # --realism's knock: ~0.3 px at quarter size, ~2 mm o
 STATIC = ["--static-light=-2.3,-1.2", "--static-light=2.0,1.0"]
 SECONDS = "8"
 HEIGHT = 0.3  # the simulated LED's height (sim's default, m)
+# a fast sag (0.1 deg in 20 s: ~0.7 px at quarter size), so that 20 s of render show it
+SAG_DEG_PER_MIN = "0.3,-0.1,0"
 
 
 # -- the numerics, on synthetic rays -------------------------------------------------------
@@ -184,17 +186,20 @@ def test_pair_noise_ignores_a_common_rotation_per_frame():
 # -- rendered footage ---------------------------------------------------------------------
 
 def _render_clips(folder: Path) -> None:
-    """A 10 s run and four 8 s quarter-size clips of it: static lights with a bump at 4 s,
-    static lights on a still camera, no static light, static lights with stabilisation."""
+    """A 22 s run and five quarter-size clips of it: static lights with a bump at 4 s (8 s),
+    static lights on a still camera (20 s), no static light (8 s), static lights with
+    stabilisation (8 s), static lights under a sagging mount (20 s)."""
     import sim
     from vass.cli.main import main
 
-    run = sim.simulate("host", duration=10.0, seed=3)
+    run = sim.simulate("host", duration=22.0, seed=3)
     sim.write_run(run, folder / "run")
-    base = ["render", str(folder / "run"), "--scale", "4", "--duration", SECONDS,
-            "--clock-offset", "0.3", "--quiet"]
-    clips = {"bump": STATIC + ["--bump", str(BUMP_T), "--bump-rotation", BUMP_DEG],
-             "still": STATIC, "none": [], "stabilised": STATIC + ["--stabilised"]}
+    base = ["render", str(folder / "run"), "--scale", "4", "--clock-offset", "0.3", "--quiet"]
+    clips = {"bump": ["--duration", SECONDS, *STATIC, "--bump", str(BUMP_T), "--bump-rotation",
+                      BUMP_DEG],
+             "still": ["--duration", "20", *STATIC], "none": ["--duration", SECONDS],
+             "stabilised": ["--duration", SECONDS, *STATIC, "--stabilised"],
+             "sag": ["--duration", "20", *STATIC, "--sag", SAG_DEG_PER_MIN]}
     for name, extra in clips.items():
         assert main(base + ["-o", str(folder / name / "video.mp4"), *extra]) == 0
 
@@ -276,6 +281,7 @@ def test_positions_after_the_bump_are_corrected_to_the_target(bumped, clips):
 
 
 def test_a_still_camera_is_checked_and_left_alone(clips):
+    # 20 s: long enough for the drift test too (it needs 10 s between steps)
     table, said = _track(clips / "still")
     summary = table.attrs["summary"]
     assert summary["camera_motion"] == []
@@ -283,6 +289,23 @@ def test_a_still_camera_is_checked_and_left_alone(clips):
     assert summary["camera_check"]["stabilised"] is False
     assert not any("camera" in s for s in said)
     assert summary.get("reliable", True) is True
+
+
+def test_a_sagging_mount_is_reported_as_a_drift_and_not_corrected(clips):
+    folder = clips / "sag"
+    table, said = _track(folder)
+    (event,) = table.attrs["summary"]["camera_motion"]
+    assert event["kind"] == "drift" and not event["corrected"]
+    lights = pd.read_csv(folder / "truth_lights.csv")
+    static = lights[lights["kind"] == "static"]
+    first = static[static["frame"] == 0][["u", "v"]].to_numpy()
+    last = static[static["frame"] == static["frame"].max()][["u", "v"]].to_numpy()
+    truth_px = np.sqrt(np.mean(np.sum((last - first) ** 2, axis=1)))
+    # the line through 20 bins of medians: its slope to ~1 %; the stretch it is read over is
+    # the first to the last frame's time, as the truth's
+    assert event["image_motion_px"] == pytest.approx(truth_px, rel=0.05)
+    assert sum("the camera drifted" in s for s in said) == 1
+    assert table.attrs["summary"]["camera_check"]["corrected_detections"] == 0
 
 
 def test_without_a_static_light_the_camera_could_not_be_checked_said_once(clips):
@@ -358,3 +381,25 @@ def test_a_marker_tracks_lights_and_poses_are_corrected_after_the_bump(render_ca
     calib = Calibration.load(folder / "camera.json")
     xy = calib.to_floor(after[["u", "v"]].to_numpy(), after["height"].to_numpy())
     assert np.allclose(xy, after[["x", "y"]].to_numpy(), atol=1e-9)
+
+
+def test_a_track_in_chunks_finds_and_corrects_the_bump_as_one_pass_does(bumped):
+    from vass.tracking.chunked import ChunkOptions, track_chunked
+
+    folder, one, _ = bumped
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        chunks = track_chunked(folder / "video.mp4", folder / "camera.json",
+                               chunks=ChunkOptions(chunk_seconds=3.0, warmup_seconds=2.0,
+                                                   snapshot_seconds=1.0),
+                               marker_height=HEIGHT)
+    assert len(chunks.attrs["summary"]["chunks"]) == 3  # the bump at 4 s is in the second
+    (event,) = chunks.attrs["summary"]["camera_motion"]
+    (single,) = one.attrs["summary"]["camera_motion"]
+    assert event["frame"] == single["frame"] and event["corrected"]
+    assert sum("the camera moved at" in str(w.message) for w in caught) == 1
+    # each chunk found its lights at its own first survey, so the levels are medians of
+    # slightly different frames: ~0.001 px apart, 0.01 mm on the LED's plane
+    ok = (one["flag"] == "ok") & (chunks["flag"] == "ok")
+    assert (one["flag"] == chunks["flag"]).all()
+    assert np.abs(one.loc[ok, ["x", "y"]] - chunks.loc[ok, ["x", "y"]]).to_numpy().max() < 2e-5

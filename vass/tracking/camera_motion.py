@@ -25,9 +25,11 @@ move (equipment LEDs, or small reference LEDs placed at the arena's corners) sho
 4. **Correction** (:func:`undo_rotation`): a pixel seen after the event is taken back to the
    calibration's camera (ray, R^-1, distortion), so the calibration maps it to the floor again.
 
-Not handled: a slow sag (a drift of a pixel over minutes) is below the step test's reach and is
-neither reported nor corrected; a shift of the camera (not a turn) moves near and far points
-differently, and is corrected only as the rotation that best explains the static lights.
+A slow sag (a drift of the lights between steps) is fitted as a line per light over 1 s bins
+and reported when its slope is far above the bins' own scatter and its change above
+:attr:`StaticLightConfig.min_step_px`; it is not corrected.  A shift of the camera (not a
+turn) moves near and far points differently, and is corrected only as the rotation that best
+explains the static lights.
 """
 
 from __future__ import annotations
@@ -86,6 +88,13 @@ class StaticLightConfig:
     fit_sigmas
         The static lights moved as one rotation when the fit's RMS residual is below this many
         times the medians' noise (or :attr:`min_step_px`, whichever is larger).
+    drift_min_s
+        A steady drift is sought between steps at least this long (s).
+    drift_bin_s
+        It is fitted to the lights' medians over bins of this length (s): a line per light
+        and axis whose slope, over its standard error from the bins' own scatter about it,
+        must exceed :attr:`step_sigmas`, and whose change over the stretch must exceed
+        :attr:`min_step_px` (RMS over the lights).
     """
 
     survey_s: float = 1.0
@@ -100,6 +109,8 @@ class StaticLightConfig:
     step_sigmas: float = 6.0
     min_step_px: float = 3.0 * CENTRE_BIAS_PX
     fit_sigmas: float = 4.0
+    drift_min_s: float = 10.0
+    drift_bin_s: float = 1.0
 
 
 @dataclass
@@ -566,15 +577,20 @@ class MotionEvent:
     residual_px: float | None
     corrected: bool
     note: str | None = None
+    kind: str = "bump"
+    end_s: float | None = None
 
     def to_json(self) -> dict[str, Any]:
-        return {"kind": "bump", "time_s": self.time_s, "frame": self.frame,
+        out = {"kind": self.kind, "time_s": self.time_s, "frame": self.frame,
                 "image_motion_px": self.image_motion_px,
                 "plane_motion_mm": self.plane_motion_mm, "static_lights": self.lights,
                 "rotation_mrad": None if self.rotation_mrad is None
                 else list(self.rotation_mrad),
                 "residual_px": self.residual_px, "corrected": self.corrected,
                 "note": self.note}
+        if self.kind == "drift":
+            out["end_s"] = self.end_s
+        return out
 
     def describe(self) -> str:
         """The warning's text."""
@@ -585,6 +601,11 @@ def describe_event(event: dict[str, Any]) -> str:
     """The warning of an event of ``camera_motion`` (:meth:`MotionEvent.to_json`)."""
     fix = ("positions after it were corrected from the static lights" if event["corrected"]
            else f"positions after it are NOT corrected ({event['note']})")
+    if event.get("kind") == "drift":
+        return (f"the camera drifted from {event['time_s']:.1f} s to {event['end_s']:.1f} s: "
+                f"the static lights moved steadily by {event['image_motion_px']:.2f} px, "
+                f"{event['plane_motion_mm']:.1f} mm on the LED's plane (a sagging mount or a "
+                f"warming lens); positions in it are NOT corrected")
     return (f"the camera moved at {event['time_s']:.2f} s (frame {event['frame']}): the "
             f"static lights moved by {event['image_motion_px']:.2f} px, "
             f"{event['plane_motion_mm']:.1f} mm on the LED's plane; {fix}")
@@ -704,8 +725,63 @@ def check_camera(series: StaticSeries, frame_times: np.ndarray, calibration: Cal
             rotation_mrad=None if fitted is None else tuple(
                 float(x) for x in 1e3 * rotation_vector(fitted)),
             residual_px=residual, corrected=rotation is not None, note=note))
+    for k in range(len(bounds) - 1):
+        drift = _drift(positions, frame_times, bounds[k], bounds[k + 1], calibration, height,
+                       config)
+        if drift is not None:
+            events.append(dataclasses.replace(drift, frame=int(series.frames[drift.frame])))
+    events.sort(key=lambda e: e.time_s)
     starts = tuple(int(series.frames[b]) for b in bounds[:-1])
     return CameraCheck(True, tuple(events), tuple(rotations), starts, series, noise)
+
+
+def _drift(positions: np.ndarray, times: np.ndarray, start: int, end: int,
+           calibration: Calibration, height: float, config: StaticLightConfig
+           ) -> MotionEvent | None:
+    """A steady drift of the static lights between two steps (see
+    :attr:`StaticLightConfig.drift_bin_s`), as an uncorrected event (``frame`` the stretch's
+    first position in the series), or None."""
+    t = times[start:end]
+    if len(t) < 2 or t[-1] - t[0] < config.drift_min_s:
+        return None
+    bins = np.floor((t - t[0]) / config.drift_bin_s).astype(int)
+    count = int(bins.max()) + 1
+    if count < 5:
+        return None
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        centres = np.array([np.mean(t[bins == b]) for b in range(count)])
+        levels = np.stack([np.nanmedian(positions[start:end][bins == b], axis=0)
+                           for b in range(count)])  # (B, N, 2)
+    z2, moved, seen = [], [], []
+    for j in range(levels.shape[1]):
+        good = np.all(np.isfinite(levels[:, j]), axis=1)
+        if good.sum() < 5:
+            continue
+        x = centres[good] - centres[good].mean()
+        sxx = float(np.sum(x ** 2))
+        slope = (x @ (levels[good, j] - levels[good, j].mean(axis=0))) / sxx
+        fitted = levels[good, j].mean(axis=0) + np.outer(x, slope)
+        scatter = np.sqrt(np.sum((levels[good, j] - fitted) ** 2, axis=0) / (good.sum() - 2))
+        error = np.maximum(scatter / np.sqrt(sxx), 1e-9)
+        z2.append(float(np.mean((slope / error) ** 2)))
+        moved.append(slope * (t[-1] - t[0]))
+        seen.append(j)
+    if not seen:
+        return None
+    moved = np.array(moved)
+    size = float(np.sqrt(np.mean(np.sum(moved ** 2, axis=1))))
+    if np.sqrt(np.mean(z2)) <= config.step_sigmas or size <= config.min_step_px:
+        return None
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        first = np.nanmedian(positions[start:end][bins == 0], axis=0)[seen]
+    on_plane = calibration.to_floor(first + moved, height) - calibration.to_floor(first, height)
+    return MotionEvent(
+        frame=start, time_s=float(t[0]), image_motion_px=size,
+        plane_motion_mm=float(1e3 * np.sqrt(np.nanmean(np.sum(on_plane ** 2, axis=1)))),
+        lights=len(seen), rotation_mrad=None, residual_px=None, corrected=False,
+        note="a slow drift is reported, not corrected", kind="drift", end_s=float(t[-1]))
 
 
 def _segment_level(positions: np.ndarray, start: int, end: int) -> np.ndarray:
