@@ -91,7 +91,12 @@ def test_progress_in_a_log_file_is_a_line_every_tenth(world, tmp_path):
                    "-o", "t.csv", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     assert "\r" not in result.stderr  # no bar redraws in a file
-    lines = result.stderr.strip().splitlines()
+    said = result.stderr.strip().splitlines()
+    # the clip has no static light: the one warning is that the camera could not be checked
+    lines = [line for line in said if not line.startswith("vass: warning: ")]
+    assert [line for line in said if line not in lines] == [
+        "vass: warning: the camera could not be checked for motion during the run: no static "
+        "light was in view (place a small LED at two corners of the arena: docs/filming.md)"]
     assert 5 <= len(lines) <= 11, lines
     assert all(line.startswith("vass: tracking: ") for line in lines), lines
     assert "vass track: " in result.stdout  # the summary goes to stdout
