@@ -33,6 +33,9 @@ from vass_base.errors import InputError
 #: The warning when no static light was seen.
 UNCHECKED = ("the camera could not be checked for motion during the run: no static light was "
              "in view (place a small LED at two corners of the arena: docs/filming.md)")
+#: The warning when the video is too short to tell a static light.
+SHORT = ("the camera could not be checked for motion during the run: {seconds:.1f} s of video "
+         "is too short to tell a static light (one still for {still:g} s)")
 #: The warning when the static lights jitter frame to frame.
 JITTER = ("the static lights jitter from frame to frame ({jitter:.2f} px against {noise:.2f} "
           "px of noise): the video looks electronically stabilised (HyperSmooth/EIS), and no "
@@ -194,9 +197,16 @@ class CameraWatch:
             "stabilised": self.stabilised,
             "jitter_px": None if self.jitter is None else _finite(self.jitter[0]),
             "pair_noise_px": None if self.jitter is None else _finite(self.jitter[1]),
-            "note": None if result.checked else UNCHECKED}
+            "note": None if result.checked else self._unchecked()}
         if self.stabilised:
             mark_unreliable(summary, [self.jitter_text()])
+
+    def _unchecked(self) -> str:
+        """Why the camera could not be checked: no static light, or too short a video."""
+        seconds = len(self.monitor.frames) / self.monitor.fps
+        if seconds < self.config.still_s:
+            return SHORT.format(seconds=seconds, still=self.config.still_s)
+        return UNCHECKED
 
     def jitter_text(self) -> str:
         jitter, noise = self.jitter or (np.nan, np.nan)
