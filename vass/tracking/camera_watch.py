@@ -46,14 +46,23 @@ REFUSAL = ("; film again with stabilisation off, or pass --allow-stabilised for 
            "marked unreliable")
 
 
-class _Both:
-    """A recorder that feeds the monitor and then the caller's recorder."""
+#: While tracking, the static lights' jitter is judged every this many frames on the last
+#: :data:`EARLY_FRAMES` (a stabilised video is refused after seconds, not after the whole run).
+EARLY_EVERY = 30
+EARLY_FRAMES = 90
 
-    def __init__(self, monitor: StaticLightMonitor, recorder: Any) -> None:
-        self.monitor, self.recorder = monitor, recorder
+
+class _Both:
+    """A recorder that feeds the monitor, judges its jitter now and then, and then feeds the
+    caller's recorder."""
+
+    def __init__(self, watch: CameraWatch, recorder: Any) -> None:
+        self.watch, self.monitor, self.recorder = watch, watch.monitor, recorder
 
     def add(self, index: int, luma: np.ndarray, spot: Any) -> None:
         self.monitor.add(index, luma)
+        if self.watch.refuse_stabilised and len(self.monitor.frames) % EARLY_EVERY == 0:
+            self.watch.early_check()
         if self.recorder is not None:
             self.recorder.add(index, luma, spot)
 
@@ -76,8 +85,10 @@ class CameraWatch:
     """
 
     def __init__(self, info: Any, calibration: Calibration, detection: Any, height: float,
-                 config: StaticLightConfig | None = None) -> None:
+                 config: StaticLightConfig | None = None, *,
+                 refuse_stabilised: bool = False) -> None:
         self.calibration, self.height = calibration, height
+        self.refuse_stabilised = refuse_stabilised
         self.config = config or StaticLightConfig()
         self.monitor = StaticLightMonitor((info.width, info.height), info.fps, detection,
                                           info.luma_max, info.full_range, self.config)
@@ -87,7 +98,25 @@ class CameraWatch:
 
     def recorder(self, recorder: Any = None) -> _Both:
         """The frame loop's recorder: the monitor, then ``recorder`` (may be None)."""
-        return _Both(self.monitor, recorder)
+        return _Both(self, recorder)
+
+    def early_check(self) -> None:
+        """Refuse now (InputError) when the static lights confirmed so far jitter as under
+        stabilisation over the last :data:`EARLY_FRAMES` frames (``refuse_stabilised``)."""
+        lights = [light for light in self.monitor.lights
+                  if light.confirmed and len(light.frames) >= MIN_JITTER_FRAMES]
+        if len(lights) < 2:
+            return
+        recent = self.monitor.frames[-EARLY_FRAMES:]
+        row = {f: n for n, f in enumerate(recent)}
+        positions = np.full((len(recent), len(lights), 2), np.nan)
+        for j, light in enumerate(lights):
+            for f, u, v in zip(light.frames[-EARLY_FRAMES:], light.u[-EARLY_FRAMES:],
+                               light.v[-EARLY_FRAMES:], strict=True):
+                if f in row:
+                    positions[row[f], j] = (u, v)
+        if self._judge_jitter(positions):
+            self.check_stabilised(True)
 
     def finish(self, frame_times: list[float] | np.ndarray) -> CameraCheck:
         """The verdict, from the frames' times (s, by frame number)."""

@@ -254,7 +254,8 @@ def track(video_path: str | Path, calibration: Calibration | str | Path, *,
         counts = {"lit_frames": 0, "full_frame_searches": 0}
         interrupted: KeyboardInterrupt | None = None
         # the camera-motion check watches the static lights through the recorder hook
-        watch = CameraWatch(info, calib, opts.detection, opts.marker_height)
+        watch = CameraWatch(info, calib, opts.detection, opts.marker_height,
+                            refuse_stabilised=opts.refuse_stabilised)
         try:
             _track_frames(source, timing, opts, tracker, rows, counts,
                           watch.recorder(recorder), progress)
@@ -396,7 +397,8 @@ def _track_markers(source: VideoSource | ChapteredSource, calib: Calibration,
     rows = MarkerRows()
     counts = {"lit_frames": 0, "full_frame_searches": 0}
     interrupted: KeyboardInterrupt | None = None
-    watch = CameraWatch(info, calib, opts.detection, float(np.mean(heights)))
+    watch = CameraWatch(info, calib, opts.detection, float(np.mean(heights)),
+                        refuse_stabilised=opts.refuse_stabilised)
     try:
         track_marker_frames(source, timing, opts, tracker, rows, counts, progress,
                             watch.recorder(recorder))
