@@ -14,9 +14,10 @@ Two ways to know:
   and ``EISA`` (``HS EIS`` HyperSmooth, ``N/A``...), read by :mod:`vass.video.telemetry`;
 - static lights that jitter (:func:`static_light_jitter`): on per-frame positions of lights
   that do not move, a warp shows as a frame-to-frame scatter far above the centroid noise with
-  no trend.  This route is a function on positions only: the tracker does not hand the static
-  lights' per-frame positions to the CLI, so a recording without telemetry is not checked by
-  ``vass track`` or ``vass calibrate`` (see docs/filming.md).
+  no trend.  ``vass track`` feeds it the static lights it watches for camera motion
+  (:mod:`vass.tracking.camera_watch`, their noise measured from the angles between them) and
+  refuses a jittering video as it refuses one whose telemetry says stabilised; ``vass
+  calibrate`` (a lit grid, no light) is not checked this way (see docs/filming.md).
 """
 
 from __future__ import annotations
