@@ -38,7 +38,8 @@ SHARED = {"batch/test_batch_local.py": "tests/batch/campaign",
 LONG_GROUPS = ("tests/batch/test_demo_repeats.py", "tests/batch/campaign",
                "tests/demo/test_notebook.py", "tests/demo/test_scene_demo.py",
                "tests/batch/test_batch_marker.py", "tests/demo/test_demo.py",
-               "tests/tracking/test_end_to_end.py", "tests/reliability/test_matrix.py",
+               "tests/tracking/test_end_to_end.py", "tests/tracking/test_camera_motion.py",
+               "tests/reliability/test_matrix.py",
                "tests/grid_calibration/test_accuracy.py", "tests/render/test_long_clip.py",
                "tests/markers/test_marker_tracking.py")
 

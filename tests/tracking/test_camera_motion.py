@@ -184,6 +184,10 @@ def test_pair_noise_ignores_a_common_rotation_per_frame():
 
 
 # -- rendered footage ---------------------------------------------------------------------
+# A fresh cache renders 64 s of quarter-size footage (five clips) and a two-robot scene before
+# the first of these tests: ~3 min on an idle 2-core machine, more under load.
+rendered = pytest.mark.timeout(900)
+
 
 def _render_clips(folder: Path) -> None:
     """A 22 s run and five quarter-size clips of it: static lights with a bump at 4 s (8 s),
@@ -234,6 +238,7 @@ def bumped(clips):
     return (clips / "bump", *_track(clips / "bump"))
 
 
+@rendered
 def test_the_bump_is_found_within_a_second_with_the_size_the_truth_says(bumped):
     folder, table, said = bumped
     events = table.attrs["summary"]["camera_motion"]
@@ -257,6 +262,7 @@ def test_the_bump_is_found_within_a_second_with_the_size_the_truth_says(bumped):
     assert sum("the camera moved at" in s for s in said) == 1
 
 
+@rendered
 def test_positions_after_the_bump_are_corrected_to_the_target(bumped, clips):
     folder, table, _ = bumped
     error, frames = _errors_mm(table, clips, folder)
@@ -280,6 +286,7 @@ def test_positions_after_the_bump_are_corrected_to_the_target(bumped, clips):
     assert rms(wrong) > 1.0
 
 
+@rendered
 def test_a_still_camera_is_checked_and_left_alone(clips):
     # 20 s: long enough for the drift test too (it needs 10 s between steps)
     table, said = _track(clips / "still")
@@ -291,6 +298,7 @@ def test_a_still_camera_is_checked_and_left_alone(clips):
     assert summary.get("reliable", True) is True
 
 
+@rendered
 def test_a_sagging_mount_is_reported_as_a_drift_and_not_corrected(clips):
     folder = clips / "sag"
     table, said = _track(folder)
@@ -308,12 +316,14 @@ def test_a_sagging_mount_is_reported_as_a_drift_and_not_corrected(clips):
     assert table.attrs["summary"]["camera_check"]["corrected_detections"] == 0
 
 
+@rendered
 def test_without_a_static_light_the_camera_could_not_be_checked_said_once(clips):
     table, said = _track(clips / "none")
     assert table.attrs["summary"]["camera_motion"] is None
     assert sum("could not be checked" in s for s in said) == 1
 
 
+@rendered
 def test_vass_track_writes_camera_motion_and_refuses_a_jittering_video(clips, tmp_path,
                                                                        capsys):
     from vass.cli.main import main
@@ -352,6 +362,7 @@ def _render_scene(folder: Path) -> None:
                  "--quiet"]) == 0
 
 
+@rendered
 def test_a_marker_tracks_lights_and_poses_are_corrected_after_the_bump(render_cache,
                                                                        tmp_path_factory):
     import vass
@@ -383,6 +394,7 @@ def test_a_marker_tracks_lights_and_poses_are_corrected_after_the_bump(render_ca
     assert np.allclose(xy, after[["x", "y"]].to_numpy(), atol=1e-9)
 
 
+@rendered
 def test_a_track_in_chunks_finds_and_corrects_the_bump_as_one_pass_does(bumped):
     from vass.tracking.chunked import ChunkOptions, track_chunked
 
