@@ -48,6 +48,8 @@ import pandas as pd
 
 from calib.calibration import Calibration
 from vass.detection import Spot
+from vass.tracking.camera_motion import StaticSeries, merge_series
+from vass.tracking.camera_watch import CameraWatch, check_stabilised_record, warn_record
 from vass.tracking.frame_loop import new_counts, run_frame_loop
 from vass.tracking.metric import scale_px_per_m
 from vass.tracking.track_led import LedRows, led_step, led_table
@@ -72,6 +74,10 @@ STATE_POSITION_TOL_PX = 0.05
 STATE_VELOCITY_TOL_PX_S = 0.5
 STATE_COVARIANCE_RTOL = 1e-3
 
+
+#: track.json's note of a track stitched from chunk results that carry no static lights.
+CHUNKS_UNCHECKED = ("the camera could not be checked for motion during the run: the chunks "
+                    "were tracked without watching the static lights")
 
 #: Shortest chunk ``vass track --workers`` makes (s): each chunk also decodes
 #: :attr:`ChunkOptions.warmup_seconds` before its start, 17 % more at this length.
@@ -235,6 +241,9 @@ class ChunkResult:
         Lit frames and whole-frame searches of ``[start, end)``.
     seconds
         Wall time of the task (s).
+    static
+        The static lights' positions in ``[warmup_start, end)`` (the camera-motion check's,
+        :mod:`vass.tracking.camera_watch`).
     """
 
     plan: ChunkPlan
@@ -245,6 +254,7 @@ class ChunkResult:
     snapshots: dict[int, tuple[bytes, float, dict[str, int]]]
     counts: dict[str, int]
     seconds: float = 0.0
+    static: StaticSeries | None = None
 
 
 # -- planning ------------------------------------------------------------------------------
@@ -481,8 +491,9 @@ def track_chunk(video: str | Path, calibration: Calibration | str | Path, chunk:
     counts = new_counts()
     progress = counter(chunk) if counter is not None else None
     hook = _Snapshots(tracker, counts, chunk.snapshots, chunk.start, info.height, progress)
+    watch = CameraWatch(info, calib, opts.detection, opts.marker_height)
     frames = _segment_frames(chunk.segments, opts.stream, opts.threads)
-    step = led_step(info, timing, opts, tracker, rows, counts, hook)
+    step = led_step(info, timing, opts, tracker, rows, counts, watch.recorder(hook))
     _run_or_raise(_Window(info, frames, chunk.end), step, opts)
     if progress is not None and hasattr(progress, "flush"):
         progress.flush()
@@ -493,7 +504,8 @@ def track_chunk(video: str | Path, calibration: Calibration | str | Path, chunk:
     at_start = hook.taken[chunk.start - 1][2] if chunk.start > 0 else new_counts()
     own = {key: counts[key] - at_start[key] for key in counts}
     return ChunkResult(chunk, rows.frame_time[skip:], rows.spot[skip:], rows.flag[skip:],
-                       rows.threshold[skip:], hook.taken, own, time.perf_counter() - began)
+                       rows.threshold[skip:], hook.taken, own, time.perf_counter() - began,
+                       watch.monitor.series())
 
 
 # -- stitching -----------------------------------------------------------------------------
@@ -685,6 +697,14 @@ def stitch(results: list[ChunkResult], video: str | Path, calibration: Calibrati
         out.backfill(list(chain.tracker.finish()))
         if chain.tracker.acquisition == "steady":
             acquisition = "steady"
+    # the chunks' static lights as one series: the camera checked as in one pass
+    watch = CameraWatch(info, calib, opts.detection, opts.marker_height)
+    parts = [r.static for r in results if r.static is not None]
+    corrected = 0
+    if len(parts) == len(results):
+        watch.finish_series(merge_series(parts, len(out.rows.frame_time),
+                                         watch.config.accept_px), out.rows.frame_time)
+        corrected = watch.correct_led_rows(out.rows)
     table = led_table(out.rows, calib, timing, opts)
     summary = track_summary(table, source, out.counts, opts, px_per_m, acquisition, interrupted)
     summary["timing"] = timing.describe()
@@ -692,6 +712,11 @@ def stitch(results: list[ChunkResult], video: str | Path, calibration: Calibrati
                           "start": r.plan.start, "end": r.plan.end,
                           "seconds": round(r.seconds, 3)} for r in results]
     summary["seams"] = [vars(s) for s in out.seams]
+    if watch.result is not None:
+        watch.record(summary, corrected)
+    else:  # chunk results made without the static lights: the camera is not checked
+        summary["camera_motion"] = None
+        summary["camera_check"] = {"note": CHUNKS_UNCHECKED}
     table.attrs["summary"] = summary
     return table
 
@@ -762,6 +787,8 @@ def check_stitched(table: pd.DataFrame, video: str | Path, opts: TrackOptions) -
     with open_recording(video, stream=opts.stream, threads=False,
                         single_file=opts.single_file) as source:
         check_led_track(table, source, counts, summary, opts)
+    check_stabilised_record(summary, opts.refuse_stabilised)
+    warn_record(summary, stacklevel=3)
 
 
 class _Interrupted(Exception):

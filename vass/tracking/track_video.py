@@ -32,6 +32,7 @@ from calib.calibration import Calibration
 from calib.marker import LED_HEIGHT_M
 from vass.detection import DetectionConfig
 from vass.markers.spacing_check import describe_mismatch
+from vass.tracking.camera_watch import CameraWatch
 from vass.tracking.darkroom import check_dark_room, not_dark_message
 from vass.tracking.flags import AMBIGUOUS, FLAGS, OK
 from vass.tracking.frame_loop import new_counts, run_frame_loop
@@ -116,6 +117,10 @@ class TrackOptions:
         single LED, with ``marker_height``.
     marker_tracker
         Spacing gate and hidden-light settings of the marker tracker.
+    refuse_stabilised
+        Refuse (InputError) a video whose static lights jitter from frame to frame as an
+        electronically stabilised one's do (``vass track`` without ``--allow-stabilised``);
+        False: go on, the track marked ``reliable: false``.
     """
 
     marker_height: float = LED_HEIGHT_M
@@ -131,6 +136,7 @@ class TrackOptions:
     tracker: TrackerConfig = field(default_factory=TrackerConfig)
     marker: MarkerSet | None = None
     marker_tracker: MarkerTrackerConfig = field(default_factory=MarkerTrackerConfig)
+    refuse_stabilised: bool = False
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.marker_height) and 0.0 <= self.marker_height < 100.0):
@@ -191,8 +197,8 @@ def track(video_path: str | Path, calibration: Calibration | str | Path, *,
           marker_tracker: MarkerTrackerConfig | None = None, pixel_sigma_floor: float = 0.028,
           stream: int | None = None, max_frames: int | None = None, threads: bool | int = True,
           single_file: bool = False, exposure_file: str | None = None,
-          camera_profile: str | None = None, progress: bool = False,
-          recorder: Any = None) -> TrackResult:
+          camera_profile: str | None = None, refuse_stabilised: bool = False,
+          progress: bool = False, recorder: Any = None) -> TrackResult:
     """Track the LED (or, with ``marker``, every robot of a marker file) through a video.
 
     Parameters
@@ -250,6 +256,10 @@ def track(video_path: str | Path, calibration: Calibration | str | Path, *,
     camera_profile
         The lens database entry the camera is (for its measured read-out); None: the
         calibration's ``camera_profile``.
+    refuse_stabilised
+        Refuse (InputError) a video whose static lights jitter from frame to frame as an
+        electronically stabilised one's do (``vass track`` without ``--allow-stabilised``);
+        False (default): go on, with a warning, and the track marked ``reliable: false``.
     progress
         Show a progress bar with frames per second on stderr.
     recorder
@@ -281,7 +291,7 @@ def track(video_path: str | Path, calibration: Calibration | str | Path, *,
         detection=detection, tracker=tracker, marker_tracker=marker_tracker,
         pixel_sigma_floor=pixel_sigma_floor, stream=stream, max_frames=max_frames,
         threads=threads, single_file=single_file, exposure_file=exposure_file,
-        camera_profile=camera_profile)
+        camera_profile=camera_profile, refuse_stabilised=refuse_stabilised)
     calib = as_calibration(calibration)
     with checked_recording(video_path, calib, opts) as (source, timing):
         info = source.info
@@ -291,18 +301,25 @@ def track(video_path: str | Path, calibration: Calibration | str | Path, *,
         tracker = LedTracker(opts.tracker, px_per_m, (info.width, info.height))
         rows = LedRows()
         counts = new_counts()
-        step = led_step(info, timing, opts, tracker, rows, counts, recorder)
+        # the camera-motion check watches the static lights through the per-frame hook
+        watch = CameraWatch(info, calib, opts.detection, opts.marker_height,
+                            refuse_stabilised=opts.refuse_stabilised)
+        step = led_step(info, timing, opts, tracker, rows, counts, watch.recorder(recorder))
         interrupted = run_frame_loop(source, step, max_frames=opts.max_frames,
                                      progress=progress)
         step.association.finish()
+        corrected = watch.after_loop(rows)
         table = led_table(rows, calib, timing, opts)
         summary = track_summary(table, source, counts, opts, px_per_m, tracker.acquisition,
                                 interrupted is not None)
         summary["timing"] = timing.describe()
+        watch.record(summary, corrected)
         table.attrs["summary"] = summary
     if interrupted is not None:
         raise TrackingInterrupted(table) from interrupted
+    watch.check_stabilised(opts.refuse_stabilised)
     check_led_track(table, source, counts, summary, opts)
+    watch.warn()
     return TrackResult(table)
 
 
@@ -379,8 +396,11 @@ def _track_markers(source: VideoSource | ChapteredSource, calib: Calibration,
                             (info.width, info.height))
     rows = MarkerRows()
     counts = new_counts()
-    step = marker_step(info, timing, opts, tracker, rows, counts, recorder)
+    watch = CameraWatch(info, calib, opts.detection, float(np.mean(heights)),
+                        refuse_stabilised=opts.refuse_stabilised)
+    step = marker_step(info, timing, opts, tracker, rows, counts, watch.recorder(recorder))
     interrupted = run_frame_loop(source, step, max_frames=opts.max_frames, progress=progress)
+    corrected = watch.after_loop(rows)
     table, lights = marker_tables(rows, markers, calib, timing, opts.pixel_sigma_floor)
     summary = track_summary(table, source, counts, opts, px_per_m, "marker",
                             interrupted is not None)
@@ -397,9 +417,11 @@ def _track_markers(source: VideoSource | ChapteredSource, calib: Calibration,
     checks = table.attrs.get("marker_check", {})
     summary["marker_check"] = {name: [c.to_json() for c in pairs]
                                for name, pairs in checks.items()}
+    watch.record(summary, corrected)
     table.attrs["summary"] = summary
     if interrupted is not None:
         raise TrackingInterrupted(table, lights) from interrupted
+    watch.check_stabilised(opts.refuse_stabilised)
     if not len(rows.frame_time):
         stop = source.stop
         raise InputError(f"{source.path!r} has no decodable video frame"
@@ -424,6 +446,7 @@ def _track_markers(source: VideoSource | ChapteredSource, calib: Calibration,
     if counts["lit_frames"]:
         warnings.warn(f"{counts['lit_frames']} frames were not dark and are flagged missing",
                       TrackWarning, stacklevel=3)
+    watch.warn()
     return table, lights
 
 
