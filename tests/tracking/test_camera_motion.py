@@ -219,8 +219,10 @@ def _track(folder: Path):
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        table = vass.track(folder / "video.mp4", folder / "camera.json", marker_height=HEIGHT)
-    return table, [str(w.message) for w in caught]
+        result = vass.track(folder / "video.mp4", folder / "camera.json", marker_height=HEIGHT)
+    # the result's camera_motion is track.json's (the summary the table carries)
+    assert result.camera_motion == result.info.get("camera_motion")
+    return result.table, [str(w.message) for w in caught]
 
 
 def _errors_mm(table, clips: Path, folder: Path) -> tuple[np.ndarray, np.ndarray]:
@@ -373,8 +375,9 @@ def test_a_marker_tracks_lights_and_poses_are_corrected_after_the_bump(render_ca
     folder = root / "clip"
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        table, lights = vass.track_robots(folder / "video.mp4", folder / "camera.json",
-                                          folder / "marker.json")
+        result = vass.track(folder / "video.mp4", folder / "camera.json",
+                            marker=folder / "marker.json")
+    table, lights = result.table, result.lights
     (event,) = table.attrs["summary"]["camera_motion"]
     assert event["corrected"] and abs(event["time_s"] - BUMP_T) < 1.0
     assert event["plane_motion_mm"] > 1.0
