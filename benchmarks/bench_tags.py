@@ -15,10 +15,11 @@ truth:
   and the video's lit frames averaged): pose only from the lens profile, and pose plus
   intrinsics; errors on the floor and on the plane 0.3 m up over the tags' rectangle, against
   the true camera, with no realignment (the tags define the frame);
-- speed: tag tracking of the two robots against a bare decode of the same file.
+- speed: tag tracking of the two robots against a bare decode of the same file, alternated
+  ``--repeats`` times (ratio of the medians).
 
-Run: ``python benchmarks/bench_tags.py [--duration 6] [--folder DIR]``.  The machine is
-shared: a 6 s render takes some minutes at 2.7K.
+Run: ``python benchmarks/bench_tags.py [--duration 6] [--folder DIR] [--repeats 3]``.  The
+machine is shared: a 6 s render takes some minutes at 2.7K.
 """
 
 from __future__ import annotations
@@ -130,18 +131,26 @@ def _calibrations(folder: Path) -> dict:
     return out
 
 
-def _speed(folder: Path) -> dict:
+def _speed(folder: Path, repeats: int) -> dict:
+    """Tag tracking against a bare decode of the same file, alternated ``repeats`` times (the
+    ratio of the medians: the shared machine's load moves both)."""
+    import statistics
+
     from vass.tags import track_tags
     from vass.video import VideoSource
 
-    t0 = time.perf_counter()
-    with VideoSource(folder / "video.mp4") as source:
-        frames = sum(1 for _ in source.frames())
-    decode = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    track_tags(folder / "video.mp4", folder / "camera.json", folder / "tags.json")
-    track = time.perf_counter() - t0
-    return {"frames": frames, "decode_fps": frames / decode, "track_fps": frames / track,
+    decodes, tracks, frames = [], [], 0
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        with VideoSource(folder / "video.mp4") as source:
+            frames = sum(1 for _ in source.frames())
+        decodes.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        track_tags(folder / "video.mp4", folder / "camera.json", folder / "tags.json")
+        tracks.append(time.perf_counter() - t0)
+    decode, track = statistics.median(decodes), statistics.median(tracks)
+    return {"frames": frames, "repeats": repeats, "decode_s": decodes, "track_s": tracks,
+            "decode_fps": frames / decode, "track_fps": frames / track,
             "track_vs_decode": decode / track}
 
 
@@ -149,6 +158,8 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=6.0)
     parser.add_argument("--folder", type=Path, default=None)
+    parser.add_argument("--repeats", type=int, default=3,
+                        help="decode / track alternations of the speed figure")
     parser.add_argument("--quick", action="store_true",
                         help="2 s of footage (make bench): every figure, on fewer frames")
     args = parser.parse_args()
@@ -175,7 +186,7 @@ def main() -> int:
     chain = track_tags(folder / "video.mp4",
                        Calibration.load(folder / "calib_from_tags.json"), folder / "tags.json")
     results["calibrated from the video's floor tags"] = _pose_errors(chain.table, truth)
-    results["speed"] = _speed(folder)
+    results["speed"] = _speed(folder, args.repeats)
     print(json.dumps(results, indent=1))
     (folder / "bench_tags.json").write_text(json.dumps(results, indent=1))
     _emit_headlines(results)

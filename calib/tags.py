@@ -7,10 +7,18 @@ statistics), in the floor frame the tags define.  What they constrain:
 
 - **pose**: two tags (8 corners) fix the six pose parameters with the lens profile's
   intrinsics held (:data:`MIN_POSE_TAGS`);
-- **intrinsics**: focal length, principal point and distortion are refined (each under its
-  prior) from :data:`MIN_INTRINSICS_TAGS` tags on; how well depends on how far they spread over
-  the image (the fit's coverage and its predicted error say it).  With fewer, the lens
-  profile's intrinsics are kept and said to be.
+- **intrinsics**: focal length and principal point are refined (each under its prior) from
+  :data:`MIN_INTRINSICS_TAGS` tags on, and the distortion too when the tags reach
+  :data:`DISTORTION_REACH` of the way from the image's centre to its corners; how well
+  depends on how far they spread over the image (the fit's coverage and its predicted error
+  say it).  With fewer, the lens profile's intrinsics are kept and said to be.
+
+  Why the distortion needs the tags' reach: a few tags near the middle cannot tell the
+  distortion's shape from the pose, and refining it there moves the plane 0.3 m up by
+  millimetres.  Measured (``benchmarks/bench_tags.py``, five 15 cm tags within 46 % of the
+  way to the corners, 2.7K, the renderer's own lens profile): refining everything put the
+  plane 0.3 m up 1.04 mm RMS off; the focal length and principal point alone 0.16 mm; the
+  pose alone 0.04 mm.  An explicit ``refine`` (``--refine``) is taken as given.
 
 Geometry only: the corners come in as pixels (the detection is :mod:`vass.tags.detect`).
 """
@@ -29,11 +37,28 @@ from vass_base.errors import InputError
 MIN_POSE_TAGS = 2
 #: Tags from which the intrinsics are refined too.
 MIN_INTRINSICS_TAGS = 4
+#: Part of the way from the image's centre to its corners (the farthest tag corner's) from
+#: which the floor tags refine the distortion as well as the focal length and principal
+#: point (see the module).
+DISTORTION_REACH = 0.6
+#: The pinhole's parameters, refined from :data:`MIN_INTRINSICS_TAGS` tags on.
+PINHOLE = ("fx", "fy", "cx", "cy")
 #: A tag's corners closer than this to the image edge are not used (px): the lens profile is
 #: least certain there and a partly cut tag is refused by the detector anyway.
 EDGE_MARGIN_PX = 4.0
 LABELS = PointLabels(points="floor tag corners", few_points=4 * MIN_INTRINSICS_TAGS,
                      coverage="the floor tags cover", scale="floor tags' places and sizes")
+
+
+def image_reach(uv: np.ndarray, intrinsics: Intrinsics) -> float:
+    """How far (0 at the principal point, 1 at the image's corners) the farthest of the
+    pixels ``uv`` (N, 2) lies."""
+    centre = np.array([intrinsics.cx, intrinsics.cy])
+    corners = np.array([[0.0, 0.0], [intrinsics.width, 0.0], [0.0, intrinsics.height],
+                        [intrinsics.width, intrinsics.height]])
+    half_diagonal = float(np.max(np.linalg.norm(corners - centre, axis=1)))
+    return float(np.max(np.linalg.norm(np.asarray(uv, dtype=float) - centre, axis=1))
+                 / half_diagonal)
 
 
 def tag_corner_points(corners: list[tuple[tuple[float, float], ...]]) -> np.ndarray:
@@ -56,7 +81,8 @@ def fit_camera_to_tags(floor_corners: np.ndarray, uv: np.ndarray, intrinsics: In
         The lens profile to start from.
     config
         The fit's options; its ``refine`` is replaced by the pose only with fewer than
-        :data:`MIN_INTRINSICS_TAGS` tags.
+        :data:`MIN_INTRINSICS_TAGS` tags, and (when None) by the pinhole's parameters only if
+        the tags do not reach :data:`DISTORTION_REACH` of the way to the image's corners.
 
     Returns
     -------
@@ -83,6 +109,13 @@ def fit_camera_to_tags(floor_corners: np.ndarray, uv: np.ndarray, intrinsics: In
     else:
         said = (f"{n_tags} floor tags: the pose and the intrinsics (each under its prior; "
                 "the coverage and the predicted error say how well)")
+        reach = image_reach(uv, intrinsics)
+        if config.refine is None and reach < DISTORTION_REACH:
+            config = replace(config, refine=PINHOLE)
+            said = (f"{n_tags} floor tags: the pose and the intrinsics, focal length and "
+                    f"principal point (each under its prior), the distortion held at the lens "
+                    f"profile's: the tags reach {100 * reach:.0f} % of the way to the image's "
+                    f"corners, refining it needs {100 * DISTORTION_REACH:.0f} % (or --refine)")
         if config.refine == ():
             said = f"{n_tags} floor tags: the pose only (as asked)"
     fit = fit_camera_to_points(floor_corners, uv, intrinsics, config, labels=LABELS)

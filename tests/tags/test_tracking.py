@@ -36,9 +36,10 @@ def test_both_robots_in_every_frame_and_no_wrong_id(tag_clip, tag_track):
 
 
 def test_pose_against_truth(tag_clip, tag_track):
-    """Half size, 4 mm per pixel: the corners' 0.2 px scatter gives ~0.4 mm per axis; 1 mm RMS
-    fails if the quad fit's 0.43 px offset (1.7 mm here) were left in.  The heading of one
-    25 px tag is noisy (~5 mrad); its error must be what its sigma says (within 3x)."""
+    """Half size, 4 mm per pixel: the corners' ~0.15 px scatter gives ~0.3 mm per axis; 1 mm
+    RMS fails if the corners were off by the AprilTag quad fit's 0.43 px (1.7 mm here).  The
+    heading of one 25 px tag is noisy (a few mrad); its error must be what its sigma says
+    (within 3x)."""
     truth = pd.read_csv(tag_clip / "truth_pose.csv")
     for robot in ("alpha", "beta"):
         ex, ey, et, rows = _errors(tag_track.table, truth, robot)

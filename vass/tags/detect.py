@@ -1,11 +1,13 @@
 """AprilTag 36h11 detection: OpenCV's ArUco detector, then our own checks of what it read.
 
-Corners: ``CORNER_REFINE_APRILTAG`` (the AprilTag quad fit).  Measured on rendered tags
-(``benchmarks/bench_tags.py``, floor tags 15 cm at 3 m, no noise, 4 x 4 samples per pixel, at
-full and half size): its corners sit :data:`APRILTAG_CORNER_BIAS_PX` = +0.43 px off in u and
-in v, the same at both sizes, with a scatter of 0.16 px about that; ``CORNER_REFINE_SUBPIX``
-is unbiased but scatters 0.26 px (full size) to 0.5 px (half), ``CORNER_REFINE_CONTOUR``
-0.7 px, no refinement 0.6 px.  So the quad fit is taken and its constant offset removed.
+Two stages.  OpenCV's quad search without refinement (``CORNER_REFINE_NONE``, fast: the
+AprilTag quad fit, ``CORNER_REFINE_APRILTAG``, takes seconds on a 2.7K frame) finds the
+candidates and their ids, on the frame shrunk by half if asked; then each candidate's corners
+come from its four edges located along their whole length (:mod:`vass.tags.edges`: unbiased,
+0.15 px of scatter and 0.86 mrad of turn on a moving 54 px tag, against 0.45 px of bias,
+0.25 px and 3.0 mrad for the AprilTag quad fit).  While tracking, the candidates are the
+corners predicted from the frames before (:meth:`TagDetector.detect_near`) and the id is
+the predicted one, checked by its bits as below.
 
 What a detection must pass before it can become a pose (a misread id must never be one):
 
@@ -28,20 +30,23 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from vass.tags.edges import refine_corners
 from vass_base.errors import InputError
 
-#: Offset of ``CORNER_REFINE_APRILTAG``'s corners (px, in u and v; see the module).
-APRILTAG_CORNER_BIAS_PX = 0.43
 #: Most data bits a detection may differ from its id's code by.
 MAX_HAMMING = 2
 #: A cell nearer the threshold than this (fraction of the tag's contrast) is an erasure.
 MIN_DECISION_MARGIN = 0.15
 #: Most ``2 errors + erasures`` of a trusted detection: 36h11's distance 11 needs < 11.
 MAX_ERROR_BUDGET = 6
-#: Standard deviation of one refined corner coordinate (px), measured as above on rendered
-#: tags with sensor noise and H.264 (0.16 px without); the pose's weights.
-CORNER_SIGMA_PX = 0.2
+#: Standard deviation of one refined corner coordinate (px): 0.15 px measured on the moving
+#: robot tags of rendered 2.7K footage with sensor noise and H.264 (0.1 px on still floor
+#: tags); the pose's weights.  Corners of one tag share its edges, so their errors are
+#: correlated and a tag's turn scatters less than four independent corners would.
+CORNER_SIGMA_PX = 0.15
 TAG_CELLS = 8
+#: Farthest (fraction of its edge) a refined tag's centre may lie from its candidate's.
+MAX_REFINE_SHIFT = 0.25
 
 _FAMILY_DICTIONARIES = {"tag36h11": cv2.aruco.DICT_APRILTAG_36h11}
 
@@ -55,7 +60,7 @@ class Detection:
     id
         The id OpenCV decoded.
     corners : (4, 2) array
-        Top-left, top-right, bottom-right, bottom-left (distorted px), bias removed.
+        Top-left, top-right, bottom-right, bottom-left (distorted px).
     hamming
         Data bits that differ from the id's code.
     margin
@@ -84,6 +89,24 @@ class Detection:
         return self.corners.mean(axis=0)
 
 
+def _near(refined: np.ndarray, quad: np.ndarray) -> bool:
+    """Whether the refined corners' centre stayed within :data:`MAX_REFINE_SHIFT` of the
+    candidate's longest edge from the candidate's centre."""
+    side = float(np.max(np.linalg.norm(quad - np.roll(quad, 1, axis=0), axis=1)))
+    shift = float(np.linalg.norm(refined.mean(axis=0) - quad.mean(axis=0)))
+    return shift <= MAX_REFINE_SHIFT * side
+
+
+def _cell_sample_points() -> np.ndarray:
+    """3 x 3 points per cell in the tag's square (cells of 1, centre 0): the inner half of
+    each cell (its edges blur into the neighbours), cell by cell, row-major."""
+    half = TAG_CELLS / 2.0
+    sub = (np.arange(3) - 1) * 0.25
+    centres = np.arange(TAG_CELLS) - half + 0.5
+    cy, cx, sy, sx = np.meshgrid(centres, centres, sub, sub, indexing="ij")
+    return np.stack([(cx + sx).ravel(), (cy + sy).ravel()], axis=1).astype(np.float32)
+
+
 class TagDetector:
     """Detects a family's tags in grey frames.
 
@@ -99,8 +122,9 @@ class TagDetector:
                              f"{', '.join(_FAMILY_DICTIONARIES)}")
         self.dictionary = cv2.aruco.getPredefinedDictionary(_FAMILY_DICTIONARIES[family])
         params = cv2.aruco.DetectorParameters()
-        params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_APRILTAG
-        self.detector = cv2.aruco.ArucoDetector(self.dictionary, params)
+        params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_NONE
+        self.finder = cv2.aruco.ArucoDetector(self.dictionary, params)
+        self._cell_points = _cell_sample_points()
         self._codes: dict[int, np.ndarray] = {}
 
     def code(self, tag_id: int) -> np.ndarray:
@@ -111,60 +135,89 @@ class TagDetector:
         return self._codes[tag_id]
 
     def detect(self, gray: np.ndarray,
-               windows: list[tuple[int, int, int, int]] | None = None) -> list[Detection]:
+               windows: list[tuple[int, int, int, int]] | None = None, *,
+               scale: int = 1) -> list[Detection]:
         """Every tag OpenCV finds in ``gray`` (uint8 (H, W)), with its bit checks.
+
+        Two stages (see the module): OpenCV's fast quad search without refinement finds the
+        candidates (on the frame shrunk ``scale`` times if asked), then each candidate's
+        corners come from its edges at full size.
 
         Parameters
         ----------
         gray
             The frame.
         windows
-            Search only these ``(u0, v0, u1, v1)`` boxes (px; their corners are moved to
-            multiples of 4 so that the detector's decimated grid is the full frame's); a tag
-            found in two boxes is kept once.  None: the whole frame.
+            Search only these ``(u0, v0, u1, v1)`` boxes (px); a tag found in two boxes is
+            kept once.  None: the whole frame.
+        scale
+            Look for candidates in the frame shrunk this many times (1 or 2; the corners are
+            always refined at full size).  2 finds tags of 20 px or more, four times faster.
         """
-        quads: list[tuple[np.ndarray, int]] = []
+        height, width = gray.shape
+        candidates: list[tuple[np.ndarray, int]] = []
         if windows is None:
-            quads = self._quads(gray, 0, 0)
+            candidates = self._candidates(gray, 0, 0, scale)
         else:
-            height, width = gray.shape
             for u0, v0, u1, v1 in windows:
-                u0, v0 = max(int(u0) // 4 * 4, 0), max(int(v0) // 4 * 4, 0)
+                u0, v0 = max(int(u0), 0), max(int(v0), 0)
                 u1, v1 = min(int(u1), width), min(int(v1), height)
                 if u1 - u0 < 16 or v1 - v0 < 16:
                     continue
-                crop = np.ascontiguousarray(gray[v0:v1, u0:u1])
-                seen = {tag_id for _, tag_id in quads}
-                quads += [q for q in self._quads(crop, u0, v0) if q[1] not in seen]
+                seen = {tag_id for _, tag_id in candidates}
+                candidates += [c for c in self._candidates(gray[v0:v1, u0:u1], u0, v0, 1)
+                               if c[1] not in seen]
+        return self._checked(gray, candidates)
+
+    def detect_near(self, gray: np.ndarray, predicted: list[tuple[int, np.ndarray]]
+                    ) -> list[Detection]:
+        """The tags expected at ``predicted`` places: ``(id, (4, 2) corners px)`` each.
+
+        No search: each predicted quad's edges are located around it and its bits read as
+        that id's; an expected tag not found there (moved further than the edges' reach,
+        hidden, or not that id) is left out or comes back untrusted.
+        """
+        return self._checked(gray, [(np.asarray(quad, dtype=float).reshape(4, 2), int(tag_id))
+                                    for tag_id, quad in predicted], passes=1)
+
+    def _checked(self, gray: np.ndarray, candidates: list[tuple[np.ndarray, int]],
+                 passes: int = 2) -> list[Detection]:
+        """Each candidate's corners from its edges (``passes`` fits: a predicted quad is
+        already within a fraction of a pixel, a quad search's within about two), and its
+        bits read."""
         out = []
-        for uv, tag_id in quads:
-            hamming, margin, contrast, uncertain = self._read_bits(gray, uv, int(tag_id))
-            out.append(Detection(int(tag_id), uv - APRILTAG_CORNER_BIAS_PX, hamming, margin,
-                                 contrast, uncertain))
+        for quad, tag_id in candidates:
+            if not np.all(np.isfinite(quad)):
+                continue
+            uv = refine_corners(gray, quad, passes=passes)
+            if uv is None or not _near(uv, quad):
+                continue
+            hamming, margin, contrast, uncertain = self._read_bits(gray, uv, tag_id)
+            out.append(Detection(tag_id, uv, hamming, margin, contrast, uncertain))
         return out
 
-    def _quads(self, gray: np.ndarray, u0: int, v0: int) -> list[tuple[np.ndarray, int]]:
-        corners, ids, _ = self.detector.detectMarkers(gray)
+    def _candidates(self, gray: np.ndarray, u0: int, v0: int, scale: int
+                    ) -> list[tuple[np.ndarray, int]]:
+        """Unrefined quads (full-size px) and their ids in ``gray`` (offset ``u0, v0``)."""
+        image = gray if scale == 1 else cv2.resize(gray, None, fx=1.0 / scale, fy=1.0 / scale,
+                                                   interpolation=cv2.INTER_AREA)
+        corners, ids, _ = self.finder.detectMarkers(np.ascontiguousarray(image))
         if ids is None:
             return []
-        return [(quad.reshape(4, 2).astype(float) + [u0, v0], int(tag_id))
-                for quad, tag_id in zip(corners, ids.ravel(), strict=True)]
+        # INTER_AREA's pixel k covers full-size pixels scale k .. scale k + scale - 1
+        return [(quad.reshape(4, 2).astype(float) * scale + 0.5 * (scale - 1) + [u0, v0],
+                 int(tag_id)) for quad, tag_id in zip(corners, ids.ravel(), strict=True)]
 
     def _read_bits(self, gray: np.ndarray, uv: np.ndarray, tag_id: int
                    ) -> tuple[int, float, float, int]:
         """Errors against the id's code (cells that disagree, not counting erasures), the
         least decision margin, the contrast and the erasures of the cells sampled through the
-        corners (the raw quad corners, in OpenCV's pixel convention)."""
+        corners (OpenCV's pixel convention)."""
         half = TAG_CELLS / 2.0
         square = np.array([[-half, -half], [half, -half], [half, half], [-half, half]],
                           np.float32)
         h = cv2.getPerspectiveTransform(square, uv.astype(np.float32))
-        # 3 x 3 points per cell, the inner half of each cell (its edges blur into neighbours)
-        sub = (np.arange(3) - 1) * 0.25
-        centres = np.arange(TAG_CELLS) - half + 0.5
-        cy, cx, sy, sx = np.meshgrid(centres, centres, sub, sub, indexing="ij")
-        pts = np.stack([(cx + sx).ravel(), (cy + sy).ravel()], axis=1).astype(np.float32)
-        img = cv2.perspectiveTransform(pts[None], h)[0]
+        img = cv2.perspectiveTransform(self._cell_points[None], h)[0]
         values = cv2.remap(gray, img[:, 0].reshape(1, -1), img[:, 1].reshape(1, -1),
                            cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE).astype(float)
         cells = values.reshape(TAG_CELLS, TAG_CELLS, 9).mean(axis=2)

@@ -63,22 +63,44 @@ class TagOnPlane:
 def metres_per_pixel(calibration: Calibration, uv: np.ndarray, height: float) -> np.ndarray:
     """Size (m) of one pixel on the plane ``height`` at pixels ``uv`` (N, 2): the mean of the
     plane's displacement for a pixel step in u and in v."""
+    return _points_and_pixel_size(calibration, uv, height)[1]
+
+
+def _points_and_pixel_size(calibration: Calibration, uv: np.ndarray,
+                           height: float | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The pixels ``uv`` (N, 2) on the plane(s) ``height`` (scalar or (N,)) and the size of a
+    pixel there (one pass through the lens for the points and their steps in u and v)."""
     uv = np.asarray(uv, dtype=float).reshape(-1, 2)
-    base = calibration.to_floor(uv, height)
-    du = calibration.to_floor(uv + [1.0, 0.0], height) - base
-    dv = calibration.to_floor(uv + [0.0, 1.0], height) - base
-    return 0.5 * (np.linalg.norm(du, axis=1) + np.linalg.norm(dv, axis=1))
+    n = len(uv)
+    heights = np.broadcast_to(np.asarray(height, dtype=float), (n,))
+    plane = calibration.to_floor(np.concatenate([uv, uv + [1.0, 0.0], uv + [0.0, 1.0]]),
+                                 np.tile(heights, 3))
+    base, du, dv = plane[:n], plane[n:2 * n] - plane[:n], plane[2 * n:] - plane[:n]
+    return base, 0.5 * (np.linalg.norm(du, axis=1) + np.linalg.norm(dv, axis=1))
 
 
 def on_plane(calibration: Calibration, tag: Tag, detection: Detection,
              corner_sigma_px: float = CORNER_SIGMA_PX) -> TagOnPlane:
     """The detection's corners on the tag's plane, their sigmas and the size check."""
-    points = calibration.to_floor(detection.corners, tag.z)
-    sigma = corner_sigma_px * metres_per_pixel(calibration, detection.corners, tag.z)
-    edges = np.linalg.norm(points - np.roll(points, -1, axis=0), axis=1)
-    error = float(abs(np.mean(edges) / tag.size - 1.0)) if np.all(np.isfinite(edges)) \
-        else float("nan")
-    return TagOnPlane(tag, detection, points, sigma, error)
+    return on_planes(calibration, [(tag, detection)], corner_sigma_px)[0]
+
+
+def on_planes(calibration: Calibration, pairs: list[tuple[Tag, Detection]],
+              corner_sigma_px: float = CORNER_SIGMA_PX) -> list[TagOnPlane]:
+    """:func:`on_plane` of several ``(tag, detection)`` at once (one pass through the lens)."""
+    if not pairs:
+        return []
+    uv = np.concatenate([det.corners for _, det in pairs])
+    heights = np.repeat([tag.z for tag, _ in pairs], 4)
+    points, pixel = _points_and_pixel_size(calibration, uv, heights)
+    out = []
+    for k, (tag, det) in enumerate(pairs):
+        p = points[4 * k:4 * k + 4]
+        edges = np.linalg.norm(p - np.roll(p, -1, axis=0), axis=1)
+        error = float(abs(np.mean(edges) / tag.size - 1.0)) if np.all(np.isfinite(edges)) \
+            else float("nan")
+        out.append(TagOnPlane(tag, det, p, corner_sigma_px * pixel[4 * k:4 * k + 4], error))
+    return out
 
 
 def robot_pose(seen: list[TagOnPlane]) -> Pose:

@@ -37,7 +37,7 @@ from calib.calibration import Calibration
 from vass.formats.track_csv import MARKER_TRACK_COLUMNS
 from vass.markers.pose import HEADING_MISSING, HEADING_OK
 from vass.tags.detect import Detection, TagDetector
-from vass.tags.pose import TagOnPlane, on_plane, robot_pose
+from vass.tags.pose import TagOnPlane, on_planes, robot_pose
 from vass.tracking.frame_timing import resolve_timing
 from vass.video.chapters import open_recording
 from vass_base.errors import InputError, VassWarning
@@ -54,6 +54,9 @@ LOST_SEARCH_EVERY = 5
 #: How far (m) around its predicted place a robot's tags are looked for: 2.5 m/s (the LED
 #: tracker's re-acquisition speed) over one frame at 29.97 fps is 8 cm; 0.15 m leaves room.
 SEARCH_REACH_M = 0.15
+#: Smallest robot tag (px) for which whole frames are searched at half size (its candidates
+#: are then 20 px; OpenCV's quad search finds 36h11 tags from ~12 px).
+HALF_SCALE_MIN_PX = 40.0
 
 
 class _SearchPlan:
@@ -66,25 +69,57 @@ class _SearchPlan:
             name: [] for name in tag_set.robots}
         self.last_full = -10 ** 9
         self.lost = True
+        self.scale = _search_scale(tag_set, calib)
 
-    def windows(self, index: int) -> list[tuple[int, int, int, int]] | None:
-        """None (the whole frame) or the boxes to search in frame ``index``."""
+    def whole_frame_due(self, index: int) -> bool:
+        """Whether frame ``index`` is searched whole (and then counts as searched)."""
         due = index - self.last_full >= FULL_SEARCH_EVERY
         if due or (self.lost and index - self.last_full >= LOST_SEARCH_EVERY):
             self.last_full = index
+            return True
+        return False
+
+    def _predicted(self, name: str, index: int) -> tuple[float, float, float] | None:
+        """The robot's pose in frame ``index`` from its last two (constant velocity)."""
+        history = self.last[name]
+        if not history:
             return None
-        boxes = []
-        for name, history in self.last.items():
-            if not history:
+        k, x, y, th = history[-1]
+        if len(history) >= 2 and history[-2][0] < k:
+            k0, x0, y0, th0 = history[-2]
+            steps = (index - k) / (k - k0)
+            x, y, th = x + (x - x0) * steps, y + (y - y0) * steps, th + (th - th0) * steps
+        return x, y, th
+
+    def predicted_quads(self, index: int) -> dict[str, list[tuple[int, np.ndarray]]]:
+        """Per robot with a recent pose: each of its tags' id and predicted corners (px)."""
+        out = {}
+        for name in self.tag_set.robots:
+            pose = self._predicted(name, index)
+            if pose is None:
                 continue
-            k, x, y, th = history[-1]
-            if len(history) >= 2 and history[-2][0] < k:
-                k0, x0, y0, th0 = history[-2]
-                steps = (index - k) / (k - k0)
-                x, y, th = (x + (x - x0) * steps, y + (y - y0) * steps,
-                            th + (th - th0) * steps)
+            x, y, th = pose
+            c, s = np.cos(th), np.sin(th)
+            quads = []
             for tag in self.tag_set.robot_tags(name):
-                c, s = np.cos(th), np.sin(th)
+                body = np.array(tag.corners_in_parent())
+                xyz = np.column_stack([x + c * body[:, 0] - s * body[:, 1],
+                                       y + s * body[:, 0] + c * body[:, 1],
+                                       np.full(4, tag.z)])
+                quads.append((tag.id, self.calib.to_pixel(xyz)))
+            out[name] = quads
+        return out
+
+    def wide_boxes(self, names: list[str], index: int) -> list[tuple[int, int, int, int]]:
+        """Boxes (px) :data:`SEARCH_REACH_M` of motion around the named robots' tags."""
+        boxes = []
+        for name in names:
+            pose = self._predicted(name, index)
+            if pose is None:
+                continue
+            x, y, th = pose
+            c, s = np.cos(th), np.sin(th)
+            for tag in self.tag_set.robot_tags(name):
                 reach = tag.size * 0.75 + SEARCH_REACH_M
                 cx = x + c * tag.x - s * tag.y
                 cy = y + s * tag.x + c * tag.y
@@ -107,6 +142,35 @@ class _SearchPlan:
             else:
                 self.last[name] = []
                 self.lost = True
+
+
+def _search_scale(tag_set: TagSet, calib: Calibration) -> int:
+    """2 (search whole frames shrunk by half) if every robot tag spans
+    :data:`HALF_SCALE_MIN_PX` or more at the image's centre, else 1."""
+    from vass.tags.pose import metres_per_pixel
+
+    centre = np.array([[calib.intrinsics.width / 2, calib.intrinsics.height / 2]])
+    smallest = min(tag.size / float(metres_per_pixel(calib, centre, tag.z)[0])
+                   for tag in tag_set.tags if not tag.on_floor)
+    return 2 if smallest >= HALF_SCALE_MIN_PX else 1
+
+
+def _detect_frame(detector: TagDetector, plan: _SearchPlan, luma: np.ndarray,
+                  index: int) -> list[Detection]:
+    """The frame's detections: the whole frame when due, else each tracked robot's tags at
+    their predicted corners, and a wider window around the robots not found there."""
+    if plan.whole_frame_due(index):
+        return detector.detect(luma, scale=plan.scale)
+    predicted = plan.predicted_quads(index)
+    found = detector.detect_near(luma, [q for quads in predicted.values() for q in quads])
+    ids = {d.id for d in found if d.trusted}
+    missing = [name for name, quads in predicted.items()
+               if not any(tag_id in ids for tag_id, _ in quads)]
+    if missing:
+        have = {d.id for d in found}
+        found += [d for d in detector.detect(luma, plan.wide_boxes(missing, index))
+                  if d.id not in have]
+    return found
 
 
 class TagTrackWarning(VassWarning):
@@ -216,7 +280,7 @@ def track_tags(video: str | Path, calibration: Calibration | str | Path,
                 luma = frame.luma
                 if luma.dtype != np.uint8:
                     luma = (luma >> (8 * luma.itemsize - 8)).astype(np.uint8)
-                found = detector.detect(np.ascontiguousarray(luma), plan.windows(frame.index))
+                found = _detect_frame(detector, plan, np.ascontiguousarray(luma), frame.index)
                 per_robot = _frame_tags(found, by_id, calib, frame.index, frame.time, timing,
                                         rows, unnamed)
                 plan.update(frame.index, {name: seen for name, (seen, _) in per_robot.items()})
@@ -259,6 +323,8 @@ def _frame_tags(found: list[Detection], by_id: dict, calib: Calibration, index: 
     """The frame's tags checked and written to ``rows``; each robot's plausible tags."""
     per_robot: dict[str, tuple[list[TagOnPlane], list[float]]] = {}
     exposure = timing.exposure(index, time)
+    named = [(by_id[d.id], d) for d in found if d.id in by_id]
+    placed_all = iter(on_planes(calib, named))
     for det in found:
         corners = det.corners.ravel().tolist()
         tag = by_id.get(det.id)
@@ -267,7 +333,7 @@ def _frame_tags(found: list[Detection], by_id: dict, calib: Calibration, index: 
             rows.append((index, time, det.id, "", *corners, det.hamming, det.uncertain,
                          det.margin, np.nan, "unnamed"))
             continue
-        placed = on_plane(calib, tag, det)
+        placed = next(placed_all)
         if not det.trusted:
             flag = "untrusted"
         elif not placed.plausible:
