@@ -80,14 +80,14 @@ def test_the_detector_finds_the_drawn_tag_with_those_corners():
 
 
 def test_a_predicted_tag_is_found_without_a_search_and_its_id_checked():
-    """detect_near takes the prediction's id and checks the bits: the right id is trusted, the
-    same place predicted as another id is not."""
+    """detect_near takes the prediction's id and checks it: the right id is trusted; the same
+    place predicted as another id gives nothing trusted (its cells' edges are not where that
+    id's would be, or its bits disagree)."""
     image, truth = _drawn(7, 54.0, 0.4)
     detector = TagDetector()
     [near] = detector.detect_near(image, [(7, truth + [1.2, -0.8])])
     assert near.id == 7 and near.trusted and np.abs(near.corners - truth).max() < 0.06
-    [other] = detector.detect_near(image, [(8, truth + [1.2, -0.8])])
-    assert not other.trusted
+    assert not any(d.trusted for d in detector.detect_near(image, [(8, truth + [1.2, -0.8])]))
 
 
 def test_no_edge_no_corners():

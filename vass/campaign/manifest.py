@@ -1,7 +1,8 @@
 """``CAMPAIGN.csv``: one row per run, checked whole before any work starts.
 
 Columns (docs/design.md, "Files"): ``name, video, log, calibration`` and optional ``marker, topic,
-camera, marker_height, time_offset``; every other column is a label (controller, repetition,
+camera, marker_height, time_offset, tags`` (``tags``: a ``tags.json`` naming the run's robot,
+tracked by its AprilTags, docs/tags.md); every other column is a label (controller, repetition,
 surface, ...).  Relative paths are taken from the folder of the campaign file, so a campaign
 folder can be moved (or mounted elsewhere on a cluster) as a whole.
 
@@ -24,7 +25,7 @@ from typing import Any
 from vass_base.errors import InputError
 
 REQUIRED = ("name", "video", "log", "calibration")
-OPTIONAL = ("marker", "topic", "camera", "marker_height", "time_offset")
+OPTIONAL = ("marker", "topic", "camera", "marker_height", "time_offset", "tags")
 #: Suffixes of a calibration given as a ready calib.json (anything else is a grid image/video).
 CALIBRATION_JSON = (".json",)
 GRID_IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp")
@@ -59,6 +60,9 @@ class RunSpec:
         Bag topic of the log (None: the bag's only pose topic).
     time_offset
         Fixed clock offset, video time = log time + S (s); None to search it.
+    tags
+        A tags file naming the run's robot (absolute path), tracked by its tags with
+        :func:`vass.tags.track_tags` (pose, heading and identity); None: the LED route.
     labels
         The row's label columns, as written.
     frames
@@ -78,6 +82,7 @@ class RunSpec:
     marker: str | None = None
     topic: str | None = None
     time_offset: float | None = None
+    tags: str | None = None
     labels: dict[str, str] = field(default_factory=dict)
     frames: int | None = None
     fps: float | None = None
@@ -269,6 +274,15 @@ def _row_spec(row: dict[str, str], line: int, base: Path, labels: tuple[str, ...
         if row.get("marker_height"):
             problems.append("marker_height does not apply with a marker file (each light's "
                             "height is its z there); leave one of them empty")
+    tags = None
+    if row.get("tags"):
+        tags = files.existing(row["tags"], base, "tags", problems, folder_ok=False)
+        if tags is not None:
+            _check_tags(tags, problems, files)
+        for other in ("marker", "marker_height"):
+            if row.get(other):
+                problems.append(f"{other} does not apply with a tags file (each tag's place "
+                                "and height are in it); leave one of them empty")
     height = _number(row.get("marker_height", ""), "marker_height", problems,
                      DEFAULT_MARKER_HEIGHT)
     if height is not None and not 0.0 <= height < 100.0:
@@ -281,7 +295,7 @@ def _row_spec(row: dict[str, str], line: int, base: Path, labels: tuple[str, ...
                    calibration_is_grid=is_grid, camera=camera,
                    marker_height=float(height), marker=marker,
                    topic=row.get("topic") or None,
-                   time_offset=offset, labels={c: row[c] for c in labels})
+                   time_offset=offset, tags=tags, labels={c: row[c] for c in labels})
 
 
 def _check_marker(path: str, problems: list[str], files: _FileChecks) -> None:
@@ -298,6 +312,21 @@ def _check_marker(path: str, problems: list[str], files: _FileChecks) -> None:
                         f"({names}) but a row aligns one log: give each robot its own row with "
                         "a marker file of that robot only (or align them together with vass "
                         "align TRACK NAME=LOG ...)")
+
+
+def _check_tags(path: str, problems: list[str], files: _FileChecks) -> None:
+    """A campaign row aligns one log: its tags file must name one robot."""
+    from vass.tags.tag_file import read_tag_file
+
+    tag_set, problem = files.get("tags", path, read_tag_file)
+    if problem is not None:
+        problems.append(f"tags: {problem}")
+        return
+    if len(tag_set.robots) != 1:
+        names = ", ".join(tag_set.robots) or "none"
+        problems.append(f"tags file {Path(path).name!r} names {len(tag_set.robots)} robots "
+                        f"({names}) but a row aligns one log: give each robot's row a tags "
+                        "file of that robot's tags (floor tags may stay)")
 
 
 def _check_name(name: str, problems: list[str]) -> None:

@@ -274,7 +274,13 @@ def _track_and_align(spec: RunSpec, calibration: str, folder: Path, options: Run
     track_options = {**options.track, "marker_height": spec.marker_height}
     lights = None
     with recorded_warnings(record["warnings"], "track: "):
-        if spec.marker is not None:  # the robot's pose from its marker, in one pass
+        if spec.tags is not None:  # the robot's pose from its tags (the LED options unused)
+            from vass.tags.tracker import tags_csv_path, track_tags, write_tags_csv
+
+            result = track_tags(spec.video, calibration, spec.tags)
+            table = result.table
+            write_tags_csv(result.tags, tags_csv_path(folder / "track.csv"))
+        elif spec.marker is not None:  # the robot's pose from its marker, in one pass
             marker_options = {k: v for k, v in options.track.items()
                               if k not in ("marker_height", "interpolate_gaps")}
             table, lights = track_robots(spec.video, calibration, spec.marker,

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from vass.tags.edges import refine_corners
+from vass.tags.edges import refine_corners, tag_edges
 from vass_base.errors import InputError
 
 #: Most data bits a detection may differ from its id's code by.
@@ -116,7 +116,7 @@ class TagDetector:
         The tag family (``tag36h11``).
     """
 
-    def __init__(self, family: str = "tag36h11") -> None:
+    def __init__(self, family: str = "tag36h11", interior_edges: bool = True) -> None:
         if family not in _FAMILY_DICTIONARIES:
             raise InputError(f"tag family {family!r} is not one vass detects; use "
                              f"{', '.join(_FAMILY_DICTIONARIES)}")
@@ -125,6 +125,8 @@ class TagDetector:
         params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_NONE
         self.finder = cv2.aruco.ArucoDetector(self.dictionary, params)
         self._cell_points = _cell_sample_points()
+        self.interior_edges = interior_edges
+        self._edges: dict[tuple[int, bool], tuple] = {}
         self._codes: dict[int, np.ndarray] = {}
 
     def code(self, tag_id: int) -> np.ndarray:
@@ -133,6 +135,14 @@ class TagDetector:
             image = self.dictionary.generateImageMarker(int(tag_id), TAG_CELLS, borderBits=1)
             self._codes[tag_id] = image > 127
         return self._codes[tag_id]
+
+    def edges(self, tag_id: int) -> tuple:
+        """The dark-to-light edges of ``tag_id`` (:func:`vass.tags.edges.tag_edges`): the
+        square's sides and, unless ``interior_edges`` is off, those between its cells."""
+        key = (tag_id, self.interior_edges)
+        if key not in self._edges:
+            self._edges[key] = tag_edges(self.code(tag_id) if self.interior_edges else None)
+        return self._edges[key]
 
     def detect(self, gray: np.ndarray,
                windows: list[tuple[int, int, int, int]] | None = None, *,
@@ -178,7 +188,7 @@ class TagDetector:
         hidden, or not that id) is left out or comes back untrusted.
         """
         return self._checked(gray, [(np.asarray(quad, dtype=float).reshape(4, 2), int(tag_id))
-                                    for tag_id, quad in predicted], passes=1)
+                                    for tag_id, quad in predicted], passes=2)
 
     def _checked(self, gray: np.ndarray, candidates: list[tuple[np.ndarray, int]],
                  passes: int = 2) -> list[Detection]:
@@ -189,7 +199,7 @@ class TagDetector:
         for quad, tag_id in candidates:
             if not np.all(np.isfinite(quad)):
                 continue
-            uv = refine_corners(gray, quad, passes=passes)
+            uv = refine_corners(gray, quad, passes=passes, edges=self.edges(tag_id))
             if uv is None or not _near(uv, quad):
                 continue
             hamming, margin, contrast, uncertain = self._read_bits(gray, uv, tag_id)

@@ -35,8 +35,13 @@ MAX_REACH_PX = 3
 #: A profile's half-width as a part of the tag's cell (the profile must stay within the black
 #: border inside and the white margin outside, one cell each).
 REACH_PER_CELL = 0.5
-#: Middle part of each edge that is sampled (fractions of its length from its first corner).
+#: Middle part of each side of the square that is sampled (fractions of its length).
 EDGE_SPAN = (0.12, 0.88)
+#: Middle part of each edge between two cells that is sampled (its ends meet other edges).
+INTERIOR_SPAN = (0.25, 0.75)
+#: Largest half-width of the profiles of edges between cells (whole px): a profile across a
+#: turned edge also runs along it, towards the cell's end.
+INTERIOR_REACH_PX = 2
 #: A point this many robust sigmas off its line is dropped from the line's fit.
 OUTLIER_SIGMAS = 4.0
 
@@ -49,29 +54,76 @@ def edge_reach(quad: np.ndarray, cells: int = 8) -> int:
                        MAX_REACH_PX))
 
 
-def refine_corners(gray: np.ndarray, quad: np.ndarray, cells: int = 8,
-                   passes: int = 2) -> np.ndarray | None:
-    """The corners of the dark square whose rough corners are ``quad``.
+def tag_edges(code: np.ndarray | None, cells: int = 8
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The dark-to-light edges of a tag in its own frame (cells, centre 0, x right, y down
+    the printed tag): the square's four sides and, given ``code`` ((cells, cells) bool, True
+    white), every side between two cells of different colour.
+
+    Returns
+    -------
+    start, end : (S, 2) arrays
+        Each edge's ends.
+    normal : (S, 2) array
+        Its unit normal from dark to light.
+    interior : (S,) bool array
+        Whether it lies between two cells (False: a side of the square).
+    """
+    h = cells / 2.0
+    start = [[-h, -h], [h, -h], [h, h], [-h, h]]
+    end = [[h, -h], [h, h], [-h, h], [-h, -h]]
+    normal = [[0.0, -1.0], [1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]]
+    if code is not None:
+        code = np.asarray(code, bool)
+        rows, cols = np.nonzero(code[:, :-1] != code[:, 1:])  # between (r, c) and (r, c + 1)
+        for r, c in zip(rows, cols, strict=True):
+            x = c + 1 - h
+            start.append([x, r - h])
+            end.append([x, r + 1 - h])
+            normal.append([1.0, 0.0] if code[r, c + 1] else [-1.0, 0.0])
+        rows, cols = np.nonzero(code[:-1, :] != code[1:, :])  # between (r, c) and (r + 1, c)
+        for r, c in zip(rows, cols, strict=True):
+            y = r + 1 - h
+            start.append([c - h, y])
+            end.append([c + 1 - h, y])
+            normal.append([0.0, 1.0] if code[r + 1, c] else [0.0, -1.0])
+    interior = np.arange(len(start)) >= 4
+    return np.array(start), np.array(end), np.array(normal), interior
+
+
+def refine_corners(gray: np.ndarray, quad: np.ndarray, code: np.ndarray | None = None,
+                   cells: int = 8, passes: int = 2, edges: tuple | None = None
+                   ) -> np.ndarray | None:
+    """The corners of the tag whose rough corners are ``quad``, from its edges.
 
     Parameters
     ----------
     gray
         The image (H, W), any numeric type; a light margin around a dark square.
     quad : (4, 2) array
-        Rough corners (px, OpenCV's convention: pixel centres at integers) in order around
-        the square (either sense), within about the reach (:func:`edge_reach`) of the truth.
+        Rough corners (px, OpenCV's convention: pixel centres at integers): top-left,
+        top-right, bottom-right, bottom-left of the printed tag, within about the reach
+        (:func:`edge_reach`) of the truth.
+    code
+        The tag's cells ((cells, cells) bool, True white; row 0 at the top) to use the edges
+        between its cells too; None: the square's four sides only.
     cells
         Cells across the square (the tag's 8), which bound the profiles' reach.
     passes
         Times the whole fit is run, each from the corners of the one before.
+    edges
+        :func:`tag_edges` of ``code`` if already at hand (it is then not recomputed).
 
     Returns
     -------
     (4, 2) array or None
-        The refined corners, in the order of ``quad``; None if an edge could not be located
-        (off the image, no rise from dark to light) or two lines do not meet.
+        The refined corners, in the order of ``quad``; None if the edges could not be
+        located (off the image, no rise from dark to light) or do not fix the corners.
     """
     quad = np.asarray(quad, dtype=float).reshape(4, 2)
+    edges = tag_edges(code, cells) if edges is None else edges
+    h = cells / 2.0
+    square = np.array([[-h, -h], [h, -h], [h, h], [-h, h]])
     for _ in range(passes):
         reach = edge_reach(quad, cells)
         pad = (ITERATIONS + 1) * reach + 2
@@ -82,92 +134,124 @@ def refine_corners(gray: np.ndarray, quad: np.ndarray, cells: int = 8,
         if u0 < 0 or v0 < 0 or u1 > gray.shape[1] or v1 > gray.shape[0]:
             return None
         crop = np.asarray(gray[v0:v1, u0:u1], dtype=np.float64)
-        local = quad - [u0, v0]
-        lines = [_edge_line(crop, local, i, reach) for i in range(4)]
-        if any(line is None for line in lines):
+        to_image = _homography(square, quad - [u0, v0])
+        if to_image is None:
             return None
-        corners = _meet((np.array([c for c, _ in lines]), np.array([d for _, d in lines])))
-        if corners is None:
+        located = _locate(crop, to_image, edges, reach)
+        if located is None:
             return None
-        quad = corners + [u0, v0]
+        to_tag = _fit_homography(*located)
+        if to_tag is None:
+            return None
+        try:
+            back = np.linalg.inv(to_tag)
+        except np.linalg.LinAlgError:
+            return None
+        quad = _apply(back, square) + [u0, v0]
+        if not np.all(np.isfinite(quad)):
+            return None
     return quad
 
 
-def _edge_line(image: np.ndarray, quad: np.ndarray, i: int, reach: int
-               ) -> tuple[np.ndarray, np.ndarray] | None:
-    """The line (a point, a unit direction) of edge ``i`` (corner i to corner i + 1).
+def _homography(src: np.ndarray, dst: np.ndarray) -> np.ndarray | None:
+    """The homography taking the four points ``src`` to ``dst``."""
+    import cv2
 
-    The profiles run along the image's rows for an edge nearer vertical, along its columns
-    otherwise, through whole pixels only: the centroid of a profile's differences is then the
-    point where a step of the profile's end levels would hold the same light as the pixels
-    (the area under a blurred edge is the edge's place, whatever the blur), with no
-    interpolation to lock it to the pixel grid.
-    """
-    a, b = quad[i], quad[(i + 1) % 4]
+    try:
+        return cv2.getPerspectiveTransform(src.astype(np.float32), dst.astype(np.float32)
+                                           ).astype(float)
+    except cv2.error:
+        return None
+
+
+def _apply(matrix: np.ndarray, points: np.ndarray) -> np.ndarray:
+    homogeneous = np.column_stack([points, np.ones(len(points))]) @ matrix.T
+    return homogeneous[:, :2] / homogeneous[:, 2:3]
+
+
+def _locate(image: np.ndarray, to_image: np.ndarray, edges, reach: int):
+    """Every edge's crossings of whole rows (columns, for edges nearer horizontal) in the
+    image: the points (N, 2, px) and, for each, its edge's line in the tag's frame (normal
+    (N, 2) and offset (N,): normal . X = offset)."""
+    start, end, normal, interior = edges
+    a, b = _apply(to_image, start), _apply(to_image, end)
+    span_lo = np.where(interior, INTERIOR_SPAN[0], EDGE_SPAN[0])
+    span_hi = np.where(interior, INTERIOR_SPAN[1], EDGE_SPAN[1])
     along = b - a
-    length = float(np.hypot(*along))
-    if length < 4.0:
-        return None
-    normal = np.array([along[1], -along[0]]) / length
-    if np.dot(0.5 * (a + b) - quad.mean(axis=0), normal) < 0:
-        normal = -normal  # outwards: dark inside, light outside
-    axis = 0 if abs(along[1]) > abs(along[0]) else 1  # 0: profiles along rows (u)
+    axis = (np.abs(along[:, 0]) >= np.abs(along[:, 1])).astype(int)  # 0: profiles along u
     other = 1 - axis
-    lo, hi = sorted((a[other] + EDGE_SPAN[0] * along[other],
-                     a[other] + EDGE_SPAN[1] * along[other]))
-    steps = np.arange(int(np.ceil(lo)), int(np.floor(hi)) + 1)
-    if len(steps) < 4:
+    rows = np.arange(len(a))
+    a_other, d_other = a[rows, other], along[rows, other]
+    lo = a_other + np.minimum(span_lo * d_other, span_hi * d_other)
+    hi = a_other + np.maximum(span_lo * d_other, span_hi * d_other)
+    first, last = np.ceil(lo).astype(int), np.floor(hi).astype(int)
+    count = np.clip(last - first + 1, 0, None)
+    if count.sum() < 8:
         return None
-    # where the current line crosses each row (column), and which way is outwards along it
-    crossing = a[axis] + (steps - a[other]) * along[axis] / along[other]
-    sign = 1 if normal[axis] > 0 else -1
+    seg = np.repeat(rows, count)
+    step = first[seg] + (np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count))
+    ax = axis[seg]
+    crossing = a[seg, ax] + (step - a_other[seg]) * along[seg, ax] / d_other[seg]
+    # which way is dark to light along the profile: the image normal of the edge
+    tag_mid = 0.5 * (start + end)
+    light = _apply(to_image, tag_mid + 0.25 * normal) - _apply(to_image, tag_mid)
+    sign = np.where(light[rows, axis] > 0, 1, -1)[seg]
+    seg_reach = np.where(interior, min(reach, INTERIOR_REACH_PX), reach)[seg]
     ks = np.arange(-reach, reach + 1)
-    place = crossing.copy()
+    clipped = np.clip(ks[None, :], -seg_reach[:, None], seg_reach[:, None])
+    mids = 0.5 * (ks[1:] + ks[:-1])
+    place = crossing
+    height, width = image.shape
     for _ in range(ITERATIONS):
         centre = np.rint(place).astype(int)
-        idx = centre[:, None] + sign * ks[None, :]
-        limit = image.shape[1 - axis]
-        if idx.min() < 0 or idx.max() >= limit:
+        idx = centre[:, None] + sign[:, None] * clipped
+        stepc = np.broadcast_to(step[:, None], idx.shape)
+        r = np.where(ax[:, None] == 0, stepc, idx)
+        c = np.where(ax[:, None] == 0, idx, stepc)
+        if r.min() < 0 or c.min() < 0 or r.max() >= height or c.max() >= width:
             return None
-        values = image[steps[:, None], idx] if axis == 0 else image[idx, steps[:, None]]
+        values = image[r, c]
         rise = np.diff(values, axis=1)
         total = rise.sum(axis=1)
         found = total > 0
-        mids = 0.5 * (ks[1:] + ks[:-1])
         offset = np.where(found, (rise * mids).sum(axis=1) / np.where(found, total, 1.0), 0.0)
-        place = centre + sign * np.clip(offset, -reach, reach)
-    if found.sum() < 4:
+        place = centre + sign * np.clip(offset, -seg_reach, seg_reach)
+    points = np.where(ax[:, None] == 0, np.column_stack([place, step]),
+                      np.column_stack([step, place]))
+    line_normal = normal[seg]
+    line_offset = np.sum(normal * start, axis=1)[seg]
+    outer = ~interior[seg]
+    # the square's four sides must each be found: they alone fix the corners
+    if np.any(np.bincount(seg[found & outer], minlength=4)[:4] < 4):
         return None
-    points = np.zeros((len(steps), 2))
-    points[:, axis], points[:, other] = place, steps
-    return _line_fit(points[found])
+    return points[found], line_normal[found], line_offset[found]
 
 
-def _line_fit(points: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-    """Total least squares line through ``points`` (N, 2), far points dropped once."""
-    keep = np.ones(len(points), bool)
+def _fit_homography(points: np.ndarray, normal: np.ndarray, offset: np.ndarray
+                    ) -> np.ndarray | None:
+    """The affine map from the image to the tag's frame that puts every located point on its
+    edge's line (least squares, points beyond :data:`OUTLIER_SIGMAS` robust sigmas dropped
+    once), as a 3 x 3 matrix.  Affine, not projective: over one tag the perspective of a
+    camera looking down is far below the edges' noise, and its two terms would only add
+    noise to the corners."""
+    centre = points.mean(axis=0)
+    scale = float(np.sqrt(np.mean(np.sum((points - centre) ** 2, axis=1)))) or 1.0
+    norm = np.array([[1.0 / scale, 0.0, -centre[0] / scale],
+                     [0.0, 1.0 / scale, -centre[1] / scale], [0.0, 0.0, 1.0]])
+    q = (points - centre) / scale
+    rows = np.column_stack([normal[:, :1] * q, normal[:, 0], normal[:, 1:] * q, normal[:, 1]])
+    keep = np.ones(len(q), bool)
+    matrix = None
     for _ in range(2):
-        centre = points[keep].mean(axis=0)
-        d = points[keep] - centre
-        sxx, syy, sxy = np.sum(d[:, 0] ** 2), np.sum(d[:, 1] ** 2), np.sum(d[:, 0] * d[:, 1])
-        angle = 0.5 * np.arctan2(2.0 * sxy, sxx - syy)
-        direction = np.array([np.cos(angle), np.sin(angle)])
-        off = np.abs((points - centre) @ np.array([-direction[1], direction[0]]))
-        scale = 1.4826 * float(np.median(off[keep])) + 1e-3
-        keep = off <= OUTLIER_SIGMAS * scale
-        if keep.sum() < 4:
+        if keep.sum() < 8:
             return None
-    return centre, direction
-
-
-def _meet(lines: tuple[np.ndarray, np.ndarray]) -> np.ndarray | None:
-    """Corner i where edge i - 1's line crosses edge i's; None if two are nearly parallel."""
-    centre, direction = lines
-    p, d = np.roll(centre, 1, axis=0), np.roll(direction, 1, axis=0)
-    q, e = centre, direction
-    det = -d[:, 0] * e[:, 1] + d[:, 1] * e[:, 0]
-    if np.any(np.abs(det) < 0.1):  # within ~6 deg of parallel: not a quad's corner
-        return None
-    r = q - p
-    s = (-r[:, 0] * e[:, 1] + r[:, 1] * e[:, 0]) / det
-    return p + s[:, None] * d
+        kept = rows[keep]
+        try:
+            solution = np.linalg.solve(kept.T @ kept, kept.T @ offset[keep])
+        except np.linalg.LinAlgError:
+            return None
+        matrix = np.vstack([solution.reshape(2, 3), [0.0, 0.0, 1.0]]) @ norm
+        residual = np.abs(rows @ solution - offset)
+        sigma = 1.4826 * float(np.median(residual[keep])) + 1e-6
+        keep = residual <= OUTLIER_SIGMAS * sigma
+    return matrix
