@@ -11,6 +11,8 @@ truth:
   reported sigmas, detection rate (frames with a pose), wrong ids (a detection whose id the
   scene does not hold, or that sits more than 5 cm from where that id's tag truly is);
 - with and without the rolling-shutter motion correction;
+- corners against the truth (first 60 frames): OpenCV's AprilTag quad fit, the tag's four
+  sides only, every edge of the tag (what is used);
 - calibration from the six floor tags (a still: ``floor.png``, the first frame as rendered;
   and the video's lit frames averaged): pose only from the lens profile, and pose plus
   intrinsics; errors on the floor and on the plane 0.3 m up over the tags' rectangle, against
@@ -131,6 +133,81 @@ def _calibrations(folder: Path) -> dict:
     return out
 
 
+def _turn(found: np.ndarray, truth: np.ndarray) -> float:
+    """The rotation (rad) of corners ``found`` about their centre against ``truth``."""
+    a, b = found - found.mean(axis=0), truth - truth.mean(axis=0)
+    return float(np.arctan2(np.sum(b[:, 0] * a[:, 1] - b[:, 1] * a[:, 0]), np.sum(a * b)))
+
+
+def _corners(folder: Path, frames: int) -> dict:
+    """Corner errors against the truth (px; the tag's turn, mrad) of three refinements of
+    the same candidates: OpenCV's AprilTag quad fit (in a crop around each), the tag's four
+    sides, and every edge of the tag (what the tracker uses)."""
+    import cv2
+
+    from vass.tags.detect import TagDetector
+    from vass.video import VideoSource
+
+    truth = pd.read_csv(folder / "truth_tags.csv").set_index(["frame", "tag"]).sort_index()
+    params = cv2.aruco.DetectorParameters()
+    params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_APRILTAG
+    quad_fit = cv2.aruco.ArucoDetector(
+        cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_APRILTAG_36h11), params)
+    every, sides = TagDetector(), TagDetector(interior_edges=False)
+    errors: dict[tuple[str, str], list] = {}
+
+    def add(name, tag_id, uv, true):
+        kind = "floor" if tag_id >= 20 else "robot"
+        errors.setdefault((name, kind), []).append((uv - true, _turn(uv, true)))
+
+    with VideoSource(folder / "video.mp4") as source:
+        for frame in source.frames():
+            if frame.index >= frames:
+                break
+            gray = np.ascontiguousarray(frame.luma)
+            for quad, tag_id in every._candidates(gray, 0, 0, 1):
+                true = truth.loc[(frame.index, tag_id)].sort_values("corner")[["u", "v"]]
+                true = true.to_numpy()
+                for name, detector in (("all edges", every), ("sides only", sides)):
+                    found = detector._checked(gray, [(quad, tag_id)])
+                    if found:
+                        add(name, tag_id, found[0].corners, true)
+                pad = 8 + 0.25 * float(np.ptp(quad[:, 0]))
+                u0 = max(int(quad[:, 0].min() - pad) // 4 * 4, 0)
+                v0 = max(int(quad[:, 1].min() - pad) // 4 * 4, 0)
+                crop = np.ascontiguousarray(gray[v0:int(quad[:, 1].max() + pad) + 1,
+                                                 u0:int(quad[:, 0].max() + pad) + 1])
+                corners, ids, _ = quad_fit.detectMarkers(crop)
+                if ids is not None and tag_id in ids.ravel():
+                    k = list(ids.ravel()).index(tag_id)
+                    add("AprilTag quad fit", tag_id, corners[k].reshape(4, 2) + [u0, v0], true)
+    out = {}
+    for (name, kind), rows in errors.items():
+        e = np.concatenate([r[0] for r in rows])
+        turn = 1e3 * np.array([r[1] for r in rows])
+        out[f"{name}, {kind} tags"] = {
+            "corners": len(e), "bias_px": e.mean(axis=0).round(3).tolist(),
+            "scatter_px": e.std(axis=0).round(3).tolist(),
+            "turn_rms_mrad": round(float(np.sqrt(np.mean(turn ** 2))), 3)}
+    return out
+
+
+def _with_true_exposure(folder: Path):
+    """The calibration fitted from the video's floor tags, with the footage's exposure (1/120
+    s) in place of the lens profile's (1/30 s): the image does not show the shutter, the user
+    knows it; left at the profile's, every row's time would be 12.5 ms late, 2.5 mm at
+    0.2 m/s."""
+    from dataclasses import replace
+
+    from calib.calibration import Calibration
+    from calib.camera import Camera
+
+    fitted = Calibration.load(folder / "calib_from_tags.json")
+    true = Calibration.load(folder / "camera.json").camera.intrinsics
+    intrinsics = replace(fitted.camera.intrinsics, exposure_time=true.exposure_time)
+    return replace(fitted, camera=Camera(intrinsics, fitted.camera.pose))
+
+
 def _speed(folder: Path, repeats: int) -> dict:
     """Tag tracking against a bare decode of the same file, alternated ``repeats`` times (the
     ratio of the medians: the shared machine's load moves both)."""
@@ -180,11 +257,10 @@ def main() -> int:
         results[key] = _pose_errors(result.table, truth)
         if corrected:
             results["ids"] = _wrong_ids(result.tags, truth_tags)
+    results["corners"] = _corners(folder, min(60, int(30 * args.duration)))
     results["calibration"] = _calibrations(folder)
-    from calib.calibration import Calibration
 
-    chain = track_tags(folder / "video.mp4",
-                       Calibration.load(folder / "calib_from_tags.json"), folder / "tags.json")
+    chain = track_tags(folder / "video.mp4", _with_true_exposure(folder), folder / "tags.json")
     results["calibrated from the video's floor tags"] = _pose_errors(chain.table, truth)
     results["speed"] = _speed(folder, args.repeats)
     print(json.dumps(results, indent=1))

@@ -6,6 +6,12 @@ default GoPro at 2.7K, once lit with a 10 cm AprilTag 0.3 m up on each robot
 with the true camera (``vass.tags.track_tags``, ``vass.tracking.track_robots``), and each
 against its renderer's truth: position RMS (mm), heading RMS (mrad), frames with a pose.
 
+Also, since the dark-room render leaves the lit grid beside it (``grid.png``, same camera):
+a calibration from a grid and the floor tags together (``vass calibrate --tags`` with a grid
+in view): the floor tags (their square and margin) of the tag footage's ``floor.png`` pasted
+onto ``grid.png``, calibrated from the tags alone and from both, errors against the true
+camera on the floor and 0.3 m up.
+
 The robot paths are the same; what differs is what each route sees: the tag footage's
 exposure is 1/120 s in a lit room (motion blur), the dark-room footage keeps the camera's
 exposure; both have the default sensor noise and H.264.
@@ -91,6 +97,41 @@ def _errors(table: pd.DataFrame, truth: pd.DataFrame) -> dict:
             for robot, row in _pose_errors(table, truth).items()}
 
 
+def _grid_and_tags(folder: Path) -> dict:
+    """Calibrations of the floor tags pasted onto the lit grid (see the module)."""
+    import warnings
+
+    import cv2
+    from bench_tags import _calibration_errors
+
+    from calib.calibration import Calibration
+    from vass.tags.calibrate import calibrate_tags
+    from vass.tags.detect import TagDetector
+
+    tags_dir = folder / "tags"
+    grid = cv2.imread(str(folder / "leds" / "grid.png"), cv2.IMREAD_GRAYSCALE)
+    floor = cv2.imread(str(tags_dir / "floor.png"), cv2.IMREAD_GRAYSCALE)
+    both = grid.copy()
+    for det in TagDetector().detect(floor):
+        if det.id < 20:
+            continue
+        centre = det.corners.mean(axis=0)
+        outline = centre + (det.corners - centre) * 1.35  # the square and its white margin
+        mask = np.zeros_like(floor)
+        cv2.fillConvexPoly(mask, np.rint(outline).astype(np.int32), 255)
+        both[mask > 0] = floor[mask > 0]
+    truth = Calibration.load(tags_dir / "camera.json")
+    out = {}
+    for name, spacing in (("tags alone", None), ("grid and tags", 0.20)):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            calibration, _ = calibrate_tags(both, tags_dir / "tags.json", spacing=spacing)
+        out[name] = {"floor_rms_mm": _calibration_errors(calibration, truth, 0.0),
+                     "plane_0.3m_rms_mm": _calibration_errors(calibration, truth, 0.3),
+                     "grid": calibration.fit.get("grid")}
+    return out
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=6.0)
@@ -112,7 +153,8 @@ def main() -> int:
     results = {
         "folder": str(folder), "duration_s": args.duration,
         "tags": _errors(tags, pd.read_csv(tags_video.parent / "truth_pose.csv")),
-        "leds": _errors(leds, pd.read_csv(leds_video.parent / "truth_pose.csv"))}
+        "leds": _errors(leds, pd.read_csv(leds_video.parent / "truth_pose.csv")),
+        "calibration, floor tags on the grid": _grid_and_tags(folder)}
     print(json.dumps(results, indent=1))
     from results import emit
 
@@ -125,6 +167,10 @@ def main() -> int:
         emit(f"tags_vs_leds_{route}_detection_pct",
              100 * float(np.min([r["detection_rate"] for r in rows])), "%",
              what=f"{route} route: frames with a pose, worst robot")
+    for name, row in results["calibration, floor tags on the grid"].items():
+        emit(f"tags_calibration_{name.replace(' ', '_')}_plane_mm", row["plane_0.3m_rms_mm"],
+             "mm", baseline=1.0, what=f"calibration from {name} (tags pasted on the grid): "
+                                      "0.3 m plane RMS against the 1 mm target")
     return 0
 
 

@@ -52,3 +52,28 @@ def test_one_floor_tag_is_refused(tag_clip):
     data["tags"] = [t for t in data["tags"] if t["id"] in (3, 20)]
     with pytest.raises(InputError, match="at least 2"):
         calibrate_tags(tag_clip / "floor.png", tag_set_from_dict(data))
+
+
+@pytest.mark.parametrize("mirror", [1.0, -1.0])
+def test_a_grid_lattice_is_laid_on_its_intersections_in_the_tags_frame(mirror):
+    """Intersections 0.2 m apart, turned by 0.4 rad, moved and (or not) mirrored against the
+    detector's indices, 0.3 mm of noise: the lattice is put back to within the noise."""
+    from vass.tags.calibrate import grid_in_tag_frame
+
+    i, j = np.meshgrid(np.arange(8), np.arange(5))
+    indices = np.column_stack([i.ravel(), j.ravel()])
+    c, s = np.cos(0.4), np.sin(0.4)
+    lattice = 0.2 * indices * [1.0, mirror]
+    true = lattice @ np.array([[c, -s], [s, c]]).T + [0.37, -1.21]
+    seen = true + np.random.default_rng(0).normal(0.0, 0.3e-3, true.shape)
+    placed, rms = grid_in_tag_frame(seen, indices, 0.2)
+    assert np.abs(placed - true).max() < 0.3e-3
+    assert rms < 0.5e-3
+
+
+def test_with_a_spacing_but_no_grid_in_view_the_tags_alone_are_used(tag_clip):
+    with_grid, found = calibrate_tags(tag_clip / "floor.png", tag_clip / "tags.json",
+                                      spacing=0.2)
+    alone, _ = calibrate_tags(tag_clip / "floor.png", tag_clip / "tags.json")
+    assert "no grid used" in found["said"] and with_grid.fit["grid"] is None
+    assert with_grid.camera.pose.height == alone.camera.pose.height

@@ -15,17 +15,20 @@ MARGIN = 3 * CELL
 
 
 def _drawn(tag_id: int, flips: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    """A white page with tag ``tag_id`` (8 cells of CELL px), ``flips`` data cells inverted;
-    and its black square's true corners (px, OpenCV's centre-of-pixel convention)."""
+    """A white page with tag ``tag_id`` (8 cells of CELL px), ``flips`` data cells inverted,
+    blurred in light and written through the sRGB curve as a camera would; and its black
+    square's true corners (px, OpenCV's centre-of-pixel convention)."""
     detector = TagDetector()
     cells = detector.code(tag_id).copy()
     data = [(r, c) for r in range(1, 7) for c in range(1, 7)]
     for r, c in data[:flips * 5:5]:  # spread over the tag
         cells[r, c] = ~cells[r, c]
-    tag = np.kron(cells.astype(np.uint8) * 255, np.ones((CELL, CELL), np.uint8))
-    page = np.full((8 * CELL + 2 * MARGIN,) * 2, 255, np.uint8)
-    page[MARGIN:MARGIN + 8 * CELL, MARGIN:MARGIN + 8 * CELL] = tag
-    page = cv2.GaussianBlur(page, (0, 0), 1.0)
+    # in light (white paper 0.8, black ink 0.006), blurred, then the sRGB curve to 8 bits
+    tag = np.kron(np.where(cells, 0.8, 0.006), np.ones((CELL, CELL)))
+    light = np.full((8 * CELL + 2 * MARGIN,) * 2, 0.8)
+    light[MARGIN:MARGIN + 8 * CELL, MARGIN:MARGIN + 8 * CELL] = tag
+    light = cv2.GaussianBlur(light, (0, 0), 1.0)
+    page = np.rint(255.0 * (1.055 * light ** (1 / 2.4) - 0.055)).astype(np.uint8)
     lo, hi = MARGIN - 0.5, MARGIN + 8 * CELL - 0.5
     return page, np.array([[lo, lo], [hi, lo], [hi, hi], [lo, hi]])
 
@@ -37,8 +40,9 @@ def test_a_clean_tag_is_trusted_and_its_corners_are_where_drawn():
     det = found[0]
     assert det.trusted and det.hamming == 0 and det.uncertain == 0
     assert det.margin > 0.3
-    # the quad fit with its offset removed: within a quarter pixel on a sharp drawn edge
-    assert np.abs(det.corners - truth).max() < 0.25
+    # the corners from the tag's edges: within a tenth of a pixel on this sharp, pixel-aligned
+    # drawing (the AprilTag quad fit was 0.43 px off)
+    assert np.abs(det.corners - truth).max() < 0.1
 
 
 @pytest.mark.parametrize("flips", [1, MAX_HAMMING])

@@ -20,8 +20,9 @@ SIZE = 160  # px, the image's side
 def _drawn(tag_id: int, side: float, angle: float, centre=(80.125, 79.625), blur=0.8,
            noise=2.0, seed=0) -> tuple[np.ndarray, np.ndarray]:
     """Tag ``tag_id`` (its black square ``side`` px) turned by ``angle`` (rad) about
-    ``centre`` with a white margin of one cell and a mid-grey around it, area-sampled
-    (SUPERSAMPLE^2 points per pixel), blurred and noisy; and its true corners (top-left,
+    ``centre`` with a white margin of one cell and a grey around it, area-sampled
+    (SUPERSAMPLE^2 points per pixel) and blurred in light, written through the sRGB curve,
+    noisy; and its true corners (top-left,
     top-right, bottom-right, bottom-left of the printed tag; OpenCV's pixel convention).
     The default centre puts an unturned tag's edges on the samples' own grid (a multiple of
     1/SUPERSAMPLE px from a pixel's border), where area sampling is exact; elsewhere it is
@@ -39,12 +40,16 @@ def _drawn(tag_id: int, side: float, angle: float, centre=(80.125, 79.625), blur
     y = (-s * du + c * dv) / side * 8.0 + 4.0
     inside = (x >= 0) & (x < 8) & (y >= 0) & (y < 8)
     margin = (x >= -1) & (x < 9) & (y >= -1) & (y < 9)
-    value = np.where(margin, 230.0, 110.0)
+    # light (0 to 1): white paper, black ink, a grey plate around the margin
+    value = np.where(margin, 0.8, 0.15)
     ix, iy = np.clip(x.astype(int), 0, 7), np.clip(y.astype(int), 0, 7)
-    value = np.where(inside, np.where(cells[iy, ix], 230.0, 20.0), value)
-    image = value.mean(axis=(2, 3))
+    value = np.where(inside, np.where(cells[iy, ix], 0.8, 0.006), value)
+    light = value.mean(axis=(2, 3))
     if blur:
-        image = cv2.GaussianBlur(image, (0, 0), blur)
+        light = cv2.GaussianBlur(light, (0, 0), blur)
+    # the sRGB curve to 8-bit code values, as a camera writes them
+    image = 255.0 * np.where(light <= 0.0031308, 12.92 * light,
+                             1.055 * light ** (1 / 2.4) - 0.055)
     image = image + np.random.default_rng(seed).normal(0.0, noise, image.shape)
     half = side / 2.0
     square = np.array([[-half, -half], [half, -half], [half, half], [-half, half]])
@@ -59,7 +64,7 @@ def _turn(found: np.ndarray, truth: np.ndarray) -> float:
 
 @pytest.mark.parametrize("angle", [0.0, 0.3, 1.1, 2.5])
 def test_corners_from_edges_are_where_the_tag_is(angle):
-    """54 px tag, blur 0.8 px, noise 2 code values (contrast 210): four corners each off by
+    """54 px tag, blur 0.8 px, noise 2 code values (contrast ~220): four corners each off by
     0.2 px (the AprilTag quad fit's scatter) would turn it by ~3 mrad; from rough corners
     1.5 px off, the edges put each corner within 0.06 px and the turn within 1 mrad (the
     noise alone moves it by ~0.4 mrad here)."""

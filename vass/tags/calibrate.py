@@ -6,6 +6,15 @@ gives four corners of known floor position, and :func:`calib.tags.fit_camera_to_
 the camera in the tags' floor frame.  Robot tags and ids the file does not name are ignored
 (and counted).  A floor tag whose corners do not fit the camera the others agree on is
 rejected by the fit's outlier pass (a tag moved since it was measured).
+
+**A grid and tags together.**  Given the grid's spacing, the image is searched for a taped grid
+as well (:func:`calib.grid.detect.detect_grid`).  If there is one, the tags alone fix a
+first camera (the pose, and the pinhole as :func:`calib.tags.fit_camera_to_tags` says); its
+map puts every grid intersection on the floor, the lattice (spacing times its indices, either
+handedness) is laid on those by a rigid fit (:func:`grid_in_tag_frame`), and the camera is
+fitted again to the tags' corners and the intersections at their lattice places together:
+the tags give the floor frame, the grid covers the image and so fixes the distortion.  A
+lattice that does not lie within a quarter of its spacing of the intersections is refused.
 """
 
 from __future__ import annotations
@@ -47,9 +56,64 @@ def _gray_uint8(image: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(image)
 
 
+def grid_in_tag_frame(floor_xy: np.ndarray, indices: np.ndarray, spacing: float
+                      ) -> tuple[np.ndarray, float]:
+    """The lattice's places in the floor frame: ``spacing`` times ``indices`` (N, 2), turned
+    and moved (and mirrored if that fits better: the grid's indices have no handedness of the
+    floor's) onto ``floor_xy`` (N, 2, m) by least squares.
+
+    Returns
+    -------
+    (N, 2) array, float
+        The intersections' lattice places (m) and their RMS distance from ``floor_xy`` (m).
+    """
+    from calib.grid.accuracy import rigid_alignment_2d
+
+    best = None
+    for mirror in (1.0, -1.0):
+        lattice = spacing * np.asarray(indices, dtype=float) * [1.0, mirror]
+        rotation, shift = rigid_alignment_2d(lattice, floor_xy)
+        placed = lattice @ rotation.T + shift
+        rms = float(np.sqrt(np.mean(np.sum((placed - floor_xy) ** 2, axis=1))))
+        if best is None or rms < best[1]:
+            best = (placed, rms)
+    return best
+
+
+def _with_grid(gray: np.ndarray, spacing: float, first: Calibration, intrinsics,
+               points: np.ndarray, uv: np.ndarray, fit: FitConfig | None):
+    """The joint fit of the tags' corners and a grid's intersections (see the module), or
+    None (and why) when the image shows no grid."""
+    from calib.grid.detect import detect_grid
+    from calib.grid.fit import fit_camera_to_points
+    from calib.tags import LABELS
+
+    try:
+        grid = detect_grid(gray, intrinsics)
+    except InputError as exc:
+        return None, f"no grid used ({exc})"
+    floor_xy = first.to_floor(grid.uv, 0.0)
+    placed, rms = grid_in_tag_frame(floor_xy, grid.indices, spacing)
+    if not rms <= 0.25 * spacing:
+        raise InputError(f"the grid's {len(grid.uv)} intersections do not lie on a lattice of "
+                         f"{spacing:g} m where the floor tags put them (RMS {1e3 * rms:.0f} "
+                         "mm off); check --spacing and the tags' measured places, or calibrate "
+                         "from one of the two")
+    all_points = np.concatenate([points, np.column_stack([placed, np.zeros(len(placed))])])
+    all_uv = np.concatenate([uv, grid.uv])
+    result = fit_camera_to_points(all_points, all_uv, intrinsics, fit or FitConfig(),
+                                  spacing=spacing, labels=LABELS)
+    said = (f"and a grid of {spacing:g} m: {len(grid.uv)} intersections laid on its lattice "
+            f"in the tags' floor frame ({1e3 * rms:.1f} mm RMS from where the tags alone put "
+            "them), fitted together with the tags' corners")
+    return (result, {"intersections": int(len(grid.uv)), "spacing_m": spacing,
+                     "lattice_rms_mm": round(1e3 * rms, 3)}), said
+
+
 def calibrate_tags(source: str | Path | np.ndarray, tags: TagSet | str | Path, *,
                    camera: str | Path | None = None, frame: int | None = None,
-                   fit: FitConfig | None = None) -> tuple[Calibration, dict]:
+                   fit: FitConfig | None = None, spacing: float | None = None
+                   ) -> tuple[Calibration, dict]:
     """The camera from the floor tags, writing nothing.
 
     Parameters
@@ -64,6 +128,9 @@ def calibrate_tags(source: str | Path | np.ndarray, tags: TagSet | str | Path, *
         Video only: this frame instead of the lit frames averaged.
     fit
         The fit's options (as for a grid).
+    spacing
+        A taped grid's spacing (m): use the grid too if the image shows one (see the
+        module); None: the tags alone.
 
     Returns
     -------
@@ -108,6 +175,13 @@ def calibrate_tags(source: str | Path | np.ndarray, tags: TagSet | str | Path, *
     points = tag_corner_points([tag.corners_in_parent() for tag, _ in used])
     uv = np.concatenate([det.corners for _, det in used])
     result, said = fit_camera_to_tags(points, uv, intrinsics, fit)
+    grid_record = None
+    if spacing is not None:
+        joint, grid_said = _with_grid(gray, spacing, Calibration(camera=result.camera),
+                                      intrinsics, points, uv, fit)
+        said = f"{said}; {grid_said}"
+        if joint is not None:
+            result, grid_record = joint
     stats = dict(result.stats)
     stats.update({
         "method": "floor tags (AprilTag 36h11 corners)",
@@ -116,6 +190,7 @@ def calibrate_tags(source: str | Path | np.ndarray, tags: TagSet | str | Path, *
                         "axes": "as the floor tags' [x, y, yaw] give it"},
         "tags": {"used": [tag.id for tag, _ in used], "not_floor_tags": sorted(ignored),
                  "bits_uncertain": sorted(untrusted)},
+        "grid": grid_record,
         "source": lit.describe(), "camera_profile": camera_name,
         "camera_profile_given": camera is not None and str(camera) != "auto",
     })
@@ -161,7 +236,8 @@ def calibrate_from_tags_file(source: str | Path, tags: str | Path, output: str |
     config = FitConfig(refine=names, camera_height=camera_height,
                        camera_height_sigma=camera_height_sigma, check_height=check_height,
                        error_bound_mm=error_bound_mm)
-    calibration, found = calibrate_tags(source, tags, camera=camera, frame=frame, fit=config)
+    calibration, found = calibrate_tags(source, tags, camera=camera, frame=frame, fit=config,
+                                        spacing=spacing)
     if figure_path is not None:
         plot_tag_residuals(found["image"], found["result"], figure_path,
                            title=f"{Path(source).name}: calibration from floor tags")
@@ -176,9 +252,6 @@ def calibrate_from_tags_file(source: str | Path, tags: str | Path, output: str |
              f"{np.degrees(cam.pose.tilt):.2f} deg; predicted error "
              f"{stats['predicted_error_mm']['plane_rms']:.2f} mm RMS at "
              f"{stats['predicted_error_mm']['plane_height_m']:g} m"]
-    if spacing is not None:
-        lines.append("a grid in the same image is not used with --tags (the tags' floor "
-                     "frame is the calibration's)")
     if figure_path is not None:
         lines.append(f"figure: {figure_path}")
     return TagCalibrationOutcome(calibration, output, figure_path, lines)

@@ -86,6 +86,7 @@ def calibrate_command(args: argparse.Namespace) -> int:
                                        check_height=args.check_height,
                                        error_bound_mm=args.error_bound,
                                        refine=args.refine,
+                                       spacing=getattr(args, "spacing", None),
                                        figure=None if args.no_plot else (args.plot or "auto"))
     stats = outcome.calibration.fit or {}
     for text in stats.get("warnings", []):

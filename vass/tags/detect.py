@@ -3,8 +3,8 @@
 Two stages.  OpenCV's quad search without refinement (``CORNER_REFINE_NONE``, fast: the
 AprilTag quad fit, ``CORNER_REFINE_APRILTAG``, takes seconds on a 2.7K frame) finds the
 candidates and their ids, on the frame shrunk by half if asked; then each candidate's corners
-come from its four edges located along their whole length (:mod:`vass.tags.edges`: unbiased,
-0.15 px of scatter and 0.86 mrad of turn on a moving 54 px tag, against 0.45 px of bias,
+come from its edges, located along their whole length (:mod:`vass.tags.edges`: unbiased,
+0.03 px of scatter and 0.6 mrad of turn on a moving 54 px tag, against 0.45 px of bias,
 0.25 px and 3.0 mrad for the AprilTag quad fit).  While tracking, the candidates are the
 corners predicted from the frames before (:meth:`TagDetector.detect_near`) and the id is
 the predicted one, checked by its bits as below.
@@ -39,11 +39,10 @@ MAX_HAMMING = 2
 MIN_DECISION_MARGIN = 0.15
 #: Most ``2 errors + erasures`` of a trusted detection: 36h11's distance 11 needs < 11.
 MAX_ERROR_BUDGET = 6
-#: Standard deviation of one refined corner coordinate (px): 0.15 px measured on the moving
-#: robot tags of rendered 2.7K footage with sensor noise and H.264 (0.1 px on still floor
-#: tags); the pose's weights.  Corners of one tag share its edges, so their errors are
-#: correlated and a tag's turn scatters less than four independent corners would.
-CORNER_SIGMA_PX = 0.15
+#: Standard deviation of one refined corner coordinate (px): 0.03 px measured on the moving
+#: 54 px robot tags of rendered 2.7K footage with sensor noise and H.264 (the same on the
+#: still floor tags); the pose's weights.
+CORNER_SIGMA_PX = 0.03
 TAG_CELLS = 8
 #: Farthest (fraction of its edge) a refined tag's centre may lie from its candidate's.
 MAX_REFINE_SHIFT = 0.25

@@ -1,27 +1,35 @@
-"""A tag's corners from its four outer edges, each located to a fraction of a pixel along its
+"""A tag's corners from its edges, each located to a small fraction of a pixel along its
 whole length.
 
-The black square's border meets the white margin along four straight edges.  From rough
-corners (OpenCV's quad search, or a pose predicted from the frames before), each edge is
-sampled every pixel over its middle 76 % (away from the corners, where two edges blur into
-each other); at each sample the image is read along the edge's normal and the edge placed at
-the centroid of the profile's rise from black to white (re-centred :data:`ITERATIONS` times).
-A line is fitted to those points (total least squares, points beyond four robust sigmas
-dropped) and the corners are where neighbouring lines meet.
+A tag's dark-to-light edges are known from its code (:func:`tag_edges`): the black square's
+four sides against the white margin, and every side between a black and a white cell.  From
+rough corners (OpenCV's quad search, or the corners a pose predicted from the frames before
+puts there), every edge is mapped into the image and crossed by whole rows of pixels (by
+columns, for an edge nearer horizontal) over its middle part, away from its ends where other
+edges blur into it.  On each crossing the edge sits at the centroid of the profile's rise from
+dark to light, taken on whole pixels only (no interpolation to lock it to the pixel grid: for
+a blurred step this centroid is where a sharp step would hold the same light as the pixels,
+whatever the blur), in light rather than code values (:func:`linear_light`), re-centred
+:data:`ITERATIONS` times.  One affine map from the image to the tag's frame is then fitted that
+puts every located point on its edge's line (least squares, points beyond
+:data:`OUTLIER_SIGMAS` robust sigmas dropped once), and the corners are the square's corners
+through its inverse.  The whole fit runs twice, the second from the first's corners.
 
-Why not OpenCV's refinements: measured on rendered 2.7K tags (``benchmarks/bench_tags.py``:
-a 10 cm tag 0.3 m up at 3 m, 54 px, moving at 0.2 m/s under 1/120 s exposure, sensor noise,
-H.264), the AprilTag quad fit (``CORNER_REFINE_APRILTAG``) puts corners 0.45 px off in u and v
-with a scatter of 0.25 px and turns the tag by 3.0 mrad RMS in the image; these edges are
-unbiased (under 0.01 px) with 0.15 px of scatter and turn it by 0.86 mrad RMS (static 15 cm
-floor tags: 0.1 px and 0.3 to 0.5 mrad).  The quad fit segments the image at whole pixels and
-fits its lines to those; here every pixel along the edge contributes its sub-pixel rise.  It
-is also some twenty times faster than running the quad fit in a crop.
+Measured on rendered 2.7K tags against their true corners (``benchmarks/bench_tags.py``,
+"corners": a 10 cm tag 0.3 m up at 3 m, 54 px, moving at 0.2 m/s under 1/120 s exposure,
+sensor noise, H.264; 60 frames): corners unbiased (under 0.01 px) with 0.03 px of scatter,
+the tag's turn 0.61 mrad RMS; the AprilTag quad fit (``CORNER_REFINE_APRILTAG``) puts them
+0.45 px off with 0.25 px of scatter and turns the tag by 3.0 mrad.  The four sides alone give
+0.04 px and 0.73 mrad; the edges between cells lie elsewhere than the sides, so the errors a
+side's points share (H.264's blocks, the pixels' phase, the same all along a side that runs
+along the rows) partly average out.  The points scatter 0.064 px about the fitted tag; were
+their errors independent, the turn could not be known better than 0.32 mrad
+(``1 / sqrt(sum (lever x normal)^2 / sigma^2)`` over its ~295 points).
 
-The rise's centroid sits where the blurred edge's code values are half-way only if the
-transfer from light to code value is linear; the sRGB curve moves every edge of a tag by the
-same amount outwards or inwards, which changes its apparent size by a few hundredths of a
-pixel, not its centre nor its turn.
+The rise's centroid is the edge's place only in light: the camera's transfer curve makes a
+blurred edge lopsided and moves it towards its dark side by an amount that grows with the
+blur; on code values the same tags' corners scatter 0.1 px and turn by a further 0.3 mrad
+(the edges between cells have their dark sides unevenly about the tag's centre).
 """
 
 from __future__ import annotations
@@ -44,6 +52,15 @@ INTERIOR_SPAN = (0.25, 0.75)
 INTERIOR_REACH_PX = 2
 #: A point this many robust sigmas off its line is dropped from the line's fit.
 OUTLIER_SIGMAS = 4.0
+
+
+def linear_light(codes: np.ndarray) -> np.ndarray:
+    """Relative light (0 to 1) of 8-bit code values through the sRGB curve (BT.709 video's
+    is close to it).  A blurred edge is symmetric in light, not in code values: measured on
+    the benchmark's moving tags, locating the edges on code values put the tags' sides 0.1 px
+    (scatter) to 0.3 mrad (turn) off with the blur, on light 0.03 px and 0.05 mrad."""
+    value = np.asarray(codes, dtype=np.float64) / 255.0
+    return np.where(value <= 0.04045, value / 12.92, ((value + 0.055) / 1.055) ** 2.4)
 
 
 def edge_reach(quad: np.ndarray, cells: int = 8) -> int:
@@ -133,7 +150,7 @@ def refine_corners(gray: np.ndarray, quad: np.ndarray, code: np.ndarray | None =
         v1 = int(np.ceil(quad[:, 1].max())) + pad + 1
         if u0 < 0 or v0 < 0 or u1 > gray.shape[1] or v1 > gray.shape[0]:
             return None
-        crop = np.asarray(gray[v0:v1, u0:u1], dtype=np.float64)
+        crop = linear_light(gray[v0:v1, u0:u1])
         to_image = _homography(square, quad - [u0, v0])
         if to_image is None:
             return None
