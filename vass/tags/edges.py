@@ -54,12 +54,23 @@ INTERIOR_REACH_PX = 2
 OUTLIER_SIGMAS = 4.0
 
 
+def _srgb_table() -> np.ndarray:
+    value = np.arange(256) / 255.0
+    return np.where(value <= 0.04045, value / 12.92, ((value + 0.055) / 1.055) ** 2.4)
+
+
+_SRGB_TABLE = _srgb_table()
+
+
 def linear_light(codes: np.ndarray) -> np.ndarray:
     """Relative light (0 to 1) of 8-bit code values through the sRGB curve (BT.709 video's
     is close to it).  A blurred edge is symmetric in light, not in code values: measured on
     the benchmark's moving tags, locating the edges on code values put the tags' sides 0.1 px
     (scatter) to 0.3 mrad (turn) off with the blur, on light 0.03 px and 0.05 mrad."""
-    value = np.asarray(codes, dtype=np.float64) / 255.0
+    codes = np.asarray(codes)
+    if codes.dtype == np.uint8:
+        return _SRGB_TABLE[codes]
+    value = codes.astype(np.float64) / 255.0
     return np.where(value <= 0.04045, value / 12.92, ((value + 0.055) / 1.055) ** 2.4)
 
 
