@@ -14,11 +14,13 @@ statistics), in the floor frame the tags define.  What they constrain:
   say it).  With fewer, the lens profile's intrinsics are kept and said to be.
 
   Why the distortion needs the tags' reach: a few tags near the middle cannot tell the
-  distortion's shape from the pose, and refining it there moves the plane 0.3 m up by
-  millimetres.  Measured (``benchmarks/bench_tags.py``, five 15 cm tags within 46 % of the
-  way to the corners, 2.7K, the renderer's own lens profile): refining everything put the
-  plane 0.3 m up 1.04 mm RMS off; the focal length and principal point alone 0.16 mm; the
-  pose alone 0.04 mm.  An explicit ``refine`` (``--refine``) is taken as given.
+  distortion's shape from the pose; what they give it is their noise and the priors.
+  Measured (``benchmarks/bench_tags.py``, five 15 cm tags within 46 % of the way to the
+  corners, 2.7K, the renderer's own lens profile), the plane 0.3 m up: everything refined
+  0.14 mm (a still) to 0.30 mm (the video's lit frames) RMS off, the focal length and
+  principal point alone 0.16 to 0.19 mm, the pose alone 0.01 mm; with the AprilTag quad fit's
+  noisier corners, everything refined was 1.65 mm off.
+  An explicit ``refine`` (``--refine``) is taken as given.
 
 Geometry only: the corners come in as pixels (the detection is :mod:`vass.tags.detect`).
 """

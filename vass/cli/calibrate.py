@@ -58,11 +58,12 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     parser.add_argument("--spacing", type=float, default=0.20, metavar="M",
                         help="grid spacing in metres (default: 0.20)")
     parser.add_argument("--tags", default=None, metavar="TAGS.json",
-                        help="calibrate from the floor tags of a tags file instead of a grid "
-                             "(AprilTag 36h11 at measured places, lights on): 2 or more floor "
-                             "tags in view fix the pose (intrinsics from the lens profile), 4 "
-                             "or more spread over the image refine the intrinsics too; the "
-                             "floor frame is the tags file's (docs/tags.md)")
+                        help="calibrate from the floor tags of a tags file (AprilTag 36h11 "
+                             "at measured places, lights on), and a grid of --spacing in the "
+                             "same image too if there is one: 2 or more floor tags in view fix "
+                             "the pose (intrinsics from the lens profile), 4 or more refine the "
+                             "intrinsics too; the floor frame is the tags file's "
+                             "(docs/tags.md)")
     parser.add_argument("--camera", default=None, metavar="NAME|FILE",
                         help="starting camera: 'auto' (the lens database entry the video's "
                              "GoPro telemetry names; the default for such videos), an entry of "
