@@ -91,8 +91,8 @@ class Detection:
 def _near(refined: np.ndarray, quad: np.ndarray) -> bool:
     """Whether the refined corners' centre stayed within :data:`MAX_REFINE_SHIFT` of the
     candidate's longest edge from the candidate's centre."""
-    side = float(np.max(np.linalg.norm(quad - np.roll(quad, 1, axis=0), axis=1)))
-    shift = float(np.linalg.norm(refined.mean(axis=0) - quad.mean(axis=0)))
+    side = float(np.max(np.hypot(*(quad - quad[[3, 0, 1, 2]]).T)))
+    shift = float(np.hypot(*(refined.sum(axis=0) - quad.sum(axis=0)))) / 4.0
     return shift <= MAX_REFINE_SHIFT * side
 
 

@@ -34,6 +34,8 @@ blur; on code values the same tags' corners scatter 0.1 px and turn by a further
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 #: Re-centring passes of each edge sample (each moves it by at most the reach).
@@ -77,9 +79,10 @@ def linear_light(codes: np.ndarray) -> np.ndarray:
 def edge_reach(quad: np.ndarray, cells: int = 8) -> int:
     """Half-width (whole px) of the profiles for a tag of ``cells`` cells whose corners are
     ``quad`` (4, 2): half its smallest cell, rounded, 1 to :data:`MAX_REACH_PX`."""
-    sides = np.linalg.norm(quad - np.roll(quad, 1, axis=0), axis=1)
-    return int(np.clip(np.round(REACH_PER_CELL * float(np.min(sides)) / cells), 1,
-                       MAX_REACH_PX))
+    (a, b), (c, d), (e, f), (g, h) = np.asarray(quad, dtype=float).tolist()
+    side = min(math.hypot(c - a, d - b), math.hypot(e - c, f - d), math.hypot(g - e, h - f),
+               math.hypot(a - g, b - h))
+    return int(min(max(round(REACH_PER_CELL * side / cells), 1), MAX_REACH_PX))
 
 
 def tag_edges(code: np.ndarray | None, cells: int = 8
@@ -202,7 +205,11 @@ def _locate(image: np.ndarray, to_image: np.ndarray, edges, reach: int):
     image: the points (N, 2, px) and, for each, its edge's line in the tag's frame (normal
     (N, 2) and offset (N,): normal . X = offset)."""
     start, end, normal, interior = edges
-    a, b = _apply(to_image, start), _apply(to_image, end)
+    n = len(start)
+    mid = 0.5 * (start + end)
+    mapped = _apply(to_image, np.concatenate([start, end, mid, mid + 0.25 * normal]))
+    a, b = mapped[:n], mapped[n:2 * n]
+    light = mapped[3 * n:] - mapped[2 * n:3 * n]  # towards the light side, in the image
     span_lo = np.where(interior, INTERIOR_SPAN[0], EDGE_SPAN[0])
     span_hi = np.where(interior, INTERIOR_SPAN[1], EDGE_SPAN[1])
     along = b - a
@@ -221,8 +228,6 @@ def _locate(image: np.ndarray, to_image: np.ndarray, edges, reach: int):
     ax = axis[seg]
     crossing = a[seg, ax] + (step - a_other[seg]) * along[seg, ax] / d_other[seg]
     # which way is dark to light along the profile: the image normal of the edge
-    tag_mid = 0.5 * (start + end)
-    light = _apply(to_image, tag_mid + 0.25 * normal) - _apply(to_image, tag_mid)
     sign = np.where(light[rows, axis] > 0, 1, -1)[seg]
     seg_reach = np.where(interior, min(reach, INTERIOR_REACH_PX), reach)[seg]
     ks = np.arange(-reach, reach + 1)
@@ -230,15 +235,20 @@ def _locate(image: np.ndarray, to_image: np.ndarray, edges, reach: int):
     mids = 0.5 * (ks[1:] + ks[:-1])
     place = crossing
     height, width = image.shape
+    flat = image.ravel()
+    along_u = (ax == 0)[:, None]  # profile along a row: step is its row, idx its columns
+    step_row = (step * width)[:, None]
+    step_col = step[:, None]
+    # a profile along a row (column) runs over columns (rows): the bounds of each
+    limit = np.where(ax == 0, width, height)[:, None]
+    if step.min() < 0 or np.any(step[:, None] >= np.where(ax == 0, height, width)[:, None]):
+        return None
     for _ in range(ITERATIONS):
         centre = np.rint(place).astype(int)
         idx = centre[:, None] + sign[:, None] * clipped
-        stepc = np.broadcast_to(step[:, None], idx.shape)
-        r = np.where(ax[:, None] == 0, stepc, idx)
-        c = np.where(ax[:, None] == 0, idx, stepc)
-        if r.min() < 0 or c.min() < 0 or r.max() >= height or c.max() >= width:
+        if idx.min() < 0 or np.any(idx >= limit):
             return None
-        values = image[r, c]
+        values = flat[np.where(along_u, step_row + idx, idx * width + step_col)]
         rise = np.diff(values, axis=1)
         total = rise.sum(axis=1)
         found = total > 0
@@ -268,18 +278,23 @@ def _fit_homography(points: np.ndarray, normal: np.ndarray, offset: np.ndarray
                      [0.0, 1.0 / scale, -centre[1] / scale], [0.0, 0.0, 1.0]])
     q = (points - centre) / scale
     rows = np.column_stack([normal[:, :1] * q, normal[:, 0], normal[:, 1:] * q, normal[:, 1]])
-    keep = np.ones(len(q), bool)
-    matrix = None
-    for _ in range(2):
-        if keep.sum() < 8:
+    solution = _solve(rows, offset)
+    if solution is None:
+        return None
+    residual = np.abs(rows @ solution - offset)
+    keep = residual <= OUTLIER_SIGMAS * (1.4826 * float(np.median(residual)) + 1e-6)
+    if keep.sum() < 8:
+        return None
+    if not keep.all():
+        solution = _solve(rows[keep], offset[keep])
+        if solution is None:
             return None
-        kept = rows[keep]
-        try:
-            solution = np.linalg.solve(kept.T @ kept, kept.T @ offset[keep])
-        except np.linalg.LinAlgError:
-            return None
-        matrix = np.vstack([solution.reshape(2, 3), [0.0, 0.0, 1.0]]) @ norm
-        residual = np.abs(rows @ solution - offset)
-        sigma = 1.4826 * float(np.median(residual[keep])) + 1e-6
-        keep = residual <= OUTLIER_SIGMAS * sigma
-    return matrix
+    return np.vstack([solution.reshape(2, 3), [0.0, 0.0, 1.0]]) @ norm
+
+
+def _solve(rows: np.ndarray, offset: np.ndarray) -> np.ndarray | None:
+    """Least squares of ``rows @ x = offset`` (normal equations: 6 unknowns)."""
+    try:
+        return np.linalg.solve(rows.T @ rows, rows.T @ offset)
+    except np.linalg.LinAlgError:
+        return None
