@@ -3,7 +3,7 @@
 default GoPro at 2.7K, once lit with a 10 cm AprilTag 0.3 m up on each robot
 (:mod:`sim.render.tag_scene`), once in the dark room with a two-light marker 0.3 m up, lights
 0.25 m apart (:func:`sim.render.scene_footage.render_scene`), each tracked by its own route
-with the true camera (``vass.tags.track_tags``, ``vass.tracking.track_robots``), and each
+with the true camera (``vass.tags.track_tags``, ``vass.track(..., marker=...)``), and each
 against its renderer's truth: position RMS (mm), heading RMS (mrad), frames with a pose.
 
 Also, since the dark-room render leaves the lit grid beside it (``grid.png``, same camera):
@@ -142,14 +142,14 @@ def main() -> int:
         args.duration = 2.0
     folder = args.folder or Path(tempfile.mkdtemp(prefix="bench_tags_vs_leds_"))
     from vass.tags import track_tags
-    from vass.tracking.track_video import track_robots
+    from vass.tracking.track_video import track
 
     tags_video = _render_tags(folder, args.duration)
     leds_video = _render_leds(folder, args.duration)
     tags = track_tags(tags_video, tags_video.parent / "camera.json",
                       tags_video.parent / "tags.json").table
-    leds, _ = track_robots(leds_video, leds_video.parent / "camera.json",
-                           folder / "scene" / "marker.json")
+    leds = track(leds_video, leds_video.parent / "camera.json",
+                 marker=folder / "scene" / "marker.json").table
     results = {
         "folder": str(folder), "duration_s": args.duration,
         "tags": _errors(tags, pd.read_csv(tags_video.parent / "truth_pose.csv")),
