@@ -8,15 +8,24 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 DEMO_DIR ?= demo-output
 
-.PHONY: demo test test-quick lint bench clean
+.PHONY: install demo test test-quick lint bench clean
+
+# pip is upgraded only when it is older than 22 (PEP 660 editable installs need 21.3; Debian 12's
+# venv has 23.0).  --no-compile: the packages' byte code is written when a module is first
+# imported, so only what the tests import is compiled (half of pip's CPU time otherwise).
+PIP_INSTALL := $(BIN)/python -m pip install --quiet --no-compile --disable-pip-version-check
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -c 'import pip, sys; sys.exit(int(pip.__version__.split(".")[0]) < 22)' \
+		|| $(PIP_INSTALL) --upgrade pip
 
 $(STAMP): pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(PIP_INSTALL) -e '.[test]'
 	touch $(STAMP)
+
+# The venv and the project in it, and nothing else (.ci/run installs it while apt works).
+install: $(STAMP)
 
 demo: $(STAMP)
 	$(BIN)/vass demo -o $(DEMO_DIR)
@@ -40,7 +49,7 @@ lint: $(STAMP)
 	$(BIN)/lint-imports
 
 bench: $(STAMP)
-	$(BIN)/python -m pip install --quiet -e '.[test,bench]'
+	$(PIP_INSTALL) -e '.[test,bench]'
 	$(BIN)/python benchmarks/collect.py --quick
 
 clean:
