@@ -12,22 +12,28 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from helpers.render_cache import CLI_RENDER, cached_folder
 
 CLIP_SECONDS = 4.0
 #: Robot time at the clip's first frame (s): the robot is up to speed.
 ROBOT_START_S = 4.0
 
 
-@pytest.fixture(scope="session")
-def live_clip(tmp_path_factory) -> Path:
-    """Folder with ``video.mp4`` (quarter size, 29.97 fps, GOP 15) and its ``camera.json``."""
+def _render_live_clip(root: Path) -> None:
     import sim
     from vass.cli.main import main
 
-    root = tmp_path_factory.mktemp("live")
     run = sim.simulate("host", duration=ROBOT_START_S + CLIP_SECONDS, seed=1)
     sim.write_run(run, root / "run")
     assert main(["render", str(root / "run"), "-o", str(root / "clip" / "video.mp4"),
                  "--scale", "4", "--duration", str(CLIP_SECONDS),
                  "--clock-offset", str(-ROBOT_START_S), "--quiet"]) == 0
+
+
+@pytest.fixture(scope="session")
+def live_clip(tmp_path_factory, render_cache) -> Path:
+    """Folder with ``video.mp4`` (quarter size, 29.97 fps, GOP 15) and its ``camera.json``
+    (rendered once per run, in the render cache: two test modules use it)."""
+    root = cached_folder(render_cache, "live-clip", _render_live_clip,
+                         tmp_path_factory.mktemp("live") / "live", files=CLI_RENDER)
     return root / "clip"

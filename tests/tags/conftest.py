@@ -8,6 +8,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from helpers.render_cache import cached_folder
 
 from calib.camera import Camera
 from sim.render.placement import default_camera, scaled_intrinsics
@@ -17,20 +18,28 @@ from sim.render.tag_scene import TagRenderOptions, render_tag_footage
 CLIP_SECONDS = 1.0
 
 
-@pytest.fixture(scope="session")
-def half_camera() -> Camera:
+def _half_camera() -> Camera:
     camera = default_camera()
     return Camera(scaled_intrinsics(camera.intrinsics, 2), camera.pose)
 
 
 @pytest.fixture(scope="session")
-def tag_clip(tmp_path_factory, half_camera) -> Path:
-    """The clip's folder: video.mp4, truth_tags.csv, truth_pose.csv, tags.json, camera.json,
-    floor.png, render.json."""
-    folder = tmp_path_factory.mktemp("tags")
-    render_tag_footage(arena_robots(CLIP_SECONDS + 1.0), arena_tags(), half_camera,
+def half_camera() -> Camera:
+    return _half_camera()
+
+
+def _render_tag_clip(folder: Path) -> None:
+    render_tag_footage(arena_robots(CLIP_SECONDS + 1.0), arena_tags(), _half_camera(),
                        folder / "video.mp4", TagRenderOptions(duration=CLIP_SECONDS))
-    return folder
+
+
+@pytest.fixture(scope="session")
+def tag_clip(tmp_path_factory, render_cache) -> Path:
+    """The clip's folder: video.mp4, truth_tags.csv, truth_pose.csv, tags.json, camera.json,
+    floor.png, render.json (rendered once per run, in the render cache: the three test modules
+    that use it may run on different workers)."""
+    return cached_folder(render_cache, "tags-arena", _render_tag_clip,
+                         tmp_path_factory.mktemp("tags") / "clip")
 
 
 @pytest.fixture(scope="session")
