@@ -13,6 +13,7 @@ import sys
 import numpy as np
 import pandas as pd
 import pytest
+from helpers.cli import run_vass
 from helpers.sim_tracks import CLOCK_OFFSET_S, LED_OFFSET, track_from_truth
 
 from vass.alignment import align
@@ -181,6 +182,8 @@ def test_report_folder_and_ground_truth_bag(odometry_report):
 
 
 def vass(*args):
+    """The real command in a subprocess (its exit status as a shell sees it); the tests that
+    check only what it says run it in-process (helpers.cli.run_vass)."""
     return subprocess.run([sys.executable, "-m", "vass.cli.main", *map(str, args)],
                           capture_output=True, text=True, timeout=300)
 
@@ -195,7 +198,8 @@ def test_cli_align_writes_the_report(tmp_path, odometry_folder):
 
 
 @pytest.mark.parametrize("case", ["header only", "topic not in bag", "no overlap"])
-def test_cli_bad_input_is_one_line_status_2_and_nothing_written(tmp_path, odometry_folder, case):
+def test_cli_bad_input_is_one_line_status_2_and_nothing_written(tmp_path, odometry_folder, case,
+                                                                capfd):
     out = tmp_path / "report"
     track = odometry_folder / "track.csv"
     extra = []
@@ -209,7 +213,7 @@ def test_cli_bad_input_is_one_line_status_2_and_nothing_written(tmp_path, odomet
     else:
         log = odometry_folder / "log.csv"
         extra = ["--time-offset", "500", "--meta", odometry_folder / "meta.json"]
-    done = vass("align", track, log, "-o", out, *extra)
+    done = run_vass(capfd, "align", track, log, "-o", out, *extra)  # in-process: see above
     assert done.returncode == 2
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("vass: error: "), done.stderr
@@ -218,11 +222,11 @@ def test_cli_bad_input_is_one_line_status_2_and_nothing_written(tmp_path, odomet
 
 @pytest.mark.parametrize("flag", [None, "--no-meta"])
 def test_cli_says_in_one_line_when_it_reads_the_meta_json_beside_the_log(tmp_path, odometry_folder,
-                                                                        flag):
+                                                                        flag, capfd):
     # an offset that overlaps nothing: the command stops right after reading its inputs
     extra = ["--time-offset", "500"] + ([flag] if flag else [])
-    done = vass("align", odometry_folder / "track.csv", odometry_folder / "log.csv", "-o",
-                tmp_path / "report", *extra)
+    done = run_vass(capfd, "align", odometry_folder / "track.csv", odometry_folder / "log.csv",
+                    "-o", tmp_path / "report", *extra)
     lines = done.stderr.strip().splitlines()
     assert done.returncode == 2 and lines[-1].startswith("vass: error: ")
     expected = [] if flag else [f"vass: note: {str(odometry_folder / 'meta.json')!r} beside "

@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
-
 import cv2
 import numpy as np
 import pandas as pd
 import pytest
+from helpers.cli import run_vass
 from helpers.synthetic import camera, encode
 
 from vass.cli.main import main
@@ -53,9 +51,9 @@ def test_track_writes_the_csv_action_shots_and_tum(default_clip, calib_file, tmp
     assert "84 ok, 6 missing" in summary
 
 
-def test_help_explains_the_outputs():
-    result = subprocess.run([sys.executable, "-m", "vass.cli.main", "track", "--help"],
-                            capture_output=True, text=True, timeout=60)
+def test_help_explains_the_outputs(capfd):
+    # in-process; tests/reliability/test_processes.py runs the real command as a subprocess
+    result = run_vass(capfd, "track", "--help")
     assert result.returncode == 0
     for words in ("rolling-shutter", "--marker-height", "--action-shot", "--strobe",
                   "--alignment", "missing, ambiguous"):
