@@ -52,10 +52,10 @@ SHARED_FOLDERS = {"reliability": "tests/reliability"}
 #: cores), longest first: they start first.  The groups not listed follow in pytest's order.
 LONG_GROUPS = ("tests/batch/test_demo_repeats.py", "tests/batch/campaign", "tests/reliability",
                "tests/demo/test_scene_demo.py", "tests/batch/test_batch_marker.py",
-               "tests/alignment/odometry-run", "tests/demo/test_notebook.py",
-               "tests/demo/test_demo.py", "tests/tracking/test_end_to_end.py",
-               "tests/grid_calibration/test_accuracy.py", "tests/render/test_long_clip.py",
-               "tests/markers/test_marker_tracking.py")
+               "tests/batch/test_grid_calibration.py", "tests/alignment/odometry-run",
+               "tests/demo/test_notebook.py", "tests/demo/test_demo.py",
+               "tests/tracking/test_end_to_end.py", "tests/grid_calibration/test_accuracy.py",
+               "tests/render/test_long_clip.py", "tests/markers/test_marker_tracking.py")
 
 
 @pytest.fixture(scope="session")

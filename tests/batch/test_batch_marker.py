@@ -7,18 +7,27 @@ import json
 
 import pandas as pd
 import pytest
+from helpers.render_cache import CLI_RENDER, cached_folder
 
 import vass
 from vass.cli.main import main
 
 
+def _film(folder):
+    """The two-robot scene (``scene/``) and its 2.7K footage (``footage/``)."""
+    assert main(["simulate", "--scene", "two-robots", "--duration", "6", "-o",
+                 str(folder / "scene"), "--quiet"]) == 0
+    assert main(["render", str(folder / "scene"), "-o", str(folder / "footage" / "video.mp4"),
+                 "--quiet"]) == 0
+
+
 @pytest.mark.slow
 @pytest.mark.timeout(900)  # 6 s of 2.7K two-robot footage rendered and tracked
-def test_a_marker_run_is_tracked_with_its_lights_and_aligned_with_its_heading(tmp_path):
-    scene, video = tmp_path / "scene", tmp_path / "footage" / "video.mp4"
-    assert main(["simulate", "--scene", "two-robots", "--duration", "6", "-o", str(scene),
-                 "--quiet"]) == 0
-    assert main(["render", str(scene), "-o", str(video), "--quiet"]) == 0
+def test_a_marker_run_is_tracked_with_its_lights_and_aligned_with_its_heading(tmp_path,
+                                                                            render_cache):
+    cached_folder(render_cache, "batch-marker-scene", _film, tmp_path / "filmed",
+                  files=CLI_RENDER)
+    scene, video = tmp_path / "filmed" / "scene", tmp_path / "filmed" / "footage" / "video.mp4"
     markers = json.loads((scene / "marker.json").read_text())
     alpha = {"robots": [r for r in markers["robots"] if r["name"] == "alpha"]}
     (tmp_path / "alpha.json").write_text(json.dumps(alpha))

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import pytest
+from helpers.render_cache import CLI_RENDER, cached_folder
 
 import vass
 from vass.cli.main import main
@@ -28,13 +29,18 @@ def test_a_grid_that_cannot_be_calibrated_fails_its_runs_only(footage, tmp_path)
     assert not list((tmp_path / "out" / "calibrations").rglob("calib.json"))
 
 
-@pytest.mark.slow
-def test_two_runs_share_one_calibration_of_their_grid(tmp_path):
-    clip = tmp_path / "clip"
+def _film(clip):
+    """A 4 s HOST run (``run/``) filmed at half size (``footage/``, with its grid.png)."""
     assert main(["simulate", "--controller", "host", "--duration", "4", "-o",
                  str(clip / "run"), "--quiet"]) == 0
     assert main(["render", str(clip / "run"), "--scale", "2", "-o",
                  str(clip / "footage" / "video.mp4"), "--quiet"]) == 0
+
+
+@pytest.mark.slow
+def test_two_runs_share_one_calibration_of_their_grid(tmp_path, render_cache):
+    clip = cached_folder(render_cache, "batch-grid-clip", _film, tmp_path / "clip",
+                         files=CLI_RENDER)
     campaign = _grid_campaign(tmp_path / "campaign.csv", clip, ["a", "b"])
     summary = vass.batch(campaign, tmp_path / "out", workers=2, report=False)
     assert list(summary["status"]) == ["ok", "ok"], summary["reason"].tolist()
