@@ -8,8 +8,7 @@ keeps it to the run: the workers of one run still share it, nothing outlives the
 Scheduling under ``pytest -n N --dist loadgroup --no-loadscope-reorder`` (``make test``):
 every test is in an xdist group, its module's, so a module's fixtures are made on one worker
 only; the modules that share costly session fixtures (tests/batch's campaign on an embedded
-cluster and its runs one by one; tests/reliability's world; ...) are one group.  The groups
-known to be long are sent
+cluster and its runs one by one) are one group.  The groups known to be long are sent
 first, so that no worker is left with a long one at the end.
 
 The engine's measured scaling is seeded, not measured: ``vass batch`` and ``vass track
@@ -28,32 +27,21 @@ from pathlib import Path
 import pytest
 from helpers.render_cache import CACHE_NAME
 
-#: Modules that share costly session fixtures: one xdist group, so that those are made once
-#: (on one worker) instead of once on each worker that runs one of the modules.
-SHARED = {
-    # tests/batch/conftest.py's campaign on an embedded cluster and its runs one by one
-    "batch/test_batch_local.py": "tests/batch/campaign",
-    "batch/test_batch_cluster.py": "tests/batch/campaign",
-    "batch/test_batch_split.py": "tests/batch/campaign",
-    "batch/test_report_browser.py": "tests/batch/campaign",
-    # tests/alignment/conftest.py's odometry-fed paper run and its alignment report
-    "alignment/test_align_sim.py": "tests/alignment/odometry-run",
-    "alignment/test_heading.py": "tests/alignment/odometry-run",
-    "alignment/test_heading_exports.py": "tests/alignment/odometry-run",
-    "alignment/test_identity.py": "tests/alignment/odometry-run",
-    # tests/sim/conftest.py's six paper runs
-    "sim/test_published_figures.py": "tests/sim/paper-runs",
-    "sim/test_simulation.py": "tests/sim/paper-runs",
-}
-#: Folders whose modules all share a costly session fixture: one group each
-#: (tests/reliability/conftest.py's ``world``: two paper runs and a tracked clip).
-SHARED_FOLDERS = {"reliability": "tests/reliability"}
+#: Modules that share costly session fixtures (tests/batch/conftest.py's campaign on an
+#: embedded cluster and its runs one by one): one xdist group, so that those are made once.
+#: (A cheap session fixture used by modules of different groups is made once per worker:
+#: tests/reliability's world costs the second worker about 4 CPU s, tests/alignment's odometry
+#: run about 2 s, less than what one group of them would cost the balance.)
+SHARED = {"batch/test_batch_local.py": "tests/batch/campaign",
+          "batch/test_batch_cluster.py": "tests/batch/campaign",
+          "batch/test_batch_split.py": "tests/batch/campaign",
+          "batch/test_report_browser.py": "tests/batch/campaign"}
 #: The longest groups (from ``--durations`` and the tests' CPU time; a minute or more on 2
 #: cores), longest first: they start first.  The groups not listed follow in pytest's order.
-LONG_GROUPS = ("tests/batch/test_demo_repeats.py", "tests/batch/campaign", "tests/reliability",
+LONG_GROUPS = ("tests/batch/test_demo_repeats.py", "tests/batch/campaign",
                "tests/demo/test_scene_demo.py", "tests/batch/test_batch_marker.py",
-               "tests/batch/test_grid_calibration.py", "tests/alignment/odometry-run",
-               "tests/demo/test_notebook.py", "tests/demo/test_demo.py",
+               "tests/demo/test_notebook.py", "tests/batch/test_grid_calibration.py",
+               "tests/demo/test_demo.py", "tests/reliability/test_matrix.py",
                "tests/tracking/test_end_to_end.py", "tests/grid_calibration/test_accuracy.py",
                "tests/render/test_long_clip.py", "tests/markers/test_marker_tracking.py")
 
@@ -78,9 +66,6 @@ def _group(item: pytest.Item, tests: Path) -> str:
         name = path.relative_to(tests).as_posix()
     except ValueError:
         return str(path)
-    folder = name.split("/", 1)[0]
-    if folder in SHARED_FOLDERS and "/" in name:
-        return SHARED_FOLDERS[folder]
     return SHARED.get(name, f"tests/{name}")
 
 
