@@ -566,6 +566,11 @@ class MotionEvent:
         Whether the positions after it were corrected.
     note
         Why not, when not.
+    kind
+        ``"bump"`` (a step: a knock) or ``"drift"`` (a slow move: a sagging mount, a warming
+        lens; reported, not corrected).
+    end_s
+        When a drift ended (s, video clock); None for a bump.
     """
 
     frame: int
