@@ -121,9 +121,81 @@ def bounded_workers(requested: int | None, *, tasks: int | None = None,
     return count
 
 
+#: What a campaign run's task imports (tracking, alignment, its figures and ROS bag writer, the
+#: summary's headline): each worker of an embedded cluster imports them on a thread of its own
+#: as it starts (:class:`vass.campaign.preload.PreloadPlugin`), while the client still prepares the
+#: campaign.
+RUN_MODULES = ("vass.tracking.track_video", "vass.alignment.align_log",
+               "vass.formats.track_csv", "vass.campaign.summary", "matplotlib.figure",
+               "matplotlib.backends.backend_agg", "rosbags.rosbag2", "rosbags.typesys")
+
+
+class ClusterStart:
+    """An embedded :class:`distributed.LocalCluster` being started on a helper thread, so
+    that what the client still does before its first task (checking options, importing what
+    it needs) overlaps the workers' start and their imports (:data:`RUN_MODULES`).
+
+    Parameters
+    ----------
+    workers
+        Worker processes (already bounded: :func:`bounded_workers`).
+    preload
+        Modules each worker imports as it starts.
+    """
+
+    def __init__(self, workers: int, preload: tuple[str, ...] = ()) -> None:
+        import threading
+
+        self.workers = workers
+        self._cluster: Any = None
+        self._error: BaseException | None = None
+        self._thread = threading.Thread(target=self._start, args=(preload,),
+                                        name="vass-cluster-start", daemon=True)
+        self._thread.start()
+
+    def _start(self, preload: tuple[str, ...]) -> None:
+        import logging
+
+        from distributed import LocalCluster
+
+        from vass.campaign.preload import PreloadPlugin
+
+        try:
+            # CRITICAL: the workers' own log lines (a nanny restarting a worker, a task
+            # cancelled at Ctrl-C) are not vass lines; what matters reaches the run's record.
+            # The scheduler's HTTP routes (no dashboard) on a free port, not on 8787 (another
+            # campaign's, and a warning when taken).
+            self._cluster = LocalCluster(
+                n_workers=self.workers, threads_per_worker=1, processes=True,
+                host="127.0.0.1", dashboard_address=None, scheduler_port=0,
+                scheduler_kwargs={"dashboard_address": ":0"},
+                silence_logs=logging.CRITICAL,
+                plugins={PreloadPlugin(preload)} if preload else ())
+        except BaseException as exc:  # raised where the cluster is waited for
+            self._error = exc
+
+    def result(self) -> Any:
+        """The started cluster (waits for it); raises what its start raised."""
+        self._thread.join()
+        if self._error is not None:
+            raise self._error
+        if self._cluster is None:
+            raise RuntimeError("the embedded cluster was closed")
+        return self._cluster
+
+    def close(self) -> None:
+        """Wait for the start to end and close what it started."""
+        self._thread.join()
+        cluster, self._cluster = self._cluster, None
+        if cluster is not None:
+            cluster.close()
+
+
 @contextlib.contextmanager
 def dask_client(scheduler: str | None = None, workers: int | None = None, *,
-                tasks: int | None = None, what: str = "tasks") -> Iterator[Any]:
+                tasks: int | None = None, what: str = "tasks",
+                started: ClusterStart | None = None, close_started: bool = True
+                ) -> Iterator[Any]:
     """A :class:`distributed.Client` on the given scheduler, or on an embedded local cluster
     of single-threaded worker processes, closed on exit.
 
@@ -137,6 +209,12 @@ def dask_client(scheduler: str | None = None, workers: int | None = None, *,
         and by ``tasks`` (:func:`bounded_workers`).
     tasks, what
         Tasks that can run side by side, and what they are (for the bound's warning).
+    started
+        The embedded cluster, already being started (:class:`ClusterStart`, of workers
+        bounded by the caller); None starts one here.
+    close_started
+        Close ``started`` on exit (False: the caller closes it; a cluster started here is
+        always closed).
 
     Raises
     ------
@@ -144,12 +222,10 @@ def dask_client(scheduler: str | None = None, workers: int | None = None, *,
         The scheduler cannot be reached or is not a Dask scheduler (checked within
         :data:`CONNECT_TIMEOUT_S`), or ``workers`` is not a positive number.
     """
-    import logging
-
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     address = scheduler_address(scheduler)
-    if address is not None:
+    if address is not None and started is None:
         check_scheduler(address, CONNECT_TIMEOUT_S)
         try:
             client = Client(address, timeout=f"{CONNECT_TIMEOUT_S}s")
@@ -160,19 +236,19 @@ def dask_client(scheduler: str | None = None, workers: int | None = None, *,
         finally:
             client.close()
         return
-    count = bounded_workers(workers, tasks=tasks, what=what)
-    # CRITICAL: the workers' own log lines (a nanny restarting a worker, a task cancelled at
-    # Ctrl-C) are not vass lines; what matters reaches the run's record
-    cluster = LocalCluster(n_workers=count, threads_per_worker=1,
-                           processes=True, host="127.0.0.1", dashboard_address=None,
-                           scheduler_port=0, silence_logs=logging.CRITICAL)
-    client = Client(cluster)
+    if started is None:
+        started = ClusterStart(bounded_workers(workers, tasks=tasks, what=what))
+        close_started = True
     try:
-        client.register_plugin(one_line_warnings_plugin(), name="vass-one-line-warnings")
-        yield client
+        client = Client(started.result())
+        try:
+            client.register_plugin(one_line_warnings_plugin(), name="vass-one-line-warnings")
+            yield client
+        finally:
+            client.close()
     finally:
-        client.close()
-        cluster.close()
+        if close_started:
+            started.close()
 
 
 def _unreachable(address: str, why: str) -> InputError:

@@ -21,10 +21,12 @@ invocation skips them).
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import signal
 import sys
+import threading
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -32,7 +34,16 @@ from typing import Any
 
 import pandas as pd
 
-from vass.campaign.engine import Outcome, dask_client, plan, run_campaign, scheduler_address
+from vass.campaign.engine import (
+    RUN_MODULES,
+    ClusterStart,
+    Outcome,
+    bounded_workers,
+    dask_client,
+    plan,
+    run_campaign,
+    scheduler_address,
+)
 from vass.campaign.manifest import Campaign, read_campaign
 from vass.campaign.shape import engine_shape
 from vass.campaign.tasks import DEFAULT_SPLIT_MINUTES, RunOptions
@@ -107,29 +118,67 @@ def batch(campaign: str | os.PathLike[str], output: str | os.PathLike[str],
     """
     options = RunOptions(track=dict(track_options or {}), align=dict(align_options or {}),
                          figures=figures, bag_format=bag_format, split_minutes=split_minutes)
-    _check_options(options)
+    _check_plain_options(options)
     checked = read_campaign(campaign)
     out = ensure_writable_dir(output)
     _check_output(out, checked)
     hashes, done = plan(checked, out, options, retry_failed=retry_failed)
     started = time.perf_counter()
-    if len(done) < len(checked.runs):
+    if len(done) == len(checked.runs):
+        _check_options(options)
+        outcome = run_campaign(None, checked, out, options, hashes, done, progress=False)
+        return _finish(checked, out, outcome, time.perf_counter() - started, report)
+    tasks = parallel_tasks(checked, done, options)
+    what = "runs or chunks to do"
+    cluster = None
+    if scheduler_address(scheduler) is None:
+        shape = engine_shape(workers=workers, threads=threads_per_worker, tasks=tasks,
+                             quiet=not progress)
+        if progress:
+            print(shape.line(), file=sys.stderr, flush=True)
+        options = replace(options, decoder_threads=shape.threads_per_worker)
+        # the workers start (and import what a run needs) while this process checks the
+        # options, importing the tracker and the alignment for it
+        cluster = ClusterStart(bounded_workers(shape.workers, tasks=tasks, what=what),
+                               preload=RUN_MODULES)
+    closing = None
+    try:
+        _check_options(options)
         _remove_stale(out)
-        tasks = parallel_tasks(checked, done, options)
-        if scheduler_address(scheduler) is None:
-            shape = engine_shape(workers=workers, threads=threads_per_worker, tasks=tasks,
-                                 quiet=not progress)
-            if progress:
-                print(shape.line(), file=sys.stderr, flush=True)
-            workers = shape.workers
-            options = replace(options, decoder_threads=shape.threads_per_worker)
-        with dask_client(scheduler, workers, tasks=tasks,
-                         what="runs or chunks to do") as client:
+        report_modules = _preload_report_modules() if report else None
+        with dask_client(scheduler, tasks=tasks, what=what, started=cluster,
+                         close_started=False) as client:
             outcome = run_campaign(client, checked, out, options, hashes, done,
                                    progress=progress)
-    else:
-        outcome = run_campaign(None, checked, out, options, hashes, done, progress=False)
-    return _finish(checked, out, outcome, time.perf_counter() - started, report)
+        if cluster is not None:  # its workers stop while the summary and report are written
+            closing = threading.Thread(target=cluster.close, name="vass-cluster-close",
+                                       daemon=True)
+            closing.start()
+        if report_modules is not None:
+            report_modules.join()
+        return _finish(checked, out, outcome, time.perf_counter() - started, report)
+    finally:
+        if closing is not None:
+            closing.join()
+        elif cluster is not None:
+            cluster.close()
+
+
+def _preload_report_modules() -> threading.Thread:
+    """Import what the summary and report need (pandas' writers, matplotlib) on a daemon
+    thread, while this process only waits for the runs."""
+    import importlib
+
+    def load() -> None:
+        for name in ("vass.campaign.summary", "vass.campaign.statistics",
+                     "vass.campaign.figures", "vass.campaign.report_html",
+                     "matplotlib.figure", "matplotlib.backends.backend_agg"):
+            with contextlib.suppress(Exception):
+                importlib.import_module(name)
+
+    thread = threading.Thread(target=load, name="vass-report-imports", daemon=True)
+    thread.start()
+    return thread
 
 
 def parallel_tasks(campaign: Campaign, done: dict[str, Any], options: RunOptions) -> int:
@@ -152,31 +201,37 @@ def parallel_tasks(campaign: Campaign, done: dict[str, Any], options: RunOptions
 LOG_READING = ("columns", "units", "meta")
 
 
+def _check_plain_options(options: RunOptions) -> None:
+    """Refuse options that every run would fail on and that need no import to see."""
+    if "threads" in options.track or "marker_height" in options.track:
+        raise InputError("track options may not set threads (the engine shape's, or "
+                         "threads_per_worker) or marker_height (a column of the campaign)")
+    per_run = sorted({"topic", "time_offset_s"} & set(options.align))
+    if per_run:
+        raise InputError(f"alignment option(s) {', '.join(per_run)} are set per run: use the "
+                         "campaign's topic and time_offset columns")
+    if options.bag_format not in (None, "ros1", "ros2"):
+        raise InputError(f"unknown bag format {options.bag_format!r}; use ros2, ros1 or None")
+
+
 def _check_options(options: RunOptions) -> None:
-    """Refuse options that every run would fail on, before any work."""
+    """Refuse options that every run would fail on, before any run starts (the tracker's
+    and the alignment's own options: this imports both)."""
     import dataclasses
 
     from vass.alignment.options import AlignOptions
     from vass.tracking.track_video import TrackOptions
 
-    if "threads" in options.track or "marker_height" in options.track:
-        raise InputError("track options may not set threads (the engine shape's, or "
-                         "threads_per_worker) or marker_height (a column of the campaign)")
+    _check_plain_options(options)
     try:
         TrackOptions.from_keywords(**options.track)
     except TypeError as exc:
         raise InputError(f"tracking options: {exc}") from None
     known = {f.name for f in dataclasses.fields(AlignOptions)} | set(LOG_READING)
-    per_run = sorted({"topic", "time_offset_s"} & set(options.align))
-    if per_run:
-        raise InputError(f"alignment option(s) {', '.join(per_run)} are set per run: use the "
-                         "campaign's topic and time_offset columns")
     unknown = sorted(set(options.align) - known)
     if unknown:
         raise InputError(f"unknown alignment option(s) {', '.join(unknown)}; the options are "
                          f"those of vass.align: {', '.join(sorted(known))}")
-    if options.bag_format not in (None, "ros1", "ros2"):
-        raise InputError(f"unknown bag format {options.bag_format!r}; use ros2, ros1 or None")
 
 
 def _check_output(out: Path, campaign: Campaign) -> None:
