@@ -113,6 +113,42 @@ def test_track_workers_fall_back_to_one_pass_where_chunks_cannot_win(monkeypatch
     assert chunks_can_win(2, quiet=True)
 
 
+def test_chunks_win_only_by_more_than_their_warm_up_and_start():
+    from vass.campaign.shape import CHUNKS_START_S, chunks_win
+
+    # WORKERS_WIN: one pass 1.9 s per 3 s clip; side by side 2.1 s per clip each.  An hour in
+    # six 10-minute chunks with 10 s of warm-up: 3 rounds x 610 s x 0.7 + 5 s = 1286 s against
+    # 3600 x 0.633 = 2280 s: the split wins.
+    assert chunks_win(WORKERS_WIN, 3600.0, 600.0, 6, 2, 10.0)
+    # a 62 s recording in two 31 s chunks: 41 s x 0.7 + 5 = 33.7 s against 39.3 s: still wins
+    # by more than the margin; with the threads' scaling it never does
+    assert chunks_win(WORKERS_WIN, 62.0, 31.0, 2, 2, 10.0)
+    assert not chunks_win(THREADS_WIN, 3600.0, 600.0, 6, 2, 10.0)
+    # where the warm-up and the start eat the gain (a machine where two workers gain 10 %)
+    close = Scaling(cores=2, one_thread_s=2.0, two_threads_s=2.0, two_workers_s=3.64)
+    assert 2 * close.two_threads_s / close.two_workers_s > shape.MARGIN  # choose() splits
+    assert not chunks_win(close, 62.0, 31.0, 2, 2, 10.0)
+    split = 41.0 * close.two_workers_s / shape.CLIP_SECONDS + CHUNKS_START_S
+    assert split > 62.0 * close.two_threads_s / shape.CLIP_SECONDS  # the reason
+    # one worker or one chunk is never a split
+    assert not chunks_win(WORKERS_WIN, 3600.0, 600.0, 6, 1, 10.0)
+    assert not chunks_win(WORKERS_WIN, 50.0, 60.0, 1, 2, 10.0)
+
+
+def test_track_workers_count_the_warm_up_in_the_fallback(monkeypatch, tmp_path):
+    from vass.cli.track import chunks_can_win
+
+    monkeypatch.setenv(shape.CACHE_ENV, str(tmp_path / "engine.json"))
+    monkeypatch.delenv(shape.SHAPE_ENV, raising=False)
+    monkeypatch.setattr("vass.campaign.engine.machine_cores", lambda: 2)
+    close = Scaling(cores=2, one_thread_s=2.0, two_threads_s=2.0, two_workers_s=3.64)
+    monkeypatch.setattr(shape, "measure", lambda cores: close)
+    assert chunks_can_win(2, quiet=True)  # without the recording: the shape's rule alone
+    with pytest.warns(VassWarning, match="warm-up"):
+        assert not chunks_can_win(2, quiet=True, duration_s=62.0, chunk_s=31.0, chunks=2)
+    assert chunks_can_win(2, quiet=True, duration_s=3600.0, chunk_s=600.0, chunks=6)
+
+
 def test_the_decoder_gets_the_threads_asked_for(tmp_path):
     from vass.video.source import VideoSource, decoder_thread_count
 

@@ -19,6 +19,7 @@ the cores) and the machine is calmer now.
 from __future__ import annotations
 
 import json
+import math
 import os
 import subprocess
 import sys
@@ -154,6 +155,43 @@ def choose(scaling: Scaling, cores: int, tasks: int | None = None) -> tuple[int,
         workers = max(1, tasks)
         return workers, 2 if scaling.thread_speedup > 1.0 and cores >= 2 * workers else 1
     return cores, 1
+
+
+#: What tracking a recording in chunks costs beyond the chunks' own tracking (s): the embedded
+#: cluster's start and each worker's imports (2-3 s on this project's 2-core machine, idle),
+#: listing the key frames and stitching the chunks (0.2-0.5 s each for half an hour of 2.7K),
+#: rounded up: a split that would gain less than this is not worth its risk of losing.
+CHUNKS_START_S = 5.0
+
+
+def chunks_win(scaling: Scaling, duration_s: float, chunk_s: float, chunks: int,
+               workers: int, warmup_s: float) -> bool:
+    """Whether ``chunks`` chunks of at most ``chunk_s`` on ``workers`` single-threaded workers
+    finish a ``duration_s`` recording sooner than one pass with two decoder threads, by the
+    machine's measured scaling.
+
+    One pass takes ``two_threads_s`` per :data:`CLIP_SECONDS` of video; a worker running beside
+    another takes ``two_workers_s`` per clip (what two runs side by side were measured at),
+    for its chunk plus the ``warmup_s`` decoded before it, chunk after chunk
+    (``ceil(chunks / workers)`` rounds); the split also pays :data:`CHUNKS_START_S` and must
+    win by :data:`MARGIN`.
+
+    Parameters
+    ----------
+    scaling
+        The machine's measured scaling.
+    duration_s, chunk_s, warmup_s
+        The recording's duration, the longest chunk and each chunk's warm-up (s).
+    chunks, workers
+        Chunks the recording makes, workers that track them.
+    """
+    if workers < 2 or chunks < 2:
+        return False
+    rounds = math.ceil(chunks / workers)
+    split = (rounds * (chunk_s + warmup_s) * scaling.two_workers_s / CLIP_SECONDS
+             + CHUNKS_START_S)
+    one_pass = duration_s * scaling.two_threads_s / CLIP_SECONDS
+    return split * MARGIN < one_pass
 
 
 def read_cached(cores: int) -> Scaling | None:

@@ -457,20 +457,25 @@ def _worker_plan(args: argparse.Namespace) -> tuple[int, float]:
     what = (f"chunk{'s' * (count != 1)} of at least a minute in the {duration:.0f} s "
             "recording")
     workers = bounded_workers(args.workers, tasks=count, what=what)
-    if workers > 1 and not chunks_can_win(workers, quiet=args.quiet):
+    if workers > 1 and not chunks_can_win(workers, quiet=args.quiet, duration_s=duration,
+                                          chunk_s=seconds, chunks=count):
         return 1, seconds
     return workers, seconds
 
 
-def chunks_can_win(workers: int, *, quiet: bool = False) -> bool:
+def chunks_can_win(workers: int, *, quiet: bool = False, duration_s: float | None = None,
+                   chunk_s: float | None = None, chunks: int | None = None) -> bool:
     """Whether ``workers`` single-threaded chunk workers beat one pass with a threaded decoder
-    on this machine (its measured scaling, :mod:`vass.campaign.shape`; ``VASS_ENGINE_SHAPE``
+    on this machine (its measured scaling, :mod:`vass.campaign.shape`: the chunks' warm-ups
+    and the cluster's start counted, :func:`vass.campaign.shape.chunks_win`, when the
+    recording's ``duration_s``, ``chunk_s`` and ``chunks`` are given; ``VASS_ENGINE_SHAPE``
     decides when set); a warning says so when they do not."""
     import os
     import warnings
 
     from vass.campaign.engine import machine_cores
-    from vass.campaign.shape import SHAPE_ENV, choose, machine_scaling, parse_shape
+    from vass.campaign.shape import SHAPE_ENV, choose, chunks_win, machine_scaling, parse_shape
+    from vass.tracking.chunked import ChunkOptions
     from vass_base.errors import VassWarning
 
     if os.environ.get(SHAPE_ENV):
@@ -480,6 +485,12 @@ def chunks_can_win(workers: int, *, quiet: bool = False) -> bool:
         chosen = choose(scaling, machine_cores(), tasks=workers)[0]
         why = (f"on this machine two decoder threads track {scaling.thread_speedup:.2f}x as "
                f"fast as one, two workers {scaling.worker_speedup:.2f}x")
+        if chosen > 1 and None not in (duration_s, chunk_s, chunks):
+            warmup = ChunkOptions().warmup_seconds
+            if not chunks_win(scaling, duration_s, chunk_s, chunks, workers, warmup):
+                chosen = 1
+                why += (f"; {chunks} chunks of {chunk_s:.0f} s, each with {warmup:.0f} s of "
+                        "warm-up, and the cluster's start")
     if chosen > 1:
         return True
     warnings.warn(f"--workers {workers}: tracking in one pass with a threaded decoder instead "
