@@ -99,9 +99,14 @@ def blank_yuv420p_frame(width: int, height: int
     frame = av.VideoFrame(width, height, "yuv420p")
     frame.color_range = av.video.reformatter.ColorRange.MPEG
     frame.colorspace = av.video.reformatter.Colorspace.ITU709
-    planes = tuple(np.frombuffer(plane, np.uint8).reshape(plane.height, plane.line_size)
-                   [:, :plane.width] for plane in frame.planes)
-    return frame, planes
+    return frame, yuv420p_planes(frame)
+
+
+def yuv420p_planes(frame: av.VideoFrame) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Writable views of a ``yuv420p`` frame's Y', Cb, Cr planes (its buffers now: take them
+    again after ``make_writable``)."""
+    return tuple(np.frombuffer(plane, np.uint8).reshape(plane.height, plane.line_size)
+                 [:, :plane.width] for plane in frame.planes)
 
 
 class H264Writer:

@@ -9,6 +9,13 @@ encoder release the GIL in their long calls, so a thread is enough.
 The worker composes at most ``ahead`` frames in advance (memory: ``ahead + 2`` frames).  An
 exception in the worker is raised in the consumer, with its traceback; closing the iterator
 early (the consumer failed, or was interrupted) stops the worker before it returns.
+
+The frames are a ring of ``ahead + 2`` reused ``VideoFrame`` objects: a frame goes back to the
+worker when the consumer asks for the next one (it has encoded it by then), and is made
+writable before it is composed again (``av_frame_make_writable``: a copy only if an encoder
+still holds a reference to its buffer, which x264 does not: it copies its input).  A fresh
+6 MB frame per 2.7K frame would cost the kernel ~600 page faults and their zeroing each, a
+tenth of the composition's own time.
 """
 
 from __future__ import annotations
@@ -21,9 +28,13 @@ from dataclasses import dataclass
 
 import av
 
-from sim.render.encoder import blank_yuv420p_frame
+from sim.render.encoder import blank_yuv420p_frame, yuv420p_planes
 
 _DONE = object()
+
+
+class _Stopped(Exception):
+    """The consumer stopped while the worker waited for a free frame."""
 
 
 @dataclass(frozen=True)
@@ -54,7 +65,24 @@ def composed_frames(compose_planes: Callable[..., None], count: int, width: int,
         The frames in order (pts not set); use inside the ``with`` block.
     """
     pending: queue.Queue = queue.Queue(maxsize=max(1, ahead))
+    spare: queue.Queue = queue.Queue()  # frames the consumer is done with
+    made = 0
     stop = threading.Event()
+
+    def next_frame() -> tuple[av.VideoFrame, tuple]:
+        """A free frame of the ring (a new one while the ring is not full) and its planes."""
+        nonlocal made
+        if made < max(1, ahead) + 2:
+            made += 1
+            return blank_yuv420p_frame(width, height)
+        while not stop.is_set():
+            try:
+                frame = spare.get(timeout=0.1)
+            except queue.Empty:
+                continue
+            frame.make_writable()
+            return frame, yuv420p_planes(frame)
+        raise _Stopped
 
     def put(item: object) -> bool:
         while not stop.is_set():
@@ -68,10 +96,12 @@ def composed_frames(compose_planes: Callable[..., None], count: int, width: int,
     def work() -> None:
         try:
             for n in range(count):
-                frame, planes = blank_yuv420p_frame(width, height)
+                frame, planes = next_frame()
                 compose_planes(n, *planes)
                 if not put(frame):
                     return
+        except _Stopped:
+            return
         except BaseException as exc:  # handed to the consumer, raised there
             put(_Failure(exc))
             return
@@ -85,6 +115,7 @@ def composed_frames(compose_planes: Callable[..., None], count: int, width: int,
             if isinstance(item, _Failure):
                 raise item.error
             yield item
+            spare.put(item)  # asked for the next frame: done with this one
 
     worker = threading.Thread(target=work, name="compose-frames", daemon=True)
     worker.start()

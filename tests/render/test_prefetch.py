@@ -74,3 +74,17 @@ def test_planes_of_a_video_frame_take_the_composers_bytes(gopro_camera):
         assert planes[1].strides[0] > planes[1].shape[1]
         np.testing.assert_array_equal(frame.to_ndarray(), composer.compose(n))
         assert planes[0].max() >= 200  # the LED (video range: white is 235) is in the picture
+
+
+def test_the_frames_are_a_ring_reused_once_the_consumer_asks_for_the_next():
+    """At most ``ahead + 2`` frame objects, each holding its own frame's content when it
+    arrives (the worker never writes into the frame the consumer holds)."""
+    seen = []  # held, so that an id is never a collected frame's
+    with composed_frames(_stamp, 40, 64, 32, ahead=2) as frames:
+        for n, frame in enumerate(frames):
+            seen.append(frame)
+            assert int(frame.to_ndarray()[0, 0]) == n
+            # the worker runs ahead meanwhile: the held frame must keep its content
+            threading.Event().wait(0.002)
+            assert int(frame.to_ndarray()[0, 0]) == n
+    assert len({id(f) for f in seen}) <= 4
