@@ -31,7 +31,7 @@ from sim.defaults import DEFAULT_CLOCK_OFFSET_S
 from sim.render.dark_room import DarkRoom, render_background
 from sim.render.encoder import EncoderSettings, H264Writer, open_h264
 from sim.render.exposure import ExposureSchedule
-from sim.render.frames import FrameComposer, LedEvents, LightSource
+from sim.render.frames import FrameComposer, LedEvents, LightSource, noise_banks
 from sim.render.grid import FloorMap, GridScene, floor_map, render_grid_image
 from sim.render.led import LedModel, unclipped
 from sim.render.prefetch import composed_frames
@@ -378,12 +378,16 @@ def render_run(run: str | Path, video: str | Path, camera: Camera,
     camera = effective_camera(camera, options.clock)
     frames = frame_count(path, camera, options)
     table = truth_table(camera, path, options, frames)  # cheap; fails before the long part
-    if floor is None:
-        floor = floor_map(camera, options.floor, progress=progress)
-    # the lit grid image needs only the floor: drawn on a thread of its own while the video is
-    # set up and encoded (the set-up is one thread's numpy work, and x264 leaves part of the
-    # second core idle), instead of after it
-    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="vass-grid") as pool:
+    # the sensor noise's banks (the seed's alone) are drawn on a thread of their own while the
+    # floor is mapped (its texture is one thread's work); the lit grid image needs only the
+    # floor: drawn on a thread of its own while the video is set up and encoded (x264 leaves
+    # part of the second core idle), instead of after it
+    with ThreadPoolExecutor(max_workers=2, thread_name_prefix="vass-render-setup") as pool:
+        if options.room.noise:
+            width, height = camera.intrinsics.size
+            pool.submit(noise_banks, options.seed, height, width)
+        if floor is None:
+            floor = floor_map(camera, options.floor, progress=progress)
         grid_image = pool.submit(render_grid_image, camera,
                                  grid_scene_for_run(path, options.floor), floor)
         result = render_video(path, camera, video, options, progress=progress, frames=frames,

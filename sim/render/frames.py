@@ -13,6 +13,7 @@ before it is read.  The result is a 4:2:0 Y'CbCr buffer of shape (1.5 H, W), the
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
@@ -169,17 +170,25 @@ class _Static:
 _LAST_BANKS: list[tuple[tuple[int, int, int], tuple[NoiseBank, NoiseBank]]] = []
 
 
+#: Held while the banks are drawn: a render that starts drawing them early on a thread of its
+#: own (:func:`sim.render.footage.render_run`) and its composer, which needs them, draw once.
+_BANKS_LOCK = threading.Lock()
+
+
 def noise_banks(seed: int, height: int, width: int) -> tuple[NoiseBank, NoiseBank]:
     """The luma and chroma noise banks of a frame size and seed (drawn from the seed alone, so
-    renders of several runs with one seed, as the demo's, draw them once; read-only)."""
+    renders of several runs with one seed, as the demo's, draw them once; read-only).  Safe
+    to call from several threads: the second waits for the first's draw."""
     key = (int(seed), int(height), int(width))
-    for drawn, banks in _LAST_BANKS:
-        if drawn == key:
-            return banks
-    rng = np.random.default_rng([seed, 1])
-    banks = (NoiseBank.draw(height, width, rng), NoiseBank.draw(height // 2, width // 2, rng))
-    _LAST_BANKS[:] = [(key, banks)]
-    return banks
+    with _BANKS_LOCK:
+        for drawn, banks in _LAST_BANKS:
+            if drawn == key:
+                return banks
+        rng = np.random.default_rng([seed, 1])
+        banks = (NoiseBank.draw(height, width, rng),
+                 NoiseBank.draw(height // 2, width // 2, rng))
+        _LAST_BANKS[:] = [(key, banks)]
+        return banks
 
 
 class FrameComposer:

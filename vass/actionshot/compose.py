@@ -279,7 +279,9 @@ def _draw(path: str | Path, image: np.ndarray, calibration: Calibration, marker_
                   facecolor="black", labelcolor="white", edgecolor="none")
     fig.tight_layout()
     with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png", facecolor="white")
+        # zlib level 1, not PIL's 6: a third of the encoding time for a full-frame image, the
+        # same pixels in a ~20 % larger file
+        fig.savefig(tmp, format="png", facecolor="white", pil_kwargs={"compress_level": 1})
     return Path(path)
 
 

@@ -21,6 +21,7 @@ from what exists, and names any stage that failed.
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 import warnings
@@ -94,6 +95,7 @@ def run_demo(folder: str | Path, config: DemoConfig | None = None, progress: boo
     floor = floor_map(camera, options.floor)
     calibration: Calibration | None = None
     first_error: InputError | None = None
+    analyst = Analyst(say) if overlaps(config) else None
     try:
         for controller in config.controllers:
             result = ControllerOutcome(controller, out / controller)
@@ -103,22 +105,162 @@ def run_demo(folder: str | Path, config: DemoConfig | None = None, progress: boo
                 _render(result, config, camera, floor, progress, say)
                 if calibration is None:
                     calibration = _calibrate(outcome, result, camera, config, say)
-                trail = _track(result, calibration, config, progress, say)
-                _align(result, config, say)
-                _action_shot(result, calibration, config, trail)
+                if analyst is not None:  # tracked while the next controller is rendered
+                    analyst.submit(result, Path(outcome.calibration["path"]), config)
+                    continue
+                _analyse(result, calibration, config, progress, say)
             except InputError as exc:
                 result.failed = str(exc)
                 first_error = first_error or exc
                 say(f"[{controller}] failed: {exc}")
                 if calibration is None:
                     break  # nothing downstream can run without a calibration
+        if analyst is not None:
+            failed = analyst.wait()
+            first_error = first_error or failed
     finally:
+        if analyst is not None:
+            analyst.close()
         outcome.seconds = time.perf_counter() - start
         write_demo_report(outcome)
     if first_error is not None:
         raise InputError(f"the demo stopped on a stage: {first_error}; what was done is in "
                          f"{out}")
     return outcome
+
+
+# ---------------------------------------------------------------------------------------------
+# tracking one controller while the next is rendered
+
+
+def overlaps(config: DemoConfig) -> bool:
+    """Whether the controllers' tracking and alignment run in a second process while the next
+    controller is rendered: with more than one controller on a machine of two cores or more.
+
+    Rendering (x264 and the composing thread) and tracking (FFmpeg's decoder threads and a
+    little Python per frame) each leave part of two cores idle, and the alignment's figures
+    are one thread's work: side by side they fill each other's idle time.  A process rather
+    than a thread keeps the tracker's Python and the renderer's apart (no shared interpreter
+    lock, no shared warnings filters).  What each stage computes is the same either way.
+    """
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        cores = os.cpu_count() or 1
+    return len(config.controllers) > 1 and cores >= 2
+
+
+class Analyst:
+    """A second process (:mod:`vass.demo.analyst`) that tracks, aligns and draws the action shot
+    of each rendered controller (:func:`analyse_in_process`), in the order they are submitted.
+
+    Each controller's stage lines are said (``say``, from a reader thread) as soon as its
+    analysis is done; its numbers, timings and failure are copied onto the
+    :class:`ControllerOutcome` submitted by :meth:`wait`.
+    """
+
+    def __init__(self, say: Callable[[str], None]) -> None:
+        import queue
+        import subprocess
+        import threading
+
+        self._process = subprocess.Popen([sys.executable, "-m", "vass.demo.analyst"],
+                                         stdin=subprocess.PIPE, stdout=subprocess.PIPE)
+        self._say = say
+        self._pending: list[ControllerOutcome] = []
+        self._done: queue.Queue = queue.Queue()
+        self._reader = threading.Thread(target=self._read, name="vass-demo-analyst",
+                                        daemon=True)
+        self._reader.start()
+
+    def _read(self) -> None:
+        from vass.demo.analyst import receive
+
+        while True:
+            try:
+                ok, value = receive(self._process.stdout)
+            except (EOFError, OSError, ValueError) as exc:
+                self._done.put((False, RuntimeError(f"the demo's analysis process ended ({exc})")))
+                return
+            if ok:
+                for line in value[1]:
+                    self._say(line)
+            self._done.put((ok, value))
+
+    def submit(self, result: ControllerOutcome, calibration: Path, config: DemoConfig) -> None:
+        """Queue the analysis of a rendered controller (``calibration``: its calib.json)."""
+        from vass.demo.analyst import send
+
+        send(self._process.stdin, (result, calibration, config))
+        self._pending.append(result)
+
+    def wait(self) -> InputError | None:
+        """Wait for every analysis; the first stage failure on bad input, or None."""
+        first: InputError | None = None
+        while self._pending:
+            ok, value = self._done.get()
+            if not ok:
+                raise value
+            done, _ = value
+            result = self._pending.pop(0)
+            result.seconds.update(done.seconds)
+            result.numbers.update(done.numbers)
+            result.failed = done.failed
+            if done.failed is not None and first is None:
+                first = InputError(done.failed)
+        return first
+
+    def close(self) -> None:
+        """End the process (at once if an analysis is still running: an interrupted demo)."""
+        import contextlib
+
+        with contextlib.suppress(OSError):
+            self._process.stdin.close()
+        if self._pending:
+            self._process.kill()
+        self._process.wait()
+        self._reader.join(timeout=5.0)
+
+
+#: What the analyst imports as it starts (while the first controller is rendered).
+ANALYST_MODULES = ("vass.tracking.track_video", "vass.alignment.align_log",
+                   "vass.alignment.validation", "vass.actionshot", "vass.formats.track_csv",
+                   "matplotlib.figure", "matplotlib.backends.backend_agg")
+
+
+def _analyst_setup() -> None:
+    """The analyst process's warnings as the command line says them (one ``vass:`` line,
+    numerical RuntimeWarnings left out), and its imports made."""
+    import importlib
+
+    def show(message, category, filename, lineno, file=None, line=None) -> None:
+        print(f"vass: warning: {' '.join(str(message).split())}", file=file or sys.stderr,
+              flush=True)
+
+    warnings.showwarning = show
+    warnings.simplefilter("ignore", RuntimeWarning)
+    for name in ANALYST_MODULES:
+        importlib.import_module(name)
+
+
+def analyse_in_process(result: ControllerOutcome, calibration: Path, config: DemoConfig
+                       ) -> tuple[ControllerOutcome, list[str]]:
+    """:func:`_analyse` in the analyst process: the outcome and the lines it said."""
+    lines: list[str] = []
+    try:
+        _analyse(result, Calibration.load(calibration), config, False, lines.append)
+    except InputError as exc:
+        result.failed = str(exc)
+        lines.append(f"[{result.controller}] failed: {exc}")
+    return result, lines
+
+
+def _analyse(result: ControllerOutcome, calibration: Calibration, config: DemoConfig,
+             progress: bool, say: Callable[[str], None]) -> None:
+    """Track the rendered controller, align it and draw its action shot."""
+    trail = _track(result, calibration, config, progress, say)
+    _align(result, config, say)
+    _action_shot(result, calibration, config, trail)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -137,7 +137,9 @@ def plot_calibration(result: GridCalibration, image: np.ndarray, path: str | Pat
              transform=ax4.transAxes, wrap=True)
     path = Path(path)
     with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png")
+        # zlib level 1 (PIL's default is 6): the full-frame panel encodes in a third of the
+        # time, the same pixels in a ~20 % larger file
+        fig.savefig(tmp, format="png", pil_kwargs={"compress_level": 1})
     return path
 
 
