@@ -14,6 +14,11 @@ For each controller, in ``DIR/<controller>/``:
 and once, before the first track, ``DIR/calib/calib.json``: the grid is filmed once with the
 lights on, so the first run's ``grid.png`` calibrates the camera for all three (as in a lab).
 
+With more than one controller on two cores or more, steps 3-5 of a controller run in a second
+process (:mod:`vass.demo.analyst`) while the next controller is simulated and rendered
+(:func:`overlaps`): the renderer and the tracker each leave part of the cores idle, and the
+alignment's figures are one thread's work.  Each stage computes the same either way.
+
 Every stage's outputs stay on disk as they are finished, so a failure keeps what was done; the
 report (``report.md``, ``demo.json``, ``accuracy.csv``, ``summary.png``) is written at the end
 from what exists, and names any stage that failed.
