@@ -1,0 +1,51 @@
+"""``vass demo`` with several controllers: each is tracked, aligned and drawn in a second
+process (:mod:`vass.demo.analyst`) while the next is rendered, with the same results as in
+turn."""
+
+import io
+
+import pytest
+
+from vass.demo.analyst import receive, send
+
+
+def test_the_analysts_messages_round_trip_and_end_cleanly():
+    stream = io.BytesIO()
+    send(stream, ("job", 1, {"a": [1.5]}))
+    send(stream, (False, ValueError("broken")))
+    stream.seek(0)
+    assert receive(stream) == ("job", 1, {"a": [1.5]})
+    ok, error = receive(stream)
+    assert not ok and isinstance(error, ValueError) and str(error) == "broken"
+    with pytest.raises(EOFError):
+        receive(stream)
+    with pytest.raises(EOFError):  # cut inside a message: never half a result
+        receive(io.BytesIO(stream.getvalue()[:12]))
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(900)  # two 8 s controllers rendered at 2.7K, tracked and aligned
+def test_two_controllers_tracked_beside_the_next_render(tmp_path, monkeypatch):
+    from calib.calibration import Calibration
+    from vass.demo.config import QUICK_DURATION, DemoConfig
+    from vass.demo.run import run_demo
+    from vass.formats.track_csv import write_track_csv
+    from vass.tracking.track_video import track
+
+    monkeypatch.setattr("vass.demo.run.overlaps", lambda config: True)  # on any machine
+    config = DemoConfig(duration=QUICK_DURATION, controllers=("host", "st"))
+    lines: list[str] = []
+    outcome = run_demo(tmp_path, config, say=lines.append)
+    assert [c.failed for c in outcome.controllers] == [None, None]
+    for result in outcome.controllers:
+        assert {"simulate", "render", "track", "align"} <= set(result.seconds)
+        assert result.numbers["camera_vs_truth"] and result.numbers["alignment"]
+        assert (result.folder / "action_shot.png").is_file()
+        assert any(line.startswith(f"[{result.controller}] track:") for line in lines)
+    assert (tmp_path / "report.md").is_file()
+    # the second process tracked exactly what this one does
+    table = track(tmp_path / "host" / "footage" / "video.mp4",
+                  Calibration.load(tmp_path / "calib" / "calib.json"),
+                  marker_height=config.led_height)
+    write_track_csv(table, tmp_path / "again.csv")
+    assert (tmp_path / "again.csv").read_bytes() == (tmp_path / "host" / "track.csv").read_bytes()
