@@ -20,7 +20,6 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
-from matplotlib.path import Path as PolygonPath
 
 from calib.camera import Camera
 from sim.render.bands import for_each_band
@@ -537,6 +536,9 @@ def polygon_coverage(fp: Footprint, polygon: np.ndarray) -> np.ndarray:
     cover = np.zeros(fp.shape)
     if not near.any():
         return cover
+    from matplotlib.path import Path as PolygonPath  # here: a render without occluders
+    # never imports matplotlib (a fifth of a second of `vass render`'s start-up)
+
     sub = fp.select(near)
     inside = PolygonPath(polygon).contains_points(sub.xy)
     best = np.full(len(sub.xy), np.inf)
@@ -699,6 +701,8 @@ def grid_intersections(camera: Camera, scene: GridScene,
         if scene.robot is not None:
             ok &= ~scene.robot.hides(camera, pts)
         for occluder in scene.occluders:
+            from matplotlib.path import Path as PolygonPath
+
             ok &= ~PolygonPath(np.asarray(occluder.polygon, float)).contains_points(pts[:, :2])
         for cable in scene.cables:
             ok &= _distance_to_polyline(pts[:, :2], np.asarray(cable.points, float)) \
