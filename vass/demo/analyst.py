@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import os
 import pickle
+import signal
 import struct
 import sys
 from typing import IO, Any
@@ -40,9 +41,13 @@ def receive(stream: IO[bytes]) -> Any:
 
 
 def main() -> None:
-    """Serve jobs ``(controller outcome, calib.json, config)`` until stdin ends."""
+    """Serve jobs ``(controller outcome, calib.json, config)`` until stdin ends (the demo's
+process gone, killed or not, ends this one after its current job)."""
     from vass.demo.run import _analyst_setup, analyse_in_process
 
+    # Ctrl-C reaches the whole process group: the demo's own process stops this one (and says
+    # what was kept); a traceback from here would not be a vass line
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     jobs = os.fdopen(os.dup(sys.stdin.fileno()), "rb")
     results = os.fdopen(os.dup(sys.stdout.fileno()), "wb")
     sys.stdout = sys.stderr  # a library's print must not reach the results' stream
