@@ -61,3 +61,31 @@ def test_an_unreachable_scheduler_is_one_line(tmp_path, footage, capsys, monkeyp
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1
     assert err.startswith(f"vass: error: cannot reach the Dask scheduler at 'tcp://127.0.0.1:{port}'")
+
+
+def test_the_embedded_cluster_starts_beside_the_client_and_its_workers_preload(monkeypatch):
+    """A cluster started on a helper thread: its workers import the modules asked for as they
+    start (a module that does not exist is left alone), and run without Dask's profiler."""
+    import time
+
+    from vass.campaign.engine import ClusterStart, dask_client
+    from vass.campaign.preload import PreloadPlugin
+
+    modules = ("tabnanny", "pydoc_data.topics", "no_such_module_of_vass")  # none imported else
+    with dask_client(None, started=ClusterStart(1, preload=modules)) as client:
+        def loaded():
+            import sys
+
+            import dask
+
+            return ([name in sys.modules for name in modules],
+                    dask.config.get("distributed.worker.profile.enabled"))
+
+        deadline = time.monotonic() + 60.0
+        while True:  # the imports run on a thread of the worker: wait for them
+            (found, profiling), = client.run(loaded).values()
+            if found[:2] == [True, True] or time.monotonic() > deadline:
+                break
+            time.sleep(0.2)
+    assert found == [True, True, False] and profiling is False
+    assert PreloadPlugin(modules).modules == modules

@@ -156,6 +156,7 @@ class ClusterStart:
     def _start(self, preload: tuple[str, ...]) -> None:
         import logging
 
+        import dask
         from distributed import LocalCluster
 
         from vass.campaign.preload import PreloadPlugin
@@ -165,12 +166,16 @@ class ClusterStart:
             # cancelled at Ctrl-C) are not vass lines; what matters reaches the run's record.
             # The scheduler's HTTP routes (no dashboard) on a free port, not on 8787 (another
             # campaign's, and a warning when taken).
-            self._cluster = LocalCluster(
-                n_workers=self.workers, threads_per_worker=1, processes=True,
-                host="127.0.0.1", dashboard_address=None, scheduler_port=0,
-                scheduler_kwargs={"dashboard_address": ":0"},
-                silence_logs=logging.CRITICAL,
-                plugins={PreloadPlugin(preload)} if preload else ())
+            # No statistical profiler in the workers (it samples every thread's stack every
+            # 10 ms, for a dashboard this cluster does not have); the nannies hand the
+            # setting to their worker processes.
+            with dask.config.set({"distributed.worker.profile.enabled": False}):
+                self._cluster = LocalCluster(
+                    n_workers=self.workers, threads_per_worker=1, processes=True,
+                    host="127.0.0.1", dashboard_address=None, scheduler_port=0,
+                    scheduler_kwargs={"dashboard_address": ":0"},
+                    silence_logs=logging.CRITICAL,
+                    plugins={PreloadPlugin(preload)} if preload else ())
         except BaseException as exc:  # raised where the cluster is waited for
             self._error = exc
 
