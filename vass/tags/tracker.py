@@ -245,26 +245,12 @@ def track_tags(video: str | Path, calibration: Calibration | str | Path,
 
     tag_set = _as_tags(tags)
     calib = as_calibration(calibration)
-    if not tag_set.robots:
-        raise InputError("the tags file names no robot's tag (only floor tags); add the "
-                         "robots' tags (id, robot, size, x, y, z, yaw) to track them")
-    camera_height = float(calib.camera.pose.height)
-    high = max(t.z for t in tag_set.tags)
-    if high >= camera_height:
-        raise InputError(f"a tag of the tags file is {high:g} m up, at or above the camera "
-                         f"({camera_height:.2f} m above the floor); heights are in metres")
-    by_id = tag_set.by_id()
-    detector = TagDetector(tag_set.family)
-    plan = _SearchPlan(tag_set, calib)
-    fits: dict[str, list[_FrameFit]] = {name: [] for name in tag_set.robots}
-    rows: list[tuple] = []
-    frame_times: list[float] = []
-    unnamed: dict[int, int] = {}
-    named_seen = False
+    check_tag_set(tag_set, calib)
     with open_recording(video, single_file=single_file) as source:
         info = source.info
         calib.intrinsics.check_image_size(info.width, info.height, f"the video {source.path!r}")
         timing = resolve_timing(calib, video, None)
+        step = TagFrameStep(tag_set, calib, timing, source=video, first_seconds=first_seconds)
         total = info.frame_count if max_frames is None else min(info.frame_count or max_frames,
                                                                 max_frames)
         bar = progress_bar(total, "tracking tags", "frame", enabled=progress, leave=False)
@@ -273,35 +259,128 @@ def track_tags(video: str | Path, calibration: Calibration | str | Path,
                 if max_frames is not None and frame.index >= max_frames:
                     break
                 bar.update(1)
-                frame_times.append(frame.time)
-                luma = frame.luma
-                if luma.dtype != np.uint8:
-                    luma = (luma >> (8 * luma.itemsize - 8)).astype(np.uint8)
-                found = _detect_frame(detector, plan, np.ascontiguousarray(luma), frame.index)
-                per_robot = _frame_tags(found, by_id, calib, frame.index, frame.time, timing,
-                                        rows, unnamed)
-                plan.update(frame.index, {name: seen for name, (seen, _) in per_robot.items()})
-                named_seen = named_seen or any(d.id in by_id for d in found)
-                for name, (seen, times) in per_robot.items():
-                    fits[name].append(_FrameFit(frame.index, frame.time, seen, times))
-                if not named_seen and frame.time >= first_seconds:
-                    raise InputError(_none_seen(video, first_seconds, tag_set, unnamed))
+                step(frame.index, frame.time, frame.luma)
         finally:
             bar.close()
-    if not frame_times:
-        raise InputError(f"{str(video)!r} has no decodable video frame")
-    if not named_seen:
-        raise InputError(_none_seen(video, frame_times[-1], tag_set, unnamed))
-    table = _robot_rows(fits, tag_set, frame_times, calib, timing, motion_correction)
-    tag_table = pd.DataFrame(rows, columns=list(TAG_COLUMNS))
-    for name in tag_set.robots:
-        if not (table.loc[table["robot"] == name, "flag"] == "ok").any():
-            warnings.warn(f"robot {name!r} of the tags file was never seen: its rows are all "
-                          "missing", TagTrackWarning, stacklevel=2)
-    info_out = _summary(video, table, tag_table, tag_set, unnamed, timing, motion_correction,
-                        len(frame_times))
-    table.attrs["summary"] = info_out
-    return TagTrackResult(table=table, tags=tag_table, info=info_out)
+    return step.finish(video, motion_correction, stacklevel=3)
+
+
+def check_tag_set(tag_set: TagSet, calib: Calibration) -> None:
+    """Refuse a tags file without robots, or with a tag at or above the camera.
+
+    Raises
+    ------
+    InputError
+        With the one line that says what to fix.
+    """
+    if not tag_set.robots:
+        raise InputError("the tags file names no robot's tag (only floor tags); add the "
+                         "robots' tags (id, robot, size, x, y, z, yaw) to track them")
+    camera_height = float(calib.camera.pose.height)
+    high = max(t.z for t in tag_set.tags)
+    if high >= camera_height:
+        raise InputError(f"a tag of the tags file is {high:g} m up, at or above the camera "
+                         f"({camera_height:.2f} m above the floor); heights are in metres")
+
+
+class TagFrameStep:
+    """The per-frame work of :func:`track_tags`, one frame at a time (``vass live --tags``
+    calls it on each frame as it arrives; :func:`track_tags` on each frame of the video).
+
+    Parameters
+    ----------
+    tag_set
+        The robots' (and floor) tags; at least one robot's tag.
+    calib
+        The camera.
+    timing
+        The frames' rolling-shutter and exposure timing
+        (:func:`vass.tracking.frame_timing.resolve_timing`).
+    source
+        The video's or stream's name, for the messages.
+    first_seconds
+        If no tag the file names shows in this many seconds (s), the next frame raises.
+
+    Raises
+    ------
+    InputError
+        A tags file without robots, or a tag at or above the camera.
+    """
+
+    def __init__(self, tag_set: TagSet, calib: Calibration, timing, *, source: str | Path,
+                 first_seconds: float = FIRST_SECONDS) -> None:
+        check_tag_set(tag_set, calib)
+        self.tag_set, self.calib, self.timing = tag_set, calib, timing
+        self.source, self.first_seconds = source, first_seconds
+        self.by_id = tag_set.by_id()
+        self.detector = TagDetector(tag_set.family)
+        self.plan = _SearchPlan(tag_set, calib)
+        self.fits: dict[str, list[_FrameFit]] = {name: [] for name in tag_set.robots}
+        self.rows: list[tuple] = []
+        self.frame_times: list[float] = []
+        self.unnamed: dict[int, int] = {}
+        self.named_seen = False
+
+    def __call__(self, index: int, time: float, luma: np.ndarray
+                 ) -> dict[str, tuple[list[TagOnPlane], np.ndarray]]:
+        """Track frame ``index`` (its time ``time``, s; its luma plane).
+
+        Returns
+        -------
+        dict
+            Per robot with a plausible tag in the frame: its tags on their planes and their
+            corners' capture times (s, the frame's clock; four per tag).
+
+        Raises
+        ------
+        InputError
+            No named tag in the first ``first_seconds``.
+        """
+        self.frame_times.append(time)
+        if luma.dtype != np.uint8:
+            luma = (luma >> (8 * luma.itemsize - 8)).astype(np.uint8)
+        found = _detect_frame(self.detector, self.plan, np.ascontiguousarray(luma), index)
+        per_robot = _frame_tags(found, self.by_id, self.calib, index, time, self.timing,
+                                self.rows, self.unnamed)
+        self.plan.update(index, {name: seen for name, (seen, _) in per_robot.items()})
+        self.named_seen = self.named_seen or any(d.id in self.by_id for d in found)
+        for name, (seen, times) in per_robot.items():
+            self.fits[name].append(_FrameFit(index, time, seen, times))
+        if not self.named_seen and time >= self.first_seconds:
+            raise InputError(_none_seen(self.source, self.first_seconds, self.tag_set,
+                                        self.unnamed))
+        return per_robot
+
+    def skip(self, time: float) -> None:
+        """A frame not tracked (``vass live`` falling behind): its rows are ``missing``."""
+        self.frame_times.append(time)
+
+    def finish(self, video: str | Path, motion_correction: bool = True, *,
+               stacklevel: int = 2) -> TagTrackResult:
+        """The track of the frames so far (see :func:`track_tags`).
+
+        Raises
+        ------
+        InputError
+            No frame, or no named tag in any frame.
+        """
+        if not self.frame_times:
+            raise InputError(f"{str(video)!r} has no decodable video frame")
+        if not self.named_seen:
+            raise InputError(_none_seen(video, self.frame_times[-1], self.tag_set,
+                                        self.unnamed))
+        tag_set = self.tag_set
+        table = _robot_rows(self.fits, tag_set, self.frame_times, self.calib, self.timing,
+                            motion_correction)
+        tag_table = pd.DataFrame(self.rows, columns=list(TAG_COLUMNS))
+        for name in tag_set.robots:
+            if not (table.loc[table["robot"] == name, "flag"] == "ok").any():
+                warnings.warn(f"robot {name!r} of the tags file was never seen: its rows are "
+                              "all missing", TagTrackWarning, stacklevel=stacklevel)
+        info_out = _summary(video, table, tag_table, tag_set, self.unnamed, self.timing,
+                            motion_correction, len(self.frame_times))
+        table.attrs["summary"] = info_out
+        return TagTrackResult(table=table, tags=tag_table, info=info_out)
 
 
 def _none_seen(video: str | Path, seconds: float, tag_set: TagSet,
