@@ -3,10 +3,12 @@ command as a subprocess of this worktree's code, and waiting for it to listen.""
 
 from __future__ import annotations
 
+import json
 import os
 import socket
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -53,3 +55,34 @@ def wait_for_tcp_listen(port: int, process: subprocess.Popen, timeout: float = 3
             raise AssertionError(f"vass live ended early: {process.communicate()}")
         time.sleep(0.02)
     raise AssertionError(f"nothing listens on port {port}")
+
+
+class ZenohSubscriber:
+    """A Zenoh peer connected to vass live's endpoint, keeping every sample of ``vass/**``."""
+
+    def __init__(self, endpoint: str) -> None:
+        import zenoh
+
+        config = zenoh.Config()
+        config.insert_json5("mode", '"peer"')
+        config.insert_json5("connect/endpoints", json.dumps([endpoint]))
+        config.insert_json5("scouting/multicast/enabled", "false")
+        self.session = zenoh.open(config)
+        self.samples: list[tuple[str, str, bytes]] = []
+        self._lock = threading.Lock()
+        self.subscriber = self.session.declare_subscriber("vass/**", self._keep)
+
+    def _keep(self, sample) -> None:
+        with self._lock:
+            self.samples.append((str(sample.key_expr), str(sample.encoding),
+                                 sample.payload.to_bytes()))
+
+    def wait_connected(self, timeout: float = 5.0) -> None:
+        deadline = time.monotonic() + timeout
+        while not list(self.session.info.peers_zid()):
+            assert time.monotonic() < deadline, "the Zenoh subscriber did not connect"
+            time.sleep(0.01)
+
+    def close(self) -> None:
+        self.subscriber.undeclare()
+        self.session.close()

@@ -5,50 +5,23 @@ rosbags), the Foxglove server's channels, ``live.mcap`` read back, and the live 
 from __future__ import annotations
 
 import json
-import threading
-import time
 
 import numpy as np
 import pandas as pd
 import pytest
-from helpers.live_camera import free_port, start_live, wait_for_tcp_listen, wait_for_udp_bind
+from helpers.live_camera import (
+    ZenohSubscriber,
+    free_port,
+    start_live,
+    wait_for_tcp_listen,
+    wait_for_udp_bind,
+)
 from helpers.ws_client import read_json_messages
 
 pytestmark = pytest.mark.slow  # a 3.5 s stream plus the start of two processes: ~20 s
 
 LED_HEIGHT = 0.3
 DURATION_S = 3.5
-
-
-class _Subscriber:
-    """A Zenoh peer connected to vass live's endpoint, keeping every sample of ``vass/**``."""
-
-    def __init__(self, endpoint: str) -> None:
-        import zenoh
-
-        config = zenoh.Config()
-        config.insert_json5("mode", '"peer"')
-        config.insert_json5("connect/endpoints", json.dumps([endpoint]))
-        config.insert_json5("scouting/multicast/enabled", "false")
-        self.session = zenoh.open(config)
-        self.samples: list[tuple[str, str, bytes]] = []
-        self._lock = threading.Lock()
-        self.subscriber = self.session.declare_subscriber("vass/**", self._keep)
-
-    def _keep(self, sample) -> None:
-        with self._lock:
-            self.samples.append((str(sample.key_expr), str(sample.encoding),
-                                 sample.payload.to_bytes()))
-
-    def wait_connected(self, timeout: float = 5.0) -> None:
-        deadline = time.monotonic() + timeout
-        while not list(self.session.info.peers_zid()):
-            assert time.monotonic() < deadline, "the Zenoh subscriber did not connect"
-            time.sleep(0.01)
-
-    def close(self) -> None:
-        self.subscriber.undeclare()
-        self.session.close()
 
 
 def test_live_session_publishes_records_and_equals_offline(live_clip, tmp_path):
@@ -73,7 +46,7 @@ def test_live_session_publishes_records_and_equals_offline(live_clip, tmp_path):
         wait_for_udp_bind(udp, process)
         camera = StreamedFile(live_clip / "video.mp4", udp).start()
         wait_for_tcp_listen(zport, process)
-        subscriber = _Subscriber(endpoint)
+        subscriber = ZenohSubscriber(endpoint)
         subscriber.wait_connected()
         wait_for_tcp_listen(fport, process)
         messages = read_json_messages("127.0.0.1", fport, until_ops={"advertise"}, timeout=5)

@@ -1,5 +1,5 @@
-"""``vass live SOURCE --calib calib.json (--marker M | --marker-height H) -o SESSION/``: live
-ground truth from a camera stream, published as it runs and recorded."""
+"""``vass live SOURCE --calib calib.json (--marker M | --marker-height H | --tags T)
+-o SESSION/``: live ground truth from a camera stream, published as it runs and recorded."""
 
 from __future__ import annotations
 
@@ -22,7 +22,8 @@ SESSION/ (a new or empty folder) receives the stream as received (video.ts, or v
 codecs MPEG-TS does not carry: 'vass track' on it gives the same track), track.csv and
 track.json (the schema of 'vass track'; t on the host's clock; track.json's "live" section says
 how the session went), live.mcap (a ROS 2 MCAP bag of the poses) and latency.csv (per frame:
-arrival, decoding, decoded, processed, published; host clock, s).  When processing falls
+arrival, decoding, decoded, processed, published; host clock, s); with --tags also tags.csv
+(every tag seen, as 'vass track --tags' writes it).  When processing falls
 behind, frames are skipped to stay live (counted in track.json and vass/status; the recording
 keeps them).
 
@@ -37,6 +38,7 @@ examples:
   vass live udp://@:8554 --calib calib.json --marker-height 0.30 -o session/ --zenoh --foxglove
   vass live rtsp://192.168.1.20:554/live --calib calib.json --marker marker.json -o s2/ \\
       --zenoh tcp/0.0.0.0:7447 --latency 0.12
+  vass live udp://@:8554 --calib calib.json --tags tags.json -o s4/ --zenoh
   vass live run/video.mp4 --realtime --calib camera.json --marker-height 0.30 -o s3/"""
 
 
@@ -58,6 +60,10 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                        help="the robots and their lights: each robot's pose (vass/<robot>/pose)")
     which.add_argument("--marker-height", type=float, default=None, metavar="H",
                        help="the single LED's height above the floor (m): vass/led/pose")
+    which.add_argument("--tags", metavar="TAGS.json", default=None,
+                       help="AprilTag robots in a lit room, tracked as 'vass track --tags' "
+                            "does: each robot's pose and its tag's heading "
+                            "(vass/<robot>/pose); tags.csv in the session (docs/tags.md)")
     parser.add_argument("-o", "--output", required=True, metavar="SESSION",
                         help="the session folder (new or empty)")
     out = parser.add_argument_group("live outputs")
@@ -126,16 +132,25 @@ def _run(args: argparse.Namespace, receiver) -> int:
 
     keywords = dict(threshold=args.threshold, method=args.centroid, transfer=args.transfer,
                     max_speed=args.max_speed)
+    tags = None
     if args.marker is not None:
         from vass.markers import read_marker_file
 
         keywords["marker"] = read_marker_file(args.marker)
+    elif args.tags is not None:
+        from vass.tags.tag_file import read_tag_file
+        from vass_base.errors import InputError
+
+        if args.threshold is not None:
+            raise InputError("--threshold is for tracking lights; with --tags each tag is "
+                             "found by its pattern (leave it out)")
+        tags = read_tag_file(args.tags)
     else:
         keywords["marker_height"] = args.marker_height
     options = LiveOptions(track=TrackOptions.from_keywords(**keywords), zenoh=args.zenoh,
                           foxglove=args.foxglove, foxglove_host=args.foxglove_host,
                           duration=args.duration, latency=args.latency, realtime=args.realtime,
-                          decoder_threads=args.decoder_threads)
+                          decoder_threads=args.decoder_threads, tags=tags)
     calibration = Calibration.load(args.calib)
     if args.latency is None:
         warnings.warn("--latency not given: poses are stamped as if each frame was exposed "

@@ -40,6 +40,7 @@ from vass.live.recorder import Recorder
 from vass.live.session import LatencyLog, create_folder, latency_summary, prepare_folder
 from vass.live.stamps import HostClock
 from vass.live.status import StatusLine
+from vass.live.tag_live import FramePose, LiveTags, check_tags, tags_csv_path
 from vass.live.udp_loss import rmem_max
 from vass.live.zenoh_out import ZenohPublisher
 from vass.markers.pose import rigid_pose
@@ -60,6 +61,7 @@ from vass.tracking.track_video import (
 from vass.tracking.tracker import LedTracker
 from vass.video.source import LumaFrame, chroma_planes, luma_plane
 from vass_base.errors import InputError
+from vass_base.tag_file import TagSet
 
 #: Signals ignored while the session is being written.
 _FINALISE_IGNORES = ("SIGINT", "SIGTERM", "SIGHUP")
@@ -92,6 +94,9 @@ class LiveOptions:
     decoder_threads
         Frame threads of the decoder (1: slice threads only, the lowest latency; see
         :class:`~vass.live.receiver.LiveReceiver`).
+    tags
+        AprilTag robots (``tags.json``, :class:`vass_base.tag_file.TagSet`): tracked as
+        ``vass track --tags`` tracks them (:mod:`.tag_live`) instead of lights; None: lights.
     """
 
     track: TrackOptions = field(default_factory=TrackOptions)
@@ -102,6 +107,7 @@ class LiveOptions:
     latency: float | None = None
     realtime: bool = False
     decoder_threads: int = 1
+    tags: TagSet | None = None
 
     def __post_init__(self) -> None:
         check_session_options(duration=self.duration, latency=self.latency,
@@ -178,7 +184,9 @@ def live(source: str | LiveReceiver, calibration: Calibration | str | Path, outp
     name = source.source if isinstance(source, LiveReceiver) else str(source)
     folder = prepare_folder(output, name)
     markers = opts.track.marker
-    robots = [r.name for r in markers.robots] if markers is not None else ["led"]
+    robots = _robot_names(opts)
+    if opts.tags is not None:
+        check_tags(opts.tags, calib)
     # What is slow to start (servers, the type store) comes before the stream is opened: from
     # then on its packets queue up, and a backlog at the start is latency.  (The command line
     # starts opening earlier, to answer within 5 s while it loads the trackers.)
@@ -203,6 +211,14 @@ def live(source: str | LiveReceiver, calibration: Calibration | str | Path, outp
         publishers.close()
         raise
     return session.run()
+
+
+def _robot_names(opts: LiveOptions) -> list[str]:
+    """The names poses are published under (``led`` for the LED alone)."""
+    if opts.tags is not None:
+        return list(opts.tags.robots)
+    markers = opts.track.marker
+    return [r.name for r in markers.robots] if markers is not None else ["led"]
 
 
 class _Publishers:
@@ -248,7 +264,8 @@ class _Session:
         self.topts = opts.track
         self.info = info = receiver.info
         self.markers = self.topts.marker
-        self.robots = [r.name for r in self.markers.robots] if self.markers else ["led"]
+        self.tags = opts.tags
+        self.robots = _robot_names(opts)
         self.period = 1.0 / float(info.average_rate) if info.average_rate else 1 / 30
         self.time_base = float(info.time_base)
         self.policy = LagPolicy(self.period)
@@ -283,7 +300,10 @@ class _Session:
     def _make_tracker(self) -> None:
         info, calib, topts = self.info, self.calib, self.topts
         size = (info.width, info.height)
-        if self.markers is None:
+        if self.tags is not None:
+            self.rows = self.step = LiveTags(self.tags, calib, self.timing,
+                                             self.receiver.source)
+        elif self.markers is None:
             self.px_per_m = scale_px_per_m(calib, topts.marker_height)
             self.tracker = LedTracker(topts.tracker, self.px_per_m, size)
             self.rows: Any = LedRows()
@@ -314,6 +334,9 @@ class _Session:
             except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM/SIGHUP raised as one
                 signum = int(getattr(exc, "signum", signal.SIGINT))
                 end = f"signal {signum}"
+            except InputError:  # e.g. no tag of the tags file in the first seconds
+                self._abandon()
+                raise
             return self._finish(end, signum)
         finally:
             gc.unfreeze()
@@ -384,8 +407,11 @@ class _Session:
         index = self.index
         self.index += 1
         luma = luma_plane(frame)
-        chroma = chroma_planes(frame) if self.markers is not None else None
-        result = self.step(LumaFrame(index, time_s, luma, chroma))
+        if self.tags is not None:
+            result = self.step.track(index, time_s, luma)
+        else:
+            chroma = chroma_planes(frame) if self.markers is not None else None
+            result = self.step(LumaFrame(index, time_s, luma, chroma))
         processed = time.time()
         spots, poses = self._publish(index, time_s, result, processed)
         if self.foxglove is not None and self.foxglove.wants_image(processed):
@@ -398,7 +424,9 @@ class _Session:
 
     def _skipped_row(self, time_s: float, arrival: float) -> None:
         """A frame not tracked: a ``missing`` row (the recording has it)."""
-        if self.markers is None:
+        if self.tags is not None:
+            self.step.skip(time_s)
+        elif self.markers is None:
             self.rows.add(time_s, float("nan"))
         else:
             self.rows.add(time_s, [LightResult(None, MISSING)] * self.n_lights)
@@ -411,6 +439,8 @@ class _Session:
                  ) -> tuple[list[tuple[float, float]], int]:
         """Publish the frame's poses; returns the detections' pixels (for the image) and the
         number of poses published."""
+        if self.tags is not None:
+            return self._publish_tags(result, now)
         if self.markers is None:
             spot = result.spot
             if spot is None:
@@ -449,6 +479,15 @@ class _Session:
                        pose.theta)
             poses += 1
         return [(r.spot.spot.u, r.spot.spot.v) for r in result if r.spot is not None], poses
+
+    def _publish_tags(self, result: tuple[list[FramePose], list[tuple[float, float]]],
+                      now: float) -> tuple[list[tuple[float, float]], int]:
+        """Each robot with a plausible tag in this frame: its one-frame pose (:mod:`.tag_live`)."""
+        poses, spots = result
+        for pose in poses:
+            self._send(pose.robot, now, self.clock.host_time(pose.t), pose.x, pose.y, 0.0,
+                       pose.theta)
+        return spots, len(poses)
 
     def _send(self, robot: str, now: float, stamp: float, x: float, y: float, z: float,
               yaw: float | None) -> None:
@@ -508,6 +547,12 @@ class _Session:
                 self._discard()
                 raise InputError(f"no video frame arrived from {self.receiver.source!r} "
                                  f"({end}); check the stream")
+            if self.tags is not None:
+                try:  # refuses a stream in which no tag of the file showed, as offline
+                    self._tag_result = self.step.result(self.folder / self.recorder.name)
+                except InputError:
+                    self._discard()
+                    raise
             video = self.recorder.close()
             self._write_bag()
             mcap = self.mcap.close()
@@ -516,6 +561,11 @@ class _Session:
             summary = self._summary(table, end, signum, video, mcap, partial)
             table.attrs["summary"] = summary
             self.latency.write(self.folder / "latency.csv")
+            if self.tags is not None:
+                from vass.tags.tracker import write_tags_csv
+
+                write_tags_csv(lights, tags_csv_path(self.folder / "track.csv"))
+                lights = None  # tags.csv, written; not lights.csv
             _write_track(table, lights, summary, self.folder / "track.csv", partial)
         return LiveResult(folder=self.folder, table=table, lights=lights, summary=summary,
                           latency=self.latency.table(), end=end, partial=partial,
@@ -532,7 +582,10 @@ class _Session:
                 self.recorder.write(item.packet)
 
     def _tables(self) -> tuple[pd.DataFrame, pd.DataFrame | None]:
-        if self.markers is None:
+        if self.tags is not None:
+            table, lights = self._tag_result.table, self._tag_result.tags
+            lights["t"] = self.clock.host_time(lights["t"].to_numpy(dtype=float))
+        elif self.markers is None:
             self.step.association.finish()
             table = led_table(self.rows, self.calib, self.timing, self.topts)
             lights = None
@@ -545,12 +598,16 @@ class _Session:
 
     def _summary(self, table: pd.DataFrame, end: str, signum: int | None, video: Path | None,
                  mcap: Path, partial: bool) -> dict:
-        info = self.info
-        recorded = SimpleNamespace(info=dataclasses.replace(info, path=str(video)), stop=None,
-                                   skipped_packets=self.undecodable, paths=[video])
-        acquisition = self.tracker.acquisition if self.markers is None else "marker"
-        summary = track_summary(table, recorded, self.counts, self.topts, self.px_per_m,
-                                acquisition, signum is not None)
+        if self.tags is not None:
+            summary = {**self._tag_result.info, "video": str(video)}
+        else:
+            info = self.info
+            recorded = SimpleNamespace(info=dataclasses.replace(info, path=str(video)),
+                                       stop=None, skipped_packets=self.undecodable,
+                                       paths=[video])
+            acquisition = self.tracker.acquisition if self.markers is None else "marker"
+            summary = track_summary(table, recorded, self.counts, self.topts, self.px_per_m,
+                                    acquisition, signum is not None)
         summary["frames_lost"] = self.policy.skipped + self.policy.dropped
         summary["timing"] = {**self.timing.describe(),
                              "clock": "host (Unix epoch, s): t = frame_time + host_offset_s "
@@ -574,6 +631,13 @@ class _Session:
                 self.steady_from if self.steady_from is not None else len(self.latency.rows))),
             "zenoh": self.opts.zenoh, "foxglove_port": self.publishers.foxglove_port}
         return summary
+
+    def _abandon(self) -> None:
+        """Bad input found while running: stop, and leave nothing behind."""
+        self.status.close()
+        self.receiver.stop()
+        with contextlib.closing(self.receiver):
+            self._discard()
 
     def _close_publishers(self) -> None:
         self.publishers.close()

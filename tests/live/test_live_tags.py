@@ -1,0 +1,151 @@
+"""``vass live --tags``: the tag arena streamed live, each robot's pose (position and its tag's
+heading) received over Zenoh, and the session's track equal to ``vass track --tags`` of the
+recorded video."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+from helpers import tag_clips
+from helpers.live_camera import (
+    ZenohSubscriber,
+    free_port,
+    start_live,
+    wait_for_tcp_listen,
+    wait_for_udp_bind,
+)
+
+#: The clip at a quarter of its rate: a whole-frame search of the half-size frame costs up to
+#: ~100 ms on a loaded 2-core machine, and every frame must be tracked for the comparison.
+SPEED = 0.25
+FRAMES = 30
+
+
+@pytest.fixture(scope="module")
+def tag_clip(tmp_path_factory, render_cache):
+    return tag_clips.tag_clip_folder(render_cache, tmp_path_factory.mktemp("tags") / "clip")
+
+
+def _run_live(args: list[str], clip, udp: int, zport: int) -> tuple[str, str, int, list]:
+    from vass.live.camera_sim import StreamedFile
+
+    process = start_live(args)
+    camera = subscriber = None
+    try:
+        wait_for_udp_bind(udp, process)
+        wait_for_tcp_listen(zport, process)
+        subscriber = ZenohSubscriber(f"tcp/127.0.0.1:{zport}")
+        subscriber.wait_connected()
+        camera = StreamedFile(clip / "video.mp4", udp, speed=SPEED).start()
+        out, err = process.communicate(timeout=90)
+    finally:
+        if process.poll() is None:
+            process.kill()
+        if camera is not None:
+            camera.stop()
+        if subscriber is not None:
+            subscriber.close()
+    return out, err, process.returncode, subscriber.samples
+
+
+@pytest.mark.slow  # a 5 s stream, two process starts and an offline track: ~30 s
+def test_live_tags_publishes_each_robot_and_equals_offline(tag_clip, tmp_path):
+    from rosbags.highlevel import AnyReader
+
+    from vass.cli.main import main
+    from vass.live.messages import decode_pose, typestore
+
+    udp, zport = free_port(2), free_port()
+    session = tmp_path / "session"
+    # the whole clip (4 s at a quarter rate) and then some: the session ends on its duration
+    # with every frame tracked, so the recording holds exactly the frames of the track
+    out, err, code, samples = _run_live(
+        [f"udp://127.0.0.1:{udp}", "--calib", str(tag_clip / "camera.json"),
+         "--tags", str(tag_clip / "tags.json"), "-o", str(session),
+         "--zenoh", f"tcp/127.0.0.1:{zport}", "--duration", f"{FRAMES / 29.97 / SPEED + 1:.2f}",
+         "--latency", "0"], tag_clip, udp, zport)
+    assert code == 0, err
+    info = json.loads((session / "track.json").read_text())
+    assert info["status"] == "complete" and info["method"] == "tags"
+    assert info["live"]["frames_skipped"] == 0 and info["live"]["frames_dropped"] == 0
+    track = pd.read_csv(session / "track.csv")
+    tags = pd.read_csv(session / "tags.csv")
+    frames = track["frame"].nunique()
+    assert frames >= FRAMES - 2  # the stream's last frame or so may not arrive
+    for robot in ("alpha", "beta"):
+        assert (track.loc[track["robot"] == robot, "flag"] == "ok").all()
+
+    # Zenoh: every pose of the bag, byte for byte, on its robot's key; each the one-frame fit
+    # of its frame's tags, which the track refines by moving each corner to the row's time
+    # (at 0.2 m/s, ~0.1 mm and ~1 mrad: 0.5 mm and 5 mrad leave room and catch a pose of
+    # another frame, 6.7 mm away)
+    with AnyReader([session / "live.mcap"], default_typestore=typestore()) as reader:
+        bag = [(conn.topic, raw) for conn, _t, raw in reader.messages()]
+    assert {topic for topic, _ in bag} == {"/vass/alpha/pose", "/vass/beta/pose"}
+    for robot in ("alpha", "beta"):
+        sent = [raw for topic, raw in bag if topic == f"/vass/{robot}/pose"]
+        received = [s for s in samples if s[0] == f"vass/{robot}/pose"]
+        assert [s[2] for s in received] == sent and len(sent) == frames
+        poses = [decode_pose(raw) for raw in sent]
+        xy = np.array([[p.pose.position.x, p.pose.position.y] for p in poses])
+        yaw = np.array([2 * np.arctan2(p.pose.orientation.z, p.pose.orientation.w)
+                        for p in poses])
+        mine = track[track["robot"] == robot]
+        assert np.max(np.hypot(*(xy - mine[["x", "y"]].to_numpy()).T)) < 5e-4
+        assert np.max(np.abs(np.angle(np.exp(1j * (yaw - mine["theta"].to_numpy()))))) < 5e-3
+
+    # the recording re-tracked offline with the tags file: the same table
+    offline_csv = tmp_path / "offline.csv"
+    assert main(["track", str(session / "video.ts"), "--calib", str(tag_clip / "camera.json"),
+                 "--tags", str(tag_clip / "tags.json"), "-o", str(offline_csv),
+                 "--quiet"]) == 0
+    offline = pd.read_csv(offline_csv)
+    offline_tags = pd.read_csv(tmp_path / "offline.tags.csv")
+    assert len(offline) == len(track) and len(offline_tags) == len(tags)
+    for column in ("frame", "robot", "flag", "heading_flag"):
+        assert (offline[column].to_numpy() == track[column].to_numpy()).all(), column
+    for column in ("u", "v", "x", "y", "theta", "sigma_x", "sigma_y", "sigma_theta"):
+        np.testing.assert_allclose(track[column], offline[column], atol=1e-6, rtol=0)
+    assert np.ptp((track["t"] - offline["t"]).to_numpy()) < 1e-6  # one host offset
+    assert (offline_tags[["frame", "tag", "flag"]].to_numpy()
+            == tags[["frame", "tag", "flag"]].to_numpy()).all()
+    np.testing.assert_allclose(tags["u0"], offline_tags["u0"], atol=1e-6, rtol=0)
+
+
+def test_tags_with_marker_is_one_error_line(tag_clip, tmp_path, capfd):
+    from helpers.cli import run_vass
+
+    (tmp_path / "marker.json").write_text(json.dumps({"robots": [{"name": "a", "lights": [
+        {"colour": "red", "x": 0, "y": 0, "z": 0.3}]}]}))
+    done = run_vass(capfd, "live", "udp://127.0.0.1:9", "--calib", tag_clip / "camera.json",
+                    "--tags", tag_clip / "tags.json", "--marker", tmp_path / "marker.json",
+                    "-o", tmp_path / "session")
+    lines = done.stderr.strip().splitlines()
+    assert done.returncode == 2 and len(lines) == 1, done.stderr
+    assert lines[0].startswith("vass: error: ") and "--tags" in lines[0]
+    assert not (tmp_path / "session").exists()
+
+
+def test_tags_never_seen_is_one_error_line_and_no_session(tag_clip, tmp_path):
+    """A tags file whose ids the stream never shows: as offline, one line naming the ids,
+    and the session folder left empty (removed)."""
+    from vass_base.tag_file import read_tag_file, tag_set_to_dict
+
+    data = tag_set_to_dict(read_tag_file(tag_clip / "tags.json"))
+    data["tags"] = [dict(t, id=30 + k) for k, t in enumerate(data["tags"]) if t.get("robot")]
+    (tmp_path / "tags.json").write_text(json.dumps(data))
+    udp, zport = free_port(2), free_port()
+    session = tmp_path / "session"
+    _out, err, code, _samples = _run_live(
+        [f"udp://127.0.0.1:{udp}", "--calib", str(tag_clip / "camera.json"),
+         "--tags", str(tmp_path / "tags.json"), "-o", str(session),
+         "--zenoh", f"tcp/127.0.0.1:{zport}", "--duration", f"{FRAMES / 29.97 / SPEED + 1:.2f}",
+         "--latency", "0"], tag_clip, udp, zport)
+    lines = err.strip().splitlines()
+    assert code == 2 and len(lines) == 1, err
+    assert lines[0].startswith("vass: error: no tag of the tags file (ids 30, 31)"), err
+    assert "ids seen that it does not name" in lines[0]
+    assert not session.exists()
