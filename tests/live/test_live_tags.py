@@ -149,3 +149,24 @@ def test_tags_never_seen_is_one_error_line_and_no_session(tag_clip, tmp_path):
     assert lines[0].startswith("vass: error: no tag of the tags file (ids 30, 31)"), err
     assert "ids seen that it does not name" in lines[0]
     assert not session.exists()
+
+
+def test_tags_never_seen_in_the_first_seconds_stop_the_session(tag_clip, tmp_path,
+                                                               monkeypatch):
+    """Within the stream (not at its end): the frame past the first seconds stops the session
+    with the one error, and nothing is left behind (the first seconds shortened to 0.3 s of
+    the 1 s clip)."""
+    from vass.live import LiveOptions, live
+    from vass.tags import tracker
+    from vass_base.errors import InputError
+    from vass_base.tag_file import read_tag_file, tag_set_from_dict, tag_set_to_dict
+
+    monkeypatch.setattr(tracker, "FIRST_SECONDS", 0.3)
+    data = tag_set_to_dict(read_tag_file(tag_clip / "tags.json"))
+    data["tags"] = [dict(t, id=30 + k) for k, t in enumerate(data["tags"]) if t.get("robot")]
+    session = tmp_path / "session"
+    with pytest.raises(InputError, match=r"first 0\.3 s"):
+        live(str(tag_clip / "video.mp4"), tag_clip / "camera.json", session,
+             options=LiveOptions(tags=tag_set_from_dict(data), realtime=True, latency=0.0),
+             status=None)
+    assert not session.exists()

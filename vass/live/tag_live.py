@@ -64,7 +64,11 @@ class LiveTags:
     def __init__(self, tag_set: TagSet, calib: Calibration, timing, source: str) -> None:
         self.tag_set = tag_set
         self.robots = list(tag_set.robots)
-        self.step = TagFrameStep(tag_set, calib, timing, source=source)
+        from vass.tags import tracker
+
+        # read now, not at import: the offline tracker's limit, whatever it is set to
+        self.step = TagFrameStep(tag_set, calib, timing, source=source,
+                                 first_seconds=tracker.FIRST_SECONDS)
 
     @property
     def frame_time(self) -> list[float]:
