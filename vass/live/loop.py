@@ -4,8 +4,9 @@ Per packet (taken from the receiver's queue, :mod:`.receiver`): decode it (unles
 drops it, :mod:`.pacing`), record it as received (:mod:`.recorder`), and for each decoded frame
 either track it with the frame step of ``vass track`` (:class:`~vass.tracking.frame_loop.
 FrameStep`, with the LED's or the marker file's association: the same per-frame work as the
-frame loop of ``vass track``, called on each frame as it arrives) and publish its poses, or skip
-it (its row ``missing``).  At the end (``duration`` reached, a file played to its end, the
+frame loop of ``vass track``, called on each frame as it arrives; with a tags file the per-frame
+step of ``vass track --tags``, :mod:`.tag_live`) and publish its poses, or skip it (its row
+``missing``).  At the end (``duration`` reached, a file played to its end, the
 stream stopped, or a signal) the rows become ``track.csv`` exactly as ``vass track`` makes them,
 with ``t`` on the host's clock (:mod:`.stamps`), and the session is written (:mod:`.session`).
 """
@@ -136,6 +137,8 @@ class LiveResult:
         The session did not end as asked (the stream stopped, or a signal).
     signum
         The signal that ended it, or None.
+    tags
+        ``tags.csv`` with a tags file, else None.
     """
 
     folder: Path
@@ -146,6 +149,7 @@ class LiveResult:
     end: str
     partial: bool
     signum: int | None = None
+    tags: pd.DataFrame | None = None
 
 
 def live(source: str | LiveReceiver, calibration: Calibration | str | Path, output: str | Path, *,
@@ -561,15 +565,16 @@ class _Session:
             summary = self._summary(table, end, signum, video, mcap, partial)
             table.attrs["summary"] = summary
             self.latency.write(self.folder / "latency.csv")
+            tags = None
             if self.tags is not None:
                 from vass.tags.tracker import write_tags_csv
 
-                write_tags_csv(lights, tags_csv_path(self.folder / "track.csv"))
-                lights = None  # tags.csv, written; not lights.csv
+                tags, lights = lights, None  # tags.csv, not lights.csv
+                write_tags_csv(tags, tags_csv_path(self.folder / "track.csv"))
             _write_track(table, lights, summary, self.folder / "track.csv", partial)
         return LiveResult(folder=self.folder, table=table, lights=lights, summary=summary,
                           latency=self.latency.table(), end=end, partial=partial,
-                          signum=signum)
+                          signum=signum, tags=tags)
 
     def _drain(self) -> None:
         """Record the packets still queued (the recording keeps every packet)."""
