@@ -84,6 +84,22 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
         item.add_marker(pytest.mark.xdist_group(groups[id(item)]))
 
 
+@pytest.fixture(autouse=True)
+def sigint_as_found(request):
+    """A test that leaves Ctrl-C's handler changed (ignored, say) would change every later
+    test in its worker and the children they start: say which, and put it back."""
+    import signal
+    import warnings
+
+    before = signal.getsignal(signal.SIGINT)
+    yield
+    after = signal.getsignal(signal.SIGINT)
+    if after is not before:
+        warnings.warn(f"{request.node.nodeid} left SIGINT's handler {after!r} (was {before!r}); "
+                      "restored", pytest.PytestWarning, stacklevel=1)
+        signal.signal(signal.SIGINT, before)
+
+
 @pytest.fixture(scope="session", autouse=True)
 def seeded_engine_scaling(tmp_path_factory):
     from vass.campaign.engine import machine_cores

@@ -45,9 +45,16 @@ sys.exit(main(sys.argv[1:]))
 """
 
 
+def _as_from_a_terminal() -> None:
+    """The child starts as from an interactive shell: Ctrl-C (SIGINT) at its default, whatever
+    this worker's disposition (a child inherits an ignored SIGINT, as a shell's background job
+    does, and then never sees Ctrl-C)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _vass(script: str, *args: str, cwd: Path) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-c", script, *args], cwd=cwd, capture_output=True,
-                          text=True, timeout=120)
+                          text=True, timeout=120, preexec_fn=_as_from_a_terminal)
 
 
 @pytest.mark.parametrize("name, status", [("SIGTERM", 143), ("SIGHUP", 129), ("SIGINT", 130)])
