@@ -104,7 +104,7 @@ def main(argv: list[str] | None = None) -> int:
         t0 = time.perf_counter()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            table = vass.track(video, calib, marker_height=HEIGHT)
+            table = vass.track(video, calib, marker_height=HEIGHT).table
         seconds = time.perf_counter() - t0
         decode, watch = _monitor_cost(video, calib)
         offset = json.loads((here / "render.json").read_text())["clock_offset_s"]

@@ -46,6 +46,6 @@ def test_two_controllers_tracked_beside_the_next_render(tmp_path, monkeypatch):
     # the second process tracked exactly what this one does
     table = track(tmp_path / "host" / "footage" / "video.mp4",
                   Calibration.load(tmp_path / "calib" / "calib.json"),
-                  marker_height=config.led_height)
+                  marker_height=config.led_height).table
     write_track_csv(table, tmp_path / "again.csv")
     assert (tmp_path / "again.csv").read_bytes() == (tmp_path / "host" / "track.csv").read_bytes()
