@@ -107,19 +107,28 @@ def test_live_tags_publishes_each_robot_and_equals_offline(tag_clip, tmp_path):
     # the recording may hold a frame or so more than the track (as the LED's session test:
     # packets recorded as the session ended); the frames the track has are the same
     assert set(track["frame"]) <= set(offline["frame"])
-    assert offline["frame"].nunique() <= frames + 5
+    offline_frames = offline["frame"].nunique()
+    assert offline_frames <= frames + 5
     offline = offline[offline["frame"].isin(set(track["frame"]))].reset_index(drop=True)
     offline_tags = offline_tags[offline_tags["frame"].isin(set(tags["frame"]))
                                 ].reset_index(drop=True)
     assert len(offline) == len(track) and len(offline_tags) == len(tags)
     for column in ("frame", "robot", "flag", "heading_flag"):
         assert (offline[column].to_numpy() == track[column].to_numpy()).all(), column
+    # each row's corners are moved to its time with the velocity of the neighbouring frames
+    # (central differences): the live track's last frame has no successor, the recording's
+    # may, so that frame's numbers are compared only when both ended there
+    same_end = offline_frames == frames
+    both = track["frame"] < track["frame"].max() if not same_end else track["frame"] >= 0
     for column in ("u", "v", "x", "y", "theta", "sigma_x", "sigma_y", "sigma_theta"):
-        np.testing.assert_allclose(track[column], offline[column], atol=1e-6, rtol=0)
-    assert np.ptp((track["t"] - offline["t"]).to_numpy()) < 1e-6  # one host offset
+        np.testing.assert_allclose(track.loc[both, column], offline.loc[both, column],
+                                   atol=1e-6, rtol=0)
+    assert np.ptp((track.loc[both, "t"] - offline.loc[both, "t"]).to_numpy()) < 1e-6  # one offset
     assert (offline_tags[["frame", "tag", "flag"]].to_numpy()
             == tags[["frame", "tag", "flag"]].to_numpy()).all()
-    np.testing.assert_allclose(tags["u0"], offline_tags["u0"], atol=1e-6, rtol=0)
+    tag_rows = tags["frame"] < tags["frame"].max() if not same_end else tags["frame"] >= 0
+    np.testing.assert_allclose(tags.loc[tag_rows, "u0"], offline_tags.loc[tag_rows, "u0"],
+                               atol=1e-6, rtol=0)
 
 
 def test_tags_with_marker_is_one_error_line(tag_clip, tmp_path, capfd):
