@@ -24,16 +24,13 @@ LED_HEIGHT = 0.3
 DURATION_S = 3.5
 
 
-def test_live_session_publishes_records_and_equals_offline(live_clip, tmp_path):
-    from rosbags.highlevel import AnyReader
-
-    from vass.cli.main import main
+def _stream_session(live_clip, session):
+    """``vass live`` on the clip streamed by the synthetic camera: its exit status, stdout,
+    stderr, the Foxglove messages and the Zenoh subscriber (with its samples)."""
     from vass.live.camera_sim import StreamedFile
-    from vass.live.messages import decode_pose, typestore
 
     udp, zport, fport = free_port(2), free_port(), free_port()
     endpoint = f"tcp/127.0.0.1:{zport}"
-    session = tmp_path / "session"
     process = start_live([f"udp://127.0.0.1:{udp}", "--calib", str(live_clip / "camera.json"),
                           "--marker-height", str(LED_HEIGHT), "-o", str(session),
                           "--zenoh", endpoint, "--foxglove", str(fport),
@@ -58,7 +55,24 @@ def test_live_session_publishes_records_and_equals_offline(live_clip, tmp_path):
             camera.stop()
         if subscriber is not None:
             subscriber.close()
-    assert process.returncode == 0, err
+    return process.returncode, out, err, messages, subscriber
+
+
+def test_live_session_publishes_records_and_equals_offline(live_clip, tmp_path):
+    from rosbags.highlevel import AnyReader
+
+    from vass.cli.main import main
+    from vass.live.messages import decode_pose, typestore
+
+    session = tmp_path / "session"
+    returncode, out, err, messages, subscriber = _stream_session(live_clip, session)
+    if returncode == 3 and "the stream stopped" in err:
+        # the synthetic camera is a thread of this test's process on a 2-core machine shared
+        # with the rest of the suite: a 2 s stall of the sender (not of vass live, which said
+        # so correctly and exited 3) is the machine's, not what this test checks; once more
+        session = tmp_path / "again"
+        returncode, out, err, messages, subscriber = _stream_session(live_clip, session)
+    assert returncode == 0, err
     assert all(line.startswith("vass:") for line in err.splitlines()), err
 
     # Foxglove: the poses, the transform, the image and the status, with their schemas
