@@ -116,7 +116,7 @@ class CameraWatch:
                 if f in row:
                     positions[row[f], j] = (u, v)
         if self._judge_jitter(positions):
-            self.check_stabilised(True)
+            self.check_stabilised()
 
     def finish(self, frame_times: list[float] | np.ndarray) -> CameraCheck:
         """The verdict, from the frames' times (s, by frame number)."""
@@ -241,10 +241,11 @@ class CameraWatch:
         jitter, noise = self.jitter or (np.nan, np.nan)
         return JITTER.format(jitter=jitter, noise=noise)
 
-    def check_stabilised(self, refuse: bool) -> None:
-        """Refuse a track whose static lights jitter (``refuse``: ``vass track`` without
-        ``--allow-stabilised``), as a recording whose telemetry says stabilised is."""
-        if refuse and self.stabilised:
+    def check_stabilised(self) -> None:
+        """Refuse a track whose static lights jitter (when built with ``refuse_stabilised``:
+        ``vass track`` without ``--allow-stabilised``), as a recording whose telemetry says
+        stabilised is."""
+        if self.refuse_stabilised and self.stabilised:
             raise InputError(self.jitter_text() + REFUSAL)
 
     def warn(self) -> None:

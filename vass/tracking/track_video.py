@@ -317,7 +317,7 @@ def track(video_path: str | Path, calibration: Calibration | str | Path, *,
         table.attrs["summary"] = summary
     if interrupted is not None:
         raise TrackingInterrupted(table) from interrupted
-    watch.check_stabilised(opts.refuse_stabilised)
+    watch.check_stabilised()
     check_led_track(table, source, counts, summary, opts)
     watch.warn()
     return TrackResult(table)
@@ -421,7 +421,7 @@ def _track_markers(source: VideoSource | ChapteredSource, calib: Calibration,
     table.attrs["summary"] = summary
     if interrupted is not None:
         raise TrackingInterrupted(table, lights) from interrupted
-    watch.check_stabilised(opts.refuse_stabilised)
+    watch.check_stabilised()
     if not len(rows.frame_time):
         stop = source.stop
         raise InputError(f"{source.path!r} has no decodable video frame"
