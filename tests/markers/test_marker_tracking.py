@@ -26,6 +26,8 @@ from helpers.marker_clips import (
 import vass
 from vass.detection.chroma import HaloChroma, colour_of
 from vass.geometry import wrap_angle
+from vass.markers import marker_set_from_dict
+from vass_base.marker_file import marker_set_to_dict
 
 
 def _wrap(angle):
@@ -173,6 +175,31 @@ def test_colour_of_a_halo():
     # a grey halo where no white light is expected, and no halo at all: undecided
     assert colour_of(HaloChroma(cb=0.5, cr=0.4, excess=30.0, samples=40), ("red",)) is None
     assert colour_of(None, colours) is None
+    # a green halo is green to a file of red and blue lights: another robot's, not unknown
+    assert colour_of(HaloChroma(cb=-8.0, cr=-9.0, excess=30.0, samples=40),
+                     ("red", "blue")) == "green"
+
+
+def test_a_one_robot_file_never_takes_another_robots_lights(tmp_path):
+    """Only alpha in the marker file, and only beta (green and white lights, spaced as alpha's)
+    in view for the first 20 frames: beta's green light is no light of alpha's, so nothing is
+    acquired until alpha comes into view (a green light named 'unknown' for want of green in
+    the file once let beta be acquired as alpha, and tracked as alpha to the end)."""
+    calib = _calibration()
+    marker = two_robot_marker()
+    clip = MarkerClip(calib, marker, {"alpha": circle_pose((-0.7, 0.0), 0.4, 0.3, 0.0, 1.0),
+                                       "beta": circle_pose((0.7, 0.0), 0.4, 0.3, np.pi, -1.0)},
+                      frames=45, hidden={("alpha", 0): (0, 20), ("alpha", 1): (0, 20)})
+    _, poses_truth = render_clip(clip, tmp_path / "clip.mp4")
+    alpha_only = marker_set_from_dict({"robots": [r for r in marker_set_to_dict(marker)["robots"]
+                                                  if r["name"] == "alpha"]})
+    track = vass.track(tmp_path / "clip.mp4", calib, marker=alpha_only).table
+    assert set(track["robot"]) == {"alpha"}
+    rows = _merged(track, poses_truth)
+    ok = rows[rows["flag"] == "ok"]
+    assert len(ok) >= 20 and ok["frame"].min() >= 20
+    # alpha's own lights: within a millimetre of its truth (beta is 1.4 m away)
+    assert np.hypot(ok["x"] - ok["x_true"], ok["y"] - ok["y_true"]).max() < 1e-3
 
 
 def test_the_cli_writes_track_and_lights_and_refuses_a_height(tmp_path, capsys):

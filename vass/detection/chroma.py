@@ -144,10 +144,13 @@ def halo_chroma(luma: np.ndarray, cb: np.ndarray, cr: np.ndarray, u: float, v: f
 
 
 def colour_of(chroma: HaloChroma | None, colours: tuple[str, ...]) -> str | None:
-    """The colour among ``colours`` (``red``, ``green``, ``blue``, ``white``) the halo shows.
+    """The colour the halo shows: ``white`` when ``colours`` (the marker file's) has it, else
+    the primary (``red``, ``green`` or ``blue``) its hue is near.
 
-    Returns None when it cannot be told: no halo measured, a hue far from every coloured
-    direction, or a weak colour where no white light is expected.
+    A saturated hue near a primary is that primary's whether or not ``colours`` has it: a
+    green light is not an unknown one to a file of red and blue lights (it is another robot's
+    light, and never one of the file's).  Returns None when it cannot be told: no halo
+    measured, a hue far from every primary, or a weak colour where no white light is expected.
     """
     if chroma is None or not chroma.excess > 0:
         return None
@@ -156,10 +159,7 @@ def colour_of(chroma: HaloChroma | None, colours: tuple[str, ...]) -> str | None
         return "white" if "white" in colours else None
     hue = np.array([chroma.cb, chroma.cr]) / math.hypot(chroma.cb, chroma.cr)
     best, best_angle = None, MAX_HUE_ANGLE
-    for name in colours:
-        direction = HUE_DIRECTIONS.get(name)
-        if direction is None:
-            continue
+    for name, direction in HUE_DIRECTIONS.items():
         angle = math.acos(float(np.clip(hue @ direction, -1.0, 1.0)))
         if angle < best_angle:
             best, best_angle = name, angle
