@@ -14,15 +14,23 @@ from vass.cli.main import main
 
 
 def _film(folder):
-    """The two-robot scene (``scene/``) and its 2.7K footage (``footage/``)."""
+    """The two-robot scene (``scene/``) and its footage at half of 2.7K (``footage/``).
+
+    What is checked is the campaign's handling of a marker row (one robot's lights out of two
+    robots in view, its heading aligned, the heading columns in the summary), not accuracy:
+    half size keeps every light a clipped core with a coloured halo (the colours are told
+    apart there as at 2.7K) at a quarter of the pixels to render and decode.  It is also where
+    a one-robot marker file once took the other robot's lights for its own (their colours,
+    measured right, were called unknown for want of green and white in the file).
+    """
     assert main(["simulate", "--scene", "two-robots", "--duration", "6", "-o",
                  str(folder / "scene"), "--quiet"]) == 0
-    assert main(["render", str(folder / "scene"), "-o", str(folder / "footage" / "video.mp4"),
-                 "--quiet"]) == 0
+    assert main(["render", str(folder / "scene"), "--scale", "2", "-o",
+                 str(folder / "footage" / "video.mp4"), "--quiet"]) == 0
 
 
 @pytest.mark.slow
-@pytest.mark.timeout(900)  # 6 s of 2.7K two-robot footage rendered and tracked
+@pytest.mark.timeout(900)  # 6 s of two-robot footage at half of 2.7K rendered and tracked
 def test_a_marker_run_is_tracked_with_its_lights_and_aligned_with_its_heading(tmp_path,
                                                                             render_cache):
     cached_folder(render_cache, "batch-marker-scene", _film, tmp_path / "filmed",
