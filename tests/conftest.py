@@ -28,20 +28,26 @@ import pytest
 from helpers.render_cache import CACHE_NAME
 
 #: Modules that share costly session fixtures (tests/batch/conftest.py's campaign on an
-#: embedded cluster and its runs one by one): one xdist group, so that those are made once.
+#: embedded cluster and its runs one by one, tests/demo/conftest.py's quick demo): one xdist
+#: group each, so that those are made once.
 #: (A cheap session fixture used by modules of different groups is made once per worker:
 #: tests/reliability's world costs the second worker about 4 CPU s, tests/alignment's odometry
 #: run about 2 s, less than what one group of them would cost the balance.)
 SHARED = {"batch/test_batch_local.py": "tests/batch/campaign",
           "batch/test_batch_cluster.py": "tests/batch/campaign",
           "batch/test_batch_split.py": "tests/batch/campaign",
-          "batch/test_report_browser.py": "tests/batch/campaign"}
+          "batch/test_report_browser.py": "tests/batch/campaign",
+          "demo/test_demo.py": "tests/demo/quick",
+          "demo/test_demo_overlap.py": "tests/demo/quick"}
 #: The longest groups (from ``--durations`` and the tests' CPU time; a minute or more on 2
 #: cores), longest first: they start first.  The groups not listed follow in pytest's order.
-LONG_GROUPS = ("tests/batch/test_demo_repeats.py", "tests/batch/campaign",
-               "tests/demo/test_scene_demo.py", "tests/batch/test_batch_marker.py",
+#: CPU seconds measured per group (a per-test getrusage of the worker and its children):
+#: campaign ~130, the demo's repeats ~90, the quick demo (HOST and ST) ~75, the scene demo
+#: ~54, the notebook ~48, the grid campaign ~37, the marker campaign ~24.
+LONG_GROUPS = ("tests/batch/campaign", "tests/batch/test_demo_repeats.py",
+               "tests/demo/quick", "tests/demo/test_scene_demo.py",
                "tests/demo/test_notebook.py", "tests/batch/test_grid_calibration.py",
-               "tests/demo/test_demo.py", "tests/reliability/test_matrix.py",
+               "tests/batch/test_batch_marker.py", "tests/reliability/test_matrix.py",
                "tests/tracking/test_end_to_end.py", "tests/tracking/test_camera_motion.py",
                "tests/grid_calibration/test_accuracy.py", "tests/render/test_long_clip.py",
                "tests/markers/test_marker_tracking.py")

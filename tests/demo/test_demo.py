@@ -1,8 +1,9 @@
 """``vass demo --quick``: the whole chain runs and its report holds the issue's accuracy figures.
 
-One controller, the quick duration: simulate, render 2.7K footage, calibrate from its grid.png,
-track, align, report.  The bounds are the project's accuracy targets (docs/design.md: position
-RMS <= 1 mm, clock offset within 2 ms), not figures tuned to this run.
+The quick duration (tests/demo/conftest.py's ``quick_demo``, HOST and ST): simulate, render 2.7K
+footage, calibrate from its grid.png, track, align, report.  HOST's figures are held to the
+project's accuracy targets (docs/design.md: position RMS <= 1 mm, clock offset within 2 ms), not
+figures tuned to this run.
 """
 
 import json
@@ -12,27 +13,22 @@ import pytest
 
 from vass.cli.main import main
 
-# the first test makes the quick demo (8 s of 2.7K footage, the whole chain)
+# the first test makes the quick demo (two 8 s controllers of 2.7K footage, the whole chain)
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(900)]
 
 
-@pytest.fixture(scope="module")
-def quick_demo(tmp_path_factory):
-    out = tmp_path_factory.mktemp("demo")
-    assert main(["demo", "--quick", "--controllers", "host", "-o", str(out), "--quiet"]) == 0
-    return out
-
-
 def test_report_files_are_written(quick_demo):
+    folder = quick_demo.folder
     for name in ("report.md", "demo.json", "accuracy.csv", "summary.png", "calib/calib.json",
                  "host/track.csv", "host/align/alignment.json", "host/action_shot.png"):
-        assert (quick_demo / name).is_file(), name
-    report = (quick_demo / "report.md").read_text()
+        assert (folder / name).is_file(), name
+    report = (folder / "report.md").read_text()
     assert "| HOST |" in report and "![summary](summary.png)" in report
 
 
 def test_chain_meets_the_accuracy_targets(quick_demo):
-    row = pd.read_csv(quick_demo / "accuracy.csv").iloc[0]
+    rows = pd.read_csv(quick_demo.folder / "accuracy.csv")
+    row = rows[rows["controller"].str.lower() == "host"].iloc[0]
     assert row["detected"] == row["led_visible"] and row["false_detections"] == 0
     assert row["camera_vs_truth_rms_mm"] <= 1.0
     assert abs(row["clock_offset_error_ms"]) <= 2.0
@@ -41,9 +37,10 @@ def test_chain_meets_the_accuracy_targets(quick_demo):
 
 
 def test_demo_json_records_the_synthetic_lab(quick_demo):
-    data = json.loads((quick_demo / "demo.json").read_text())
+    data = json.loads((quick_demo.folder / "demo.json").read_text())
     assert data["config"]["duration_s"] == 8.0
-    assert data["controllers"][0]["failed"] is None
+    assert data["config"]["controllers"] == ["host", "st"]
+    assert [c["failed"] for c in data["controllers"]] == [None, None]
     assert data["calibration"]["n_points"] > 100
 
 

@@ -3,6 +3,7 @@ process (:mod:`vass.demo.analyst`) while the next is rendered, with the same res
 turn."""
 
 import io
+import json
 
 import pytest
 
@@ -25,27 +26,27 @@ def test_the_analysts_messages_round_trip_and_end_cleanly():
 
 @pytest.mark.slow
 @pytest.mark.timeout(900)  # two 8 s controllers rendered at 2.7K, tracked and aligned
-def test_two_controllers_tracked_beside_the_next_render(tmp_path, monkeypatch):
+def test_two_controllers_tracked_beside_the_next_render(quick_demo, tmp_path):
+    """tests/demo/conftest.py's quick demo ran HOST's analysis in the second process (forced on)
+    while ST was rendered."""
     from calib.calibration import Calibration
-    from vass.demo.config import QUICK_DURATION, DemoConfig
-    from vass.demo.run import run_demo
+    from vass.demo.config import DemoConfig
     from vass.formats.track_csv import write_track_csv
     from vass.tracking.track_video import track
 
-    monkeypatch.setattr("vass.demo.run.overlaps", lambda config: True)  # on any machine
-    config = DemoConfig(duration=QUICK_DURATION, controllers=("host", "st"))
-    lines: list[str] = []
-    outcome = run_demo(tmp_path, config, say=lines.append)
-    assert [c.failed for c in outcome.controllers] == [None, None]
-    for result in outcome.controllers:
-        assert {"simulate", "render", "track", "align"} <= set(result.seconds)
-        assert result.numbers["camera_vs_truth"] and result.numbers["alignment"]
-        assert (result.folder / "action_shot.png").is_file()
-        assert any(line.startswith(f"[{result.controller}] track:") for line in lines)
-    assert (tmp_path / "report.md").is_file()
+    folder, lines = quick_demo.folder, quick_demo.lines
+    data = json.loads((folder / "demo.json").read_text())
+    assert [c["controller"] for c in data["controllers"]] == ["host", "st"]
+    assert [c["failed"] for c in data["controllers"]] == [None, None]
+    for result in data["controllers"]:
+        assert {"simulate", "render", "track", "align"} <= set(result["seconds"])
+        assert result["camera_vs_truth"] and result["alignment"]
+        assert (folder / result["controller"] / "action_shot.png").is_file()
+        assert any(line.startswith(f"[{result['controller']}] track:") for line in lines)
+    assert (folder / "report.md").is_file()
     # the second process tracked exactly what this one does
-    table = track(tmp_path / "host" / "footage" / "video.mp4",
-                  Calibration.load(tmp_path / "calib" / "calib.json"),
-                  marker_height=config.led_height).table
+    table = track(folder / "host" / "footage" / "video.mp4",
+                  Calibration.load(folder / "calib" / "calib.json"),
+                  marker_height=DemoConfig().led_height).table
     write_track_csv(table, tmp_path / "again.csv")
-    assert (tmp_path / "again.csv").read_bytes() == (tmp_path / "host" / "track.csv").read_bytes()
+    assert (tmp_path / "again.csv").read_bytes() == (folder / "host" / "track.csv").read_bytes()
