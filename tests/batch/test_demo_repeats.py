@@ -7,18 +7,10 @@ import pytest
 
 from vass.cli.main import main
 
-#: ``--quick``'s runs shortened to their first 4 s (from 8 s) for this test: what it checks is
-#: the campaign around the demo (each seed filmed on a worker, the calibration made once, the
-#: grouped statistics, the resume), which a shorter run exercises the same; the clock offset
-#: (4 s of ST's start, the robot turning onto its circle from rest) is still held to the 2 ms
-#: target.  The accuracy of the 8 s quick demo at 2.7K is tests/demo's.
-RUN_SECONDS = 4.0
-
 
 @pytest.mark.slow
 @pytest.mark.timeout(1200)  # two 2.7K demo renders and tracks, a campaign, twice
-def test_demo_repeats_runs_seeds_as_a_campaign(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr("vass.demo.config.QUICK_DURATION", RUN_SECONDS)
+def test_demo_repeats_runs_seeds_as_a_campaign(tmp_path, capsys):
     out = tmp_path / "demo"
     assert main(["demo", "--quick", "--repeats", "2", "--controllers", "st", "--workers", "2",
                  "-o", str(out)]) == 0
