@@ -10,7 +10,9 @@ file and prints, against the renderer's truth (``truth_pose.csv``, ``truth_px.cs
   closest approach of the two robots' lights in the truth;
 - speed: tracking against a bare decode of the same file, alternated ``--repeats`` times in the
   same run (ratios of medians; the machine's load moves both; the single-LED figures are
-  ``benchmarks/bench_recordings.py``'s).
+  ``benchmarks/bench_recordings.py``'s); and ``vass track --marker`` as a command (a fresh
+  process: start-up, imports, writing the tables included) against the same bare decode, its
+  start-up and finish the command's time less the in-process tracking's.
 
 Run: ``python benchmarks/bench_markers.py [--duration 20] [--folder DIR] [--repeats 3] [--quick]``.
 The true camera (``camera.json``) is used, so the figures are the tracker's, not the
@@ -59,6 +61,20 @@ def _decode_seconds(video: Path) -> float:
     return time.perf_counter() - t0
 
 
+def _command_seconds(video: Path, camera: Path, marker: Path) -> float:
+    """Wall time of ``vass track VIDEO --marker`` in a fresh process."""
+    import os
+    import subprocess
+
+    with tempfile.TemporaryDirectory() as tmp:
+        env = {**os.environ, "PYTHONPATH": str(ROOT)}
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "vass.cli.main", "track", str(video), "--calib",
+                        str(camera), "--marker", str(marker), "-o", str(Path(tmp) / "track.csv"),
+                        "--quiet"], check=True, env=env, stderr=subprocess.DEVNULL)
+        return time.perf_counter() - t0
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=20.0)
@@ -77,7 +93,7 @@ def main() -> None:
     camera = video.parent / "camera.json"
     marker = video.parent / "marker.json"
     vass.track(video, camera, marker=marker, max_frames=10)  # imports and caches warmed
-    decode, tracking = [], []
+    decode, tracking, command = [], [], []
     track = lights = None
     for _ in range(args.repeats):
         decode.append(_decode_seconds(video))
@@ -85,6 +101,7 @@ def main() -> None:
         result = vass.track(video, camera, marker=marker)
         track, lights = result.table, result.lights
         tracking.append(time.perf_counter() - t0)
+        command.append(_command_seconds(video, camera, marker))
     frames = int(track["frame"].nunique())
     truth = pd.read_csv(video.parent / "truth_pose.csv")
     truth_px = pd.read_csv(video.parent / "truth_px.csv")
@@ -121,6 +138,17 @@ def main() -> None:
           f"{frames / statistics.median(tracking):.1f} fps: tracking at {ratio:.2f}x a bare "
           f"decode (median of {args.repeats} alternating pairs; each: "
           + ", ".join(f"{d / t:.2f}" for d, t in zip(decode, tracking, strict=True)) + ")")
+    whole = statistics.median(decode) / statistics.median(command)
+    print(f"whole command: vass track --marker {statistics.median(command):.2f} s against a bare "
+          f"decode's {statistics.median(decode):.2f} s: {whole:.2f}x (each: "
+          + ", ".join(f"{d / c:.2f}" for d, c in zip(decode, command, strict=True))
+          + f"); start-up and finish {statistics.median(command) - statistics.median(tracking):.2f}"
+            " s beyond the in-process tracking")
+    emit("markers_command_vs_decode", whole, "x", baseline=statistics.median(decode),
+         ratio=whole,
+         what=f"vass track --marker as a command (start-up and writing included), "
+              f"{args.duration:g} s 2.7K scene of two robots, against a bare decode of the same "
+              "file (baseline, s; target >= 0.8x on 10 s)")
     emit("markers_vs_decode", ratio, "x", baseline=statistics.median(decode), ratio=ratio,
          what=f"vass track of two robots (four lights), {args.duration:g} s 2.7K scene, speed "
               "against a bare decode of the same file (baseline, s; target >= 0.9x)")

@@ -37,6 +37,7 @@ import numpy as np
 from calib.calibration import Calibration
 from vass.detection.centroid import Spot
 from vass.detection.chroma import HaloChroma
+from vass.tracking.assignment import least_cost_assignment
 from vass.tracking.companions import CompanionModel
 from vass.tracking.flags import AMBIGUOUS, MISSING, OK
 from vass.tracking.motion import (
@@ -287,8 +288,6 @@ class MarkerTracker:
     def _associate(self, tracked: list[int], predicted: dict[int, MotionState],
                    spots: list[LightSpot], results: list[LightResult], time: float,
                    index: int = 0) -> set[int]:
-        from scipy.optimize import linear_sum_assignment  # ~1 s to import: only when needed
-
         uv = np.array([[s.spot.u, s.spot.v] for s in spots])
         gates = np.zeros((len(tracked), len(spots)), bool)
         d2s = np.zeros((len(tracked), len(spots)))
@@ -311,7 +310,7 @@ class MarkerTracker:
                 penalty = self._colour_cost(light, spots[col]) if contested[row, col] else 0.0
                 if penalty < _FORBIDDEN:
                     cost[row, col] = d2s[row, col] + penalty
-        rows, cols = linear_sum_assignment(cost)
+        rows, cols = least_cost_assignment(cost, _FORBIDDEN)
         chosen: dict[int, int] = {}
         for row, col in zip(rows, cols, strict=True):
             if cost[row, col] < _FORBIDDEN:
