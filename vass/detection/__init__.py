@@ -18,7 +18,6 @@ from vass.detection.spots import (
            FrameLevels,
            find_spots,
            find_spots_around,
-           find_spots_in_boxes,
            find_spots_in_window,
            frame_levels,
 )
@@ -26,5 +25,5 @@ from vass.detection.threshold import DarkLevel, auto_threshold, dark_level
 
 __all__ = ["CENTROID_METHODS", "DarkLevel", "DetectionConfig", "FrameLevels", "Spot",
            "SpotPixels", "auto_threshold", "dark_level", "find_spots", "find_spots_around",
-           "find_spots_in_boxes", "find_spots_in_window",
+           "find_spots_in_window",
            "frame_levels", "gaussian_fit", "measure", "weighted_centroid"]

@@ -23,7 +23,7 @@ from dataclasses import dataclass, replace
 import cv2
 import numpy as np
 
-from vass.detection.bandpass import bandpass_centres
+from vass.detection.bandpass import bandpass_centre
 from vass.detection.centroid import CENTROID_METHODS, Spot, SpotPixels, measure
 from vass.detection.companion import split_centre
 from vass.detection.threshold import DarkLevel, auto_threshold, dark_level, robust_level
@@ -209,19 +209,6 @@ def find_spots_in_window(luma: np.ndarray, levels: FrameLevels, config: Detectio
         True if a spot touches an edge of the box that is not the frame's edge, i.e. part of it
         may lie outside: measure it again with a larger box.
     """
-    found, cut = _window_spots(luma, levels, config, box)
-    return _finished_spots(luma, levels, config, [found])[0], cut
-
-
-#: A spot measured by its pixels (weighted centroid) and whether it touches the frame's edge.
-_Measured = tuple[Spot, bool]
-
-
-def _window_spots(luma: np.ndarray, levels: FrameLevels, config: DetectionConfig,
-                  box: tuple[int, int, int, int]) -> tuple[list[_Measured], bool]:
-    """The components of ``box`` measured by their pixels (the centre not yet refined:
-    :func:`_finished_spots`), and whether one is cut by the box (see
-    :func:`find_spots_in_window`)."""
     height, width = luma.shape
     u0, v0, u1, v1 = (max(0, box[0]), max(0, box[1]), min(width, box[2]), min(height, box[3]))
     if u1 - u0 < 1 or v1 - v0 < 1:
@@ -239,7 +226,7 @@ def _window_spots(luma: np.ndarray, levels: FrameLevels, config: DetectionConfig
         seeded = np.zeros(count, bool)
         seeded[labels[region > levels.seed]] = True
         keep &= seeded
-    found: list[_Measured] = []
+    spots: list[Spot] = []
     cut = False
     rh, rw = region.shape
     for k in np.flatnonzero(keep).tolist():
@@ -251,36 +238,14 @@ def _window_spots(luma: np.ndarray, levels: FrameLevels, config: DetectionConfig
             or (bottom and v1 == height)
         pixels = _spot_pixels(region, labels, k, (x, y, w, h), area, levels, config, (u0, v0))
         if pixels is not None:
-            found.append((measure(pixels, config.method), clipped))
-    return found, cut
-
-
-def _finished_spots(luma: np.ndarray, levels: FrameLevels, config: DetectionConfig,
-                    windows: list[list[_Measured]]) -> list[list[Spot]]:
-    """The spots of several windows of one frame with their final centres, each window's
-    brightest first: the band-pass centres of all of them in one call
-    (:func:`~vass.detection.bandpass.bandpass_centres`), then each one apart from its
-    neighbours; a spot at the frame's edge keeps its weighted centre, flagged clipped."""
-    spots = [[spot for spot, _ in found] for found in windows]
-    if config.method == "bandpass":
-        _refine_bandpass(spots, windows, luma, levels, config)
-    for w, found in enumerate(windows):
-        for i, (spot, clipped) in enumerate(found):
-            spots[w][i] = replace(spot, clipped=True) if clipped else \
-                _apart_from_neighbours(spots[w][i], luma, levels, config)
-        spots[w].sort(key=lambda s: -s.flux)
-    return spots
-
-
-def _search_around(luma: np.ndarray, levels: FrameLevels, config: DetectionConfig,
-                   box: tuple[int, int, int, int]) -> tuple[list[_Measured], bool]:
-    """:func:`find_spots_around`'s components, measured by their pixels."""
-    found, cut = _window_spots(luma, levels, config, box)
-    if not cut:
-        return found, False
-    half = (box[2] - box[0]) // 2 + 2 * max(box[2] - box[0], 32)
-    cu, cv = (box[0] + box[2]) // 2, (box[1] + box[3]) // 2
-    return _window_spots(luma, levels, config, (cu - half, cv - half, cu + half, cv + half))
+            spot = measure(pixels, config.method)
+            if config.method == "bandpass" and not clipped:
+                spot = _refine_bandpass(spot, luma, levels, config)
+            if not clipped:
+                spot = _apart_from_neighbours(spot, luma, levels, config)
+            spots.append(replace(spot, clipped=True) if clipped else spot)
+    spots.sort(key=lambda s: -s.flux)
+    return spots, cut
 
 
 def find_spots_around(luma: np.ndarray, levels: FrameLevels, config: DetectionConfig,
@@ -301,33 +266,13 @@ def find_spots_around(luma: np.ndarray, levels: FrameLevels, config: DetectionCo
     cut : bool
         True if a spot still runs out of the wider window (search the whole frame).
     """
-    found, cut = _search_around(luma, levels, config, box)
-    return _finished_spots(luma, levels, config, [found])[0], cut
-
-
-def find_spots_in_boxes(luma: np.ndarray, levels: FrameLevels, config: DetectionConfig,
-                        boxes: list[tuple[int, int, int, int]]) -> tuple[list[Spot], bool]:
-    """:func:`find_spots_around` in several windows of one frame (every tracked light's),
-    their band-pass centres measured together.
-
-    Parameters
-    ----------
-    luma, levels, config
-        As :func:`find_spots_in_window`.
-    boxes
-        ``(u0, v0, u1, v1)`` windows around predictions.
-
-    Returns
-    -------
-    spots : list of Spot
-        Each window's spots, brightest first, window after window (a spot in two windows is
-        listed twice).
-    cut : bool
-        True if a spot still runs out of its wider window.
-    """
-    searched = [_search_around(luma, levels, config, box) for box in boxes]
-    finished = _finished_spots(luma, levels, config, [found for found, _ in searched])
-    return [spot for spots in finished for spot in spots], any(cut for _, cut in searched)
+    spots, cut = find_spots_in_window(luma, levels, config, box)
+    if not cut:
+        return spots, False
+    half = (box[2] - box[0]) // 2 + 2 * max(box[2] - box[0], 32)
+    cu, cv = (box[0] + box[2]) // 2, (box[1] + box[3]) // 2
+    return find_spots_in_window(luma, levels, config, (cu - half, cv - half, cu + half,
+                                                       cv + half))
 
 
 def find_spots(luma: np.ndarray, levels: FrameLevels, config: DetectionConfig,
@@ -376,43 +321,31 @@ def find_spots(luma: np.ndarray, levels: FrameLevels, config: DetectionConfig,
     occupied = np.zeros((cells_v, cells_u), np.uint8)
     occupied[points[:, 1] // _CELL, points[:, 0] // _CELL] = 1
     count, _, stats, _ = cv2.connectedComponentsWithStats(occupied, connectivity=8)
-    windows = []
+    spots: list[Spot] = []
     for k in range(1, count):
         x, y, w, h, _ = (int(s) for s in stats[k])
         # One cell of slack on each side holds the margin and the background ring.
         box = ((x - 1) * _CELL, (y - 1) * _CELL, (x + w + 1) * _CELL, (y + h + 1) * _CELL)
-        windows.append(_window_spots(luma, levels, config, box)[0])
-    spots = [spot for found in _finished_spots(luma, levels, config, windows)
-             for spot in found]
+        found, _ = find_spots_in_window(luma, levels, config, box)
+        spots.extend(found)
     spots.sort(key=lambda s: -s.flux)
     return spots, False
 
 
-def _refine_bandpass(spots: list[list[Spot]], windows: list[list[_Measured]],
-                     luma: np.ndarray, levels: FrameLevels, config: DetectionConfig) -> None:
-    """The band-pass centres in place of the weighted ones (``spots[w][i]``, the measured
-    ``windows[w][i]``; all in one call), the weighted one where it cannot be had (another
-    light within its reach, the frame's edge)."""
-    which, starts, radii = [], [], []
-    for w, found in enumerate(windows):
-        for i, (spot, clipped) in enumerate(found):
-            if clipped:
-                continue
-            # the disc must hold the spot's light (a blur streak is longer than a still spot)
-            radius = max(config.bandpass_radius, int(np.ceil(2.0 * spot.radius)))
-            if _other_light_near(luma, spot, levels, config, 2 * radius):
-                continue  # its light would enter the box mean or the disc: the core's centre
-            which.append((w, i))
-            starts.append((spot.u, spot.v))
-            radii.append(radius)
-    if not which:
-        return
-    refined = bandpass_centres(luma, starts, levels.dark.noise, levels.saturation, radii,
-                               smoothing=config.bandpass_smoothing)
-    for (w, i), centre in zip(which, refined, strict=True):
-        if centre is not None:
-            spots[w][i] = replace(spots[w][i], u=centre.u, v=centre.v, sigma_u=centre.sigma_u,
-                                  sigma_v=centre.sigma_v, method="bandpass")
+def _refine_bandpass(spot: Spot, luma: np.ndarray, levels: FrameLevels,
+                     config: DetectionConfig) -> Spot:
+    """The band-pass centre in place of the weighted one; the weighted one where it cannot be
+    had (another light within its reach, the frame's edge)."""
+    # the disc must hold the spot's light (a blur streak is longer than a still spot)
+    radius = max(config.bandpass_radius, int(np.ceil(2.0 * spot.radius)))
+    if _other_light_near(luma, spot, levels, config, 2 * radius):
+        return spot  # its light would enter the box mean or the disc: keep the core's centre
+    refined = bandpass_centre(luma, spot.u, spot.v, levels.dark.noise, levels.saturation,
+                              radius=radius, smoothing=config.bandpass_smoothing)
+    if refined is None:
+        return spot
+    return replace(spot, u=refined.u, v=refined.v, sigma_u=refined.sigma_u,
+                   sigma_v=refined.sigma_v, method="bandpass")
 
 
 def _apart_from_neighbours(spot: Spot, luma: np.ndarray, levels: FrameLevels,

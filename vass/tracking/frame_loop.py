@@ -29,7 +29,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from vass.detection import DetectionConfig, FrameLevels, Spot, find_spots, find_spots_in_boxes
+from vass.detection import DetectionConfig, FrameLevels, Spot, find_spots, find_spots_around
 from vass.detection import frame_levels as measure_levels
 from vass.tracking.frame_timing import FrameTiming
 
@@ -174,10 +174,16 @@ class FrameStep:
 def spots_in_boxes(luma: np.ndarray, levels: FrameLevels, detection: DetectionConfig,
                    boxes: list[Box]) -> tuple[list[Spot], bool]:
     """The spots of every window (a spot found in two windows counted once), and whether a
-    spot still ran out of its widened window (:func:`vass.detection.find_spots_in_boxes`: the
-    band-pass centres of all windows measured in one call)."""
-    spots, cut = find_spots_in_boxes(luma, levels, detection, boxes)
-    return (spots if len(boxes) == 1 else unique_spots(spots)), cut
+    spot still ran out of its widened window (:func:`vass.detection.find_spots_around`)."""
+    if len(boxes) == 1:
+        return find_spots_around(luma, levels, detection, boxes[0])
+    spots: list[Spot] = []
+    cut = False
+    for box in boxes:
+        found, box_cut = find_spots_around(luma, levels, detection, box)
+        spots.extend(found)
+        cut |= box_cut
+    return unique_spots(spots), cut
 
 
 def unique_spots(spots: list[Spot]) -> list[Spot]:
