@@ -3,10 +3,10 @@ answer is plain.
 
 A frame with a marker file holds a handful of lights, each with one or two spots in its gate:
 the assignment of least total cost is then found by listing the few matchings of allowed pairs.
-SciPy's ``linear_sum_assignment`` (the general solver, ~1 s to import: a tenth of a 10 s
-clip's tracking) is used only when that list would be long, or when the best matching is not
-clearly better than the next one (near ties, where which one a solver returns depends on its
-rounding): the answer is then SciPy's, as before.
+SciPy's ``linear_sum_assignment`` (the general solver; importing SciPy's optimiser costs
+~0.4 s of CPU, more on a loaded machine) is used only when that list would be long, or when the
+best matching is not clearly better than the next one (near ties, where which one a solver
+returns depends on its rounding): the answer is then SciPy's, as before.
 
 A forbidden pair costs ``forbidden`` (far above any allowed cost): the least total cost first
 takes as many allowed pairs as it can, then the least sum of their costs.
