@@ -280,7 +280,7 @@ def _row_spec(row: dict[str, str], line: int, base: Path, labels: tuple[str, ...
     if row.get("marker"):
         marker = files.existing(row["marker"], base, "marker", problems, folder_ok=False)
         if marker is not None:
-            _check_marker(marker, problems, files)
+            _check_one_robot("marker", marker, problems, files)
         if row.get("marker_height"):
             problems.append("marker_height does not apply with a marker file (each light's "
                             "height is its z there); leave one of them empty")
@@ -288,7 +288,7 @@ def _row_spec(row: dict[str, str], line: int, base: Path, labels: tuple[str, ...
     if row.get("tags"):
         tags = files.existing(row["tags"], base, "tags", problems, folder_ok=False)
         if tags is not None:
-            _check_tags(tags, problems, files)
+            _check_one_robot("tags", tags, problems, files)
         for other in ("marker", "marker_height"):
             if row.get(other):
                 problems.append(f"{other} does not apply with a tags file (each tag's place "
@@ -308,35 +308,41 @@ def _row_spec(row: dict[str, str], line: int, base: Path, labels: tuple[str, ...
                    time_offset=offset, tags=tags, labels={c: row[c] for c in labels})
 
 
-def _check_marker(path: str, problems: list[str], files: _FileChecks) -> None:
-    """A campaign row aligns one log: its marker file must name one robot."""
+def _marker_robots(path: str) -> list[str]:
+    """The robots a marker file names (InputError if it is not one)."""
     from vass.markers import read_marker_file
 
-    markers, problem = files.get("marker", path, read_marker_file)
-    if problem is not None:
-        problems.append(f"marker: {problem}")
-        return
-    if len(markers.robots) != 1:
-        names = ", ".join(robot.name for robot in markers.robots)
-        problems.append(f"marker file {Path(path).name!r} names {len(markers.robots)} robots "
-                        f"({names}) but a row aligns one log: give each robot its own row with "
-                        "a marker file of that robot only (or align them together with vass "
-                        "align TRACK NAME=LOG ...)")
+    return [robot.name for robot in read_marker_file(path).robots]
 
 
-def _check_tags(path: str, problems: list[str], files: _FileChecks) -> None:
-    """A campaign row aligns one log: its tags file must name one robot."""
+def _tag_robots(path: str) -> list[str]:
+    """The robots a tags file names (InputError if it is not one)."""
     from vass.tags.tag_file import read_tag_file
 
-    tag_set, problem = files.get("tags", path, read_tag_file)
+    return list(read_tag_file(path).robots)
+
+
+#: Per file kind of a row: what reads its robots' names, what the message calls the file, and
+#: how to give each row one robot.
+_ONE_ROBOT = {
+    "marker": (_marker_robots, "marker file",
+               "give each robot its own row with a marker file of that robot only (or align "
+               "them together with vass align TRACK NAME=LOG ...)"),
+    "tags": (_tag_robots, "tags file",
+             "give each robot's row a tags file of that robot's tags (floor tags may stay)"),
+}
+
+
+def _check_one_robot(kind: str, path: str, problems: list[str], files: _FileChecks) -> None:
+    """A campaign row aligns one log: its marker or tags file (``kind``) must name one robot."""
+    read, called, remedy = _ONE_ROBOT[kind]
+    names, problem = files.get(kind, path, read)
     if problem is not None:
-        problems.append(f"tags: {problem}")
+        problems.append(f"{kind}: {problem}")
         return
-    if len(tag_set.robots) != 1:
-        names = ", ".join(tag_set.robots) or "none"
-        problems.append(f"tags file {Path(path).name!r} names {len(tag_set.robots)} robots "
-                        f"({names}) but a row aligns one log: give each robot's row a tags "
-                        "file of that robot's tags (floor tags may stay)")
+    if len(names) != 1:
+        problems.append(f"{called} {Path(path).name!r} names {len(names)} robots "
+                        f"({', '.join(names) or 'none'}) but a row aligns one log: {remedy}")
 
 
 def _check_name(name: str, problems: list[str]) -> None:
