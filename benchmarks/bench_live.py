@@ -16,6 +16,9 @@ runs it (a subprocess, publishing over Zenoh and Foxglove, recording the session
 - the live track against ``vass track`` on the session's ``video.ts``: largest pixel difference
   (target 1e-6 px), flags equal, and the spread of ``t_live - t_offline`` (one constant: the
   host clock's offset);
+- the decoder's floor: ``video.ts`` decoded alone after the session, packet by packet, threaded
+  as ``vass live`` threads it (what the decoding stage cannot go below on this machine), and
+  the latency minus it;
 - the machine's load average before and after (2 cores shared: a loaded machine decodes
   slower, and every figure above follows).
 
@@ -26,6 +29,11 @@ Run::
     .venv/bin/python benchmarks/bench_live.py --seconds 30 --bitrate 16
     .venv/bin/python benchmarks/bench_live.py VIDEO --calib camera.json
     .venv/bin/python benchmarks/bench_live.py --quick --speed 0.25   # equality, loaded machine
+    .venv/bin/python benchmarks/bench_live.py --camera CAMERA --quick   # at CAMERA's size
+    .venv/bin/python benchmarks/bench_live.py --scale 2 --quick      # 1352x760
+
+(1080p: ``--camera gopro-hero5black-linear-1920x1080@29970-no-eis``, the HERO5's 1080p Linear
+mode from the lens database.)
 """
 
 from __future__ import annotations
@@ -62,8 +70,10 @@ def _vass(*words: str, **kwargs) -> subprocess.CompletedProcess:
                           check=False, capture_output=True, text=True, **kwargs)
 
 
-def render(folder: Path, seconds: float, bitrate: float | None) -> tuple[Path, Path]:
-    """A HOST run's first ``seconds`` from robot time 4 s, at 2.7K."""
+def render(folder: Path, seconds: float, bitrate: float | None, camera: str | None = None,
+           scale: int = 1) -> tuple[Path, Path]:
+    """A HOST run's first ``seconds`` from robot time 4 s, at 2.7K (or as ``vass render
+    --camera CAMERA --scale SCALE`` films it, at the renderer's bitrate for that size)."""
     import sim
 
     run = sim.simulate("host", duration=ROBOT_START_S + seconds + 1.0, seed=0)
@@ -73,6 +83,10 @@ def render(folder: Path, seconds: float, bitrate: float | None) -> tuple[Path, P
              "--clock-offset", str(-ROBOT_START_S), "--quiet"]
     if bitrate is not None:
         words += ["--bitrate", str(bitrate)]
+    if camera is not None:
+        words += ["--camera", camera]
+    if scale != 1:
+        words += ["--scale", str(scale)]
     started = time.perf_counter()
     done = _vass(*words)
     if done.returncode:
@@ -105,7 +119,30 @@ def live_session(video: Path, calib: Path, session: Path, duration: float,
     out, err = process.communicate(timeout=duration + 120)
     camera.stop()
     return {"status": process.returncode, "stdout": out, "stderr": err,
-            "seconds": time.perf_counter() - started, "sent": camera.sent}
+            "seconds": time.perf_counter() - started, "sent": camera.sent,
+            "gap": camera.longest_gap_s}
+
+
+def decode_floor(video: Path, decoder_threads: int) -> np.ndarray:
+    """Wall time of each decoder call (ms) on ``video``, decoded packet by packet in this
+    process alone, threaded as ``vass live`` threads it: the decoding stage's floor on this
+    machine, which no change to the rest of the pipeline can go below."""
+    import av
+
+    from vass.live.receiver import configure_decoder
+
+    times = []
+    with av.open(str(video)) as container:
+        stream = container.streams.video[0]
+        configure_decoder(stream.codec_context, decoder_threads)
+        for packet in container.demux(stream):
+            if packet.size == 0:
+                continue
+            started = time.perf_counter()
+            frames = stream.codec_context.decode(packet)
+            times.append((time.perf_counter() - started) * 1e3)
+            del frames
+    return np.array(times)
 
 
 def _stats(values_ms: np.ndarray) -> str:
@@ -138,7 +175,8 @@ def report(session: Path, calib: Path, run: dict) -> None:
     print(f"vass live exit status {run['status']}, {run['seconds']:.1f} s wall; ended: "
           f"{live['end']}; status {info['status']}")
     print(f"stream: {info['width']}x{info['height']} {info['codec']} {info['fps']:.3f} fps, "
-          f"{run['sent']} packets sent")
+          f"{run['sent']} packets sent (the camera's longest gap between two: "
+          f"{run['gap'] * 1e3:.0f} ms)")
     print(f"decoder threads: {live['decoder_threads']}")
     print(f"frames: in {live['frames_in']}, tracked {live['frames_tracked']}, skipped "
           f"{live['frames_skipped']}, dropped {live['frames_dropped']}; UDP datagrams lost "
@@ -155,6 +193,22 @@ def report(session: Path, calib: Path, run: dict) -> None:
                                  ("tracking", "decoded", "processed"),
                                  ("publishing", "processed", "published")):
             print(f"  {name:11s} {_stats(((after[end] - after[start]) * 1e3).to_numpy())}")
+        if len(steady):
+            rest = ((after["published"] - after["arrival"])
+                    - (after["decoded"] - after["decoding"])) * 1e3
+            print(f"  all but decoding {_stats(rest.to_numpy())}")
+    floor = decode_floor(session / "video.ts", live["decoder_threads"])
+    print(f"decoder floor (video.ts decoded alone after the session, decoder threads "
+          f"{live['decoder_threads']} as vass live): {_stats(floor)}")
+    if len(steady) and len(floor):
+        print(f"latency minus the decoder floor: median "
+              f"{np.median(steady) - np.median(floor):.1f} ms against a target of "
+              f"{15.0 - np.median(floor):.1f} ms left by the decoder, p99 "
+              f"{np.percentile(steady, 99) - np.percentile(floor, 99):.1f} ms against "
+              f"{33.0 - np.percentile(floor, 99):.1f} ms")
+        emit("live_decode_floor_median_ms", float(np.median(floor)), "ms",
+             what=f"{info['width']}x{info['height']} {info['codec']}: the decoder alone, "
+                  "median per packet (threaded as vass live)")
     if len(steady):
         emit("live_latency_median_ms", float(np.median(steady)), "ms", baseline=15.0,
              what="vass live, arrival to publication after catch-up, median, against the "
@@ -188,6 +242,11 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=15.0, help="seconds to render/stream")
     parser.add_argument("--bitrate", type=float, default=None,
                         help="render at this H.264 bitrate (Mbit/s; default the renderer's 60)")
+    parser.add_argument("--camera", metavar="NAME",
+                        help="render with this camera of vass render --camera (e.g. "
+                             "gopro-hero5black-linear-1920x1080@29970-no-eis for 1080p)")
+    parser.add_argument("--scale", type=int, default=1, metavar="N",
+                        help="render at 1/N resolution (vass render --scale; bitrate 60/N^2)")
     parser.add_argument("--decoder-threads", type=int, default=1, metavar="N",
                         help="vass live's --decoder-threads (default 1)")
     parser.add_argument("--speed", type=float, default=1.0,
@@ -204,7 +263,7 @@ def main() -> None:
     if args.video:
         video, calib = Path(args.video), Path(args.calib)
     else:
-        video, calib = render(folder, args.seconds, args.bitrate)
+        video, calib = render(folder, args.seconds, args.bitrate, args.camera, args.scale)
     session = folder / "session"
     run = live_session(video, calib, session, (args.seconds - 0.5) / args.speed,
                        args.decoder_threads, args.speed)

@@ -9,53 +9,12 @@ import json
 import numpy as np
 import pandas as pd
 import pytest
-from helpers.live_camera import (
-    ZenohSubscriber,
-    free_port,
-    start_live,
-    wait_for_tcp_listen,
-    wait_for_udp_bind,
-)
-from helpers.ws_client import read_json_messages
+from helpers.live_camera import run_live_retrying
 
 pytestmark = pytest.mark.slow  # a 3.5 s stream plus the start of two processes: ~20 s
 
 LED_HEIGHT = 0.3
 DURATION_S = 3.5
-
-
-def _stream_session(live_clip, session):
-    """``vass live`` on the clip streamed by the synthetic camera: its exit status, stdout,
-    stderr, the Foxglove messages and the Zenoh subscriber (with its samples)."""
-    from vass.live.camera_sim import StreamedFile
-
-    udp, zport, fport = free_port(2), free_port(), free_port()
-    endpoint = f"tcp/127.0.0.1:{zport}"
-    process = start_live([f"udp://127.0.0.1:{udp}", "--calib", str(live_clip / "camera.json"),
-                          "--marker-height", str(LED_HEIGHT), "-o", str(session),
-                          "--zenoh", endpoint, "--foxglove", str(fport),
-                          "--duration", str(DURATION_S), "--latency", "0.05"])
-    camera = None
-    subscriber = None
-    try:
-        # the camera streams as soon as vass live listens on its UDP port (it answers within
-        # its open timeout); the servers come up while vass live loads its trackers
-        wait_for_udp_bind(udp, process)
-        camera = StreamedFile(live_clip / "video.mp4", udp).start()
-        wait_for_tcp_listen(zport, process)
-        subscriber = ZenohSubscriber(endpoint)
-        subscriber.wait_connected()
-        wait_for_tcp_listen(fport, process)
-        messages = read_json_messages("127.0.0.1", fport, until_ops={"advertise"}, timeout=5)
-        out, err = process.communicate(timeout=60)
-    finally:
-        if process.poll() is None:
-            process.kill()
-        if camera is not None:
-            camera.stop()
-        if subscriber is not None:
-            subscriber.close()
-    return process.returncode, out, err, messages, subscriber
 
 
 def test_live_session_publishes_records_and_equals_offline(live_clip, tmp_path):
@@ -64,15 +23,15 @@ def test_live_session_publishes_records_and_equals_offline(live_clip, tmp_path):
     from vass.cli.main import main
     from vass.live.messages import decode_pose, typestore
 
-    session = tmp_path / "session"
-    returncode, out, err, messages, subscriber = _stream_session(live_clip, session)
-    if returncode == 3 and "the stream stopped" in err:
-        # the synthetic camera is a thread of this test's process on a 2-core machine shared
-        # with the rest of the suite: a 2 s stall of the sender (not of vass live, which said
-        # so correctly and exited 3) is the machine's, not what this test checks; once more
-        session = tmp_path / "again"
-        returncode, out, err, messages, subscriber = _stream_session(live_clip, session)
-    assert returncode == 0, err
+    # once more if the synthetic camera (a thread of this process) was starved and vass live
+    # rightly said the stream stopped (helpers.live_camera.LiveRun.harness_failed)
+    run = run_live_retrying(live_clip / "video.mp4", tmp_path,
+                            ["--calib", str(live_clip / "camera.json"),
+                             "--marker-height", str(LED_HEIGHT), "--duration", str(DURATION_S),
+                             "--latency", "0.05"], foxglove=True, timeout=60)
+    session, returncode, out, err = run.session, run.returncode, run.out, run.err
+    messages, samples = run.messages, run.samples
+    assert returncode == 0, run.explain()
     assert all(line.startswith("vass:") for line in err.splitlines()), err
 
     # Foxglove: the poses, the transform, the image and the status, with their schemas
@@ -124,11 +83,11 @@ def test_live_session_publishes_records_and_equals_offline(live_clip, tmp_path):
 
     # Zenoh: from the moment the subscriber connected (the session's first second), every pose
     # of the bag, byte for byte, in order
-    pose_samples = [s for s in subscriber.samples if s[0] == "vass/led/pose"]
+    pose_samples = [s for s in samples if s[0] == "vass/led/pose"]
     assert len(pose_samples) >= len(bag) - 30
     assert [s[2] for s in pose_samples] == [raw for _, raw in bag][-len(pose_samples):]
     assert all(s[1].startswith("application/cdr") for s in pose_samples)
-    statuses = [json.loads(s[2]) for s in subscriber.samples if s[0] == "vass/status"]
+    statuses = [json.loads(s[2]) for s in samples if s[0] == "vass/status"]
     assert statuses and statuses[-1]["frames_in"] > 0 and statuses[-1]["skipped"] == 0
 
     # the recording re-tracked offline: the same rows (u, v to 1e-6 px), t one constant apart

@@ -10,13 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 from helpers import tag_clips
-from helpers.live_camera import (
-    ZenohSubscriber,
-    free_port,
-    start_live,
-    wait_for_tcp_listen,
-    wait_for_udp_bind,
-)
+from helpers.live_camera import LiveRun, run_live_retrying
 
 #: The clip at a quarter of its rate: a whole-frame search of the half-size frame costs up to
 #: ~100 ms on a loaded 2-core machine, and every frame must be tracked for the comparison.
@@ -29,26 +23,16 @@ def tag_clip(tmp_path_factory, render_cache):
     return tag_clips.tag_clip_folder(render_cache, tmp_path_factory.mktemp("tags") / "clip")
 
 
-def _run_live(args: list[str], clip, udp: int, zport: int) -> tuple[str, str, int, list]:
-    from vass.live.camera_sim import StreamedFile
-
-    process = start_live(args)
-    camera = subscriber = None
-    try:
-        wait_for_udp_bind(udp, process)
-        wait_for_tcp_listen(zport, process)
-        subscriber = ZenohSubscriber(f"tcp/127.0.0.1:{zport}")
-        subscriber.wait_connected()
-        camera = StreamedFile(clip / "video.mp4", udp, speed=SPEED).start()
-        out, err = process.communicate(timeout=90)
-    finally:
-        if process.poll() is None:
-            process.kill()
-        if camera is not None:
-            camera.stop()
-        if subscriber is not None:
-            subscriber.close()
-    return out, err, process.returncode, subscriber.samples
+def _run_live(clip, tags, folder) -> LiveRun:
+    """``vass live --tags`` on the clip at ``SPEED``, the subscriber connected before the
+    camera streams (every pose is compared), for the clip and a second (the session ends on
+    its duration, every frame that arrived in time tracked); once more if the harness failed
+    (:meth:`helpers.live_camera.LiveRun.harness_failed`)."""
+    return run_live_retrying(
+        clip / "video.mp4", folder,
+        ["--calib", str(clip / "camera.json"), "--tags", str(tags),
+         "--duration", f"{FRAMES / 29.97 / SPEED + 1:.2f}", "--latency", "0"],
+        speed=SPEED, subscribe_first=True)
 
 
 @pytest.mark.slow  # a 5 s stream, two process starts and an offline track: ~30 s
@@ -58,16 +42,9 @@ def test_live_tags_publishes_each_robot_and_equals_offline(tag_clip, tmp_path):
     from vass.cli.main import main
     from vass.live.messages import decode_pose, typestore
 
-    udp, zport = free_port(2), free_port()
-    session = tmp_path / "session"
-    # the whole clip (4 s at a quarter rate) and then some: the session ends on its duration
-    # with every frame that arrived in time tracked
-    out, err, code, samples = _run_live(
-        [f"udp://127.0.0.1:{udp}", "--calib", str(tag_clip / "camera.json"),
-         "--tags", str(tag_clip / "tags.json"), "-o", str(session),
-         "--zenoh", f"tcp/127.0.0.1:{zport}", "--duration", f"{FRAMES / 29.97 / SPEED + 1:.2f}",
-         "--latency", "0"], tag_clip, udp, zport)
-    assert code == 0, err
+    run = _run_live(tag_clip, tag_clip / "tags.json", tmp_path)
+    session, code, samples = run.session, run.returncode, run.samples
+    assert code == 0, run.explain()
     info = json.loads((session / "track.json").read_text())
     assert info["status"] == "complete" and info["method"] == "tags"
     assert info["live"]["frames_skipped"] == 0 and info["live"]["frames_dropped"] == 0
@@ -145,33 +122,49 @@ def test_tags_with_marker_is_one_error_line(tag_clip, tmp_path, capfd):
     assert not (tmp_path / "session").exists()
 
 
-def test_tags_never_seen_is_one_error_line_and_no_session(tag_clip, tmp_path):
-    """A tags file whose ids the stream never shows: as offline, one line naming the ids,
-    and the session folder left empty (removed)."""
+def _assert_kept_as_partial(session, line: str | None = None) -> None:
+    """No session, but the stream as received under the partial names, the one line saying
+    where: ``video.partial.ts`` readable to its last frame, and ``latency.partial.csv``
+    (a row per frame that went through the loop: the recording may hold a few more)."""
+    import av
+
+    from vass.live.session import LATENCY_COLUMNS
+
+    kept = session / "video.partial.ts"
+    assert sorted(p.name for p in session.iterdir()) == ["latency.partial.csv",
+                                                         "video.partial.ts"]
+    if line is not None:
+        assert f"is kept in {str(kept)!r}" in line, line
+    with av.open(str(kept)) as container:
+        frames = sum(1 for _ in container.decode(video=0))
+    latency = pd.read_csv(session / "latency.partial.csv")
+    assert list(latency.columns) == list(LATENCY_COLUMNS)
+    assert 0 < len(latency) <= frames
+    assert (latency["poses"] == 0).all()  # no robot was seen: nothing published
+
+
+def test_tags_never_seen_is_one_error_line_and_the_stream_kept(tag_clip, tmp_path):
+    """A tags file whose ids the stream never shows: as offline, one line naming the ids;
+    no session, but what was received kept under names that cannot pass for one."""
     from vass_base.tag_file import read_tag_file, tag_set_to_dict
 
     data = tag_set_to_dict(read_tag_file(tag_clip / "tags.json"))
     data["tags"] = [dict(t, id=30 + k) for k, t in enumerate(data["tags"]) if t.get("robot")]
     (tmp_path / "tags.json").write_text(json.dumps(data))
-    udp, zport = free_port(2), free_port()
-    session = tmp_path / "session"
-    _out, err, code, _samples = _run_live(
-        [f"udp://127.0.0.1:{udp}", "--calib", str(tag_clip / "camera.json"),
-         "--tags", str(tmp_path / "tags.json"), "-o", str(session),
-         "--zenoh", f"tcp/127.0.0.1:{zport}", "--duration", f"{FRAMES / 29.97 / SPEED + 1:.2f}",
-         "--latency", "0"], tag_clip, udp, zport)
+    run = _run_live(tag_clip, tmp_path / "tags.json", tmp_path)
+    session, err, code = run.session, run.err, run.returncode
     lines = err.strip().splitlines()
-    assert code == 2 and len(lines) == 1, err
+    assert code == 2 and len(lines) == 1, run.explain()
     assert lines[0].startswith("vass: error: no tag of the tags file (ids 30, 31)"), err
     assert "ids seen that it does not name" in lines[0]
-    assert not session.exists()
+    _assert_kept_as_partial(session, lines[0])
 
 
 def test_tags_never_seen_in_the_first_seconds_stop_the_session(tag_clip, tmp_path,
                                                                monkeypatch):
     """Within the stream (not at its end): the frame past the first seconds stops the session
-    with the one error, and nothing is left behind (the first seconds shortened to 0.3 s of
-    the 1 s clip)."""
+    with the one error, and what arrived is kept under the partial names (the first seconds
+    shortened to 0.3 s of the 1 s clip)."""
     from vass.live import LiveOptions, live
     from vass.tags import tracker
     from vass_base.errors import InputError
@@ -181,8 +174,10 @@ def test_tags_never_seen_in_the_first_seconds_stop_the_session(tag_clip, tmp_pat
     data = tag_set_to_dict(read_tag_file(tag_clip / "tags.json"))
     data["tags"] = [dict(t, id=30 + k) for k, t in enumerate(data["tags"]) if t.get("robot")]
     session = tmp_path / "session"
-    with pytest.raises(InputError, match=r"first 0\.3 s"):
+    with pytest.raises(InputError, match=r"first 0\.3 s") as raised:
         live(str(tag_clip / "video.mp4"), tag_clip / "camera.json", session,
              options=LiveOptions(tags=tag_set_from_dict(data), realtime=True, latency=0.0),
              status=None)
-    assert not session.exists()
+    _assert_kept_as_partial(session, str(raised.value))
+    latency = pd.read_csv(session / "latency.partial.csv")
+    assert latency["arrival"].max() - latency["arrival"].min() < 0.6  # stopped near 0.3 s

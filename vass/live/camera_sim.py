@@ -58,6 +58,14 @@ class StreamedFile:
         self.stop_after, self.speed = stop_after, speed
         self.wait_timeout_s, self.fallback_wait_s = wait_timeout_s, fallback_wait_s
         self.sent = 0
+        #: The longest time between two packets sent (s, wall clock) and what the thread was
+        #: doing then (``reading`` the file, ``waiting`` for the packet's time, ``sending``):
+        #: a receiver that says the stream stopped while this stayed short was not starved.
+        self.longest_gap_s = 0.0
+        self.longest_gap_in: str | None = None
+        #: When the last packet of the file (or of ``stop_after``) was sent (host clock, s);
+        #: None while sending, or if stopped or failed before.
+        self.finished_at: float | None = None
         self.error: BaseException | None = None
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="vass-camera-sim", daemon=True)
@@ -93,21 +101,38 @@ class StreamedFile:
                 sink = out.add_stream_from_template(stream)
                 base = float(stream.time_base)
                 start: float | None = None
+                last_sent = time.monotonic()
                 for packet in source.demux(stream):
                     if self._stop.is_set():
                         break
                     if packet.dts is None:
                         continue
+                    read = time.monotonic()
                     at = packet.dts * base
                     if start is None:
-                        start = time.monotonic() - at / self.speed
+                        start = read - at / self.speed
                     if self.stop_after is not None and at >= self.stop_after:
                         break
                     delay = start + at / self.speed - time.monotonic()
                     if delay > 0:
                         time.sleep(delay)
+                    waited = time.monotonic()
                     packet.stream = sink
                     out.mux(packet)
                     self.sent += 1
+                    sent = time.monotonic()
+                    if self.sent > 1:
+                        self._note_gap(last_sent, read, waited, sent)
+                    last_sent = sent
+                if not self._stop.is_set():
+                    self.finished_at = time.time()
         except BaseException as exc:  # noqa: BLE001 - reported to the caller via .error
             self.error = exc
+
+    def _note_gap(self, last_sent: float, read: float, waited: float, sent: float) -> None:
+        """Keep the longest gap between two sends, and the phase that took most of it."""
+        if sent - last_sent > self.longest_gap_s:
+            phases = {"reading": read - last_sent, "waiting": waited - read,
+                      "sending": sent - waited}
+            self.longest_gap_s = sent - last_sent
+            self.longest_gap_in = max(phases, key=phases.__getitem__)

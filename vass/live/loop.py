@@ -61,6 +61,7 @@ from vass.tracking.track_video import (
 )
 from vass.tracking.tracker import LedTracker
 from vass.video.source import LumaFrame, chroma_planes, luma_plane
+from vass_base.atomic import partial_path
 from vass_base.errors import InputError
 from vass_base.tag_file import TagSet
 
@@ -338,9 +339,15 @@ class _Session:
             except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM/SIGHUP raised as one
                 signum = int(getattr(exc, "signum", signal.SIGINT))
                 end = f"signal {signum}"
-            except InputError:  # e.g. no tag of the tags file in the first seconds
-                self._abandon()
-                raise
+            except InputError as exc:  # e.g. no tag of the tags file in the first seconds
+                if self.tags is None or not self.recorder.packets:
+                    self._abandon()
+                    raise
+                self.status.close()
+                self.receiver.stop()
+                self._drain()
+                with contextlib.closing(self.receiver):
+                    raise self._keep_received(exc) from None
             return self._finish(end, signum)
         finally:
             gc.unfreeze()
@@ -553,10 +560,9 @@ class _Session:
                                  f"({end}); check the stream")
             if self.tags is not None:
                 try:  # refuses a stream in which no tag of the file showed, as offline
-                    self._tag_result = self.step.result(self.folder / self.recorder.name)
-                except InputError:
-                    self._discard()
-                    raise
+                    self._tag_result = self.step.result(self.receiver.source)
+                except InputError as exc:
+                    raise self._keep_received(exc) from None
             video = self.recorder.close()
             self._write_bag()
             mcap = self.mcap.close()
@@ -643,6 +649,19 @@ class _Session:
         self.receiver.stop()
         with contextlib.closing(self.receiver):
             self._discard()
+
+    def _keep_received(self, exc: InputError) -> InputError:
+        """Bad input found once frames arrived (no tag of the tags file showed): no track, but
+        the stream as received and its arrival times kept under partial names
+        (``video.partial.ts``, ``latency.partial.csv``: they cannot pass for a session), and
+        the error saying where.  The receiver is stopped and drained."""
+        self._close_publishers()
+        video = self.recorder.close(partial=True)
+        self.mcap.discard()  # no pose was published: no robot was seen
+        self.latency.write(partial_path(self.folder / "latency.csv"))
+        return InputError(f"{exc}; the stream as received ({self.recorder.packets} packets) "
+                          f"is kept in {str(video)!r} (no track: 'vass track' it with the "
+                          "right --tags file)")
 
     def _close_publishers(self) -> None:
         self.publishers.close()

@@ -177,13 +177,7 @@ class LiveReceiver:
         self.container = _open(self.source, self.is_file, self.open_timeout, self.stall_timeout)
         try:
             self.stream = _video_stream(self.container, self.source)
-            # Frame threads hold frames back (one per thread): slices only unless asked.
-            context = self.stream.codec_context
-            if self.decoder_threads > 1:
-                context.thread_type = "FRAME"
-                context.thread_count = self.decoder_threads
-            else:
-                context.thread_type = "SLICE"
+            configure_decoder(self.stream.codec_context, self.decoder_threads)
             self.info = _info(self.container, self.stream, self.source)
         except BaseException:
             self.container.close()
@@ -252,6 +246,16 @@ class LiveReceiver:
         while preroll:
             self.queue.put(preroll.popleft())
         self.queue.put(Arrival(None, time.time(), end=end))
+
+
+def configure_decoder(context: av.CodecContext, decoder_threads: int) -> None:
+    """Thread a decoder as ``vass live`` does: 1, slice threads only (FFmpeg's count); N > 1,
+    N frame threads (which hold frames back, one per thread).  Call before the first packet."""
+    if decoder_threads > 1:
+        context.thread_type = "FRAME"
+        context.thread_count = decoder_threads
+    else:
+        context.thread_type = "SLICE"
 
 
 def _check_file(source: str, realtime: bool) -> None:

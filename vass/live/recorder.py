@@ -15,6 +15,7 @@ from pathlib import Path
 
 import av
 
+from vass_base.atomic import partial_path
 from vass_base.errors import InputError
 
 #: Codecs MPEG-TS carries; anything else (MJPEG from a webcam) is recorded as MP4.
@@ -63,14 +64,17 @@ class Recorder:
         self._out.mux(packet)
         self.packets += 1
 
-    def close(self) -> Path | None:
-        """Finish the file and give it its final name; None (and no file) if nothing arrived."""
+    def close(self, *, partial: bool = False) -> Path | None:
+        """Finish the file and give it its final name (with ``partial``, the partial name
+        ``video.partial.ts``: what arrived in a session that failed); None (and no file) if
+        nothing arrived."""
         self._out.close()
         if not self.packets:
             self.temporary.unlink(missing_ok=True)
             return None
-        os.replace(self.temporary, self.path)
-        return self.path
+        path = partial_path(self.path) if partial else self.path
+        os.replace(self.temporary, path)
+        return path
 
     def discard(self) -> None:
         """Remove the unfinished file (bad input found before the first frame)."""

@@ -95,7 +95,9 @@ class LiveTags:
         self.step.skip(time_s)
 
     def result(self, video: Path | str) -> TagTrackResult:
-        """``track.csv``, ``tags.csv`` and ``track.json``'s content (the stream's clock)."""
+        """``track.csv``, ``tags.csv`` and ``track.json``'s content (the stream's clock);
+        ``video`` names the stream in ``track.json`` and in the error when no named tag
+        showed (InputError)."""
         return self.step.finish(video, stacklevel=4)
 
 
