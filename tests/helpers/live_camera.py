@@ -165,9 +165,10 @@ class LiveRun:
                         f"{self.duration:g} s")
         if (self.returncode == 2 and "did not answer within" in self.err
                 and (camera is None or self.camera_delay_s >= 0.8 * OPEN_TIMEOUT_S)):
-            return (f"the camera started {self.camera_delay_s:.1f} s after vass live bound its "
-                    f"port (waiting for the subscriber), against its {OPEN_TIMEOUT_S:g} s open "
-                    "timeout")
+            started = ("had not started" if camera is None
+                       else f"started {self.camera_delay_s:.1f} s after vass live bound its port")
+            return (f"the camera {started} (waiting for the subscriber), against vass live's "
+                    f"{OPEN_TIMEOUT_S:g} s open timeout")
         return None
 
     def _streamed_after_first_frame(self) -> float | None:

@@ -182,7 +182,9 @@ def live(source: str | LiveReceiver, calibration: Calibration | str | Path, outp
     ------
     InputError
         The source does not answer (within 5 s), is not a video, its size is not the
-        calibration's, the folder is not new, or no frame arrived.
+        calibration's, the folder is not new, or no frame arrived; or, with tags, none of the
+        file's showed in the first seconds (what arrived is kept as ``video.partial.ts`` and
+        ``latency.partial.csv``, and the message says where).
     """
     opts = options or LiveOptions()
     calib = as_calibration(calibration)
