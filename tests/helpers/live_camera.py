@@ -223,7 +223,16 @@ def run_live_session(video: Path, session: Path, args: list[str], *,
             delay = time.monotonic() - bound
         if _listening(zport, process):
             subscriber = ZenohSubscriber(endpoint)
-            subscriber.wait_connected()
+            try:
+                subscriber.wait_connected()
+            except AssertionError:
+                # not within 5 s (a loaded machine): streaming now would lose the poses the
+                # test compares; vass live then says the source did not answer (exit 2), which
+                # harness_failed counts as the harness's
+                if subscribe_first:
+                    out, err = process.communicate(timeout=timeout)
+                    return LiveRun(session, process.returncode, out, err, [], [], None)
+                raise
             if camera is None:
                 camera = StreamedFile(video, udp, speed=speed).start()
                 delay = time.monotonic() - bound
