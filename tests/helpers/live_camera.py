@@ -200,10 +200,12 @@ def run_live_session(video: Path, session: Path, args: list[str], *,
         The rest of the command line (``--calib``, the tracking options, ``--duration`` ...);
         the source, ``-o``, ``--zenoh`` (and ``--foxglove``) are added.
     subscribe_first
-        Connect the subscriber before the camera streams (every pose received; the camera
-        then starts once vass live's Zenoh is up, which must be within its open timeout);
-        else the camera streams as soon as vass live listens on its UDP port (as a camera
-        does) and the subscriber connects meanwhile.
+        Connect the subscriber before the camera streams: every pose is received, and the
+        clip is not spent while vass live starts up (its servers come up just before it takes
+        packets); the camera must then start within vass live's open timeout.  Else the camera
+        streams as soon as vass live listens on its UDP port (as a camera does, whether or not
+        anyone is ready; vass live keeps its last group of pictures) and the subscriber
+        connects meanwhile.
     """
     udp, zport = free_port(socket.SOCK_DGRAM), free_port()
     fport = free_port() if foxglove else None

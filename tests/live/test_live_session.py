@@ -23,12 +23,15 @@ def test_live_session_publishes_records_and_equals_offline(live_clip, tmp_path):
     from vass.cli.main import main
     from vass.live.messages import decode_pose, typestore
 
-    # once more if the synthetic camera (a thread of this process) was starved and vass live
-    # rightly said the stream stopped (helpers.live_camera.LiveRun.harness_failed)
+    # the camera streams once vass live's servers are up and the subscriber is connected (a
+    # camera streaming from the moment vass live binds its port sends its 4 s clip away while
+    # a loaded machine starts vass live up: the session then rightly says the stream stopped);
+    # once more if the harness failed (helpers.live_camera.LiveRun.harness_failed)
     run = run_live_retrying(live_clip / "video.mp4", tmp_path,
                             ["--calib", str(live_clip / "camera.json"),
                              "--marker-height", str(LED_HEIGHT), "--duration", str(DURATION_S),
-                             "--latency", "0.05"], foxglove=True, timeout=60)
+                             "--latency", "0.05"], foxglove=True, subscribe_first=True,
+                            timeout=60)
     session, returncode, out, err = run.session, run.returncode, run.out, run.err
     messages, samples = run.messages, run.samples
     assert returncode == 0, run.explain()
