@@ -16,9 +16,9 @@ runs it (a subprocess, publishing over Zenoh and Foxglove, recording the session
 - the live track against ``vass track`` on the session's ``video.ts``: largest pixel difference
   (target 1e-6 px), flags equal, and the spread of ``t_live - t_offline`` (one constant: the
   host clock's offset);
-- the decoder's floor: ``video.ts`` decoded alone after the session, packet by packet, threaded
-  as ``vass live`` threads it (what the decoding stage cannot go below on this machine), and
-  the latency minus it;
+- the decoder's floor: the streamed file decoded alone before the session and ``video.ts``
+  after it, packet by packet, threaded as ``vass live`` threads it (what the decoding stage
+  cannot go below on this machine; the faster of the two), and the latency minus it;
 - the machine's load average before and after (2 cores shared: a loaded machine decodes
   slower, and every figure above follows).
 
@@ -197,9 +197,13 @@ def report(session: Path, calib: Path, run: dict) -> None:
             rest = ((after["published"] - after["arrival"])
                     - (after["decoded"] - after["decoding"])) * 1e3
             print(f"  all but decoding {_stats(rest.to_numpy())}")
-    floor = decode_floor(session / "video.ts", live["decoder_threads"])
-    print(f"decoder floor (video.ts decoded alone after the session, decoder threads "
-          f"{live['decoder_threads']} as vass live): {_stats(floor)}")
+    after = decode_floor(session / "video.ts", live["decoder_threads"])
+    before = run["floor_before"]
+    print(f"decoder floor, decoder threads {live['decoder_threads']} as vass live, decoded "
+          f"alone: before the session (the streamed file) {_stats(before)}; after it "
+          f"(video.ts) {_stats(after)}")
+    # the other jobs of a shared machine slow one of the two: the faster is the floor
+    floor = min((before, after), key=lambda x: np.median(x) if len(x) else np.inf)
     if len(steady) and len(floor):
         print(f"latency minus the decoder floor: median "
               f"{np.median(steady) - np.median(floor):.1f} ms against a target of "
@@ -265,8 +269,10 @@ def main() -> None:
     else:
         video, calib = render(folder, args.seconds, args.bitrate, args.camera, args.scale)
     session = folder / "session"
+    floor_before = decode_floor(video, args.decoder_threads)
     run = live_session(video, calib, session, (args.seconds - 0.5) / args.speed,
                        args.decoder_threads, args.speed)
+    run["floor_before"] = floor_before
     report(session, calib, run)
     print(f"load average after: {os.getloadavg()[0]:.1f}")
 
