@@ -42,9 +42,9 @@ SHARED = {"batch/test_batch_local.py": "tests/batch/campaign",
 #: The longest groups (from ``--durations`` and the tests' CPU time; a minute or more on 2
 #: cores), longest first: they start first.  The groups not listed follow in pytest's order.
 #: CPU seconds measured per group (a per-test getrusage of the worker and its children):
-#: campaign ~130, the demo's repeats ~129, the quick demo (HOST and ST) ~92, the scene demo
+#: the demo's repeats ~158, campaign ~130, the quick demo (HOST and ST) ~92, the scene demo
 #: ~54, the notebook ~48, the grid campaign ~37, the marker campaign ~24.
-LONG_GROUPS = ("tests/batch/campaign", "tests/batch/test_demo_repeats.py",
+LONG_GROUPS = ("tests/batch/test_demo_repeats.py", "tests/batch/campaign",
                "tests/demo/quick", "tests/demo/test_scene_demo.py",
                "tests/demo/test_notebook.py", "tests/batch/test_grid_calibration.py",
                "tests/batch/test_batch_marker.py", "tests/reliability/test_matrix.py",
