@@ -13,8 +13,17 @@ machine hits both, as commands a user types:
   cores and the machine's measured scaling; its ``vass: engine:`` line is printed).  The
   scaling measurement is made (and cached) before the timed runs.
 
-Printed: both times and the ratio loop / batch (the issue's target: >= 1.0 on 2 cores), the
-best of the repeats of each.
+- **batch, 1 worker**: ``vass batch --workers 1`` (its decoder gets the spare cores, two on
+  2 cores), timed only where the default shape is not already one worker (else the default's
+  figures are the 1-worker figures).
+
+Printed: the times and the ratio loop / batch (the issue's target: >= 1.0 on 2 cores), the
+best of the repeats of each, and the **1-worker overhead per run**: (1-worker campaign - loop)
+/ runs, in seconds and in per cent of the loop's time per run, i.e. 100 (T_1worker - T_loop) /
+T_loop (target <= 5 %; both sides are commands that pay their interpreter's start and
+imports, as a user's loop does).  Also the CPU seconds of each (this process's waited-for
+children, all their threads: ``RUSAGE_CHILDREN``), where the campaign's extra work shows
+whatever the load.
 
 Run: ``.venv/bin/python benchmarks/bench_batch_shape.py [--quick] [--repeats R]``
 """
@@ -23,6 +32,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import shutil
 import subprocess
 import sys
@@ -56,6 +66,12 @@ def film(folder: Path, controller: str, seconds: float) -> Path:
     return folder
 
 
+def children_cpu_s() -> float:
+    """CPU seconds (user + system) of this process's finished children so far."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
 def loop(folders: list[Path], out: Path) -> float:
     """``vass track`` + ``vass align`` per run, one after another (s)."""
     shutil.rmtree(out, ignore_errors=True)
@@ -70,11 +86,12 @@ def loop(folders: list[Path], out: Path) -> float:
     return time.perf_counter() - start
 
 
-def batch(campaign: Path, out: Path) -> tuple[float, str]:
-    """``vass batch`` with its default shape (s), and its ``vass: engine:`` line."""
+def batch(campaign: Path, out: Path, *extra: str) -> tuple[float, str]:
+    """``vass batch`` with its default shape or ``extra`` options (s), and its ``vass:
+    engine:`` line."""
     shutil.rmtree(out, ignore_errors=True)
     start = time.perf_counter()
-    done = subprocess.run([*VASS, "batch", str(campaign), "-o", str(out)], check=True,
+    done = subprocess.run([*VASS, "batch", str(campaign), "-o", str(out), *extra], check=True,
                           capture_output=True, text=True)
     seconds = time.perf_counter() - start
     shape = next((line for line in done.stderr.splitlines()
@@ -96,26 +113,55 @@ def main() -> None:
         f"{f.name},{f}/footage/video.mp4,{f}/run/log.csv,{f}/footage/camera.json\n"
         for f in folders))
     from vass.campaign.engine import machine_cores
-    from vass.campaign.shape import SHAPE_ENV, machine_scaling
+    from vass.campaign.shape import SHAPE_ENV, engine_shape, machine_scaling
 
     if not os.environ.get(SHAPE_ENV):
         machine_scaling(machine_cores())  # measured (once) before anything is timed
-    loops, batches, shape = [], [], ""
+    default_one = engine_shape(tasks=len(runs), quiet=True).workers == 1
+    times: dict[str, list[float]] = {"loop": [], "batch": [], "one": []}
+    cpus: dict[str, list[float]] = {"loop": [], "batch": [], "one": []}
+    shape = one_shape = ""
+
+    def timed(kind: str, what, *args) -> str:
+        cpu = children_cpu_s()
+        result = what(*args)
+        seconds, line = result if isinstance(result, tuple) else (result, "")
+        times[kind].append(seconds)
+        cpus[kind].append(children_cpu_s() - cpu)
+        return line
+
     for _ in range(max(1, args.repeats)):
-        loops.append(loop(folders, BENCH_DIR / "out-loop"))
-        seconds, shape = batch(campaign, BENCH_DIR / "out-batch")
-        batches.append(seconds)
-    best_loop, best_batch = min(loops), min(batches)
+        timed("loop", loop, folders, BENCH_DIR / "out-loop")
+        shape = timed("batch", batch, campaign, BENCH_DIR / "out-batch")
+        if not default_one:
+            one_shape = timed("one", batch, campaign, BENCH_DIR / "out-one", "--workers", "1")
+    if default_one:
+        times["one"], cpus["one"], one_shape = times["batch"], cpus["batch"], shape
+    best = {kind: min(seconds) for kind, seconds in times.items()}
+    n = len(runs)
+    overhead = 100.0 * (best["one"] - best["loop"]) / best["loop"]
+
+    def tries(kind: str) -> str:
+        return (f"{best[kind]:6.1f} s  (each try: {', '.join(f'{s:.1f}' for s in times[kind])};"
+                f" CPU {', '.join(f'{c:.1f}' for c in cpus[kind])} s)")
+
     print(shape)
-    print(f"{len(runs)} runs of {runs[0][1]:g} s at 2.7K")
-    print(f"vass track + vass align, one after another: {best_loop:6.1f} s  (each try: "
-          f"{', '.join(f'{s:.1f}' for s in loops)})")
-    print(f"vass batch, default shape:                   {best_batch:6.1f} s  (each try: "
-          f"{', '.join(f'{s:.1f}' for s in batches)})")
+    print(f"{n} runs of {runs[0][1]:g} s at 2.7K")
+    print(f"vass track + vass align, one after another: {tries('loop')}")
+    print(f"vass batch, default shape:                   {tries('batch')}")
+    if not default_one:
+        print(one_shape)
+        print(f"vass batch --workers 1:                      {tries('one')}")
+    print(f"1-worker overhead per run: {(best['one'] - best['loop']) / n:+.2f} s = "
+          f"{overhead:+.1f} % of the loop's time per run (target <= 5 %)"
+          + (" (the default shape is one worker)" if default_one else ""))
     print(f"load average after: {os.getloadavg()[0]:.2f}")
-    emit("batch_vs_loop", best_loop / best_batch, "x", ratio=best_loop / best_batch,
-           what=f"vass batch (default shape) speed against vass track + vass align one after "
-                f"another, {len(runs)} runs of {runs[0][1]:g} s 2.7K (target >= 1.0)")
+    emit("batch_vs_loop", best["loop"] / best["batch"], "x", ratio=best["loop"] / best["batch"],
+         what=f"vass batch (default shape) speed against vass track + vass align one after "
+              f"another, {n} runs of {runs[0][1]:g} s 2.7K (target >= 1.0)")
+    emit("batch_1_worker_overhead_per_run", overhead, "%", baseline=best["loop"],
+         what="(vass batch --workers 1 - the loop of vass track + vass align commands) / runs, "
+              "in % of the loop's time per run (target <= 5 %)")
 
 
 if __name__ == "__main__":

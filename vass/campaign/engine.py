@@ -39,6 +39,7 @@ from vass.campaign.tasks import (
     process_run,
     restore_set_aside,
     set_aside_names,
+    stop_runs_here,
 )
 from vass_base.errors import InputError
 from vass_base.progress import progress_bar
@@ -159,12 +160,25 @@ class ClusterStart:
         Worker processes (already bounded: :func:`bounded_workers`).
     preload
         Modules each worker imports as it starts.
+    processes
+        Worker processes (each with its nanny); False: one worker thread in this process
+        (``LocalCluster(processes=False)``, only with ``workers`` 1), which starts no
+        interpreter, imports nothing twice and pickles nothing: what a machine whose shape is
+        one worker gains.  A run on that thread stops at its next frame when the cluster is
+        closed (:func:`~vass.campaign.tasks.stop_runs_here`); a crash of the run (memory,
+        FFmpeg) is the command's, where a worker process would be retried.
     """
 
-    def __init__(self, workers: int, preload: tuple[str, ...] = ()) -> None:
+    def __init__(self, workers: int, preload: tuple[str, ...] = (), *,
+                 processes: bool = True) -> None:
         import threading
 
+        if not processes and workers != 1:
+            raise ValueError("an in-process embedded cluster has one worker")
         self.workers = workers
+        self.processes = processes
+        if not processes:
+            stop_runs_here(False)
         self._cluster: Any = None
         self._error: BaseException | None = None
         self._thread = threading.Thread(target=self._start, args=(preload,),
@@ -187,11 +201,13 @@ class ClusterStart:
             # No statistical profiler in the workers (it samples every thread's stack every
             # 10 ms, for a dashboard this cluster does not have); the nannies hand the
             # setting to their worker processes.
+            # In this process: Dask's in-process transport (no host, no port).
+            where = ({"processes": True, "host": "127.0.0.1", "scheduler_port": 0}
+                     if self.processes else {"processes": False})
             with dask.config.set({"distributed.worker.profile.enabled": False}):
                 self._cluster = LocalCluster(
-                    n_workers=self.workers, threads_per_worker=1, processes=True,
-                    host="127.0.0.1", dashboard_address=None, scheduler_port=0,
-                    scheduler_kwargs={"dashboard_address": ":0"},
+                    n_workers=self.workers, threads_per_worker=1, **where,
+                    dashboard_address=None, scheduler_kwargs={"dashboard_address": ":0"},
                     silence_logs=logging.CRITICAL,
                     plugins={PreloadPlugin(preload)} if preload else ())
         except BaseException as exc:  # raised where the cluster is waited for
@@ -207,11 +223,18 @@ class ClusterStart:
         return self._cluster
 
     def close(self) -> None:
-        """Wait for the start to end and close what it started."""
+        """Wait for the start to end and close what it started (an in-process worker's run
+        first stops at its next frame: Dask's close waits for the thread)."""
         self._thread.join()
         cluster, self._cluster = self._cluster, None
         if cluster is not None:
-            cluster.close()
+            if not self.processes:
+                stop_runs_here()
+            try:
+                cluster.close()
+            finally:
+                if not self.processes:
+                    stop_runs_here(False)
 
 
 @contextlib.contextmanager
@@ -265,7 +288,9 @@ def dask_client(scheduler: str | None = None, workers: int | None = None, *,
     try:
         client = Client(started.result())
         try:
-            client.register_plugin(one_line_warnings_plugin(), name="vass-one-line-warnings")
+            if started.processes:  # in this process, this process's own warnings apply
+                client.register_plugin(one_line_warnings_plugin(),
+                                       name="vass-one-line-warnings")
             yield client
         finally:
             client.close()

@@ -143,13 +143,16 @@ def batch(campaign: str | os.PathLike[str], output: str | os.PathLike[str],
     if scheduler_address(scheduler) is None:
         shape = engine_shape(workers=workers, threads=threads_per_worker, tasks=tasks,
                              quiet=not progress)
+        shape = replace(shape, workers=bounded_workers(shape.workers, tasks=tasks, what=what))
+        # one worker: a thread of this process (no interpreter to start, nothing imported
+        # twice or pickled); more: worker processes
+        in_process = shape.workers == 1
         if progress:
-            print(shape.line(), file=sys.stderr, flush=True)
+            print(shape.line(in_process=in_process), file=sys.stderr, flush=True)
         options = replace(options, decoder_threads=shape.threads_per_worker)
         # the workers start (and import what a run needs) while this process checks the
         # options, importing the tracker and the alignment for it
-        cluster = ClusterStart(bounded_workers(shape.workers, tasks=tasks, what=what),
-                               preload=RUN_MODULES)
+        cluster = ClusterStart(shape.workers, preload=RUN_MODULES, processes=not in_process)
     closing = None
     try:
         _check_options(options)

@@ -104,11 +104,13 @@ class EngineShape:
     threads_per_worker: int
     reason: str
 
-    def line(self) -> str:
-        """The ``vass:`` line that says the shape."""
+    def line(self, *, in_process: bool = False) -> str:
+        """The ``vass:`` line that says the shape (``in_process``: the one worker is a thread
+        of the command's own process)."""
+        where = ", in this process" if in_process else ""
         return (f"vass: engine: {self.workers} worker{'s' * (self.workers != 1)} x "
                 f"{self.threads_per_worker} decoder thread{'s' * (self.threads_per_worker != 1)}"
-                f" ({self.reason})")
+                f"{where} ({self.reason})")
 
 
 def cache_path() -> Path:

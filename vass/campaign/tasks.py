@@ -17,6 +17,7 @@ import math
 import os
 import shutil
 import socket
+import threading
 import time
 import uuid
 import warnings
@@ -37,6 +38,25 @@ RUN_RECORD = "run.json"
 DEFAULT_SPLIT_MINUTES = 10.0
 STATUS_OK = "ok"
 STATUS_FAILED = "failed"
+
+#: Set while an in-process worker (an embedded cluster of one worker thread in the client's own
+#: process, :class:`vass.campaign.engine.ClusterStart`) is being closed: the run on its thread
+#: ends at its next frame, since a thread, unlike a worker process, cannot be stopped from
+#: outside and Dask's close waits for it.  Never set in a worker process.
+_STOP_HERE = threading.Event()
+
+
+class RunStopped(Exception):
+    """The campaign was stopped while this run was being tracked on an in-process worker."""
+
+
+def stop_runs_here(stop: bool = True) -> None:
+    """Make the runs on this process's worker threads stop at their next frame (``stop``), or
+    let them run again (False: a new in-process cluster starts)."""
+    if stop:
+        _STOP_HERE.set()
+    else:
+        _STOP_HERE.clear()
 
 
 @dataclass(frozen=True)
@@ -109,6 +129,8 @@ class FrameCounter:
             self._worker = None
 
     def add(self, index: int, luma: Any, spot: Any) -> None:
+        if _STOP_HERE.is_set():
+            raise RunStopped("the campaign was stopped")
         self.frames = index + 1
         now = time.monotonic()
         if self._worker is not None and now - self._last >= FRAMES_EVENT_PERIOD_S:
