@@ -342,13 +342,17 @@ def _track_and_align(spec: RunSpec, calibration: str, folder: Path, options: Run
 
 
 def _split(spec: RunSpec, options: RunOptions) -> bool:
-    """True if the run's video is longer than ``split_minutes`` (by its container's count)."""
+    """True if the run's video is longer than ``split_minutes`` (by its container's count and
+    rate, as the campaign's check read them: opening the video again here cost a probe of its
+    first frames per run, 0.1-1 s of 2.7K)."""
     if not options.split_minutes or not spec.frames:
         return False
-    from vass.video.chapters import open_recording
+    fps = spec.fps
+    if not fps:
+        from vass.video.chapters import open_recording
 
-    with open_recording(spec.video, threads=False) as source:
-        fps = source.info.fps or 30000 / 1001
+        with open_recording(spec.video, threads=False) as source:
+            fps = source.info.fps or 30000 / 1001
     return spec.frames / fps > 60.0 * options.split_minutes
 
 
