@@ -212,11 +212,14 @@ def parallel_tasks(campaign: Campaign, done: dict[str, Any], options: RunOptions
 def align_keywords(options: AlignOptions | Mapping[str, Any] | None) -> dict[str, Any]:
     """The alignment options of a campaign as the keywords its runs record and hash: an
     :class:`AlignOptions` as the fields it sets to other than their defaults (so that it hashes
-    as the same settings given as keywords do)."""
+    as the same settings given as keywords do).  Keywords need no import of the alignment (a
+    second and a half of SciPy before the embedded cluster could start)."""
+    if options is None or isinstance(options, Mapping):
+        return dict(options or {})
     from vass.alignment.options import AlignOptions
 
     if not isinstance(options, AlignOptions):
-        return dict(options or {})
+        return dict(options)
     default = AlignOptions()
     return {f.name: getattr(options, f.name) for f in dataclasses.fields(AlignOptions)
             if getattr(options, f.name) != getattr(default, f.name)}
