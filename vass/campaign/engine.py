@@ -2,7 +2,8 @@
 
 The cluster is an embedded :class:`distributed.LocalCluster` by default (worker processes with
 one task thread each, as many as :mod:`vass.campaign.shape` chooses from the machine, each run's
-decoder with that shape's threads), or an
+decoder with that shape's threads; a cluster of one worker is Dask's in-process cluster, a
+worker thread of the command's own process: :class:`ClusterStart`), or an
 existing cluster given by its scheduler's address (``--scheduler tcp://HOST:PORT`` or
 ``DASK_SCHEDULER_ADDRESS``) that a lab started with ``dask scheduler`` and ``dask worker``.
 

@@ -10,8 +10,8 @@ from typing import Any
 DESCRIPTION = """\
 Track and align every run of a campaign at once, on Dask distributed: an embedded local cluster
 shaped to the machine by default (workers x decoder threads per worker, chosen from the cores
-and from how one run scales here, measured once and cached; said on a 'vass: engine:' line),
-or an existing cluster with
+and from how one run scales here, measured once and cached; said on a 'vass: engine:' line;
+one worker runs in this process), or an existing cluster with
 --scheduler (or DASK_SCHEDULER_ADDRESS) started with 'dask scheduler' and 'dask worker' on
 machines that see the same files.
 
