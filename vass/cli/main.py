@@ -15,6 +15,7 @@ number when interrupted (130 for Ctrl-C), the partial result kept under a ``.par
 from __future__ import annotations
 
 import argparse
+import atexit
 import contextlib
 import importlib
 import os
@@ -80,6 +81,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run one ``vass`` command; returns the exit status (see the module's docstring)."""
+    if argv is None:  # the process is the command (the ``vass`` script, ``python -m``)
+        atexit.register(_exit_without_collecting)
     # OpenCV's and FFmpeg's own log lines ([ WARN:0@...]) are not ours to show
     os.environ.setdefault("OPENCV_LOG_LEVEL", "ERROR")
     _quiet_libraries()
@@ -161,6 +164,20 @@ def _one_line_warnings(debug: bool, quiet: bool = False) -> Iterator[None]:
         if not debug:
             warnings.simplefilter("ignore", RuntimeWarning)
         yield
+
+
+def _exit_without_collecting() -> None:
+    """Leave the garbage collector out of the interpreter's shutdown.
+
+    A command's last act is its process's exit, and Python's shutdown would sweep every
+    object the libraries made at import (pandas alone: tenths of a second); the operating
+    system frees the memory anyway.  Registered first, so it runs after every other exit
+    handler (files, temporary folders and threads are closed by those and by their ``with``
+    blocks, not by the collector); objects without cycles are still freed and finalised.
+    """
+    import gc
+
+    gc.freeze()
 
 
 def _version() -> str:

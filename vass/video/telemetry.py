@@ -126,10 +126,16 @@ class Telemetry:
     notes: list[str] = field(default_factory=list)
 
 
+#: ``av.open`` options for reading a file's streams and tags only: FFmpeg's stream probe then
+#: decodes no frame (an MP4's probe otherwise decodes its first few frames, ~0.2 s at 2.7K, once
+#: for every open before tracking starts).
+STREAMS_ONLY = {"skip_frame": "all"}
+
+
 def has_gpmf(path: str | Path) -> bool:
     """True if the file holds a GoPro MET (GPMF) data track."""
     try:
-        with av.open(str(path)) as container:
+        with av.open(str(path), options=STREAMS_ONLY) as container:
             return _met_stream(container) is not None
     except (av.error.FFmpegError, OSError):
         return False
@@ -155,7 +161,7 @@ def _met_packets(path: str, time_offset: float = 0.0) -> tuple[list[_Packet], st
     """Each MET sample of the file decoded on its own, with its presentation time and duration
     (s), the MP4's firmware tag, and how many samples are not GPMF."""
     packets, broken = [], 0
-    with av.open(path) as container:
+    with av.open(path, options=STREAMS_ONLY) as container:
         stream = _met_stream(container)
         firmware = container.metadata.get("firmware")
         if stream is None:
