@@ -11,8 +11,6 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from vass.alignment.geometry import fit_rigid_known_lever
-
 
 def camera_vs_truth(track: pd.DataFrame, truth: pd.DataFrame, clock_offset_s: float
                     ) -> dict[str, float]:
@@ -32,6 +30,10 @@ def camera_vs_truth(track: pd.DataFrame, truth: pd.DataFrame, clock_offset_s: fl
     dict
         ``rms_mm``, ``max_mm``, ``median_mm`` over the ``ok`` rows, and ``rows``.
     """
+    # imported here: the demo's own process leaves the analysis, and the alignment's
+    # imports, to its analyst process
+    from vass.alignment.geometry import fit_rigid_known_lever
+
     ok = track[track["flag"] == "ok"]
     t_robot = ok["t"].to_numpy(dtype=float) - clock_offset_s
     inside = (t_robot >= truth["t"].iloc[0]) & (t_robot <= truth["t"].iloc[-1])

@@ -11,6 +11,7 @@ caller.
 
 from __future__ import annotations
 
+import gc
 import os
 import pickle
 import signal
@@ -56,6 +57,9 @@ process gone, killed or not, ends this one after its current job)."""
         try:
             job = receive(jobs)
         except EOFError:
+            # the demo waits for this process's exit: leave the collector's sweep of every
+            # object the libraries made out of it (the operating system frees the memory)
+            gc.freeze()
             return
         try:
             send(results, (True, analyse_in_process(*job)))
