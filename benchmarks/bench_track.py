@@ -29,10 +29,18 @@ Accuracy, when the footage's ``truth_px.csv`` (and the run's ``truth.csv``) are 
 - flags: visible frames found, occluded frames missing, frames on a distractor, and the RMS of the
   position errors in units of the rows' ``sigma_x, sigma_y`` (1 = honest uncertainty).
 
+The whole command (``--command``): ``vass track VIDEO --calib C -o DIR/track.csv --quiet`` in a
+fresh process, timed from its launch to its exit (imports, the checks before the first frame,
+tracking, writing the files, the interpreter's shutdown), alternating with the bare decode above
+(in this process, from ``av.open`` to the last frame); the median of the per-pair ratios
+decode / command is reported (target >= 0.9), with the command's start-up (launch to the
+first frame), finish (last frame to ``main`` returning) and exit (to the process's end).
+
 Run::
 
     .venv/bin/python benchmarks/bench_track.py                       # renders 12 s of HOST
     .venv/bin/python benchmarks/bench_track.py RENDER/video.mp4 --calib calib.json
+    .venv/bin/python benchmarks/bench_track.py RENDER/video.mp4 --calib calib.json --command
 
 Without a video it simulates the HOST paper run and renders its first ``--seconds`` at full
 2.7K with the reflection and the second light (``vass render``), then calibrates from its
@@ -43,6 +51,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
 import subprocess
 import sys
@@ -161,6 +170,79 @@ def peak_memory_mb(mode: str, path: Path, calib: Path, frames: int) -> float:
     return int(out.stdout.strip().splitlines()[-1]) / 1024.0
 
 
+#: ``vass track`` as its script runs it (``vass.cli.main.main`` on ``sys.argv``), with the times
+#: of its first and last frame noted (a generator around the frame loop's frames) and written
+#: to the file named by the first argument when ``main`` returns.
+_COMMAND_CHILD = """
+import sys, time, json
+marks = {}
+import vass.tracking.frame_loop as loop
+frames_up_to = loop.frames_up_to
+def noted(frames, max_frames):
+    for frame in frames_up_to(frames, max_frames):
+        marks.setdefault("first_frame", time.time())
+        yield frame
+        marks["last_frame"] = time.time()
+loop.frames_up_to = noted
+from vass.cli.main import main
+out, sys.argv = sys.argv[1], ["vass"] + sys.argv[2:]
+try:
+    status = main()
+finally:
+    marks["main_returned"] = time.time()
+    open(out, "w").write(json.dumps(marks))
+sys.exit(status)
+"""
+
+
+def command_seconds(video: Path, calib: Path, folder: Path) -> dict[str, float]:
+    """Wall times (s) of one ``vass track`` command in a fresh process: ``total`` (launch to
+    exit), ``startup`` (launch to the first frame), ``frames`` (first to last frame),
+    ``finish`` (last frame to ``main`` returning: the table, the files) and ``exit`` (to the
+    process's end)."""
+    marks_path = folder / "marks.json"
+    argv = ["track", str(video), "--calib", str(calib), "-o", str(folder / "track.csv"),
+            "--quiet"]
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        [str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])]))
+    start = time.time()
+    subprocess.run([sys.executable, "-c", _COMMAND_CHILD, str(marks_path), *argv], env=env,
+                   check=True)
+    end = time.time()
+    marks = json.loads(marks_path.read_text())
+    return {"total": end - start, "startup": marks["first_frame"] - start,
+            "frames": marks["last_frame"] - marks["first_frame"],
+            "finish": marks["main_returned"] - marks["last_frame"],
+            "exit": end - marks["main_returned"]}
+
+
+def command_part(video: Path, calib: Path, repeats: int, folder: Path) -> None:
+    """The whole ``vass track`` command against the bare decode, alternating."""
+    print(f"\n== the whole command against a bare decode (load average "
+          f"{os.getloadavg()[0]:.1f})")
+    decode_s, runs = [], []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        decode_luma(video)
+        decode_s.append(time.perf_counter() - start)
+        runs.append(command_seconds(video, calib, folder))
+        print("decode {:.2f} s; vass track {}".format(decode_s[-1], ", ".join(
+            f"{k} {v:.2f} s" for k, v in runs[-1].items())), flush=True)
+    ratios = [d / r["total"] for d, r in zip(decode_s, runs, strict=True)]
+    median = {k: statistics.median(r[k] for r in runs) for k in runs[0]}
+    print(f"decode / command: median {statistics.median(ratios):.3f} (runs "
+          f"{', '.join(f'{x:.3f}' for x in ratios)}; target >= 0.9); medians: start-up "
+          f"{median['startup']:.2f} s, finish {median['finish']:.2f} s, exit "
+          f"{median['exit']:.2f} s; load average {os.getloadavg()[0]:.1f} at the end")
+    emit("track_command_vs_decode", statistics.median(ratios), "x",
+         baseline=statistics.median(decode_s), ratio=statistics.median(ratios),
+         what="the whole vass track command (fresh process, launch to exit) against a bare "
+              "threaded luma decode of the same file (baseline, s); target >= 0.9x")
+    emit("track_command_fixed_s", median["startup"] + median["finish"] + median["exit"], "s",
+         what="vass track's start-up (launch to the first frame) and finish (last frame to "
+              "exit), medians; target < 1 s")
+
+
 def trackpy_errors(path: Path, truth: pd.DataFrame, frames: list[int], diameter: int,
                    half: int = 32) -> np.ndarray:
     """trackpy.locate on a window around the true position of each of ``frames``."""
@@ -262,6 +344,9 @@ def main() -> None:
                         help="use only the first N frames (all parts)")
     parser.add_argument("--speed-only", action="store_true",
                         help="measure speed only (no memory, no accuracy)")
+    parser.add_argument("--command", action="store_true",
+                        help="time the whole vass track command (a fresh process) against the "
+                             "bare decode, and nothing else")
     parser.add_argument("--quick", action="store_true",
                         help="6 s of footage, 2 speed runs, trackpy on every 15th frame, no "
                              "memory part")
@@ -292,6 +377,10 @@ def main() -> None:
         bitrate = 8 * video.stat().st_size / seconds / 1e6 if seconds else float("nan")
         print(f"footage: {video} ({size[0]}x{size[1]}, {info_frames} frames, "
               f"{bitrate:.1f} Mbit/s); calibration: {calib_path}")
+
+        if args.command:
+            command_part(video, calib_path, args.repeats, Path(tmp))
+            return
 
         # -- speed ---------------------------------------------------------------------
         decode_runs, track_runs, table = [], [], None

@@ -60,6 +60,21 @@ def add_common_options(parser: argparse.ArgumentParser) -> None:
                         help="show the full traceback on errors")
 
 
+class _VersionAction(argparse.Action):
+    """``--version``: argparse's own, but the version is looked up when asked for
+    (``importlib.metadata`` is not imported by every command)."""
+
+    def __init__(self, option_strings: Sequence[str], dest: str = argparse.SUPPRESS,
+                 default: str = argparse.SUPPRESS,
+                 help: str = "show program's version number and exit") -> None:
+        super().__init__(option_strings=option_strings, dest=dest, default=default, nargs=0,
+                         help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        print(f"vass {_version()}")
+        parser.exit()
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = OneLineErrorParser(
         prog="vass",
@@ -68,7 +83,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "calibrate a camera from a floor grid, track an LED in the video and align "
                     "the track with the robot's own log.",
         epilog="Run 'vass COMMAND --help' for the options of each command.")
-    parser.add_argument("--version", action="version", version=f"vass {_version()}")
+    parser.add_argument("--version", action=_VersionAction)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=OneLineErrorParser)
     sub.required = True
     for name in SUBCOMMANDS:
