@@ -1,5 +1,6 @@
 """The command line's shared rules: --help everywhere, usage errors as one line with status 2."""
 
+import os
 import subprocess
 import sys
 
@@ -38,3 +39,34 @@ def test_every_command_is_registered_with_help(name, capsys):
     assert exc.value.code == 0
     out = capsys.readouterr().out
     assert "--quiet" in out and "--debug" in out
+
+
+def test_version_is_printed_on_stdout_with_status_0(capsys):
+    from vass.cli.main import _version
+
+    with pytest.raises(SystemExit) as exc:
+        main(["--version"])
+    assert exc.value.code in (0, None)
+    captured = capsys.readouterr()
+    assert captured.out == f"vass {_version()}\n" and captured.err == ""
+
+
+def test_only_the_command_process_leaves_the_collector_out_of_its_exit(tmp_path):
+    # main() with no argv is the process's command (the vass script, python -m): the collector
+    # is frozen at exit; main(argv) (tests, a notebook) leaves the interpreter's collector be.
+    # The probe's handler is registered before main's, so it runs after it (last in, first out).
+    script = tmp_path / "probe.py"
+    script.write_text(
+        "import atexit, gc, os, sys\n"
+        "from vass.cli.main import main\n"
+        "atexit.register(lambda: print('frozen', gc.get_freeze_count() > 0, flush=True))\n"
+        "sys.argv = ['vass', 'info', '--help']\n"
+        "try:\n"
+        "    main(None if os.environ['MODE'] == 'process' else ['info', '--help'])\n"
+        "except SystemExit:\n"
+        "    pass\n")
+    for mode, frozen in (("process", True), ("call", False)):
+        result = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                                timeout=120, env={**os.environ, "MODE": mode})
+        assert result.returncode == 0, result.stderr
+        assert result.stdout.strip().splitlines()[-1] == f"frozen {frozen}"
