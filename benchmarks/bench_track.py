@@ -171,25 +171,28 @@ def peak_memory_mb(mode: str, path: Path, calib: Path, frames: int) -> float:
 
 
 #: ``vass track`` as its script runs it (``vass.cli.main.main`` on ``sys.argv``), with the times
-#: of its first and last frame noted (a generator around the frame loop's frames) and written
-#: to the file named by the first argument when ``main`` returns.
+#: (wall, and the process's CPU) of its first and last frame noted (a generator around the frame
+#: loop's frames) and written to the file named by the first argument when ``main`` returns.
 _COMMAND_CHILD = """
 import sys, time, json
 marks = {}
+def note(name, first=False):
+    if not (first and name in marks):
+        marks[name] = (time.time(), time.process_time())
 import vass.tracking.frame_loop as loop
 frames_up_to = loop.frames_up_to
 def noted(frames, max_frames):
     for frame in frames_up_to(frames, max_frames):
-        marks.setdefault("first_frame", time.time())
+        note("first_frame", first=True)
         yield frame
-        marks["last_frame"] = time.time()
+        note("last_frame")
 loop.frames_up_to = noted
 from vass.cli.main import main
 out, sys.argv = sys.argv[1], ["vass"] + sys.argv[2:]
 try:
     status = main()
 finally:
-    marks["main_returned"] = time.time()
+    note("main_returned")
     open(out, "w").write(json.dumps(marks))
 sys.exit(status)
 """
@@ -199,35 +202,47 @@ def command_seconds(video: Path, calib: Path, folder: Path) -> dict[str, float]:
     """Wall times (s) of one ``vass track`` command in a fresh process: ``total`` (launch to
     exit), ``startup`` (launch to the first frame), ``frames`` (first to last frame),
     ``finish`` (last frame to ``main`` returning: the table, the files) and ``exit`` (to the
-    process's end)."""
+    process's end); and the process's CPU seconds (all its threads) in the same spans
+    (``cpu_startup``, ...: what a loaded machine's waiting leaves out)."""
     marks_path = folder / "marks.json"
     argv = ["track", str(video), "--calib", str(calib), "-o", str(folder / "track.csv"),
             "--quiet"]
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(
         [str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])]))
+    cpu_before = _children_cpu()
     start = time.time()
     subprocess.run([sys.executable, "-c", _COMMAND_CHILD, str(marks_path), *argv], env=env,
                    check=True)
-    end = time.time()
-    marks = json.loads(marks_path.read_text())
-    return {"total": end - start, "startup": marks["first_frame"] - start,
-            "frames": marks["last_frame"] - marks["first_frame"],
-            "finish": marks["main_returned"] - marks["last_frame"],
-            "exit": end - marks["main_returned"]}
+    end, cpu = time.time(), _children_cpu() - cpu_before
+    (w1, c1), (w2, c2), (w3, c3) = (json.loads(marks_path.read_text())[k] for k in
+                                    ("first_frame", "last_frame", "main_returned"))
+    return {"total": end - start, "startup": w1 - start, "frames": w2 - w1, "finish": w3 - w2,
+            "exit": end - w3, "cpu_startup": c1, "cpu_frames": c2 - c1, "cpu_finish": c3 - c2,
+            "cpu_exit": cpu - c3}
+
+
+def _children_cpu() -> float:
+    """CPU seconds (user and system) of this process's finished children."""
+    import resource
+
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
 
 
 def command_part(video: Path, calib: Path, repeats: int, folder: Path) -> None:
     """The whole ``vass track`` command against the bare decode, alternating."""
     print(f"\n== the whole command against a bare decode (load average "
           f"{os.getloadavg()[0]:.1f})")
-    decode_s, runs = [], []
+    decode_s, decode_cpu, runs = [], [], []
     for _ in range(repeats):
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         decode_luma(video)
         decode_s.append(time.perf_counter() - start)
+        decode_cpu.append(time.process_time() - cpu)
         runs.append(command_seconds(video, calib, folder))
-        print("decode {:.2f} s; vass track {}".format(decode_s[-1], ", ".join(
-            f"{k} {v:.2f} s" for k, v in runs[-1].items())), flush=True)
+        print("decode {:.2f} s ({:.2f} s CPU); vass track {}".format(
+            decode_s[-1], decode_cpu[-1], ", ".join(f"{k} {v:.2f} s"
+                                                    for k, v in runs[-1].items())), flush=True)
     ratios = [d / r["total"] for d, r in zip(decode_s, runs, strict=True)]
     median = {k: statistics.median(r[k] for r in runs) for k in runs[0]}
     print(f"decode / command: median {statistics.median(ratios):.3f} (runs "
@@ -241,6 +256,13 @@ def command_part(video: Path, calib: Path, repeats: int, folder: Path) -> None:
     emit("track_command_fixed_s", median["startup"] + median["finish"] + median["exit"], "s",
          what="vass track's start-up (launch to the first frame) and finish (last frame to "
               "exit), medians; target < 1 s")
+    fixed_cpu = median["cpu_startup"] + median["cpu_finish"] + median["cpu_exit"]
+    print(f"CPU seconds: start-up {median['cpu_startup']:.2f}, frames {median['cpu_frames']:.2f} "
+          f"(bare decode {statistics.median(decode_cpu):.2f}), finish "
+          f"{median['cpu_finish']:.2f}, exit {median['cpu_exit']:.2f}")
+    emit("track_command_fixed_cpu_s", fixed_cpu, "s",
+         what="CPU seconds of vass track's start-up and finish (one thread each: near their "
+              "wall time on an idle machine), medians")
 
 
 def trackpy_errors(path: Path, truth: pd.DataFrame, frames: list[int], diameter: int,
