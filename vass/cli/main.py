@@ -15,6 +15,7 @@ number when interrupted (130 for Ctrl-C), the partial result kept under a ``.par
 from __future__ import annotations
 
 import argparse
+import atexit
 import contextlib
 import importlib
 import os
@@ -59,6 +60,21 @@ def add_common_options(parser: argparse.ArgumentParser) -> None:
                         help="show the full traceback on errors")
 
 
+class _VersionAction(argparse.Action):
+    """``--version``: argparse's own, but the version is looked up when asked for
+    (``importlib.metadata`` is not imported by every command)."""
+
+    def __init__(self, option_strings: Sequence[str], dest: str = argparse.SUPPRESS,
+                 default: str = argparse.SUPPRESS,
+                 help: str = "show program's version number and exit") -> None:
+        super().__init__(option_strings=option_strings, dest=dest, default=default, nargs=0,
+                         help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        print(f"vass {_version()}")
+        parser.exit()
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = OneLineErrorParser(
         prog="vass",
@@ -67,7 +83,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "calibrate a camera from a floor grid, track an LED in the video and align "
                     "the track with the robot's own log.",
         epilog="Run 'vass COMMAND --help' for the options of each command.")
-    parser.add_argument("--version", action="version", version=f"vass {_version()}")
+    parser.add_argument("--version", action=_VersionAction)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=OneLineErrorParser)
     sub.required = True
     for name in SUBCOMMANDS:
@@ -80,6 +96,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run one ``vass`` command; returns the exit status (see the module's docstring)."""
+    if argv is None:  # the process is the command (the ``vass`` script, ``python -m``)
+        atexit.register(_exit_without_collecting)
     # OpenCV's and FFmpeg's own log lines ([ WARN:0@...]) are not ours to show
     os.environ.setdefault("OPENCV_LOG_LEVEL", "ERROR")
     _quiet_libraries()
@@ -161,6 +179,20 @@ def _one_line_warnings(debug: bool, quiet: bool = False) -> Iterator[None]:
         if not debug:
             warnings.simplefilter("ignore", RuntimeWarning)
         yield
+
+
+def _exit_without_collecting() -> None:
+    """Leave the garbage collector out of the interpreter's shutdown.
+
+    A command's last act is its process's exit, and Python's shutdown would sweep every
+    object the libraries made at import (pandas alone: tenths of a second); the operating
+    system frees the memory anyway.  Registered first, so it runs after every other exit
+    handler (files, temporary folders and threads are closed by those and by their ``with``
+    blocks, not by the collector); objects without cycles are still freed and finalised.
+    """
+    import gc
+
+    gc.freeze()
 
 
 def _version() -> str:
