@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from vass.geometry import weighted_rigid_fit, wrap_angle
+from vass.geometry import rotation_matrices, weighted_rigid_fit, wrap_angle
 
 #: Heading flags of :func:`pose_track`.
 HEADING_OK = "ok"
@@ -81,7 +81,7 @@ def rigid_pose(body_xy: np.ndarray, measured_xy: np.ndarray, sigma: np.ndarray) 
     fit = weighted_rigid_fit(body_xy, measured_xy, w)
     theta, t = fit.angle, fit.translation
     var_theta = 1.0 / np.sum(w * np.sum(fit.source_centred ** 2, axis=1))
-    lever = np.array([[0.0, -1.0], [1.0, 0.0]]) @ _rotation(theta) @ fit.source_mean
+    lever = np.array([[0.0, -1.0], [1.0, 0.0]]) @ rotation_matrices(theta) @ fit.source_mean
     var_t = 1.0 / w.sum() + var_theta * lever ** 2
     return RobotPose(float(t[0]), float(t[1]), theta, float(np.sqrt(var_t[0])),
                      float(np.sqrt(var_t[1])), float(np.sqrt(var_theta)))
@@ -103,7 +103,7 @@ def pose_from_one_light(body_xy: np.ndarray, measured_xy: np.ndarray, sigma: flo
         The heading to use and its standard deviation (rad).
     """
     b = np.asarray(body_xy, dtype=float)
-    rot = _rotation(theta)
+    rot = rotation_matrices(theta)
     t = np.asarray(measured_xy, dtype=float) - rot @ b
     lever = np.array([[0.0, -1.0], [1.0, 0.0]]) @ rot @ b
     var_t = sigma ** 2 + sigma_theta ** 2 * lever ** 2
@@ -190,23 +190,16 @@ def _repair_swap(pose: RobotPose, body: np.ndarray, measured: np.ndarray, sigma:
                  predicted: float) -> tuple[RobotPose, str]:
     """The pose with the two lights exchanged when that agrees with the prediction and the
     fit as given does not (front taken for back)."""
-    if abs(_wrap(pose.theta - predicted)) <= SWAP_THRESHOLD_RAD:
+    error = abs(float(wrap_angle(pose.theta - predicted)))
+    if error <= SWAP_THRESHOLD_RAD:
         return pose, HEADING_OK
     swapped = rigid_pose(body, measured[::-1], sigma[::-1])
-    if abs(_wrap(swapped.theta - predicted)) < abs(_wrap(pose.theta - predicted)):
+    if abs(float(wrap_angle(swapped.theta - predicted))) < error:
         return swapped, HEADING_SWAP_REPAIRED
     return pose, HEADING_OK
 
 
 def _nearest_turn(theta: float, reference: float) -> float:
     """``theta`` plus the multiple of 2 pi that brings it nearest ``reference`` (unwrapping)."""
-    return float(reference + _wrap(theta - reference))
+    return float(reference + wrap_angle(theta - reference))
 
-
-def _wrap(angle: float) -> float:
-    return float(wrap_angle(angle))
-
-
-def _rotation(theta: float) -> np.ndarray:
-    c, s = np.cos(theta), np.sin(theta)
-    return np.array([[c, -s], [s, c]])

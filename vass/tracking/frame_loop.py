@@ -9,8 +9,9 @@ Per frame (:class:`FrameStep`, the hot loop, kept small next to the decoder's wo
 3. the spots in windows around the association's predictions, or in the whole frame when it
    asks for it (a light not yet known, lost, or a survey due), when the frame is lit, or when a
    spot runs out of its window;
-4. the association's decision (:class:`Association`: the single LED's
-   :class:`~vass.tracking.tracker.LedTracker` or a marker file's
+4. the association's decision (:class:`Association` over the one association of tracking,
+   :class:`~vass.tracking.light_tracker.LightTracker`: the single LED's
+   :class:`~vass.tracking.tracker.LedTracker`, one light, or a marker file's
    :class:`~vass.tracking.marker_tracker.MarkerTracker`), written into its rows;
 5. the per-frame hook, ``hook.add(index, luma, spot)`` (the action shot's trail, a chunk's
    tracker copies, a static-light monitor; ``spot`` the LED's, None with a marker file;

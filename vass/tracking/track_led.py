@@ -1,7 +1,8 @@
 """The single LED's side of the frame loop: its rows, its association and its table.
 
-:class:`LedAssociation` puts :class:`~vass.tracking.tracker.LedTracker` (acquisition of the one
-light that moves, gating, static and companion lights, the steady-light fallback) behind the
+:class:`LedAssociation` puts :class:`~vass.tracking.tracker.LedTracker` (the one association,
+:class:`~vass.tracking.light_tracker.LightTracker`, on one light, with the LED's acquisition:
+the light that moves, static and companion lights, the steady-light fallback) behind the
 frame loop's :class:`~vass.tracking.frame_loop.Association`; :class:`LedRows` holds its per-frame
 decisions; :func:`led_table` makes them the ``track.csv`` table (one light's columns,
 :func:`vass.tracking.light_table.measure_light`, with the partial-exposure flags and the gap

@@ -4,7 +4,8 @@ Per frame, the one frame loop (:mod:`vass.tracking.frame_loop`) with
 :class:`MarkerAssociation`: the spots in windows around every tracked light's prediction (or in
 the whole frame while a robot is sought), each with its halo's colour
 (:func:`vass.detection.chroma.halo_chroma`, measured where it decides), and the marker tracker's
-decision (:class:`vass.tracking.marker_tracker.MarkerTracker`).  Then, vectorised per light
+decision (:class:`vass.tracking.marker_tracker.MarkerTracker`, the one association with the
+marker's pattern search).  Then, vectorised per light
 (:func:`vass.tracking.light_table.measure_light`, the single LED's table writer too): capture
 times (rolling shutter: each light at its own row), metres on the light's own plane (its height
 from the marker file) and their uncertainty; per robot: the lights brought to one instant (each
