@@ -608,20 +608,7 @@ class LightTracker:
                 gates[row] &= np.hypot(*(uv - last_uv).T) <= reach
         if eligible is not None:
             gates &= eligible[None, :]
-        # A spot's colour is measured where it decides something: a spot in the gates of two
-        # lights, a light with two spots in its gate or coming back after a miss (its gate
-        # grew), and every spot of an acquisition; a lone spot in the lone, tight gate of a
-        # light tracked the frame before is the light's (its colour was checked when acquired).
-        coasting = np.array([self.lights[k].misses > 0 for k in tracked])
-        contested = ((gates.sum(axis=0) > 1)[None, :] | (gates.sum(axis=1) > 1)[:, None]
-                     | coasting[:, None])
-        cost = np.full((len(tracked), len(spots)), _FORBIDDEN)
-        for row, k in enumerate(tracked):
-            light = self.lights[k]
-            for col in np.flatnonzero(gates[row]):
-                penalty = self._colour_cost(light, spots[col]) if contested[row, col] else 0.0
-                if penalty < _FORBIDDEN:
-                    cost[row, col] = d2s[row, col] + penalty
+        cost = self._costs(tracked, spots, gates, d2s)
         chosen: dict[int, int] = {}
         for row, col in _assignment(cost):
             if cost[row, col] < _FORBIDDEN:
@@ -650,6 +637,28 @@ class LightTracker:
             results[k] = LightResult(light_spot, flag)
             used.add(col)
         return used
+
+    def _costs(self, tracked: list[int], spots: list[LightSpot], gates: np.ndarray,
+               d2s: np.ndarray) -> np.ndarray:
+        """The assignment's costs: squared Mahalanobis distances inside the gates, plus the
+        colour's penalty (:data:`UNKNOWN_COLOUR_COST`; a wrong colour forbids the pair)."""
+        if not self.colours or self.by_size:  # no colour to tell lights apart (the LED)
+            return np.where(gates, d2s, _FORBIDDEN)
+        # A spot's colour is measured where it decides something: a spot in the gates of two
+        # lights, a light with two spots in its gate or coming back after a miss (its gate
+        # grew), and every spot of an acquisition; a lone spot in the lone, tight gate of a
+        # light tracked the frame before is the light's (its colour was checked when acquired).
+        coasting = np.array([self.lights[k].misses > 0 for k in tracked])
+        contested = ((gates.sum(axis=0) > 1)[None, :] | (gates.sum(axis=1) > 1)[:, None]
+                     | coasting[:, None])
+        cost = np.full((len(tracked), len(spots)), _FORBIDDEN)
+        for row, k in enumerate(tracked):
+            light = self.lights[k]
+            for col in np.flatnonzero(gates[row]):
+                penalty = self._colour_cost(light, spots[col]) if contested[row, col] else 0.0
+                if penalty < _FORBIDDEN:
+                    cost[row, col] = d2s[row, col] + penalty
+        return cost
 
     def _beside(self, spot: Spot, col: int, uv: np.ndarray, taken: set[int]) -> list[float]:
         """Distances (px) of the spots within a companion's reach of ``spot`` that no light
@@ -754,7 +763,8 @@ class LightTracker:
             if seen:
                 uv = {k: np.array([results[k].spot.spot.u, results[k].spot.spot.v])
                       for k in seen}
-                robot.last_seen = (time, np.mean(list(uv.values()), axis=0))
+                robot.last_seen = (time, uv[seen[0]] if len(seen) == 1
+                                   else np.mean(list(uv.values()), axis=0))
                 for a in seen:
                     for b in seen:
                         if a != b:
