@@ -15,17 +15,14 @@ import numpy as np
 from calib.calibration import Calibration
 from calib.camera import Camera
 from calib.marker import LED_HEIGHT_M
+from calib.planar import rotation_matrices, weighted_rigid_fit
 
 
 def rigid_alignment_2d(source: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Rotation R (2x2, det +1) and translation t minimising ``|R source + t - target|^2``."""
-    source = np.asarray(source, dtype=float)
-    target = np.asarray(target, dtype=float)
-    cs, ct = source.mean(axis=0), target.mean(axis=0)
-    u, _, vt = np.linalg.svd((source - cs).T @ (target - ct))
-    d = np.sign(np.linalg.det(vt.T @ u.T))
-    rotation = vt.T @ np.diag([1.0, d]) @ u.T
-    return rotation, ct - rotation @ cs
+    """Rotation R (2x2, det +1) and translation t minimising ``|R source + t - target|^2``
+    (the one rigid fit, :func:`calib.planar.weighted_rigid_fit`, with equal weights)."""
+    fit = weighted_rigid_fit(source, target)
+    return rotation_matrices(fit.angle), fit.translation
 
 
 @dataclass(frozen=True)

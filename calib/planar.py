@@ -1,4 +1,10 @@
-"""Planar rotations and the weighted 2-D rigid fit (Procrustes, unit scale)."""
+"""Planar rotations and the one weighted 2-D rigid fit of the tree (Procrustes, unit scale).
+
+Here, in the geometry package below ``vass``, so that the calibration's accuracy check
+(:mod:`calib.grid.accuracy`) and every room of ``vass`` (through :mod:`vass.geometry`: the
+markers' poses, the alignment's first guess, the identity metrics, the tags' lattice) fit with
+the same function.
+"""
 
 from __future__ import annotations
 
