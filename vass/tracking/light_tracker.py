@@ -344,14 +344,11 @@ class LightTrack:
     misses: int = 0
     last_seen: tuple[float, np.ndarray] | None = None
 
-    def start(self, state: MotionState, spot: Spot, time: float) -> None:
-        """Tracked from now, with filter ``state`` (at ``spot``, seen at ``time``)."""
+    def seen(self, state: MotionState, spot: Spot, time: float) -> None:
+        """Seen at ``spot`` at ``time`` (s), its filter now ``state`` (corrected by the spot,
+        or started at an acquisition)."""
         self.state, self.misses = state, 0
         self.last_seen = (time, np.array([spot.u, spot.v]))
-
-    def seen(self, state: MotionState, spot: Spot, time: float) -> None:
-        """Seen at ``spot`` (its filter corrected to ``state``)."""
-        self.start(state, spot, time)
 
     def missed(self, predicted: MotionState) -> None:
         """Not seen: the filter coasts."""
@@ -409,7 +406,7 @@ class AcquisitionPolicy(Protocol):
     def acquire(self, tracker: LightTracker, index: int, time: float, spots: list[LightSpot],
                 results: list[LightResult], full_frame: bool) -> None:
         """Seek the robots not acquired among the free ``spots`` of frame ``index``; start the
-        lights of one found (:meth:`LightTrack.start`, ``robot.acquired``), set its results
+        lights of one found (:meth:`LightTrack.seen`, ``robot.acquired``), set its results
         and queue its earlier frames in ``tracker.backfill``."""
 
     def survey(self, tracker: LightTracker, index: int, time: float, spots: list[LightSpot],

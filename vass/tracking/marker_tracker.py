@@ -144,7 +144,7 @@ class PatternAcquisition:
             robot.pending = []
             for k, i in zip(robot.lights, found[r], strict=True):
                 spot = spots[i]
-                tracker.lights[k].start(tracker.filter.started(
+                tracker.lights[k].seen(tracker.filter.started(
                     np.array([spot.spot.u, spot.spot.v]), time,
                     tracker.config.measurement_sigma_px), spot.spot, time)
                 results[k] = LightResult(spot, AMBIGUOUS if spot.spot.clipped else OK)

@@ -62,7 +62,8 @@ __all__ = ["MAX_PLAUSIBLE_SPEED", "LedAcquisition", "LedTracker", "StepResult",
 
 #: Rows kept that may be cleared once a companion is learned (a few seconds).
 MEMORY_DOUBTFUL = 300
-#: The single LED as a marker: one robot with one light (its place is the robot's point).
+#: The single LED as a marker: one robot with one light (its place is the robot's point; no colour
+#: or size: only its motion tells it from another light).
 ONE_LIGHT = MarkerSet((RobotMarker("led", (Light(0.0, 0.0, 0.0),)),))
 
 
@@ -194,7 +195,7 @@ class LedAcquisition:
             self.lights.append(other)
         self.candidates = []
         *earlier, (_, spot) = led.history
-        light.start(led.state, spot, time)
+        light.seen(led.state, spot, time)
         robot.acquired = True
         # Two lights moved: the brighter is taken, but which is the LED is a guess until now
         # (``doubt`` above: unless the other kept its distance from it, the robot's own light).
