@@ -26,7 +26,11 @@ from pathlib import Path
 import numpy as np
 from results import emit  # benchmarks/results.py: the RESULT lines
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+ROOT = Path(__file__).resolve().parents[1]
+# the project before tests/, whose sim/ folder (a namespace package) would otherwise shadow sim
+# when the project is installed editable (setuptools' finder comes after the path's)
+sys.path.insert(0, str(ROOT))
+sys.path.append(str(ROOT / "tests"))
 
 #: The demo's LED (m, robot frame) and its --quick duration (s): vass/demo/config.py.
 DEMO_LED = (-0.10, 0.04)

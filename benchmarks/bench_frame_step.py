@@ -137,10 +137,12 @@ def main() -> None:
                         help="where the footage is (or is rendered); default: a temporary one")
     parser.add_argument("--seconds", type=float, default=4.0)
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--quick", action="store_true", help="2 s of footage, one repeat")
+    parser.add_argument("--quick", action="store_true",
+                        help="4 s of footage, one repeat (2 s is too short: the LED, at rest at "
+                             "first, is not yet acquired, so no frame is searched in windows)")
     args = parser.parse_args()
     if args.quick:
-        args.seconds, args.repeats = 2.0, 1
+        args.repeats = 1
     import scipy.optimize  # noqa: F401 - the marker tracker's first acquisition imports it
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -174,6 +176,9 @@ def main() -> None:
     emit("frame_step_markers_vs_decode", four / s, "x", baseline=s, ratio=four / s,
          what="the frame step of two robots (four lights), process time per frame over a bare "
               "decode's of the same 2.7K file (baseline, ms/frame)")
+    if not one_w or not four_w:
+        raise SystemExit("no frame was searched in windows only (the lights were never "
+                         "acquired): use longer footage (--seconds)")
     emit("frame_step_markers_vs_led_windowed", four_w / one_w, "x", baseline=one_w,
          ratio=four_w / one_w,
          what="the two robots' frame step over the single LED's, frames searched in windows "
