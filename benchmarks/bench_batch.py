@@ -97,7 +97,7 @@ def campaign(path: Path, out: Path, workers: int) -> tuple[float, pd.DataFrame]:
 
     shutil.rmtree(out, ignore_errors=True)
     start = time.perf_counter()
-    summary = vass.batch(path, out, workers=workers, threads_per_worker=1)
+    summary = vass.batch(path, out, workers=workers, threads_per_worker=1).summary
     seconds = time.perf_counter() - start
     bad = summary[summary["status"] != "ok"]
     if len(bad):
@@ -175,8 +175,9 @@ def main() -> None:
     print(f"  wall / CPU of the runs in the workers: "
           f"{float(table['seconds'].sum()) / worker_cpu:.2f}")
     peaks = table["peak_rss_mb"].astype(float)
-    print(f"  peak RSS, 20 s run / 5 s run: "
-          f"{peaks['host-20s'] / peaks['host-5s']:.2f} (flat = 1; video 4x longer)")
+    if "host-20s" in peaks.index:  # not among --quick's runs
+        print(f"  peak RSS, 20 s run / 5 s run: "
+              f"{peaks['host-20s'] / peaks['host-5s']:.2f} (flat = 1; video 4x longer)")
 
     vass_cmd = str(Path(sys.executable).with_name("vass"))
     start = time.perf_counter()
@@ -188,7 +189,7 @@ def main() -> None:
     start = time.perf_counter()
     again = vass.batch(path, BENCH_DIR / "out-2", workers=2)
     inside = time.perf_counter() - start
-    assert again.attrs["outcome"]["skipped"] == n
+    assert again.skipped == n
     print(f"\nresume of the finished campaign: {command:.2f} s as a command (interpreter start "
           f"and imports included), {inside:.2f} s inside Python (target <= 5 s)")
     emit("batch_resume_s", command, "s", baseline=5.0,

@@ -21,7 +21,8 @@ from __future__ import annotations
 from importlib import import_module
 from typing import Any
 
-__all__ = ["AlignmentResult", "TrackResult", "align", "batch", "calibrate", "simulate", "track"]
+__all__ = ["AlignmentResult", "CampaignResult", "TrackResult", "align", "batch", "calibrate",
+           "simulate", "track"]
 
 #: Where each entry point lives: module and attribute.
 _ENTRY_POINTS = {
@@ -32,6 +33,7 @@ _ENTRY_POINTS = {
     "track": ("vass.tracking.track_video", "track"),
     "AlignmentResult": ("vass.alignment.align_log", "AlignmentResult"),
     "TrackResult": ("vass.tracking.result", "TrackResult"),
+    "CampaignResult": ("vass.campaign.result", "CampaignResult"),
 }
 
 

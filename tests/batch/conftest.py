@@ -99,5 +99,5 @@ def local_campaign(footage, tmp_path_factory):
                    extra=f"broken,{footage.clips['st']}/footage/video.mp4,{bad_log},"
                          f"{footage.clips['st']}/footage/camera.json,st,1\n")
     start = time.perf_counter()
-    summary = vass.batch(campaign, folder / "out", workers=2)
+    summary = vass.batch(campaign, folder / "out", workers=2).summary
     return summary, folder / "out", time.perf_counter() - start, campaign

@@ -89,10 +89,9 @@ def test_a_second_invocation_does_nothing(local_campaign, monkeypatch):
     monkeypatch.setattr(distributed, "Client", no_cluster)
     again = vass.batch(campaign, out, workers=2)
     # the broken run keeps its recorded failure: same inputs, same failure
-    assert again.attrs["outcome"] == {**again.attrs["outcome"], "skipped": 5, "done": 0,
-                                      "failed": 0}
+    assert (again.skipped, again.done, again.failed) == (5, 0, 0)
     assert {p: p.stat().st_mtime_ns for p in stamps} == stamps
-    pd.testing.assert_frame_equal(again.drop(columns="seconds"),
+    pd.testing.assert_frame_equal(again.summary.drop(columns="seconds"),
                                   summary.drop(columns="seconds"))
 
 

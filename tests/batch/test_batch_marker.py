@@ -44,7 +44,7 @@ def test_a_marker_run_is_tracked_with_its_lights_and_aligned_with_its_heading(tm
                         f"alpha,{video},{scene / 'alpha' / 'log.csv'},"
                         f"{video.parent / 'camera.json'},{tmp_path / 'alpha.json'},alpha\n")
     summary = vass.batch(campaign, tmp_path / "out", workers=1, figures=False, bag_format=None,
-                         report=False)
+                         report=False).summary
     row = summary.iloc[0]
     assert row["status"] == "ok", row.get("reason")
     run = tmp_path / "out" / "runs" / "alpha"

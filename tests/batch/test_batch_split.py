@@ -32,7 +32,7 @@ def _campaign(path, clips):
 def test_a_long_run_is_split_over_workers_and_equals_one_pass(footage, one_by_one, tmp_path):
     campaign = _campaign(tmp_path / "campaign.csv", footage.clips)
     summary = vass.batch(campaign, tmp_path / "out", workers=2, split_minutes=SPLIT_MINUTES,
-                         figures=False, bag_format=None, report=False)
+                         figures=False, bag_format=None, report=False).summary
     assert list(summary["status"]) == ["ok"]
     assert_same_headline(summary, one_by_one.loc[list(RUNS)])
     for name, clip in RUNS.items():

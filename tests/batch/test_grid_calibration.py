@@ -20,7 +20,7 @@ def _grid_campaign(path, clip, names):
 def test_a_grid_that_cannot_be_calibrated_fails_its_runs_only(footage, tmp_path):
     # at a quarter of 2.7K the 19 mm tape is 2 px wide: too thin to find (vass calibrate says so)
     campaign = _grid_campaign(tmp_path / "campaign.csv", footage.clips["host"], ["a", "b"])
-    summary = vass.batch(campaign, tmp_path / "out", workers=1, report=False)
+    summary = vass.batch(campaign, tmp_path / "out", workers=1, report=False).summary
     assert list(summary["status"]) == ["failed", "failed"]
     reasons = set(summary["reason"])
     assert len(reasons) == 1
@@ -42,7 +42,7 @@ def test_two_runs_share_one_calibration_of_their_grid(tmp_path, render_cache):
     clip = cached_folder(render_cache, "batch-grid-clip", _film, tmp_path / "clip",
                          files=CLI_RENDER)
     campaign = _grid_campaign(tmp_path / "campaign.csv", clip, ["a", "b"])
-    summary = vass.batch(campaign, tmp_path / "out", workers=2, report=False)
+    summary = vass.batch(campaign, tmp_path / "out", workers=2, report=False).summary
     assert list(summary["status"]) == ["ok", "ok"], summary["reason"].tolist()
     calibrations = list((tmp_path / "out" / "calibrations").rglob("calib.json"))
     assert len(calibrations) == 1

@@ -82,7 +82,7 @@ def test_a_one_worker_campaign_runs_in_this_process_with_the_loops_results(
                         f"st-1,{clip}/footage/video.mp4,{clip}/run/log.csv,"
                         f"{clip}/footage/camera.json\n", encoding="utf-8")
     summary = vass.batch(campaign, tmp_path / "out", workers=1, progress=True, figures=False,
-                         bag_format=None)
+                         bag_format=None).summary
     lines = [line for line in capfd.readouterr().err.splitlines()
              if line.startswith("vass: engine:")]
     assert len(lines) == 1 and ", in this process (" in lines[0], lines

@@ -211,7 +211,7 @@ def test_vass_batch_says_the_shape_it_chose_and_runs_with_it(footage, tmp_path, 
     campaign.write_text("name,video,log,calibration\n"
                         f"one,{clip}/footage/video.mp4,{clip}/run/log.csv,"
                         f"{clip}/footage/camera.json\n", encoding="utf-8")
-    summary = vass.batch(campaign, tmp_path / "out", progress=True, figures=False)
+    summary = vass.batch(campaign, tmp_path / "out", progress=True, figures=False).summary
     lines = [line for line in capfd.readouterr().err.splitlines()
              if line.startswith("vass: engine:")]
     assert len(lines) == 1 and lines[0].startswith("vass: engine: 1 worker x 2 decoder threads")

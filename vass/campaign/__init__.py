@@ -10,6 +10,7 @@ and the submission), :mod:`~vass.campaign.summary`, :mod:`~vass.campaign.statist
 ``vass.batch`` so that importing it never hides the function :func:`vass.batch`.
 """
 
+from vass.campaign.result import CampaignResult
 from vass.campaign.run_batch import batch
 
-__all__ = ["batch"]
+__all__ = ["CampaignResult", "batch"]

@@ -47,6 +47,7 @@ from vass.campaign.engine import (
     scheduler_address,
 )
 from vass.campaign.manifest import Campaign, read_campaign
+from vass.campaign.result import CampaignResult
 from vass.campaign.shape import engine_shape
 from vass.campaign.tasks import DEFAULT_SPLIT_MINUTES, RunOptions
 from vass_base.atomic import ensure_writable_dir
@@ -62,13 +63,13 @@ CAMPAIGN_OUTPUTS = ("summary.csv", "summary.parquet", "statistics.csv", "control
 
 
 def batch(campaign: str | os.PathLike[str], output: str | os.PathLike[str],
-          scheduler: str | None = None, *, workers: int | None = None,
+          *, scheduler: str | None = None, workers: int | None = None,
           threads_per_worker: int | None = None,
           track_options: Mapping[str, Any] | None = None,
           align_options: AlignOptions | Mapping[str, Any] | None = None, figures: bool = True,
           bag_format: str | None = "ros2", progress: bool = False,
           report: bool = True, retry_failed: bool = False,
-          split_minutes: float | None = DEFAULT_SPLIT_MINUTES) -> pd.DataFrame:
+          split_minutes: float | None = DEFAULT_SPLIT_MINUTES) -> CampaignResult:
     """Track and align every run of a campaign on Dask; write the summary, statistics and
     report.
 
@@ -113,8 +114,9 @@ def batch(campaign: str | os.PathLike[str], output: str | os.PathLike[str],
 
     Returns
     -------
-    DataFrame
-        The summary table (``OUT/summary.csv``).
+    CampaignResult
+        The summary table (``OUT/summary.csv``) as ``.summary``, and what this call did:
+        ``.done``, ``.skipped``, ``.failed``, ``.seconds``, ``.report``.
 
     Raises
     ------
@@ -311,7 +313,7 @@ def _remove_stale(out: Path) -> None:
 
 
 def _finish(campaign: Campaign, out: Path, outcome: Outcome, seconds: float,
-            report: bool) -> pd.DataFrame:
+            report: bool) -> CampaignResult:
     from vass.campaign.summary import summary_table, write_summary
 
     labels = {spec.name: spec.labels for spec in campaign.runs}
@@ -322,12 +324,12 @@ def _finish(campaign: Campaign, out: Path, outcome: Outcome, seconds: float,
         raise CampaignInterrupted(_what_was_kept(campaign, out, outcome),
                                   outcome.signum or int(signal.SIGINT))
     write_summary(table, out)
-    table.attrs["outcome"] = {"done": outcome.done, "skipped": outcome.skipped,
-                              "failed": outcome.failed, "seconds": seconds,
-                              "skipped_names": outcome.skipped_names}
     if report:
         write_campaign_report(campaign, out, table, outcome, seconds)
-    return table
+    return CampaignResult(summary=table, folder=out, done=outcome.done,
+                          skipped=outcome.skipped, failed=outcome.failed, seconds=seconds,
+                          skipped_names=tuple(outcome.skipped_names),
+                          report=out / "report.html" if report else None)
 
 
 def write_campaign_report(campaign: Campaign, out: Path, table: pd.DataFrame,

@@ -136,7 +136,7 @@ def run(args: argparse.Namespace) -> int:
 
     _check_args(args)
     try:
-        table = batch(args.campaign, args.output, args.scheduler, workers=args.workers,
+        result = batch(args.campaign, args.output, scheduler=args.scheduler, workers=args.workers,
                       threads_per_worker=args.threads_per_worker,
                       track_options=_track_options(args), align_options=_align_options(args),
                       figures=not args.no_figures,
@@ -148,14 +148,13 @@ def run(args: argparse.Namespace) -> int:
         how = "" if stop.signum == signal.SIGINT else f" by signal {stop.signum}"
         print(f"vass: interrupted{how}: {stop.kept}", file=sys.stderr)
         return 128 + stop.signum
-    outcome = table.attrs.get("outcome", {})
-    failed = table[table["status"] != "ok"]
+    failed = result.failures
     for _, row in failed.iterrows():  # those of this invocation were said as they failed
-        if row["name"] in outcome.get("skipped_names", ()):
+        if row["name"] in result.skipped_names:
             print(failure_line(dict(row), earlier=True), file=sys.stderr)
     if not args.quiet:
-        print(f"vass batch: {len(table)} runs: {outcome.get('done', 0)} done, "
-              f"{outcome.get('skipped', 0)} unchanged and skipped, {len(failed)} failed "
-              f"({outcome.get('seconds', 0.0):.1f} s) -> {args.output}/summary.csv, "
+        print(f"vass batch: {len(result.summary)} runs: {result.done} done, "
+              f"{result.skipped} unchanged and skipped, {len(failed)} failed "
+              f"({result.seconds:.1f} s) -> {args.output}/summary.csv, "
               "statistics.csv, report.html")
     return 1 if len(failed) else 0

@@ -150,11 +150,11 @@ def _campaign(args: argparse.Namespace, config) -> int:
     from vass.demo.run import print_line
 
     say = None if args.quiet else print_line
-    summary = run_demo_campaign(args.output, config, args.repeats, scheduler=args.scheduler,
-                                workers=args.workers, progress=not args.quiet, say=say)
-    failed = summary[summary["status"] != "ok"]
+    result = run_demo_campaign(args.output, config, args.repeats, scheduler=args.scheduler,
+                               workers=args.workers, progress=not args.quiet, say=say)
+    failed = result.failures
     if not args.quiet:
-        for line in statistics_lines(summary):
+        for line in statistics_lines(result.summary):
             print(line)
         print_line(f"vass demo: campaign report in {args.output}/campaign/report.html")
     for _, row in failed.iterrows():

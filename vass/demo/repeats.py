@@ -24,6 +24,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from vass.campaign.result import CampaignResult
 from vass.demo.config import DemoConfig
 from vass_base.atomic import ensure_writable_dir, write_text_atomic
 from vass_base.errors import InputError
@@ -126,7 +127,7 @@ def write_campaign_file(path: Path, films: list[FilmJob], calibration: Path) -> 
 def run_demo_campaign(folder: str | Path, config: DemoConfig, repeats: int, *,
                       scheduler: str | None = None, workers: int | None = None,
                       progress: bool = False,
-                      say: Callable[[str], None] | None = None) -> pd.DataFrame:
+                      say: Callable[[str], None] | None = None) -> CampaignResult:
     """Film ``repeats`` seeds per controller on Dask and run them as a campaign.
 
     Parameters
@@ -146,8 +147,8 @@ def run_demo_campaign(folder: str | Path, config: DemoConfig, repeats: int, *,
 
     Returns
     -------
-    DataFrame
-        The campaign's summary table.
+    CampaignResult
+        The campaign's summary table (``.summary``) and what was done.
     """
     from vass.campaign.engine import dask_client, gather_with_bar
     from vass.campaign.run_batch import batch
@@ -168,7 +169,8 @@ def run_demo_campaign(folder: str | Path, config: DemoConfig, repeats: int, *,
         say(f"calibrated the camera from {Path(films[0].folder).name}'s grid.png: "
             f"{calibration}")
         campaign = write_campaign_file(out / "campaign.csv", films, calibration)
-        return batch(campaign, out / "campaign", client.scheduler.address, progress=progress)
+        return batch(campaign, out / "campaign", scheduler=client.scheduler.address,
+                     progress=progress)
 
 
 def statistics_lines(summary: pd.DataFrame) -> list[str]:
