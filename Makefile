@@ -30,7 +30,7 @@ install: $(STAMP)
 demo: $(STAMP)
 	$(BIN)/vass demo -o $(DEMO_DIR)
 
-# Tests on every core (pytest-xdist): a module's tests, and tests/batch's, run on one worker
+# Tests on every core (pytest-xdist): a module's tests, and tests/campaign's, run on one worker
 # each (tests/conftest.py groups them, long groups first); every test has a timeout
 # (pyproject.toml); the 15 slowest are listed.  PYTEST_WORKERS=0 runs them in one process.
 PYTEST_WORKERS ?= auto

@@ -7,7 +7,7 @@ keeps it to the run: the workers of one run still share it, nothing outlives the
 
 Scheduling under ``pytest -n N --dist loadgroup --no-loadscope-reorder`` (``make test``):
 every test is in an xdist group, its module's, so a module's fixtures are made on one worker
-only; the modules that share costly session fixtures (tests/batch's campaign on an embedded
+only; the modules that share costly session fixtures (tests/campaign's campaign on an embedded
 cluster and its runs one by one) are one group.  The groups known to be long are sent
 first, so that no worker is left with a long one at the end.
 
@@ -15,7 +15,7 @@ The engine's measured scaling is seeded, not measured: ``vass batch`` and ``vass
 --workers`` choose their shape from a measurement of this machine (:mod:`vass.campaign.shape`,
 half a minute the first time).  The tests give them a cached measurement instead, one in which
 two single-threaded workers beat a two-threaded decoder (the shape the campaign and chunking
-tests exercise); the choice itself is tested in ``tests/batch/test_shape.py``.  A
+tests exercise); the choice itself is tested in ``tests/campaign/test_shape.py``.  A
 ``VASS_ENGINE_CACHE`` or ``VASS_ENGINE_SHAPE`` already set is left as it is.
 """
 
@@ -27,16 +27,16 @@ from pathlib import Path
 import pytest
 from helpers.render_cache import CACHE_NAME
 
-#: Modules that share costly session fixtures (tests/batch/conftest.py's campaign on an
+#: Modules that share costly session fixtures (tests/campaign/conftest.py's campaign on an
 #: embedded cluster and its runs one by one, tests/demo/conftest.py's quick demo): one xdist
 #: group each, so that those are made once.
 #: (A cheap session fixture used by modules of different groups is made once per worker:
 #: tests/reliability's world costs the second worker about 4 CPU s, tests/alignment's odometry
 #: run about 2 s, less than what one group of them would cost the balance.)
-SHARED = {"batch/test_batch_local.py": "tests/batch/campaign",
-          "batch/test_batch_cluster.py": "tests/batch/campaign",
-          "batch/test_batch_split.py": "tests/batch/campaign",
-          "batch/test_report_browser.py": "tests/batch/campaign",
+SHARED = {"campaign/test_batch_local.py": "tests/campaign/shared",
+          "campaign/test_batch_cluster.py": "tests/campaign/shared",
+          "campaign/test_batch_split.py": "tests/campaign/shared",
+          "campaign/test_report_browser.py": "tests/campaign/shared",
           "demo/test_demo.py": "tests/demo/quick",
           "demo/test_demo_overlap.py": "tests/demo/quick"}
 #: The longest groups (from ``--durations`` and the tests' CPU time; a minute or more on 2
@@ -44,10 +44,10 @@ SHARED = {"batch/test_batch_local.py": "tests/batch/campaign",
 #: CPU seconds measured per group (a per-test getrusage of the worker and its children):
 #: the demo's repeats ~158, campaign ~130, the quick demo (HOST and ST) ~92, the scene demo
 #: ~54, the notebook ~48, the grid campaign ~37, the marker campaign ~24.
-LONG_GROUPS = ("tests/batch/test_demo_repeats.py", "tests/batch/campaign",
+LONG_GROUPS = ("tests/demo/test_demo_repeats.py", "tests/campaign/shared",
                "tests/demo/quick", "tests/demo/test_scene_demo.py",
-               "tests/demo/test_notebook.py", "tests/batch/test_grid_calibration.py",
-               "tests/batch/test_batch_marker.py", "tests/reliability/test_matrix.py",
+               "tests/demo/test_notebook.py", "tests/campaign/test_grid_calibration.py",
+               "tests/campaign/test_batch_marker.py", "tests/reliability/test_matrix.py",
                "tests/tracking/test_end_to_end.py", "tests/tracking/test_camera_motion.py",
                "tests/grid_calibration/test_accuracy.py", "tests/render/test_long_clip.py",
                "tests/markers/test_marker_tracking.py")

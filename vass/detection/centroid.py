@@ -14,7 +14,7 @@ motion-blurred LED, docs/design.md, "Conventions"):
   left out).  Optimal for a Gaussian spot and white noise, biased when the profile is not
   Gaussian (a long streak, a glare halo, a defocused disc).
 
-``benchmarks/bench_track.py`` and ``tests/tracking/test_detection.py`` measure both on blurred,
+``benchmarks/bench_track.py`` and ``tests/detection/test_detection.py`` measure both on blurred,
 saturated and compressed spots.  The default centre is the band-pass one of
 :mod:`vass.detection.bandpass`, which starts from the weighted centroid (``docs/tracking.md``).
 
