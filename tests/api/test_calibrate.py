@@ -29,7 +29,7 @@ def test_calibrate_writes_nothing_and_equals_the_file_written_by_the_command(gri
                                                                               tmp_path):
     camera, path = grid_png
     before = sorted(path.parent.iterdir())
-    calibration = vass.calibrate(path, 0.20, camera.intrinsics)
+    calibration = vass.calibrate(path, spacing=0.20, camera=camera.intrinsics)
     assert isinstance(calibration, Calibration)
     assert sorted(path.parent.iterdir()) == before
     outcome = calibrate_file(path, tmp_path / "calib.json", spacing=0.20,

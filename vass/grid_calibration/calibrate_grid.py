@@ -112,9 +112,9 @@ def default_figure_path(output: str | Path) -> Path:
     return output.with_name(stem + FIGURE_SUFFIX)
 
 
-def calibrate(image_or_video: str | Path | np.ndarray, spacing: float = 0.20,
+def calibrate(image_or_video: str | Path | np.ndarray, *, spacing: float = 0.20,
               camera: str | Path | Intrinsics | None = None, camera_height: float | None = None,
-              *, camera_height_sigma: float = 0.01, refine: Sequence[str] | None = None,
+              camera_height_sigma: float = 0.01, refine: Sequence[str] | None = None,
               check_height: float = LED_HEIGHT_M, origin: str = DEFAULT_ORIGIN,
               frame: int | None = None, max_frames: int = DEFAULT_MAX_FRAMES,
               detection: GridDetectionConfig | None = None, progress: bool = False) -> Calibration:
