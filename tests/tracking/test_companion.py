@@ -5,20 +5,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from helpers.tracker_spots import PERIOD, PX_PER_M, SIZE, led_spot
 
-from vass.detection import DetectionConfig, Spot, find_spots, frame_levels
+from vass.detection import DetectionConfig, find_spots, frame_levels
 from vass.detection.companion import split_centre
 from vass.tracking.flags import AMBIGUOUS, OK
 from vass.tracking.tracker import LedTracker, TrackerConfig
-
-PX_PER_M = 222.0  # the synthetic camera's scale at 0.3 m (as tests/tracking/test_tracker.py)
-PERIOD = 1001 / 30000
-SIZE = (640, 360)
-
-
-def _spot(u, v, flux=5000.0, radius=2.4):
-    return Spot(u=float(u), v=float(v), flux=flux, peak=220.0, area=50, saturated=0,
-                background=16.0, sigma_u=0.03, sigma_v=0.03, radius=radius)
 
 
 def _led(k, speed_px=3.7, radius=80.0, centre=(320.0, 180.0)):
@@ -38,7 +30,7 @@ def _companion(k, distance=8.0, lit=True):
     u, v = _led(k)
     u1, v1 = _led(k + 1)
     heading = np.arctan2(v1 - v, u1 - u)
-    return _spot(u - distance * np.cos(heading), v - distance * np.sin(heading), flux=1500.0,
+    return led_spot(u - distance * np.cos(heading), v - distance * np.sin(heading), flux=1500.0,
                  radius=1.5) if lit else None
 
 
@@ -47,7 +39,7 @@ def _track(frames, blink, config=None, distance=8.0):
     chosen, flags = [None] * frames, [None] * frames
     for k in range(frames):
         companion = _companion(k, distance, lit=(k // blink) % 2 == 0)
-        spots = [_spot(*_led(k))] + ([companion] if companion else [])
+        spots = [led_spot(*_led(k))] + ([companion] if companion else [])
         result = tracker.step(k, k * PERIOD, spots, full_frame=k % 30 == 0)
         chosen[k], flags[k] = result.spot, result.flag
         for index, spot, flag in result.backfill:

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
+from helpers.tracker_spots import PERIOD, PX_PER_M, SIZE, led_spot
 from scipy.optimize import linear_sum_assignment
 
-from vass.detection import Spot
 from vass.tracking.flags import AMBIGUOUS, MISSING, OK
 from vass.tracking.light_tracker import (
     LightSpot,
@@ -17,15 +17,6 @@ from vass.tracking.light_tracker import (
 )
 from vass.tracking.marker_tracker import PatternAcquisition
 from vass.tracking.tracker import ONE_LIGHT, LedAcquisition, LedTracker
-
-PX_PER_M = 222.0  # the synthetic camera's scale at 0.3 m
-PERIOD = 1001 / 30000
-SIZE = (640, 360)
-
-
-def _spot(u, v, flux=5000.0, radius=2.4):
-    return Spot(u=float(u), v=float(v), flux=flux, peak=220.0, area=50, saturated=0,
-                background=16.0, sigma_u=0.03, sigma_v=0.03, radius=radius)
 
 
 def test_one_row_assignment_is_the_cheapest_column_as_the_solver_s():
@@ -41,9 +32,9 @@ def test_a_doubtful_centre_steers_the_filter_less_than_an_ok_one():
     state = track_filter.started(np.array([100.0, 100.0]), 0.0, 0.2)
     for k in range(1, 31):  # a light tracked for a second, still: a tight prediction
         state = track_filter.corrected(track_filter.predict(state, k * PERIOD),
-                                       _spot(100.0, 100.0), OK)
+                                       led_spot(100.0, 100.0), OK)
     state = track_filter.predict(state, 31 * PERIOD)
-    off = _spot(103.0, 100.0, radius=3.0)  # 3 px from the prediction
+    off = led_spot(103.0, 100.0, radius=3.0)  # 3 px from the prediction
     ok = track_filter.corrected(state, off, OK)
     doubtful = track_filter.corrected(state, off, AMBIGUOUS)
     pull_ok, pull_doubtful = ok.position[0] - 100.0, doubtful.position[0] - 100.0
@@ -55,7 +46,7 @@ def test_a_doubtful_centre_steers_the_filter_less_than_an_ok_one():
 
 def _lamp_and_moving_light(k):
     """A bright still lamp listed first, and a dimmer light moving 3.7 px per frame."""
-    return [_spot(500.0, 60.0, flux=20000.0), _spot(100.0 + 3.7 * k, 200.0)]
+    return [led_spot(500.0, 60.0, flux=20000.0), led_spot(100.0 + 3.7 * k, 200.0)]
 
 
 def _chosen(tracker, frames):

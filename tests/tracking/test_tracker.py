@@ -4,20 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from helpers.tracker_spots import PERIOD, PX_PER_M, SIZE, led_spot
 
-from vass.detection import Spot
 from vass.tracking.flags import AMBIGUOUS, MISSING, OK
 from vass.tracking.motion import predict, start_state, update
 from vass.tracking.tracker import LedTracker, TrackerConfig
-
-PX_PER_M = 222.0  # the synthetic camera's scale at 0.3 m
-PERIOD = 1001 / 30000
-SIZE = (640, 360)
-
-
-def _spot(u, v, flux=5000.0, radius=2.4):
-    return Spot(u=float(u), v=float(v), flux=flux, peak=220.0, area=50, saturated=0,
-                background=16.0, sigma_u=0.03, sigma_v=0.03, radius=radius)
 
 
 def _led(k, speed_px=3.7, radius=80.0, centre=(320.0, 180.0)):
@@ -60,11 +51,11 @@ def test_constant_velocity_filter_follows_a_straight_line_exactly():
 
 
 def test_a_bright_static_lamp_does_not_capture_the_track():
-    lamp = _spot(450.0, 300.0, flux=40000.0)  # eight times the LED's light, in view from frame 0
+    lamp = led_spot(450.0, 300.0, flux=40000.0)  # eight times the LED's light, in view from frame 0
 
     def spots(k):
         u, v = _led(k)
-        return [lamp, _spot(u, v)]
+        return [lamp, led_spot(u, v)]
 
     tracker, chosen, flags = _run(150, spots)
     assert tracker.acquisition == "moving"
@@ -76,13 +67,13 @@ def test_a_bright_static_lamp_does_not_capture_the_track():
 
 def test_a_static_reflection_on_the_path_is_never_taken():
     path_point = _led(100)  # the LED passes right over it at frame 100
-    reflection = _spot(path_point[0] + 0.5, path_point[1] - 0.5, flux=3000.0)
+    reflection = led_spot(path_point[0] + 0.5, path_point[1] - 0.5, flux=3000.0)
 
     def spots(k):
         u, v = _led(k)
         if abs(k - 100) <= 1:  # the two merge into one spot between them
-            return [_spot((u + reflection.u) / 2, (v + reflection.v) / 2, flux=8000.0)]
-        return [reflection, _spot(u, v)]
+            return [led_spot((u + reflection.u) / 2, (v + reflection.v) / 2, flux=8000.0)]
+        return [reflection, led_spot(u, v)]
 
     _, chosen, flags = _run(200, spots)
     for k in range(200):
@@ -103,7 +94,7 @@ def test_a_second_moving_light_crossing_the_path_is_flagged_not_followed():
 
     def spots(k):
         u, v = _led(k)
-        return [_spot(u, v)] + ([_spot(*second(k), flux=6000.0)] if k >= 20 else [])
+        return [led_spot(u, v)] + ([led_spot(*second(k), flux=6000.0)] if k >= 20 else [])
 
     _, chosen, flags = _run(160, spots)
     for k in range(160):
@@ -123,7 +114,7 @@ def test_occlusions_are_missing_and_the_led_is_found_again():
     hidden = set(range(60, 64)) | set(range(100, 130))  # short and long (1 s) occlusions
 
     def spots(k):
-        return [] if k in hidden else [_spot(*_led(k))]
+        return [] if k in hidden else [led_spot(*_led(k))]
 
     _, chosen, flags = _run(180, spots)
     for k in range(180):
@@ -134,12 +125,12 @@ def test_occlusions_are_missing_and_the_led_is_found_again():
 
 
 def test_after_a_long_gap_a_static_light_inside_reach_is_not_taken():
-    lamp = _spot(*_led(150), flux=9000.0)  # sits where the LED will reappear... later
+    lamp = led_spot(*_led(150), flux=9000.0)  # sits where the LED will reappear... later
 
     def spots(k):
         if 90 <= k < 140:
             return [lamp]
-        return [lamp, _spot(*_led(k))]
+        return [lamp, led_spot(*_led(k))]
 
     _, chosen, flags = _run(200, spots)
     assert all(chosen[k] is None for k in range(90, 140))
@@ -148,7 +139,7 @@ def test_after_a_long_gap_a_static_light_inside_reach_is_not_taken():
 
 def test_two_lights_moving_from_the_start_leave_the_acquisition_in_doubt():
     def spots(k):
-        return [_spot(*_led(k)), _spot(100.0 + 4 * k, 60.0, flux=9000.0)]
+        return [led_spot(*_led(k)), led_spot(100.0 + 4 * k, 60.0, flux=9000.0)]
 
     tracker, chosen, flags = _run(40, spots)
     assert tracker.acquisition == "moving, among several"
@@ -157,7 +148,7 @@ def test_two_lights_moving_from_the_start_leave_the_acquisition_in_doubt():
 
 def test_without_any_moving_light_the_steady_one_is_ambiguous():
     def spots(k):
-        return [_spot(300.0, 200.0, flux=2000.0), _spot(100.0, 50.0, flux=5000.0)]
+        return [led_spot(300.0, 200.0, flux=2000.0), led_spot(100.0, 50.0, flux=5000.0)]
 
     tracker, chosen, flags = _run(60, spots)
     assert tracker.acquisition == "steady"
@@ -174,7 +165,7 @@ def test_no_light_at_all_is_all_missing():
 def test_window_search_box_covers_the_gate_and_follows_the_led():
     tracker = LedTracker(TrackerConfig(), PX_PER_M, SIZE)
     for k in range(20):
-        tracker.step(k, k * PERIOD, [_spot(*_led(k))], full_frame=True)
+        tracker.step(k, k * PERIOD, [led_spot(*_led(k))], full_frame=True)
     box = tracker.search_box(20 * PERIOD)
     u, v = _led(20)
     assert box[0] < u < box[2] and box[1] < v < box[3]
